@@ -1,0 +1,57 @@
+// Audio files through libsndfile: WAV (8/16/24/32-bit PCM and float), FLAC, any channel count.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "argonaut/audio/block.hpp"
+
+namespace argonaut::audio {
+
+/// Thrown for any file that cannot be read or written as audio. what() names the file and the
+/// reason, e.g. "noise.wav: File contains data in an unknown format."
+class FileError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class SampleFormat { pcm_8, pcm_16, pcm_24, pcm_32, float_32 };
+enum class Container { wav, flac };
+
+/// Reads a whole file into planar float32. "-" reads WAV from standard input.
+/// @throws FileError if the file is missing, truncated in its header, or not audio.
+[[nodiscard]] Buffer read_file(const std::filesystem::path& path);
+
+/// Writes planar float32 to a file; "-" writes WAV to standard output. Samples are clipped to
+/// [-1, 1] for PCM formats. The container is taken from the extension (.flac → FLAC, else WAV).
+/// @throws FileError on any failure (unwritable path, empty buffer, rate <= 0).
+void write_file(const std::filesystem::path& path, const Buffer& buffer,
+                SampleFormat format = SampleFormat::pcm_16);
+
+/// Streaming reader: reads a file block by block without loading it whole (for long recordings).
+class FileReader {
+ public:
+  /// @throws FileError as read_file().
+  explicit FileReader(const std::filesystem::path& path);
+  ~FileReader();
+  FileReader(const FileReader&) = delete;
+  FileReader& operator=(const FileReader&) = delete;
+
+  [[nodiscard]] double sample_rate_hz() const noexcept;
+  [[nodiscard]] std::size_t channels() const noexcept;
+  /// Total frames when the file states it (seekable files), else 0.
+  [[nodiscard]] std::size_t frames() const noexcept;
+
+  /// Reads up to max_frames; returns nullptr at the end of the file. The view is valid until the
+  /// next call. A read error mid-file throws FileError (never returns silently short data).
+  const BlockView* read(std::size_t max_frames);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace argonaut::audio

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.25)
+project(argonaut_consumer LANGUAGES CXX)
+find_package(argonaut REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE argonaut::phonemes argonaut::audio)

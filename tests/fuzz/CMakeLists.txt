@@ -1,0 +1,15 @@
+# libFuzzer targets: one per parser. Each module adds its fuzz_<name>.cpp here; a target is
+# built when the module it needs exists. Build with the `fuzz` preset (clang).
+file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+foreach(source ${fuzz_sources})
+  get_filename_component(name ${source} NAME_WE)
+  # The first line of each source names its module: "// fuzz: <module>".
+  file(STRINGS ${source} first_line LIMIT_COUNT 1)
+  string(REGEX REPLACE "^// fuzz: *([a-z_]+).*" "\\1" module "${first_line}")
+  if(TARGET argonaut::${module})
+    add_executable(${name} ${source})
+    target_link_libraries(${name} PRIVATE argonaut::${module})
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  endif()
+endforeach()

@@ -1,0 +1,15 @@
+# The argonaut program: the composition root, the only place where modules meet (DESIGN.md 2).
+# Each subcommand lives in its own cmd_<name>.cpp and registers itself (command.hpp).
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(argonaut main.cpp ${command_sources})
+target_include_directories(argonaut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(argonaut PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
+foreach(module audio phonemes direction direction_events sensornet motion)
+  if(TARGET argonaut::${module})
+    target_link_libraries(argonaut PRIVATE argonaut::${module})
+  endif()
+endforeach()
+argonaut_warnings(argonaut)
+install(TARGETS argonaut RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package argonaut needs to build, test, fuzz and run its demo.
+# Idempotent: a package that is already installed is left alone. Run as root (or with sudo).
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake ninja-build pkg-config clang libclang-rt-14-dev
+  # audio/ and DSP
+  libsndfile1-dev libsoxr-dev libfftw3-dev libeigen3-dev portaudio19-dev
+  # phonemes/ forward error correction (Reed-Solomon, Viterbi)
+  libfec-dev
+  # sensornet/
+  libboost1.81-dev libmodbus-dev libserial-dev socat
+  # tools/ and tests
+  libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # test-time signals and live-audio loopback
+  espeak-ng sox pulseaudio libasound2-plugins alsa-utils
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO=sudo
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
