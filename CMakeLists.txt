@@ -51,3 +51,8 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/argonautConfig.cmake
 if(ARGONAUT_BUILD_FUZZERS)
   add_subdirectory(tests/fuzz)
 endif()
+
+# Benchmarks: tests/bench/bench_<name>.cpp, Google Benchmark or a figure-printing tool each.
+if(ARGONAUT_BUILD_BENCHMARKS)
+  add_subdirectory(tests/bench)
+endif()

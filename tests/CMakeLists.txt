@@ -20,7 +20,7 @@ foreach(module support audio phonemes direction sensornet motion tools)
 endforeach()
 
 # find_package(argonaut) from another CMake project, against an install of this build tree.
-if(NOT ARGONAUT_SANITIZE)
+if(NOT ARGONAUT_SANITIZE AND TARGET argonaut_phonemes)
   add_test(NAME consumer_find_package
     COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
