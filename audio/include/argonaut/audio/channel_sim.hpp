@@ -73,7 +73,7 @@ void mix_into(Buffer& a, const Buffer& b, std::size_t offset, double gain = 1.0)
 
 struct RoomConfig {
   Vec3 size_m{6.0, 5.0, 3.0};
-  double rt60_s = 0.3;  ///< 0: free field (direct path only)
+  double rt60_s = 0.3;      ///< 0: free field (direct path only)
   bool direct_path = true;  ///< false: the direct sound is blocked, only reflections arrive
   double speed_of_sound_m_s = 343.0;
   /// Image-source order; -1 picks one from RT60. Beyond it a seeded, exponentially decaying
@@ -89,29 +89,53 @@ struct Waypoint {
   Vec3 position_m{};
 };
 
+/// Reverberation time of an impulse response by Schroeder backward integration: a least-squares
+/// line through the energy decay curve from -5 to -35 dB (T30), or -5 to -25 dB (T20) when the
+/// curve does not reach -35 dB, extrapolated to 60 dB. 0 if neither range is reached.
+[[nodiscard]] double measure_rt60(std::span<const float> impulse_response, double sample_rate_hz);
+
 /// Shoebox room with the image-source model (Allen & Berkley 1979), 1/r spreading, fractional
 /// delays (windowed sinc), wall absorption set from RT60 (Eyring), several microphones.
+///
+/// Conventions (see docs/AUDIO.md): the gain of a path of length r metres is beta^order / r
+/// (1/r spreading, gain 1 at 1 m; the same as the free field of simulate()), its delay r / c.
+/// Every wall has the same pressure reflection coefficient beta = sqrt(1 - alpha), alpha from
+/// Eyring's formula RT60 = 24 ln(10) V / (-c S ln(1 - alpha)). Image sources are complete up to a
+/// hand-over time t_h (all images arriving before t_h, of order <= max_order when set); after t_h
+/// a seeded diffuse tail decaying 60 dB per RT60, energy-matched to the images just before t_h,
+/// completes the response. For several microphones the tail is a sum of 128 plane waves from
+/// quasi-uniform directions, so its coherence between microphones a distance d apart follows
+/// the diffuse-field sinc(2 pi f d / c). rt60_s == 0 is the free field: direct path only, the
+/// walls and the room size are ignored.
 class ShoeboxRoom {
  public:
   /// @throws std::invalid_argument for a non-positive size, negative RT60 or speed of sound.
   explicit ShoeboxRoom(const RoomConfig& config);
 
   [[nodiscard]] const RoomConfig& config() const noexcept { return config_; }
+  /// The walls' pressure reflection coefficient (0 in the free field).
+  [[nodiscard]] double reflection_coefficient() const noexcept { return beta_; }
 
   /// Impulse responses from `source` to each microphone, sampled at sample_rate_hz.
-  [[nodiscard]] std::vector<std::vector<float>> impulse_responses(
-      Vec3 source, std::span<const Vec3> mics, double sample_rate_hz) const;
+  [[nodiscard]] std::vector<std::vector<float>> impulse_responses(Vec3 source,
+                                                                  std::span<const Vec3> mics,
+                                                                  double sample_rate_hz) const;
 
   /// Renders a mono signal emitted at a fixed position to every microphone (one channel each).
   [[nodiscard]] Buffer render(const Buffer& source_mono, Vec3 source,
                               std::span<const Vec3> mics) const;
 
-  /// Renders a moving emitter (path of at least one waypoint) to every microphone.
+  /// Renders a moving emitter (path of at least one waypoint) to every microphone. The direct
+  /// path and the six first-order images move (time-varying delay and 1/r gain per output
+  /// sample, from the retarded time, hence Doppler); higher orders and the tail are rendered
+  /// static from the position at the middle of the signal.
+  /// @throws std::invalid_argument for an empty path or waypoints out of time order.
   [[nodiscard]] Buffer render_moving(const Buffer& source_mono, std::span<const Waypoint> path,
                                      std::span<const Vec3> mics) const;
 
  private:
   RoomConfig config_;
+  double beta_ = 0;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -119,19 +143,19 @@ class ShoeboxRoom {
 // ---------------------------------------------------------------------------------------------
 
 struct Emitter {
-  Buffer signal;              ///< mono
-  Vec3 position_m{1, 1, 1};   ///< used when path is empty
+  Buffer signal;               ///< mono
+  Vec3 position_m{1, 1, 1};    ///< used when path is empty
   std::vector<Waypoint> path;  ///< moving emitter when non-empty
-  double start_s = 0;         ///< when it starts, on the receiver's time line
+  double start_s = 0;          ///< when it starts, on the receiver's time line
   double gain = 1.0;
-  double clock_drift = 0;     ///< this sender's clock relative to the receiver's (see above)
+  double clock_drift = 0;  ///< this sender's clock relative to the receiver's (see above)
 };
 
 struct ChannelConfig {
   std::optional<RoomConfig> room;  ///< none: free field with 1/r loss and delay
   std::vector<Vec3> mics{{3.0, 2.5, 1.0}};
   double output_rate_hz = 48000;
-  double lead_in_s = 0.5;   ///< silence (noise only) before the first emitter and after the last
+  double lead_in_s = 0.5;  ///< silence (noise only) before the first emitter and after the last
   double lead_out_s = 0.5;
   /// White noise SNR against the clean, un-roomed signal of emitter 0 (active_power of its
   /// signal as emitted, times its gain), as the issue defines SNR. Empty: no noise.

@@ -4,8 +4,11 @@
 #include <cstddef>
 #include <filesystem>
 #include <memory>
+#include <span>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "argonaut/audio/block.hpp"
 
@@ -30,6 +33,16 @@ enum class Container { wav, flac };
 /// @throws FileError on any failure (unwritable path, empty buffer, rate <= 0).
 void write_file(const std::filesystem::path& path, const Buffer& buffer,
                 SampleFormat format = SampleFormat::pcm_16);
+
+/// Parses a whole WAV/FLAC/... file held in memory (libsndfile virtual I/O). `name` is used in
+/// error messages only. Never crashes on garbage: used by the fuzz target.
+/// @throws FileError as read_file().
+[[nodiscard]] Buffer read_memory(std::span<const std::byte> bytes, std::string_view name);
+
+/// Encodes a buffer in memory (the bytes a file of that container and format would hold).
+/// @throws FileError as write_file().
+[[nodiscard]] std::vector<std::byte> write_memory(const Buffer& buffer, Container container,
+                                                  SampleFormat format = SampleFormat::pcm_16);
 
 /// Streaming reader: reads a file block by block without loading it whole (for long recordings).
 class FileReader {
