@@ -4,7 +4,9 @@
 function(argonaut_warnings target)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-      -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference
+      -Wno-sign-conversion -Wnon-virtual-dtor
+      # GCC 12 reports false -Wrestrict positives inside std::string at -O3 (GCC bug 105329).
+      $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict> -Wold-style-cast -Wcast-align -Wnull-dereference
       $<$<BOOL:${ARGONAUT_WERROR}>:-Werror>)
   endif()
   if(ARGONAUT_SANITIZE)

@@ -1,0 +1,974 @@
+// The streaming receiver. Pipeline per input block:
+//   resample to the profile's internal rate -> history ring -> STFT detector (preamble score
+//   over a grid of clock-drift hypotheses) -> on detection, fine (time, drift) search on the
+//   preamble -> per-symbol tone energies at five timing offsets, as the samples arrive ->
+//   after the header: a (offset, drift) timing fit over all symbols so far, calibrated soft
+//   decisions, Viterbi, header check -> at the end of the frame the same for the payload,
+//   Reed-Solomon, CRC-24 -> Frame.
+#include "argonaut/phonemes/receiver.hpp"
+
+#include <fftw3.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+#include <cstdio>
+// Build with -DARGONAUT_PHONEMES_TRACE to see the receiver's decisions on standard error.
+#ifdef ARGONAUT_PHONEMES_TRACE
+#define TRACE(...) std::fprintf(stderr, __VA_ARGS__)
+#else
+#define TRACE(...) \
+  do {             \
+  } while (0)
+#endif
+
+#include "argonaut/audio/resample.hpp"
+#include "coding.hpp"
+#include "frame_layout.hpp"
+
+namespace argonaut::phonemes {
+
+namespace {
+
+constexpr int kOffsets = 5;            // timing offsets per symbol: -2..2 eighths of a symbol
+constexpr double kMaxDrift = 0.025;    // clock drift / Doppler searched: +-2.5 %
+constexpr std::size_t kInputChunk = 1024;
+// A single cell of the preamble score counts at most this much, so that one strong tone (a
+// data symbol, an interferer) cannot make a preamble on its own.
+constexpr float kCellCap = 10.0f;
+
+// ln I0(x), the non-coherent detector's log-likelihood kernel.
+double log_bessel_i0(double x) noexcept {
+  x = std::abs(x);
+  if (x < 3.75) {
+    const double t = (x / 3.75) * (x / 3.75);
+    return std::log(1.0 + t * (3.5156229 + t * (3.0899424 + t * (1.2067492 +
+                    t * (0.2659732 + t * (0.0360768 + t * 0.0045813))))));
+  }
+  const double t = 3.75 / x;
+  return x - 0.5 * std::log(x) +
+         std::log(0.39894228 + t * (0.01328592 + t * (0.00225319 + t * (-0.00157565 +
+                  t * (0.00916281 + t * (-0.02057706 + t * (0.02635537 +
+                  t * (-0.01647633 + t * 0.00392377))))))));
+}
+
+double log_sum_exp(double a, double b) noexcept {
+  if (a < b) std::swap(a, b);
+  return a + std::log1p(std::exp(b - a));
+}
+
+// Energy |sum x[n] e^{-i w n}|^2 over n in [0, len), by the Goertzel recursion.
+double goertzel(const float* x, std::size_t len, double w) noexcept {
+  const double c = 2.0 * std::cos(w);
+  double s1 = 0, s2 = 0;
+  for (std::size_t n = 0; n < len; ++n) {
+    const double s0 = x[n] + c * s1 - s2;
+    s2 = s1;
+    s1 = s0;
+  }
+  return s1 * s1 + s2 * s2 - c * s1 * s2;
+}
+
+}  // namespace
+
+struct Receiver::Impl {
+  // ---- configuration -------------------------------------------------------------------------
+  Profile profile;
+  ReceiverOptions options;
+  double input_rate_hz;
+  double internal_rate_hz;
+  std::size_t n;  // samples per symbol, internal rate
+  std::size_t preamble_count;
+  // letters mode
+  PhonemeSet set;
+  std::size_t fragments = 0;
+  std::size_t candidates = 0;  // tones compared per symbol: M (coded) or the grid (letters)
+
+  // ---- input ---------------------------------------------------------------------------------
+  std::unique_ptr<audio::Resampler> resampler;
+  std::vector<float> chunk_in, chunk_out;
+  bool have_origin = false;
+  std::int64_t input_origin = 0;  // input frame index of internal sample 0
+
+  // ---- history ring at the internal rate ----------------------------------------------------
+  std::vector<float> ring;
+  std::size_t ring_mask = 0;
+  std::int64_t written = 0;  // internal samples written so far
+  std::vector<float> window_scratch;
+
+  // ---- STFT detector -------------------------------------------------------------------------
+  std::size_t hop = 0, nfft = 0;
+  float* fft_in = nullptr;
+  fftwf_complex* fft_out = nullptr;
+  fftwf_plan plan = nullptr;
+  std::vector<float> hann;
+  std::size_t bin_lo = 0, bins = 0;
+  double bin_hz = 0;
+  std::vector<float> spectra;  // ring of normalised band spectra, frames x bins
+  std::size_t spectra_frames = 0;
+  std::int64_t frames_done = 0;  // STFT frames computed; frame f starts at sample f * hop
+  std::vector<float> median_scratch;
+  std::vector<double> drift_grid;
+  struct Candidate {
+    bool active = false;
+    double score = 0;
+    std::int64_t frame = 0;
+    double drift = 0;
+  } candidate;
+
+  // ---- decoding slots ------------------------------------------------------------------------
+  struct Slot {
+    bool active = false;
+    double t0 = 0;       // internal sample of the start of the preamble
+    double drift = 0;    // sender clock relative to ours
+    double score = 0;
+    std::size_t symbols_done = 0;  // channel symbols (preamble included) with energies
+    std::size_t total = 0;         // channel symbols in the frame; header end until known
+    bool header_done = false;
+    std::size_t length = 0;
+    std::array<std::uint8_t, detail::kHeaderBytes> header{};
+    FrameShape shape{};
+    std::vector<float> amplitude;  // [symbol][offset][candidate] sqrt energies
+    std::vector<float> energy;     // [symbol][candidate] at the fitted timing
+    std::vector<float> noise;      // [symbol] local noise estimate
+  };
+  std::vector<Slot> slots;
+  std::size_t max_symbols = 0;
+
+  // ---- decoding scratch ----------------------------------------------------------------------
+  std::vector<float> tone_gain;      // calibrated energy per grid tone
+  std::vector<float> noise_scratch;
+  std::vector<float> peak_curve;  // [symbol][offset]
+  std::vector<std::uint8_t> soft, soft_deinterleaved;
+  std::vector<std::uint8_t> bits_out;
+  std::vector<std::uint16_t> hard;
+  std::vector<double> lambda;
+  std::unique_ptr<detail::ViterbiDecoder> viterbi;
+  std::unique_ptr<detail::ReedSolomon> rs;
+  std::vector<std::uint8_t> reencoded_bits;
+  std::vector<std::uint16_t> reencoded;
+  Frame frame;
+  ReceiverCounters counters;
+
+  Impl(const Profile& p, double rate, const ReceiverOptions& o)
+      : profile(p), options(o), input_rate_hz(rate), internal_rate_hz(p.internal_rate_hz),
+        n(p.symbol_samples), preamble_count(p.preamble.size()) {
+    profile.validate();
+    if (!(rate > 0)) throw std::invalid_argument("input sample rate must be > 0");
+    if (rate < profile.min_sample_rate_hz())
+      throw std::invalid_argument("profile '" + profile.name + "' (band up to " +
+                                  std::to_string(static_cast<int>(profile.band_high_hz())) +
+                                  " Hz) needs an input rate of at least " +
+                                  std::to_string(static_cast<int>(profile.min_sample_rate_hz())) +
+                                  " Hz, got " + std::to_string(rate));
+    if (options.decode_slots < 1 || options.decode_slots > 8)
+      throw std::invalid_argument("decode_slots must be in [1, 8]");
+    std::size_t max_len = profile.max_payload_bytes;
+    if (profile.mode == Mode::letters) {
+      set = phoneme_set(profile);
+      fragments = detail::letter_fragments(set);
+      candidates = profile.tone_count;
+    } else {
+      candidates = profile.tones_per_symbol;
+    }
+    const FrameShape longest = frame_shape(profile, max_len);
+    max_symbols = longest.total();
+
+    if (std::abs(rate - internal_rate_hz) > 1e-9) {
+      resampler = std::make_unique<audio::Resampler>(rate, internal_rate_hz);
+      chunk_in.resize(kInputChunk);
+      chunk_out.resize(resampler->max_output(kInputChunk) + 64);
+    } else {
+      chunk_in.resize(kInputChunk);
+    }
+
+    // History: the preamble, the detector's latency and a few symbols, with drift room.
+    const double need = (static_cast<double>(preamble_count) + 6.0) * static_cast<double>(n) * 1.05 +
+                        4.0 * static_cast<double>(n);
+    std::size_t size = 1;
+    while (static_cast<double>(size) < need) size <<= 1;
+    ring.assign(size, 0.0f);
+    ring_mask = size - 1;
+    window_scratch.resize(n + n / 2 + 8);
+
+    hop = n / 2;
+    nfft = 2 * n;
+    fft_in = fftwf_alloc_real(nfft);
+    fft_out = fftwf_alloc_complex(nfft / 2 + 1);
+    plan = fftwf_plan_dft_r2c_1d(static_cast<int>(nfft), fft_in, fft_out, FFTW_ESTIMATE);
+    std::fill(fft_in, fft_in + nfft, 0.0f);
+    hann.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      hann[i] = static_cast<float>(0.5 - 0.5 * std::cos(2 * std::numbers::pi * (static_cast<double>(i) + 0.5) /
+                                                        static_cast<double>(n)));
+    bin_hz = internal_rate_hz / static_cast<double>(nfft);
+    const double lo = profile.band_low_hz() * (1 - kMaxDrift - 0.005);
+    const double hi = profile.band_high_hz() * (1 + kMaxDrift + 0.005);
+    bin_lo = static_cast<std::size_t>(std::max(1.0, std::floor(lo / bin_hz) - 2));
+    const auto bin_hi = std::min(nfft / 2, static_cast<std::size_t>(std::ceil(hi / bin_hz) + 2));
+    bins = bin_hi - bin_lo + 1;
+    const double frames_needed =
+        static_cast<double>(preamble_count) * static_cast<double>(n) * 1.03 / static_cast<double>(hop) + 6;
+    spectra_frames = 1;
+    while (static_cast<double>(spectra_frames) < frames_needed) spectra_frames <<= 1;
+    spectra.assign(spectra_frames * bins, 0.0f);
+    median_scratch.resize(bins);
+    // Drift hypotheses: the highest tone moves by at most a quarter of a tone spacing between
+    // neighbours.
+    const double step = 0.5 * 0.25 * profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count - 1) * 2;
+    const int half = static_cast<int>(std::ceil(kMaxDrift / step));
+    for (int k = -half; k <= half; ++k) drift_grid.push_back(k * step);
+
+    slots.resize(options.decode_slots);
+    for (auto& s : slots) {
+      s.amplitude.assign(max_symbols * kOffsets * candidates, 0.0f);
+      s.energy.assign(max_symbols * candidates, 0.0f);
+      s.noise.assign(max_symbols, 0.0f);
+    }
+    tone_gain.assign(profile.tone_count, 0.0f);
+    noise_scratch.assign(max_symbols, 0.0f);
+    peak_curve.assign(max_symbols * kOffsets, 0.0f);
+    lambda.resize(candidates);
+    hard.resize(max_symbols);
+    if (profile.mode == Mode::coded) {
+      const std::size_t max_info = std::max<std::size_t>(
+          detail::kHeaderBytes, max_len + detail::kCrcBytes + profile.rs_parity_bytes);
+      viterbi = std::make_unique<detail::ViterbiDecoder>(profile.inner_code, max_info);
+      rs = std::make_unique<detail::ReedSolomon>(profile.rs_parity_bytes);
+      const std::size_t max_bits = detail::coded_bits(profile.inner_code, max_info) + 8;
+      soft.resize(max_bits + 8);
+      soft_deinterleaved.resize(max_bits + 8);
+      bits_out.resize(max_info + 1);
+      reencoded_bits.reserve(max_bits + 8);
+      reencoded.reserve(max_symbols + 8);
+    }
+  }
+
+  ~Impl() {
+    if (plan) fftwf_destroy_plan(plan);
+    if (fft_in) fftwf_free(fft_in);
+    if (fft_out) fftwf_free(fft_out);
+  }
+
+  [[nodiscard]] float sample(std::int64_t t) const noexcept {
+    return ring[static_cast<std::size_t>(t) & ring_mask];
+  }
+
+  // Copies internal samples [start, start + len) from the ring; false if not (or no longer) there.
+  bool fetch(std::int64_t start, std::size_t len, float* out) const noexcept {
+    if (start < 0 || start + static_cast<std::int64_t>(len) > written ||
+        start < written - static_cast<std::int64_t>(ring.size()))
+      return false;
+    for (std::size_t i = 0; i < len; ++i) out[i] = sample(start + static_cast<std::int64_t>(i));
+    return true;
+  }
+
+  // Tone energy of a window of n samples starting at (fractional) internal sample t.
+  double energy_at(double t, double frequency_hz) noexcept {
+    const auto start = static_cast<std::int64_t>(std::llround(t));
+    if (!fetch(start, n, window_scratch.data())) return -1;
+    return goertzel(window_scratch.data(), n, 2 * std::numbers::pi * frequency_hz / internal_rate_hz);
+  }
+
+  // ---------------------------------------------------------------------------------------------
+  void push_internal(const float* x, std::size_t count, FrameSink& sink) noexcept {
+    for (std::size_t i = 0; i < count; ++i) {
+      ring[static_cast<std::size_t>(written) & ring_mask] = x[i];
+      ++written;
+      // STFT frame f covers [f * hop, f * hop + n).
+      if (written >= frames_done * static_cast<std::int64_t>(hop) + static_cast<std::int64_t>(n)) {
+        detect_frame();
+        ++frames_done;
+      }
+      if ((written & 31) == 0) advance_slots(sink);
+    }
+    advance_slots(sink);
+  }
+
+  void detect_frame() noexcept {
+    const std::int64_t start = frames_done * static_cast<std::int64_t>(hop);
+    for (std::size_t i = 0; i < n; ++i) fft_in[i] = sample(start + static_cast<std::int64_t>(i)) * hann[i];
+    fftwf_execute(plan);
+    float* row = &spectra[(static_cast<std::size_t>(frames_done) & (spectra_frames - 1)) * bins];
+    for (std::size_t b = 0; b < bins; ++b) {
+      const auto& c = fft_out[bin_lo + b];
+      row[b] = c[0] * c[0] + c[1] * c[1];
+      median_scratch[b] = row[b];
+    }
+    std::nth_element(median_scratch.begin(), median_scratch.begin() + static_cast<std::ptrdiff_t>(bins / 2),
+                     median_scratch.end());
+    // Noise floor: the band's median power, but no lower than 20 dB under the frame's peak so
+    // that in a clean signal the window's leakage around a strong tone does not count as tones.
+    const float peak = *std::max_element(median_scratch.begin(), median_scratch.end());
+    const float median = std::max(median_scratch[bins / 2], peak * 1e-2f);
+    const float scale = median > 0 ? 1.0f / median : 0.0f;
+    for (std::size_t b = 0; b < bins; ++b) row[b] *= scale;
+
+    const auto frames_per_symbol = static_cast<double>(n) / static_cast<double>(hop);
+    const double span = static_cast<double>(preamble_count - 1) * frames_per_symbol * (1 + kMaxDrift);
+    (void)span;
+    if (median <= 0) return;
+    const std::int64_t oldest = std::max<std::int64_t>(0, frames_done - static_cast<std::int64_t>(spectra_frames) + 1);
+
+    double best = 0, best_drift = 0;
+    for (double d : drift_grid) {
+      double score = 0, tie_break = 0;
+      for (std::size_t s = 0; s < preamble_count; ++s) {
+        const double back = static_cast<double>(preamble_count - 1 - s) * frames_per_symbol / (1 + d);
+        const auto f = static_cast<std::int64_t>(std::llround(static_cast<double>(frames_done) - back));
+        if (f < oldest) {
+          score = -1e9;
+          break;
+        }
+        const float* r = &spectra[(static_cast<std::size_t>(f) & (spectra_frames - 1)) * bins];
+        const double bin = profile.tone_hz(profile.preamble[s]) * (1 + d) / bin_hz - static_cast<double>(bin_lo);
+        const auto b0 = static_cast<std::size_t>(std::floor(bin));
+        if (b0 + 1 >= bins) continue;
+        // Interpolated between bins, so the score peaks at the right drift.
+        const float frac = static_cast<float>(bin - std::floor(bin));
+        const float cell = r[b0] * (1 - frac) + r[b0 + 1] * frac;
+        score += std::min(kCellCap, cell);
+        tie_break += std::min(cell, 1e4f);
+      }
+      // Saturated cells tie; the uncapped sum picks the drift that lands on the bins.
+      score = score / static_cast<double>(preamble_count) + 1e-9 * tie_break;
+      if (score > best) {
+        best = score;
+        best_drift = d;
+      }
+    }
+    if (best >= options.detection_threshold && (!candidate.active || best > candidate.score)) {
+      candidate = {true, best, frames_done, best_drift};
+    }
+    if (candidate.active && frames_done - candidate.frame >= 3) {
+      start_slot(candidate);
+      candidate.active = false;
+    }
+  }
+
+  // Preamble energy for a (start, drift) hypothesis, summed over its symbols.
+  double preamble_energy(double t0, double drift) noexcept {
+    double sum = 0;
+    for (std::size_t s = 0; s < preamble_count; ++s) {
+      const double t = t0 + static_cast<double>(s * n) / (1 + drift);
+      const double e = energy_at(t, profile.tone_hz(profile.preamble[s]) * (1 + drift));
+      if (e < 0) return -1;
+      sum += e;
+    }
+    return sum;
+  }
+
+  void start_slot(const Candidate& c) noexcept {
+    ++counters.detections;
+    TRACE("detect frame %lld score %.2f drift %.4f\n", static_cast<long long>(c.frame), c.score, c.drift);
+    const double nn = static_cast<double>(n);
+    const double t_last = static_cast<double>(c.frame) * static_cast<double>(hop);
+    const double t0_coarse = t_last - static_cast<double>(preamble_count - 1) * nn / (1 + c.drift);
+    // Ignore a detection inside a frame already in reception (its own preamble seen again, or
+    // data that happens to look like a preamble): one band carries one frame at a time.
+    // A detection before the header is known may be a false one next to the real preamble: it
+    // gets a slot of its own and the header check decides.
+    for (const auto& s : slots) {
+      if (!s.active) continue;
+      if (std::abs(t0_coarse - s.t0) < 2 * nn) return;
+      const double end = s.t0 + static_cast<double>(s.total) * nn / (1 + s.drift) + nn;
+      if (s.header_done && t0_coarse > s.t0 && t0_coarse < end) return;
+    }
+    Slot* slot = nullptr;
+    for (auto& s : slots)
+      if (!s.active) {
+        slot = &s;
+        break;
+      }
+    if (slot == nullptr) {
+      ++counters.slots_busy;
+      return;
+    }
+    // Coarse-to-fine search of the start and the drift on the preamble itself.
+    double best = -1, best_t = t0_coarse, best_d = c.drift;
+    const double step_coarse = profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count - 1) * 0.25;
+    // The detector places the start within half a hop (n/4) and the drift within half a grid
+    // step; stage 1 covers that, stage 2 refines by 4.
+    for (int stage = 0; stage < 2; ++stage) {
+      const double t_step = stage == 0 ? nn / 12 : nn / 48;
+      const double d_step = stage == 0 ? step_coarse / 4 : step_coarse / 16;
+      const double t_c = best_t, d_c = best_d;
+      for (int i = -4; i <= 4; ++i) {
+        for (int k = -4; k <= 4; ++k) {
+          const double t = t_c + i * t_step, d = d_c + k * d_step;
+          const double e = preamble_energy(t, d);
+          if (e > best) {
+            best = e;
+            best_t = t;
+            best_d = d;
+          }
+        }
+      }
+    }
+    TRACE("fine t0 %.1f drift %.5f energy %g\n", best_t, best_d, best);
+    if (best <= 0 || !verify_preamble(best_t, best_d)) {
+      ++counters.rejected_detections;
+      return;
+    }
+    *slot = Slot{true, best_t, best_d, c.score, 0, 0, false, 0, {}, {}, std::move(slot->amplitude),
+                 std::move(slot->energy), std::move(slot->noise)};
+    slot->shape.preamble = preamble_count;
+    slot->shape.header = header_symbols();
+    slot->total = preamble_count + slot->shape.header;
+  }
+
+  // A detected preamble must show its tone clearly in most of its symbols: the median over
+  // symbols of (energy at the expected tone) / (mean energy at six other grid tones) >= 3.
+  bool verify_preamble(double t0, double drift) noexcept {
+    double ratio[64], expected[64], other[64];
+    const std::size_t count = std::min<std::size_t>(preamble_count, 64);
+    double strongest = 0;
+    for (std::size_t s = 0; s < count; ++s) {
+      const double t = t0 + static_cast<double>(s * n) / (1 + drift);
+      const std::size_t tone = profile.preamble[s];
+      const double e = energy_at(t, profile.tone_hz(tone) * (1 + drift));
+      double others = 0;
+      static constexpr std::size_t kSteps[] = {3, 7, 12, 19, 26, 33};
+      for (auto k : kSteps)
+        others += energy_at(t, profile.tone_hz((tone + k) % profile.tone_count) * (1 + drift));
+      expected[s] = e;
+      other[s] = others / 6;
+      strongest = std::max({strongest, e, other[s]});
+    }
+    // Against the mean of the other tones, but never less than 30 dB under the strongest
+    // energy seen: in a clean signal a misaligned window still leaks a little everywhere.
+    for (std::size_t s = 0; s < count; ++s)
+      ratio[s] = expected[s] / std::max(other[s], std::max(1e-3 * strongest, 1e-30));
+    std::nth_element(ratio, ratio + count / 2, ratio + count);
+    return ratio[count / 2] >= 3.0;
+  }
+
+  [[nodiscard]] std::size_t header_symbols() const noexcept {
+    return profile.mode == Mode::coded ? detail::coded_symbols(profile, detail::kHeaderBytes)
+                                       : detail::digits_for_bits(profile, detail::kHeaderBytes * 8);
+  }
+
+  [[nodiscard]] double symbol_start(const Slot& s, std::size_t j) const noexcept {
+    return s.t0 + static_cast<double>(detail::symbol_start_samples(profile, s.shape, fragments, j)) /
+                      (1 + s.drift);
+  }
+
+  // Tones compared for channel symbol j: the preamble's own tone, a coded symbol's sub-band,
+  // or the whole grid in letter mode.
+  std::size_t candidate_tone(const Slot& s, std::size_t j, std::size_t c) const noexcept {
+    (void)s;
+    if (j < preamble_count) return profile.preamble[j];
+    if (profile.mode == Mode::letters) return c;
+    return detail::subband_of(profile, j - preamble_count) * profile.tones_per_symbol + c;
+  }
+  std::size_t candidate_count(std::size_t j) const noexcept {
+    return j < preamble_count ? 1 : candidates;
+  }
+
+  void advance_slots(FrameSink& sink) noexcept {
+    for (auto& s : slots) {
+      while (s.active && s.symbols_done < s.total) {
+        const std::size_t j = s.symbols_done;
+        const double t = symbol_start(s, j);
+        const double reach = static_cast<double>(n) / 4;
+        if (t + reach + static_cast<double>(n) + 2 > static_cast<double>(written)) break;
+        if (t - reach - 2 < static_cast<double>(written - static_cast<std::int64_t>(ring.size()))) {
+          ++counters.overruns;
+          s.active = false;
+          break;
+        }
+        measure_symbol(s, j, t);
+        ++s.symbols_done;
+        if (s.symbols_done == s.total) {
+          if (!s.header_done) finish_header(s);
+          else finish_frame(s, sink);
+        }
+      }
+    }
+  }
+
+  void measure_symbol(Slot& s, std::size_t j, double t) noexcept {
+    const std::size_t count = candidate_count(j);
+    float* a = &s.amplitude[j * kOffsets * candidates];
+    for (int o = 0; o < kOffsets; ++o) {
+      const double start = t + (o - 2) * static_cast<double>(n) / 8;
+      const auto first = static_cast<std::int64_t>(std::llround(start));
+      fetch(first, n, window_scratch.data());
+      for (std::size_t c = 0; c < count; ++c) {
+        const double f = profile.tone_hz(candidate_tone(s, j, c)) * (1 + s.drift);
+        const double e = goertzel(window_scratch.data(), n, 2 * std::numbers::pi * f / internal_rate_hz);
+        a[static_cast<std::size_t>(o) * candidates + c] = static_cast<float>(std::sqrt(std::max(0.0, e)));
+      }
+    }
+  }
+
+  // Interpolated amplitude of candidate c of symbol j at timing offset delta (samples).
+  [[nodiscard]] double amplitude_at(const Slot& s, std::size_t j, std::size_t c, double delta) const noexcept {
+    const double step = static_cast<double>(n) / 8;
+    double u = delta / step + 2;
+    u = std::clamp(u, 0.0, static_cast<double>(kOffsets - 1));
+    const auto k = std::min(static_cast<int>(u), kOffsets - 2);
+    const double frac = u - k;
+    const float* a = &s.amplitude[j * kOffsets * candidates];
+    return a[static_cast<std::size_t>(k) * candidates + c] * (1 - frac) +
+           a[static_cast<std::size_t>(k + 1) * candidates + c] * frac;
+  }
+
+  [[nodiscard]] double peak_amplitude_at(std::size_t j, double delta) const noexcept {
+    double u = std::clamp(delta / (static_cast<double>(n) / 8) + 2, 0.0, static_cast<double>(kOffsets - 1));
+    const auto k = std::min(static_cast<int>(u), kOffsets - 2);
+    const double frac = u - k;
+    const float* m = &peak_curve[j * kOffsets];
+    return m[k] * (1 - frac) + m[k + 1] * frac;
+  }
+
+  struct TimingFit {
+    double offset = 0;  ///< a, samples
+    double slope = 0;   ///< b, samples per symbol
+  };
+
+  // Fits timing offset(j) = a + b * j over symbols [first, count) by maximising the summed
+  // strongest-tone energy, then fills s.energy and s.noise at the fitted timing.
+  TimingFit fit_timing(Slot& s, std::size_t first, std::size_t count) noexcept {
+    const double nn = static_cast<double>(n);
+    const double range = nn / 4;
+    // The strongest candidate's amplitude at each offset: the fit's objective per symbol.
+    for (std::size_t j = first; j < count; ++j) {
+      const float* a = &s.amplitude[j * kOffsets * candidates];
+      for (int o = 0; o < kOffsets; ++o) {
+        float m = 0;
+        for (std::size_t c = 0; c < candidate_count(j); ++c) m = std::max(m, a[static_cast<std::size_t>(o) * candidates + c]);
+        peak_curve[j * kOffsets + static_cast<std::size_t>(o)] = m;
+      }
+    }
+    double best = -1, best_a = 0, best_b = 0;
+    const double jmax = static_cast<double>(std::max<std::size_t>(count, 2) - 1);
+    for (int stage = 0; stage < 2; ++stage) {
+      const double a_step = stage == 0 ? range / 8 : range / 64;
+      const double b_step = stage == 0 ? range / 8 / jmax : range / 64 / jmax;
+      const double a_c = best_a, b_c = best_b;
+      for (int ia = -8; ia <= 8; ++ia) {
+        for (int ib = -8; ib <= 8; ++ib) {
+          const double a = a_c + ia * a_step, b = b_c + ib * b_step;
+          double sum = 0;
+          for (std::size_t j = first; j < count; ++j) {
+            const double m = peak_amplitude_at(j, a + b * static_cast<double>(j));
+            sum += m * m;
+          }
+          if (sum > best) {
+            best = sum;
+            best_a = a;
+            best_b = b;
+          }
+        }
+      }
+    }
+    for (std::size_t j = first; j < count; ++j) {
+      const double delta = best_a + best_b * static_cast<double>(j);
+      double total = 0, peak = 0;
+      const std::size_t cc = candidate_count(j);
+      for (std::size_t c = 0; c < cc; ++c) {
+        const double amp = amplitude_at(s, j, c, delta);
+        const double e = amp * amp;
+        s.energy[j * candidates + c] = static_cast<float>(e);
+        total += e;
+        peak = std::max(peak, e);
+      }
+      s.noise[j] = cc > 1 ? static_cast<float>((total - peak) / static_cast<double>(cc - 1)) : 0.0f;
+    }
+    return {best_a, best_b};
+  }
+
+  // Moves the slot's timing model by a fit: start += a, symbol period += b.
+  void apply_fit(Slot& s, const TimingFit& fit) const noexcept {
+    const double nn = static_cast<double>(n);
+    const double period = nn / (1 + s.drift) + fit.slope;
+    s.t0 += fit.offset;
+    s.drift = nn / period - 1;
+  }
+
+  // Per-tone signal energy from the preamble, interpolated over the grid (linear in frequency
+  // between preamble tones), and the frame's noise floor (median of per-symbol estimates).
+  double calibrate(const Slot& s, std::size_t count) noexcept {
+    double floor = 0;
+    {
+      // median of the data symbols' noise estimates
+      std::size_t m = 0;
+      for (std::size_t j = preamble_count; j < count; ++j) noise_scratch[m++] = s.noise[j];
+      if (m > 0) {
+        std::nth_element(noise_scratch.begin(), noise_scratch.begin() + static_cast<std::ptrdiff_t>(m / 2),
+                         noise_scratch.begin() + static_cast<std::ptrdiff_t>(m));
+        floor = noise_scratch[m / 2];
+      }
+    }
+    floor = std::max(floor, 1e-30);
+    for (std::size_t k = 0; k < profile.tone_count; ++k) {
+      // nearest preamble tones below and above k
+      double below_f = -1, below_g = 0, above_f = -1, above_g = 0;
+      for (std::size_t p = 0; p < preamble_count; ++p) {
+        const auto tone = static_cast<double>(profile.preamble[p]);
+        const double g = std::max(0.0, static_cast<double>(s.energy[p * candidates]) - floor);
+        if (tone <= static_cast<double>(k) && (below_f < 0 || tone > below_f)) { below_f = tone; below_g = g; }
+        if (tone >= static_cast<double>(k) && (above_f < 0 || tone < above_f)) { above_f = tone; above_g = g; }
+      }
+      double g;
+      if (below_f < 0) g = above_g;
+      else if (above_f < 0 || above_f == below_f) g = below_g;
+      else g = below_g + (above_g - below_g) * (static_cast<double>(k) - below_f) / (above_f - below_f);
+      tone_gain[k] = static_cast<float>(std::max(g, 0.05 * floor));
+    }
+    return floor;
+  }
+
+  // Log-likelihoods of the candidates of symbol j (non-coherent detection with calibrated
+  // per-tone signal energy and the larger of the local and the frame noise estimate).
+  void likelihoods(const Slot& s, std::size_t j, double floor) noexcept {
+    const double noise = std::max(floor, static_cast<double>(s.noise[j]));
+    for (std::size_t c = 0; c < candidates; ++c) {
+      const double g = tone_gain[candidate_tone(s, j, c)];
+      const double e = s.energy[j * candidates + c];
+      lambda[c] = log_bessel_i0(2 * std::sqrt(g * e) / noise) - g / noise;
+    }
+  }
+
+  // Soft bits of coded symbols [first, first + count) into `soft` (channel order).
+  std::size_t soft_bits(const Slot& s, std::size_t first, std::size_t count, double floor) noexcept {
+    const unsigned b = profile.bits_per_symbol();
+    std::size_t k = 0;
+    for (std::size_t j = first; j < first + count; ++j) {
+      likelihoods(s, j, floor);
+      std::size_t argmax = 0;
+      for (std::size_t c = 1; c < candidates; ++c)
+        if (lambda[c] > lambda[argmax]) argmax = c;
+      hard[j] = static_cast<std::uint16_t>(argmax);
+      for (unsigned bit = 0; bit < b; ++bit) {
+        double one = -1e300, zero = -1e300;
+        const unsigned mask = 1u << (b - 1 - bit);
+        for (std::size_t c = 0; c < candidates; ++c) {
+          if (detail::gray(static_cast<unsigned>(c)) & mask) one = log_sum_exp(one, lambda[c]);
+          else zero = log_sum_exp(zero, lambda[c]);
+        }
+        const double llr = std::clamp(one - zero, -40.0, 40.0);
+        soft[k++] = static_cast<std::uint8_t>(std::clamp(128.0 + llr * 12.0, 0.0, 255.0));
+      }
+    }
+    return k;
+  }
+
+  // Deinterleaves and Viterbi-decodes `info_bytes` from the soft bits of `symbols` symbols.
+  bool decode_block(const Slot& s, std::size_t first, std::size_t symbols, std::size_t info_bytes,
+                    double floor) noexcept {
+    const std::size_t nbits = soft_bits(s, first, symbols, floor);
+    const std::size_t step = detail::interleave_step(nbits);
+    for (std::size_t j = 0; j < nbits; ++j) soft_deinterleaved[j] = soft[(j * step) % nbits];
+    const std::size_t used = detail::coded_bits(profile.inner_code, info_bytes);
+    return viterbi->decode(std::span<const std::uint8_t>(soft_deinterleaved.data(), used), info_bytes,
+                           std::span<std::uint8_t>(bits_out.data(), info_bytes));
+  }
+
+  void finish_header(Slot& s) noexcept {
+    const std::size_t count = s.total;
+    const TimingFit fit = fit_timing(s, 0, count);
+    const double floor = calibrate(s, count);
+    bool ok = false;
+    if (profile.mode == Mode::coded) {
+      ok = decode_block(s, preamble_count, s.shape.header, detail::kHeaderBytes, floor);
+      if (ok) std::copy(bits_out.begin(), bits_out.begin() + detail::kHeaderBytes, s.header.begin());
+    } else {
+      ok = true;
+      letter_digits(s, preamble_count, s.shape.header, floor, s.header.data(), detail::kHeaderBytes);
+    }
+    const std::uint8_t check = crc8(std::span<const std::uint8_t>(s.header.data(), 4));
+    ok = ok && check == s.header[4] && (s.header[0] >> 4) == kFrameVersion;
+    const std::size_t length = s.header[3];
+    ok = ok && length <= profile.max_payload_bytes;
+    TRACE("header %02x %02x %02x %02x %02x ok=%d\n", s.header[0], s.header[1], s.header[2], s.header[3], s.header[4], ok);
+    if (!ok) {
+      ++counters.header_failures;
+      s.active = false;
+      return;
+    }
+    // The preamble and header together pin the timing better than the preamble alone: the
+    // payload's symbols are measured on the refined model.
+    apply_fit(s, fit);
+    s.header_done = true;
+    s.length = length;
+    s.shape = frame_shape_for(length);
+    s.total = s.shape.total();
+  }
+
+  [[nodiscard]] FrameShape frame_shape_for(std::size_t length) const noexcept {
+    FrameShape shape;
+    shape.preamble = preamble_count;
+    shape.header = header_symbols();
+    if (profile.mode == Mode::coded)
+      shape.payload = detail::coded_symbols(profile, length + detail::kCrcBytes + profile.rs_parity_bytes);
+    else
+      shape.payload = length * fragments + detail::digits_for_bits(profile, 24);
+    return shape;
+  }
+
+  // Hard-decides letter-mode digit symbols into bytes (big-endian bit packing).
+  void letter_digits(const Slot& s, std::size_t first, std::size_t count, double floor,
+                     std::uint8_t* out, std::size_t out_bytes) noexcept {
+    const unsigned d = detail::letter_digit_bits(profile);
+    std::fill(out, out + out_bytes, 0);
+    std::size_t bit = 0;
+    for (std::size_t j = first; j < first + count; ++j) {
+      likelihoods(s, j, floor);
+      std::size_t argmax = 0;
+      for (std::size_t c = 1; c < (std::size_t{1} << d); ++c)
+        if (lambda[c] > lambda[argmax]) argmax = c;
+      hard[j] = static_cast<std::uint16_t>(argmax);
+      for (unsigned k = 0; k < d; ++k, ++bit) {
+        const unsigned v = (static_cast<unsigned>(argmax) >> (d - 1 - k)) & 1u;
+        if (bit < out_bytes * 8 && v) out[bit / 8] |= static_cast<std::uint8_t>(0x80u >> (bit % 8));
+      }
+    }
+  }
+
+  void finish_frame(Slot& s, FrameSink& sink) noexcept {
+    s.active = false;
+    const std::size_t count = s.total;
+    const std::size_t payload_start = preamble_count + s.shape.header;
+    const TimingFit fit = fit_timing(s, payload_start, count);
+    const double floor = calibrate(s, count);
+    apply_fit(s, fit);
+    Frame& f = frame;
+    f = Frame{};
+    f.header_ok = true;
+    f.version = static_cast<std::uint8_t>(s.header[0] >> 4);
+    f.flags = static_cast<std::uint8_t>(s.header[0] & 0x0f);
+    f.from = s.header[1];
+    f.to = s.header[2];
+    f.profile = &profile;
+    f.drift = static_cast<float>(s.drift);
+    const std::size_t payload_first = preamble_count + s.shape.header;
+    bool ok = false;
+    if (profile.mode == Mode::coded) {
+      const std::size_t block = s.length + detail::kCrcBytes + profile.rs_parity_bytes;
+      if (decode_block(s, payload_first, s.shape.payload, block, floor)) {
+        const int fixed = rs->decode(std::span<std::uint8_t>(bits_out.data(), block));
+        if (fixed >= 0) {
+          f.rs_corrected_bytes = static_cast<std::uint32_t>(fixed);
+          // CRC-24 over the header's first four bytes and the payload.
+          std::uint8_t checked[4 + Frame::kMaxPayload];
+          std::copy(s.header.begin(), s.header.begin() + 4, checked);
+          std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(s.length), checked + 4);
+          const std::uint32_t crc = crc24(std::span<const std::uint8_t>(checked, 4 + s.length));
+          const std::uint32_t sent = (std::uint32_t{bits_out[s.length]} << 16) |
+                                     (std::uint32_t{bits_out[s.length + 1]} << 8) | bits_out[s.length + 2];
+          ok = crc == sent;
+        }
+        f.length = s.length;
+        for (std::size_t i = 0; i < s.length; ++i) f.payload[i] = static_cast<char>(bits_out[i]);
+      }
+      if (ok) f.corrected_symbols = count_corrected(s, payload_first);
+    } else {
+      ok = decode_letters(s, payload_first, floor, f);
+    }
+    f.ok = ok;
+    fill_stats(s, f, floor);
+    if (ok) ++counters.frames_ok;
+    else ++counters.frames_damaged;
+    if (ok || options.report_damaged) sink.on_frame(f);
+  }
+
+  // Re-encodes the decoded header and payload and counts channel symbols decided wrongly.
+  std::uint32_t count_corrected(const Slot& s, std::size_t payload_first) noexcept {
+    std::uint32_t wrong = 0;
+    auto compare = [&](std::span<const std::uint8_t> bytes, std::size_t first, std::size_t symbols) {
+      reencoded_bits.clear();
+      detail::conv_encode(profile.inner_code, bytes, reencoded_bits);
+      const unsigned b = profile.bits_per_symbol();
+      const std::size_t nbits = symbols * b;
+      reencoded_bits.resize(nbits, 0);
+      const std::size_t step = detail::interleave_step(nbits);
+      std::uint8_t* channel = soft_deinterleaved.data();  // scratch: bits in channel order
+      for (std::size_t j = 0; j < nbits; ++j) channel[(j * step) % nbits] = reencoded_bits[j];
+      for (std::size_t q = 0; q < symbols; ++q) {
+        unsigned v = 0;
+        for (unsigned k = 0; k < b; ++k) v = (v << 1) | channel[q * b + k];
+        if (detail::gray_inverse(v) != hard[first + q]) ++wrong;
+      }
+    };
+    const std::size_t block = s.length + detail::kCrcBytes + profile.rs_parity_bytes;
+    std::array<std::uint8_t, 256> payload{};
+    std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(block), payload.begin());
+    compare(std::span<const std::uint8_t>(s.header.data(), detail::kHeaderBytes), preamble_count,
+            s.shape.header);
+    compare(std::span<const std::uint8_t>(payload.data(), block), payload_first, s.shape.payload);
+    return wrong;
+  }
+
+  bool decode_letters(const Slot& s, std::size_t first, double floor, Frame& f) noexcept {
+    const std::size_t letters = s.length;
+    std::size_t indices[Frame::kMaxPayload];
+    std::size_t text = 0;
+    bool fits = true;
+    for (std::size_t l = 0; l < letters; ++l) {
+      // soft per-letter score: the sum of its fragments' log-likelihoods
+      double best = -1e300;
+      std::size_t best_letter = 0;
+      for (std::size_t q = 0; q < fragments; ++q) {
+        likelihoods(s, first + l * fragments + q, floor);
+        for (std::size_t c = 0; c < candidates; ++c)
+          s_lambda_[q * candidates + c] = lambda[c];
+      }
+      for (std::size_t a = 0; a < set.phonemes.size(); ++a) {
+        double score = 0;
+        for (std::size_t q = 0; q < fragments; ++q) score += s_lambda_[q * candidates + set.phonemes[a][q]];
+        if (score > best) {
+          best = score;
+          best_letter = a;
+        }
+      }
+      indices[l] = best_letter;
+      const std::string& letter = set.alphabet.letters[best_letter];
+      if (text + letter.size() > Frame::kMaxPayload) fits = false;
+      else {
+        std::copy(letter.begin(), letter.end(), f.payload.begin() + static_cast<std::ptrdiff_t>(text));
+        text += letter.size();
+      }
+    }
+    f.length = text;
+    std::uint8_t crc_bytes[3];
+    letter_digits(s, first + letters * fragments, detail::digits_for_bits(profile, 24), floor, crc_bytes, 3);
+    const std::uint32_t sent = (std::uint32_t{crc_bytes[0]} << 16) | (std::uint32_t{crc_bytes[1]} << 8) | crc_bytes[2];
+    const std::uint32_t crc = detail::letters_crc(std::span<const std::uint8_t>(s.header.data(), 4),
+                                                  std::span<const std::size_t>(indices, letters));
+    return fits && crc == sent;
+  }
+  std::vector<double> s_lambda_;
+
+  void fill_stats(const Slot& s, Frame& f, double floor) noexcept {
+    double signal = 0;
+    std::size_t k = 0;
+    for (std::size_t j = 0; j < s.total; ++j) {
+      double peak = 0;
+      for (std::size_t c = 0; c < candidate_count(j); ++c)
+        peak = std::max(peak, static_cast<double>(s.energy[j * candidates + c]));
+      signal += std::max(0.0, peak - floor);
+      ++k;
+    }
+    const double es = k ? signal / static_cast<double>(k) : 0;
+    // SNR against white noise over 0..fs_in/2: 2 Es fs_int / (n N0 fs_in).
+    const double snr = 2 * es * internal_rate_hz / (static_cast<double>(n) * floor * input_rate_hz);
+    f.snr_db = static_cast<float>(10 * std::log10(std::max(snr, 1e-12)));
+    const double to_input = input_rate_hz / internal_rate_hz;
+    f.sample_rate_hz = input_rate_hz;
+    f.first_frame = input_origin + static_cast<std::int64_t>(std::llround(s.t0 * to_input));
+    const double end = symbol_start(s, s.total - 1) + static_cast<double>(n) / (1 + s.drift);
+    f.end_frame = input_origin + static_cast<std::int64_t>(std::llround(end * to_input));
+    f.band_low_hz = profile.band_low_hz() * (1 + s.drift);
+    f.band_high_hz = profile.band_high_hz() * (1 + s.drift);
+  }
+
+  // ---------------------------------------------------------------------------------------------
+  void process(const audio::BlockView& block, FrameSink& sink) noexcept {
+    if (block.frames == 0) return;
+    if (std::abs(block.sample_rate_hz - input_rate_hz) > 1e-6 || options.channel >= block.channels()) {
+      counters.samples += block.frames;
+      return;
+    }
+    if (!have_origin) {
+      have_origin = true;
+      input_origin = block.first_frame;
+    }
+    const float* x = block.channel[options.channel];
+    std::size_t done = 0;
+    while (done < block.frames) {
+      const std::size_t count = std::min(kInputChunk, block.frames - done);
+      for (std::size_t i = 0; i < count; ++i) {
+        float v = x[done + i];
+        if (!std::isfinite(v)) {
+          ++counters.nan_samples;
+          v = 0;
+        }
+        chunk_in[i] = v;
+      }
+      if (resampler) {
+        const std::size_t produced = resampler->process(std::span<const float>(chunk_in.data(), count),
+                                                        std::span<float>(chunk_out.data(), chunk_out.size()));
+        push_internal(chunk_out.data(), produced, sink);
+      } else {
+        push_internal(chunk_in.data(), count, sink);
+      }
+      done += count;
+    }
+    counters.samples += block.frames;
+  }
+
+  void flush(FrameSink& sink) noexcept {
+    if (resampler) {
+      const std::size_t produced = resampler->flush(std::span<float>(chunk_out.data(), chunk_out.size()));
+      push_internal(chunk_out.data(), produced, sink);
+    }
+    // Silence until every frame in reception has all its symbols (bounded by the longest frame).
+    std::fill(chunk_in.begin(), chunk_in.end(), 0.0f);
+    const std::size_t limit = (max_symbols + 8) * n * 2;
+    std::size_t fed = 0;
+    auto busy = [&] {
+      for (const auto& s : slots)
+        if (s.active) return true;
+      return candidate.active;
+    };
+    // feed at least enough for a pending candidate to trigger
+    while ((busy() || fed < 4 * n) && fed < limit) {
+      push_internal(chunk_in.data(), chunk_in.size(), sink);
+      fed += chunk_in.size();
+    }
+  }
+
+  void reset() noexcept {
+    for (auto& s : slots) s.active = false;
+    candidate.active = false;
+  }
+
+  [[nodiscard]] std::size_t heap_bytes() const noexcept {
+    std::size_t bytes = sizeof(Impl);
+    bytes += (ring.size() + window_scratch.size() + hann.size() + spectra.size() + median_scratch.size() +
+              chunk_in.size() + chunk_out.size() + tone_gain.size() + noise_scratch.size() +
+              peak_curve.size()) * sizeof(float);
+    bytes += nfft * sizeof(float) + (nfft / 2 + 1) * sizeof(fftwf_complex);
+    bytes += drift_grid.size() * sizeof(double) + lambda.size() * sizeof(double) + s_lambda_.size() * sizeof(double);
+    for (const auto& s : slots)
+      bytes += (s.amplitude.size() + s.energy.size() + s.noise.size()) * sizeof(float) + sizeof(Slot);
+    bytes += soft.size() + soft_deinterleaved.size() + bits_out.size() + reencoded_bits.capacity() +
+             hard.size() * sizeof(std::uint16_t) + reencoded.capacity() * sizeof(std::uint16_t);
+    if (viterbi) bytes += viterbi->heap_bytes();
+    if (rs) bytes += 2048;
+    if (resampler) bytes += 64 * 1024;  // libsoxr's state, measured with heaptrack (docs/PHONEMES.md)
+    bytes += 16 * 1024;                 // FFTW plan
+    return bytes;
+  }
+};
+
+Receiver::Receiver(const Profile& profile, double input_rate_hz, const ReceiverOptions& options)
+    : impl_(std::make_unique<Impl>(profile, input_rate_hz, options)) {
+  impl_->s_lambda_.resize(8 * impl_->candidates);
+}
+Receiver::~Receiver() = default;
+void Receiver::process(const audio::BlockView& block, FrameSink& sink) noexcept { impl_->process(block, sink); }
+void Receiver::flush(FrameSink& sink) noexcept { impl_->flush(sink); }
+void Receiver::reset() noexcept { impl_->reset(); }
+const ReceiverCounters& Receiver::counters() const noexcept { return impl_->counters; }
+const Profile& Receiver::profile() const noexcept { return impl_->profile; }
+std::size_t Receiver::heap_size_bytes() const noexcept { return impl_->heap_bytes(); }
+
+std::vector<Frame> decode_buffer(const Profile& profile, const audio::Buffer& sound,
+                                 const ReceiverOptions& options, std::size_t block) {
+  struct Collect final : FrameSink {
+    std::vector<Frame> frames;
+    void on_frame(const Frame& f) override { frames.push_back(f); }
+  } collect;
+  Receiver rx(profile, sound.sample_rate_hz, options);
+  audio::BlockCutter cut(sound);
+  while (const auto* view = cut.next(std::max<std::size_t>(1, block))) rx.process(*view, collect);
+  rx.flush(collect);
+  return std::move(collect.frames);
+}
+
+}  // namespace argonaut::phonemes

@@ -1,0 +1,366 @@
+// bench-main: phonemes audio
+// The phoneme benchmark: message success through simulated channels (the targets),
+// false messages in long stretches of noise, speech and music, speed and memory.
+//   bench_phonemes [--trials N] [--section NAME[,NAME...]] [--seed S]
+// Sections: noise room drift interference two false speed memory (default: all).
+// A message counts only if recovered exactly; a wrong accepted message is reported loudly.
+#include <malloc.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <argonaut/audio/channel_sim.hpp>
+#include <argonaut/phonemes.hpp>
+
+using namespace argonaut;
+using namespace argonaut::phonemes;
+
+namespace {
+
+int g_trials = 20;
+std::uint64_t g_seed = 1;
+long g_wrong = 0;  // wrong messages accepted: must stay 0
+
+std::string random_text(std::mt19937_64& rng, std::size_t n) {
+  static const char kChars[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789";
+  std::string s;
+  for (std::size_t i = 0; i < n; ++i) s += kChars[rng() % 62];
+  return s;
+}
+
+audio::Vec3 random_point(std::mt19937_64& rng, const audio::Vec3& room, double margin) {
+  std::uniform_real_distribution<double> u(0, 1);
+  return {margin + u(rng) * (room.x - 2 * margin), margin + u(rng) * (room.y - 2 * margin),
+          0.3 + u(rng) * (room.z - 0.6)};
+}
+
+struct Condition {
+  explicit Condition(std::string condition_name, std::string profile_name = "default")
+      : name(std::move(condition_name)), profile(std::move(profile_name)) {}
+  std::string name;
+  std::string profile;
+  std::optional<double> snr_db;
+  std::optional<double> rt60_s;
+  bool direct_path = true;
+  double drift = 0;
+  std::optional<double> clip_db;
+  enum class Interferer { none, babble, sweep } interferer = Interferer::none;
+  double sir_db = 0;
+};
+
+// Runs g_trials random 16-character messages through the condition; returns messages recovered.
+int run_condition(const Condition& c) {
+  const Profile p = profile_by_name(c.profile);
+  std::mt19937_64 rng(g_seed * 7919 + std::hash<std::string>{}(c.name));
+  int ok = 0;
+  for (int t = 0; t < g_trials; ++t) {
+    Message m{static_cast<std::uint8_t>(rng() % 255), static_cast<std::uint8_t>(rng() % 255),
+              random_text(rng, 16), 0};
+    audio::Emitter e;
+    e.signal = synthesize(p, m, 48000);
+    e.clock_drift = c.drift;
+    audio::ChannelConfig cfg;
+    cfg.seed = rng();
+    cfg.snr_db = c.snr_db;
+    cfg.clip_db_below_peak = c.clip_db;
+    cfg.lead_in_s = 0.3 + 0.4 * static_cast<double>(rng() % 1000) / 1000.0;
+    if (c.rt60_s) {
+      audio::RoomConfig room;
+      std::uniform_real_distribution<double> u(0, 1);
+      room.size_m = {4 + 4 * u(rng), 3 + 4 * u(rng), 2.5 + u(rng)};
+      room.rt60_s = *c.rt60_s;
+      room.direct_path = c.direct_path;
+      room.seed = rng();
+      cfg.room = room;
+      // source and microphone 1 to 4 m apart
+      for (int k = 0; k < 100; ++k) {
+        e.position_m = random_point(rng, room.size_m, 0.5);
+        cfg.mics = {random_point(rng, room.size_m, 0.5)};
+        const double dx = e.position_m.x - cfg.mics[0].x, dy = e.position_m.y - cfg.mics[0].y,
+                     dz = e.position_m.z - cfg.mics[0].z;
+        const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
+        if (d >= 1 && d <= 4) break;
+      }
+    } else {
+      e.position_m = {1, 1, 1};
+      cfg.mics = {{2, 1, 1}};
+    }
+    std::vector<audio::Emitter> emitters{e};
+    if (c.interferer != Condition::Interferer::none) {
+      audio::Emitter i;
+      const double seconds = e.signal.duration_s() + 2;
+      i.signal = c.interferer == Condition::Interferer::babble
+                     ? audio::speech_babble(4, seconds, 48000, rng())
+                     : audio::tone_sweep(p.band_low_hz(), p.band_high_hz(), 1.7, seconds, 48000);
+      // SIR: the interferer's active power against the clean message's, both as emitted.
+      const double ps = audio::active_power(e.signal.channel[0], 48000);
+      const double pi = audio::active_power(i.signal.channel[0], 48000);
+      i.gain = std::sqrt(ps / pi * std::pow(10.0, -c.sir_db / 10));
+      i.position_m = {e.position_m.x + 0.5, e.position_m.y - 0.3, e.position_m.z};
+      i.start_s = -cfg.lead_in_s;
+      emitters.push_back(i);
+    }
+    const audio::Buffer heard = audio::simulate(cfg, emitters);
+    bool got = false;
+    for (const auto& f : decode_buffer(p, heard)) {
+      if (!f.ok) continue;
+      if (f.text() == m.text && f.from == m.from && f.to == m.to) got = true;
+      else {
+        ++g_wrong;
+        std::printf("!! WRONG MESSAGE ACCEPTED in %s: '%.*s'\n", c.name.c_str(),
+                    static_cast<int>(f.length), f.payload.data());
+      }
+    }
+    ok += got;
+  }
+  return ok;
+}
+
+void row(const Condition& c) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int ok = run_condition(c);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("| %-44s | %-9s | %2d/%-2d | %5.1f s |\n", c.name.c_str(), c.profile.c_str(), ok, g_trials, s);
+  std::fflush(stdout);
+}
+
+void header(const char* title) {
+  std::printf("\n### %s\n\n| condition | profile | ok | time |\n|---|---|---|---|\n", title);
+}
+
+std::string fmt(const char* f, double v) {
+  char b[96];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+void section_noise() {
+  header("White noise (SNR over the message's active span, noise flat 0-24 kHz at 48 kHz)");
+  for (double snr : {-12.0, -14.0, -15.0, -16.0, -17.0, -18.0}) {
+    Condition c{fmt("white noise %.0f dB", snr)};
+    c.snr_db = snr;
+    row(c);
+  }
+  for (double snr : {-20.0, -22.0, -23.0, -24.0, -25.0, -26.0}) {
+    Condition c{fmt("white noise %.0f dB", snr), "robust"};
+    c.snr_db = snr;
+    row(c);
+  }
+  for (double snr : {-8.0, -10.0, -12.0}) {
+    Condition c{fmt("white noise %.0f dB", snr), "letters"};
+    c.snr_db = snr;
+    row(c);
+  }
+}
+
+void section_room() {
+  header("Rooms (random shoebox 4-8 x 3-7 x 2.5-3.5 m, source 1-4 m from the microphone)");
+  for (std::optional<double> snr : {std::optional<double>{}, std::optional<double>{0.0},
+                                    std::optional<double>{-8.0}, std::optional<double>{-12.0},
+                                    std::optional<double>{-14.0}}) {
+    Condition c{"RT60 0.6 s, direct path, " + (snr ? fmt("SNR %.0f dB", *snr) : std::string("no noise"))};
+    c.rt60_s = 0.6;
+    c.snr_db = snr;
+    row(c);
+  }
+  for (std::optional<double> snr : {std::optional<double>{}, std::optional<double>{0.0},
+                                    std::optional<double>{-6.0}}) {
+    Condition c{"RT60 1.0 s, no direct path, " + (snr ? fmt("SNR %.0f dB", *snr) : std::string("no noise"))};
+    c.rt60_s = 1.0;
+    c.direct_path = false;
+    c.snr_db = snr;
+    row(c);
+  }
+  Condition r{"RT60 0.6 s, direct path, SNR -20 dB", "robust"};
+  r.rt60_s = 0.6;
+  r.snr_db = -20;
+  row(r);
+}
+
+void section_drift() {
+  header("Clock drift (sender clock relative to the receiver)");
+  for (double drift : {-0.02, -0.01, 0.01, 0.02}) {
+    for (double snr : {-14.0, -15.0, -16.0}) {
+      Condition c{fmt("drift %+.0f %%, ", drift * 100) + fmt("SNR %.0f dB", snr)};
+      c.drift = drift;
+      c.snr_db = snr;
+      row(c);
+    }
+  }
+}
+
+void section_interference() {
+  header("Interference and clipping");
+  Condition b{"speech babble (4 talkers) SIR -15 dB"};
+  b.interferer = Condition::Interferer::babble;
+  b.sir_db = -15;
+  row(b);
+  Condition s{"in-band tone sweep SIR -10 dB"};
+  s.interferer = Condition::Interferer::sweep;
+  s.sir_db = -10;
+  row(s);
+  Condition s2{"in-band tone sweep SIR -15 dB"};
+  s2.interferer = Condition::Interferer::sweep;
+  s2.sir_db = -15;
+  row(s2);
+  Condition k{"clipped 20 dB below peak"};
+  k.clip_db = 20;
+  row(k);
+  Condition k2{"clipped 20 dB below peak, SNR -10 dB"};
+  k2.clip_db = 20;
+  k2.snr_db = -10;
+  row(k2);
+}
+
+void section_two() {
+  header("Two senders at once on separate bands (default and default@1), overlapping in time");
+  std::mt19937_64 rng(g_seed);
+  int both = 0;
+  const Profile a = profile_by_name("default"), b = profile_by_name("default@1");
+  for (int t = 0; t < g_trials; ++t) {
+    Message ma{1, 3, random_text(rng, 16), 0}, mb{2, 3, random_text(rng, 16), 0};
+    std::vector<audio::Emitter> e(2);
+    e[0].signal = synthesize(a, ma, 48000);
+    e[1].signal = synthesize(b, mb, 48000);
+    e[0].position_m = {1.5, 1.5, 1.2};
+    e[1].position_m = {4.5, 3.5, 1.2};
+    e[1].start_s = 0.1 + 1.2 * static_cast<double>(rng() % 1000) / 1000.0;
+    audio::ChannelConfig cfg;
+    cfg.room = audio::RoomConfig{};
+    cfg.room->rt60_s = 0.4;
+    cfg.room->seed = rng();
+    cfg.mics = {{3.0, 2.5, 1.0}};
+    cfg.snr_db = -5;
+    cfg.seed = rng();
+    const audio::Buffer heard = audio::simulate(cfg, e);
+    bool got_a = false, got_b = false;
+    for (const auto& f : decode_buffer(a, heard)) got_a |= f.ok && f.text() == ma.text;
+    for (const auto& f : decode_buffer(b, heard)) got_b |= f.ok && f.text() == mb.text;
+    both += got_a && got_b;
+  }
+  std::printf("| both decoded, RT60 0.4 s, SNR -5 dB | default + default@1 | %d/%d | |\n", both, g_trials);
+}
+
+void section_false() {
+  header("False messages: one hour each of noise, speech babble and music-like tones");
+  std::printf("| input | profile | detections | header passes | frames accepted |\n|---|---|---|---|---|\n");
+  const double rate = 16000;
+  for (const std::string kind : {"white noise", "speech babble", "music tones"}) {
+    for (const std::string name : {"default", "robust", "letters"}) {
+      const Profile p = profile_by_name(name);
+      Receiver rx(p, rate);
+      struct Count final : FrameSink {
+        long ok = 0, damaged = 0;
+        void on_frame(const Frame& f) override { (f.ok ? ok : damaged)++; }
+      } sink;
+      std::mt19937_64 rng(g_seed + 17);
+      // 60 different one-minute pieces, each streamed through the same receiver.
+      audio::Buffer minute;
+      for (int piece = 0; piece < 60; ++piece) {
+        if (kind == "white noise") {
+          minute = audio::Buffer(1, static_cast<std::size_t>(60 * rate), rate);
+          audio::add_noise(minute, 0.05, audio::NoiseColour::white, rng());
+        } else if (kind == "speech babble") {
+          if (piece % 10 == 0) minute = audio::speech_babble(3, 60, rate, rng());
+        } else {
+          minute = audio::music_tones(60, rate, rng());
+        }
+        audio::BlockCutter cut(minute, static_cast<std::int64_t>(piece * 60 * rate));
+        while (const auto* v = cut.next(4096)) rx.process(*v, sink);
+      }
+      rx.flush(sink);
+      const auto& k = rx.counters();
+      std::printf("| %s | %s | %llu | %llu | %ld |\n", kind.c_str(), name.c_str(),
+                  static_cast<unsigned long long>(k.detections - k.rejected_detections),
+                  static_cast<unsigned long long>(k.detections - k.rejected_detections - k.header_failures),
+                  sink.ok);
+      g_wrong += sink.ok;
+      std::fflush(stdout);
+    }
+  }
+}
+
+void section_speed() {
+  header("Speed (one core): streaming decode of 10 s at 48 kHz holding one message");
+  std::printf("| profile | block | x real time |\n|---|---|---|\n");
+  for (const std::string name : {"default", "robust", "letters"}) {
+    const Profile p = profile_by_name(name);
+    Message m{1, 2, "speed test 12345", 0};
+    audio::Buffer sound(1, 48000 * 10, 48000);
+    const audio::Buffer msg = synthesize(p, m, 48000);
+    audio::mix_into(sound, msg, 48000, 1.0);
+    audio::add_noise(sound, 1e-4, audio::NoiseColour::white, 3);
+    for (std::size_t block : {256u, 4096u}) {
+      Receiver rx(p, 48000);
+      struct Count final : FrameSink {
+        int ok = 0;
+        void on_frame(const Frame& f) override { ok += f.ok; }
+      } sink;
+      const auto t0 = std::chrono::steady_clock::now();
+      audio::BlockCutter cut(sound);
+      while (const auto* v = cut.next(block)) rx.process(*v, sink);
+      rx.flush(sink);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::printf("| %s | %zu | %.0f%s |\n", name.c_str(), block, 10.0 / s, sink.ok == 1 ? "" : " (message lost!)");
+    }
+  }
+}
+
+void section_memory() {
+  header("Memory: the receiver's own state");
+  std::printf("| profile | input rate | heap_size_bytes() | measured (mallinfo2) |\n|---|---|---|---|\n");
+  // FFTW's planner and libsoxr keep process-wide tables after their first use: build one
+  // receiver first so that the figures are the receiver's own.
+  { Receiver warm_up(profile_by_name("default"), 48000); }
+  for (const std::string name : {"default", "robust", "letters"}) {
+    for (double rate : {16000.0, 48000.0}) {
+      const auto before = mallinfo2();
+      auto rx = std::make_unique<Receiver>(profile_by_name(name), rate);
+      const auto after = mallinfo2();
+      std::printf("| %s | %.0f | %zu | %zu |\n", name.c_str(), rate, rx->heap_size_bytes(),
+                  static_cast<std::size_t>(after.uordblks + after.hblkhd - before.uordblks - before.hblkhd));
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::set<std::string> sections;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--trials") && i + 1 < argc) g_trials = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) g_seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (!std::strcmp(argv[i], "--section") && i + 1 < argc) {
+      std::string list = argv[++i];
+      std::size_t start = 0;
+      while (true) {
+        const auto comma = list.find(',', start);
+        sections.insert(list.substr(start, comma - start));
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+      }
+    } else {
+      std::fprintf(stderr, "usage: bench_phonemes [--trials N] [--seed S] [--section noise,room,drift,interference,two,false,speed,memory]\n");
+      return 2;
+    }
+  }
+  auto want = [&](const char* s) { return sections.empty() || sections.count(s); };
+  std::printf("# bench_phonemes: %d trials per condition, seed %llu\n", g_trials,
+              static_cast<unsigned long long>(g_seed));
+  if (want("memory")) section_memory();
+  if (want("speed")) section_speed();
+  if (want("noise")) section_noise();
+  if (want("room")) section_room();
+  if (want("drift")) section_drift();
+  if (want("interference")) section_interference();
+  if (want("two")) section_two();
+  if (want("false")) section_false();
+  std::printf("\nwrong messages accepted: %ld\n", g_wrong);
+  return g_wrong == 0 ? 0 : 1;
+}

@@ -1,0 +1,8 @@
+argonaut_test(phonemes_unit_test SOURCES alphabet_test.cpp profile_test.cpp coding_test.cpp
+              LIBS argonaut::phonemes)
+target_include_directories(phonemes_unit_test PRIVATE ${PROJECT_SOURCE_DIR}/phonemes/src)
+find_library(FEC_LIBRARY NAMES fec REQUIRED)
+target_link_libraries(phonemes_unit_test PRIVATE ${FEC_LIBRARY})
+argonaut_test(phonemes_roundtrip_test SOURCES roundtrip_test.cpp LIBS argonaut::phonemes)
+argonaut_test(phonemes_channel_test SOURCES channel_test.cpp LIBS argonaut::phonemes LABELS integration)
+argonaut_test(phonemes_robustness_test SOURCES robustness_test.cpp nomalloc_test.cpp LIBS argonaut::phonemes)

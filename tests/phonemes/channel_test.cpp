@@ -1,0 +1,97 @@
+// Through the simulated channel: noise, rooms, drift, clipping, interferers, two senders.
+// Tolerances are set a few dB inside the thresholds measured by bench_phonemes.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include <argonaut/audio/channel_sim.hpp>
+#include <argonaut/phonemes.hpp>
+
+using namespace argonaut;
+using namespace argonaut::phonemes;
+
+namespace {
+
+std::string random_text(std::mt19937& rng, std::size_t n) {
+  static const char kChars[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789";
+  std::string s;
+  for (std::size_t i = 0; i < n; ++i) s += kChars[rng() % 62];
+  return s;
+}
+
+// Decodes `trials` random messages through `configure`d channels; returns how many came back
+// exactly, and fails on any wrong accepted text.
+int trials_ok(const std::string& profile_name, int trials, std::uint64_t seed,
+              const std::function<void(audio::ChannelConfig&, audio::Emitter&)>& configure) {
+  const Profile p = profile_by_name(profile_name);
+  std::mt19937 rng(static_cast<unsigned>(seed));
+  int ok = 0;
+  for (int t = 0; t < trials; ++t) {
+    Message m{1, 2, random_text(rng, 16), 0};
+    audio::Emitter e;
+    e.signal = synthesize(p, m, 48000);
+    // One metre apart: the 1/r loss is 0 dB there, so the SNR is the one at the microphone.
+    e.position_m = {2.0, 2.5, 1.2};
+    audio::ChannelConfig c;
+    c.mics = {{3.0, 2.5, 1.2}};
+    c.seed = seed * 1000 + static_cast<std::uint64_t>(t);
+    configure(c, e);
+    const std::vector<audio::Emitter> emitters{e};
+    const audio::Buffer heard = audio::simulate(c, emitters);
+    for (const auto& f : decode_buffer(p, heard)) {
+      if (!f.ok) continue;
+      EXPECT_EQ(f.text(), m.text) << "wrong message accepted";
+      ok += f.text() == m.text;
+    }
+  }
+  return ok;
+}
+
+}  // namespace
+
+TEST(Channel, WhiteNoise) {
+  EXPECT_GE(trials_ok("default", 8, 1, [](auto& c, auto&) { c.snr_db = -10; }), 8);
+}
+
+TEST(Channel, ReverberantRoomWithDirectPath) {
+  EXPECT_GE(trials_ok("default", 6, 2, [](auto& c, auto&) {
+              c.room = audio::RoomConfig{};
+              c.room->rt60_s = 0.6;
+              c.snr_db = 0;
+            }),
+            5);
+}
+
+TEST(Channel, ClockDriftBothWays) {
+  for (double drift : {-0.02, 0.02}) {
+    EXPECT_GE(trials_ok("default", 4, 3, [drift](auto& c, auto& e) {
+                c.snr_db = -8;
+                e.clock_drift = drift;
+              }),
+              4)
+        << drift;
+  }
+}
+
+TEST(Channel, ClippingAndTwoSendersOnSeparateBands) {
+  EXPECT_GE(trials_ok("default", 4, 4, [](auto& c, auto&) { c.clip_db_below_peak = 20; }), 4);
+  const Profile a = profile_by_name("default"), b = profile_by_name("default@1");
+  Message ma{1, 9, "from robot one", 0}, mb{2, 9, "robot two talks", 0};
+  std::vector<audio::Emitter> emitters(2);
+  emitters[0].signal = synthesize(a, ma, 48000);
+  emitters[0].position_m = {1.5, 1.5, 1.0};
+  emitters[1].signal = synthesize(b, mb, 48000);
+  emitters[1].position_m = {4.5, 3.5, 1.0};
+  emitters[1].start_s = 0.4;  // overlapping in time
+  audio::ChannelConfig c;
+  c.room = audio::RoomConfig{};
+  c.room->rt60_s = 0.3;
+  c.mics = {{3.0, 2.5, 1.0}};
+  c.snr_db = 0;
+  const audio::Buffer heard = audio::simulate(c, emitters);
+  const auto fa = decode_buffer(a, heard), fb = decode_buffer(b, heard);
+  ASSERT_EQ(fa.size(), 1u);
+  ASSERT_EQ(fb.size(), 1u);
+  EXPECT_EQ(fa[0].text(), ma.text);
+  EXPECT_EQ(fb[0].text(), mb.text);
+}
