@@ -1,4 +1,14 @@
 argonaut_test(audio_test
   SOURCES file_test.cpp resample_test.cpp levels_test.cpp room_test.cpp simulate_test.cpp
-          interferers_test.cpp
+          interferers_test.cpp live_test.cpp
   LIBS argonaut::audio)
+
+# Live loopback through a private PulseAudio null sink (integration; skipped with 77 when the
+# machine cannot run PulseAudio).
+add_executable(audio_live_loopback live_loopback.cpp)
+target_link_libraries(audio_live_loopback PRIVATE argonaut::audio Threads::Threads)
+argonaut_warnings(audio_live_loopback)
+add_test(NAME audio_live_loopback
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_loopback.sh $<TARGET_FILE:audio_live_loopback>)
+set_tests_properties(audio_live_loopback PROPERTIES LABELS "integration" SKIP_RETURN_CODE 77
+                     TIMEOUT 120)
