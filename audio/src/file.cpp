@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -106,11 +107,22 @@ std::string log_of(SNDFILE* f) {
 }
 
 // A file whose header promises more audio than the file holds is truncated: libsndfile silently
-// shortens the data chunk and notes it in its log, so look there.
+// shortens the data chunk and notes it in its log as "data : <header> (should be <actual>)".
 bool log_says_truncated(SNDFILE* f) {
   const std::string log = lower(log_of(f));
-  return log.find("truncat") != std::string::npos || log.find("file length") != std::string::npos ||
-         (log.find("should be") != std::string::npos && log.find("data") != std::string::npos);
+  std::size_t pos = 0;
+  while (pos < log.size()) {
+    const std::size_t eol = std::min(log.find('\n', pos), log.size());
+    const std::string line = log.substr(pos, eol - pos);
+    pos = eol + 1;
+    if (line.rfind("data", 0) != 0) continue;
+    const std::size_t colon = line.find(':'), should = line.find("(should be");
+    if (colon == std::string::npos || should == std::string::npos) continue;
+    const long long declared = std::atoll(line.c_str() + colon + 1);
+    const long long actual = std::atoll(line.c_str() + should + 10);
+    if (actual < declared) return true;
+  }
+  return log.find("truncat") != std::string::npos;
 }
 
 struct SndFile {

@@ -233,6 +233,12 @@ TEST(File, BadFilesNameTheFileAndTheReason) {
       },
       "short_data.wav", "truncated");
 
+  // Trailing bytes after the data chunk (RIFF size smaller than the file) are not truncation.
+  auto padded = good;
+  padded.resize(good.size() + 100, std::byte{0});
+  write_bytes(dir / "padded.wav", padded);
+  EXPECT_EQ(read_file(dir / "padded.wav").frames(), 4000u);
+
   std::vector<std::byte> garbage(4096);
   std::mt19937_64 rng(42);
   for (auto& b : garbage) b = static_cast<std::byte>(rng() & 0xff);

@@ -55,23 +55,29 @@ int main(int argc, char** argv) {
           0.4 * std::sin(2 * std::numbers::pi * tone_hz * static_cast<double>(i) / fs));
 
     in.start();
+    // The first block can take a while on a loaded machine (device start-up).
+    std::vector<float> rec;
+    const std::size_t hop = static_cast<std::size_t>(fs / 100);
+    const BlockView* first = in.read(hop, std::chrono::milliseconds(10000));
+    if (!first) {
+      std::printf("FAIL: no input within 10 s\n");
+      return 1;
+    }
+    bool frames_ok = first->first_frame == 0, times_ok = first->has_t0;
+    std::int64_t expect_first = static_cast<std::int64_t>(first->frames);
+    std::chrono::steady_clock::time_point last_t0 = first->t0;
+    rec.insert(rec.end(), first->channel[0], first->channel[0] + first->frames);
     std::thread player([&] {
       std::this_thread::sleep_for(std::chrono::milliseconds(300));
       out.play(tone);
     });
-    std::vector<float> rec;
-    const std::size_t hop = static_cast<std::size_t>(fs / 100);
-    std::int64_t expect_first = 0;
-    bool frames_ok = true, times_ok = true;
-    std::chrono::steady_clock::time_point last_t0{};
     const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(2600);
     while (std::chrono::steady_clock::now() < until) {
-      const BlockView* v = in.read(hop);
+      const BlockView* v = in.read(hop, std::chrono::milliseconds(3000));
       if (!v) break;
       if (v->first_frame != expect_first) frames_ok = false;
       expect_first = v->first_frame + static_cast<std::int64_t>(v->frames);
-      if (!v->has_t0 || (last_t0 != std::chrono::steady_clock::time_point{} && v->t0 <= last_t0))
-        times_ok = false;
+      if (!v->has_t0 || v->t0 <= last_t0) times_ok = false;
       last_t0 = v->t0;
       rec.insert(rec.end(), v->channel[0], v->channel[0] + v->frames);
     }

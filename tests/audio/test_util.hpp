@@ -25,15 +25,19 @@ inline Buffer tone(double f_hz, double duration_s, double rate_hz, double amplit
 
 /// Hann-windowed DTFT of x at frequency f (complex, normalised to the amplitude of a sine).
 inline std::complex<double> dtft(std::span<const float> x, double rate_hz, double f_hz) {
+  // Phasor and window by recurrence (rotations in double: no drift worth noting over 10^6).
   std::complex<double> acc = 0;
-  double wsum = 0;
   const auto n = static_cast<double>(x.size());
+  const std::complex<double> rot = std::polar(1.0, -2 * std::numbers::pi * f_hz / rate_hz);
+  const std::complex<double> wrot = std::polar(1.0, 2 * std::numbers::pi / n);
+  std::complex<double> z = 1.0, wz = std::polar(1.0, std::numbers::pi / n);
+  double wsum = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
-    const double w =
-        0.5 - 0.5 * std::cos(2 * std::numbers::pi * (static_cast<double>(i) + 0.5) / n);
-    const double ph = -2 * std::numbers::pi * f_hz * static_cast<double>(i) / rate_hz;
-    acc += w * static_cast<double>(x[i]) * std::complex<double>(std::cos(ph), std::sin(ph));
+    const double w = 0.5 - 0.5 * wz.real();
+    acc += w * static_cast<double>(x[i]) * z;
     wsum += w;
+    z *= rot;
+    wz *= wrot;
   }
   return 2.0 * acc / wsum;
 }
