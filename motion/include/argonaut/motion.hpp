@@ -1,0 +1,7 @@
+// argonaut motion: differential-drive kinematics and dynamics, Cornu-spiral trajectories,
+// synthesis, control, the robot train and sound seeking (paper sections 2-4, docs/MOTION.md).
+#pragma once
+
+#include "argonaut/motion/dynamics.hpp"
+#include "argonaut/motion/spiral.hpp"
+#include "argonaut/motion/types.hpp"
