@@ -1,1 +1,563 @@
-// placeholder
+// Spiral synthesis (5)-(8), two-spiral moves, reachability regions and composite paths.
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "argonaut/motion/solver.hpp"
+
+namespace argonaut::motion {
+
+using cd = std::complex<double>;
+
+const char* to_string(Reason r) noexcept {
+  switch (r) {
+    case Reason::ok:
+      return "ok";
+    case Reason::start_over_limit:
+      return "start or final wheel speeds exceed the wheel limit";
+    case Reason::turn_too_fast:
+      return "the heading change needs |w2 - w1| > 2 w_max within the time window";
+    case Reason::no_solution_in_window:
+      return "the end-point equations have no solution in the feasible time window";
+    case Reason::wheel_limit:
+      return "every solution needs a wheel speed over the limit";
+    case Reason::degenerate:
+      return "the target is off the only line reachable from this start";
+  }
+  return "unknown";
+}
+
+void SolverOptions::validate() const {
+  limits.validate();
+  if (!(std::isfinite(min_time_s) && std::isfinite(max_time_s) && min_time_s > 0 &&
+        max_time_s >= min_time_s))
+    throw std::invalid_argument("motion: time window must satisfy 0 < min <= max, got [" +
+                                std::to_string(min_time_s) + ", " + std::to_string(max_time_s) +
+                                "] s");
+  if (extra_turns < 0 || extra_turns > 8)
+    throw std::invalid_argument("motion: extra_turns must be in [0, 8], got " +
+                                std::to_string(extra_turns));
+}
+
+namespace {
+
+double cross(cd a, cd b) noexcept {
+  return a.real() * b.imag() - a.imag() * b.real();
+}
+double dot(cd a, cd b) noexcept {
+  return a.real() * b.real() + a.imag() * b.imag();
+}
+
+void check_inputs(const DriveGeometry& g, const Pose& s, const Pose& t, const SolverOptions& o) {
+  g.validate();
+  o.validate();
+  validate_pose(s, "start");
+  validate_pose(t, "target");
+}
+void check_speeds(const WheelSpeeds& w, const char* what) {
+  if (!std::isfinite(w.left_rad_s) || !std::isfinite(w.right_rad_s))
+    throw std::invalid_argument(std::string("motion: ") + what + " wheel speeds must be finite");
+}
+bool over(const WheelSpeeds& w, double m) noexcept {
+  const double tol = m * (1 + 1e-12);
+  return std::abs(w.left_rad_s) > tol || std::abs(w.right_rad_s) > tol;
+}
+
+/// Lower bound of T from |c - e T| <= 2 w_max T (c = 4 a dtheta / r, e the time-weighted start
+/// and end D): the wheel-speed difference needed to turn by dtheta (derived from (5)-(6)).
+double min_time_for_turn(double c, double e, double wmax) noexcept {
+  if (c == 0) return 0;
+  const double den = c > 0 ? e + 2 * wmax : 2 * wmax - e;
+  if (!(den > 0)) return std::numeric_limits<double>::infinity();
+  return std::abs(c) / den;
+}
+
+/// Finds every sign change of f on [lo, hi] (geometric or linear grid of n points) and refines
+/// it with the Illinois method. Calls out(T) for each root.
+template <typename F, typename Out>
+void find_roots(F&& f, double lo, double hi, int n, Out&& out) {
+  if (!(hi >= lo)) return;
+  const bool geo = hi > 4 * lo && lo > 0;
+  auto at = [&](int i) {
+    const double u = static_cast<double>(i) / (n - 1);
+    return geo ? lo * std::pow(hi / lo, u) : lo + (hi - lo) * u;
+  };
+  double t0 = lo, f0 = f(lo);
+  if (f0 == 0) out(lo);
+  for (int i = 1; i < n; ++i) {
+    const double t1 = i == n - 1 ? hi : at(i);
+    const double f1 = f(t1);
+    if (f1 == 0) {
+      out(t1);
+    } else if (f0 * f1 < 0) {
+      double a = t0, fa = f0, b = t1, fb = f1;
+      int side = 0;
+      for (int it = 0; it < 100 && std::abs(b - a) > 1e-15 * std::abs(b); ++it) {
+        const double c = (fb * a - fa * b) / (fb - fa);
+        const double fc = f(c);
+        if (fc == 0) {
+          a = b = c;
+          break;
+        }
+        if (fc * fb < 0) {
+          a = b, fa = fb;
+          b = c, fb = fc;
+          if (side == -1) fa /= 2;
+          side = -1;
+        } else {
+          b = c, fb = fc;
+          if (side == 1) fa /= 2;
+          side = 1;
+        }
+      }
+      out(std::abs(fa) < std::abs(fb) ? a : b);
+    }
+    t0 = t1, f0 = f1;
+  }
+}
+
+template <typename T>
+void push(Solutions<T>& s, const T& item) {
+  if (s.count < Solutions<T>::kMax) s.items[s.count++] = item;
+}
+template <typename T>
+double duration(const T& x) {
+  return x.duration_s();
+}
+template <typename T>
+void finish(Solutions<T>& s) {
+  std::sort(s.items.begin(), s.items.begin() + static_cast<std::ptrdiff_t>(s.count),
+            [](const T& a, const T& b) { return duration(a) < duration(b); });
+  if (s.count) s.reason = Reason::ok;
+}
+
+bool lands(const Pose& e, const Pose& t, double scale) noexcept {
+  return std::hypot(e.x_m - t.x_m, e.y_m - t.y_m) <= 1e-7 * std::max(1.0, scale) &&
+         std::abs(wrap_angle_rad(e.theta_rad - t.theta_rad)) <= 1e-7;
+}
+
+}  // namespace
+
+Solutions<Segment> solve_equal_start(const DriveGeometry& g, const Pose& start,
+                                     double w_start_rad_s, const Pose& target,
+                                     const SolverOptions& opt) {
+  check_inputs(g, start, target, opt);
+  if (!std::isfinite(w_start_rad_s))
+    throw std::invalid_argument("motion: start wheel speed must be finite");
+  Solutions<Segment> out;
+  const double r = g.wheel_radius_m, a = g.half_track_m, wmax = opt.limits.max_rad_s;
+  const double w0 = w_start_rad_s;
+  if (std::abs(w0) > wmax) {
+    out.reason = Reason::start_over_limit;
+    return out;
+  }
+  const cd rot = std::polar(1.0, -start.theta_rad);
+  const cd zeta = rot * cd(target.x_m - start.x_m, target.y_m - start.y_m);
+  const double base = wrap_angle_rad(target.theta_rad - start.theta_rad);
+  const double scale = std::abs(zeta);
+  bool any_root = false, any_turn = false, any_degenerate = false;
+  for (int k = -opt.extra_turns; k <= opt.extra_turns; ++k) {
+    const double dth = base + 2 * std::numbers::pi * k;
+    const double c = 4 * a * dth / r;
+    // With D0 = 0: A = r F- T/(2a) = 2 dtheta, B = 0, independent of T (the form (8)).
+    const detail::Moments m = detail::fresnel_moments(2 * dth, 0.0);
+    const cd c1 = r * w0 * (m.m0 - m.m1), c2 = r * m.m1;
+    const cd rhs = zeta - 2 * a * dth * m.m1;
+    const double det = cross(c1, c2);
+    auto accept = [&](double T, double w11) {
+      if (!(T >= opt.min_time_s && T <= opt.max_time_s)) return;
+      any_root = true;
+      const WheelSpeeds w1{w11, w11 + c / T};
+      if (over(w1, wmax)) return;
+      const Segment s(g, start, {w0, w0}, w1, T);
+      if (lands(s.end_pose(), target, scale)) push(out, s);
+    };
+    const double tmin = std::max(opt.min_time_s, min_time_for_turn(c, 0.0, wmax));
+    if (tmin > opt.max_time_s) continue;
+    any_turn = true;
+    if (std::abs(det) > 1e-14 * (std::abs(c1) * std::abs(c2) + 1e-300)) {
+      const double p = cross(rhs, c2) / det, q = cross(c1, rhs) / det;
+      if (p > 0) accept(p, q / p);
+    } else if (std::abs(cross(c2, rhs)) <= 1e-9 * std::abs(c2) * std::max(1.0, std::abs(rhs))) {
+      // A one-parameter family (start at rest, or no turn): take the fastest member.
+      if (std::abs(c1) < 1e-300) {  // w0 == 0: rhs = q c2, T free
+        const double q = dot(rhs, c2) / std::norm(c2);
+        const double T = std::max(tmin, std::max(std::abs(q), std::abs(q + c)) / wmax);
+        accept(T, q / T);
+      } else {  // dtheta == 0: straight line, rhs = (r/2) T (w0 + w11)
+        const double L = dot(rhs, c2) / std::norm(c2);  // T (w0 + w11)
+        const double wf = L >= 0 ? wmax : -wmax;
+        if (w0 + wf != 0 && L / (w0 + wf) > 0) {
+          const double T = std::max(tmin, L / (w0 + wf));
+          accept(T, L / T - w0);
+        }
+      }
+    } else {
+      any_degenerate = true;
+    }
+  }
+  finish(out);
+  if (!out.ok())
+    out.reason = !any_turn        ? Reason::turn_too_fast
+                 : any_root       ? Reason::wheel_limit
+                 : any_degenerate ? Reason::degenerate
+                                  : Reason::no_solution_in_window;
+  return out;
+}
+
+Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
+                                const WheelSpeeds& w_start, const Pose& target,
+                                const SolverOptions& opt) {
+  check_inputs(g, start, target, opt);
+  check_speeds(w_start, "start");
+  Solutions<Segment> out;
+  const double r = g.wheel_radius_m, a = g.half_track_m, wmax = opt.limits.max_rad_s;
+  if (over(w_start, wmax)) {
+    out.reason = Reason::start_over_limit;
+    return out;
+  }
+  const double d0 = w_start.right_rad_s - w_start.left_rad_s;
+  const double v0 = r * (w_start.left_rad_s + w_start.right_rad_s) / 2;
+  const cd zeta =
+      std::polar(1.0, -start.theta_rad) * cd(target.x_m - start.x_m, target.y_m - start.y_m);
+  const double base = wrap_angle_rad(target.theta_rad - start.theta_rad);
+  const double scale = std::abs(zeta);
+  bool any_root = false, any_turn = false;
+  for (int k = -opt.extra_turns; k <= opt.extra_turns; ++k) {
+    const double dth = base + 2 * std::numbers::pi * k;
+    const double c = 4 * a * dth / r;
+    // (6): D1 = c / T - D0; A = r F- T/(2a) = 2 dtheta - 2 B, B = r D0 T/(2a).
+    struct Eval {
+      double g;
+      double w11;
+    };
+    auto eval = [&](double T) {
+      const double d1 = c / T - d0, B = r * d0 * T / (2 * a), A = 2 * dth - 2 * B;
+      const detail::Moments m = detail::fresnel_moments(A, B);
+      const cd K = T * (v0 * (m.m0 - m.m1) + (r * d1 / 2) * m.m1);
+      const cd N = T * r * m.m1;
+      const cd e = zeta - K;
+      return Eval{cross(m.m1, e), dot(N, e) / std::norm(N)};
+    };
+    const double lo = std::max(opt.min_time_s, min_time_for_turn(c, d0, wmax));
+    const double hi = opt.max_time_s;
+    if (lo > hi) continue;
+    any_turn = true;
+    find_roots([&](double T) { return eval(T).g; }, lo, hi, 40,
+               [&](double T) {
+                 any_root = true;
+                 const double w11 = eval(T).w11;
+                 const WheelSpeeds w1{w11, w11 + c / T - d0};
+                 if (over(w1, wmax) || !std::isfinite(w11)) return;
+                 const Segment s(g, start, w_start, w1, T);
+                 if (lands(s.end_pose(), target, scale)) push(out, s);
+               });
+  }
+  finish(out);
+  if (!out.ok())
+    out.reason = !any_turn  ? Reason::turn_too_fast
+                 : any_root ? Reason::wheel_limit
+                            : Reason::no_solution_in_window;
+  return out;
+}
+
+namespace {
+struct TwoSpiralProblem {
+  const DriveGeometry& g;
+  const Pose& start;
+  const WheelSpeeds& w_start;
+  const WheelSpeeds& w_final;
+  cd zeta;
+  double d0, df, v0, vf;
+  struct Eval {
+    double g, vm, dm;
+  };
+  // For total time T and split rho (T1 = rho T): heading (5) fixes Dm, the position is affine in
+  // the intermediate speed vm; g is the component of the miss perpendicular to that direction.
+  Eval eval(double dth, double T, double rho) const noexcept {
+    const double r = g.wheel_radius_m, a = g.half_track_m, c = 4 * a * dth / r;
+    const double t1 = rho * T, t2 = (1 - rho) * T;
+    // dtheta = r/(2a) [(D0 + Dm) T1 + (Dm + Df) T2] / 2
+    const double dm = (c - d0 * t1 - df * t2) / T;
+    const double B1 = r * d0 * t1 / (2 * a), A1 = r * (dm - d0) * t1 / (2 * a);
+    const double B2 = r * dm * t2 / (2 * a), A2 = r * (df - dm) * t2 / (2 * a);
+    const detail::Moments m = detail::fresnel_moments(A1, B1);
+    const detail::Moments n = detail::fresnel_moments(A2, B2);
+    const cd eps = std::polar(1.0, B1 + A1 / 2);
+    const cd K = t1 * v0 * (m.m0 - m.m1) + eps * t2 * vf * n.m1;
+    const cd N = t1 * m.m1 + eps * t2 * (n.m0 - n.m1);
+    const cd e = zeta - K;
+    return Eval{cross(N, e) / std::max(std::abs(N), 1e-300), dot(N, e) / std::norm(N), dm};
+  }
+  bool make(double dth, double T, double rho, double wmax, const Pose& target, double scale,
+            TwoSpiral& out) const {
+    const Eval e = eval(dth, T, rho);
+    const double sm = 2 * e.vm / g.wheel_radius_m;
+    const WheelSpeeds wm{(sm - e.dm) / 2, (sm + e.dm) / 2};
+    if (!std::isfinite(sm) || over(wm, wmax)) return false;
+    const Segment s1(g, start, w_start, wm, rho * T);
+    const Segment s2(g, s1.end_pose(), wm, w_final, (1 - rho) * T);
+    if (!lands(s2.end_pose(), target, scale)) return false;
+    out = TwoSpiral{s1, s2};
+    return true;
+  }
+};
+
+TwoSpiralProblem make_problem(const DriveGeometry& g, const Pose& start, const WheelSpeeds& w0,
+                              const Pose& target, const WheelSpeeds& wf) {
+  const double r = g.wheel_radius_m;
+  return TwoSpiralProblem{
+      g,
+      start,
+      w0,
+      wf,
+      std::polar(1.0, -start.theta_rad) * cd(target.x_m - start.x_m, target.y_m - start.y_m),
+      w0.right_rad_s - w0.left_rad_s,
+      wf.right_rad_s - wf.left_rad_s,
+      r * (w0.left_rad_s + w0.right_rad_s) / 2,
+      r * (wf.left_rad_s + wf.right_rad_s) / 2};
+}
+}  // namespace
+
+Solutions<TwoSpiral> solve_two_spiral(const DriveGeometry& g, const Pose& start,
+                                      const WheelSpeeds& w_start, const Pose& target,
+                                      const WheelSpeeds& w_final, const SolverOptions& opt,
+                                      std::span<const double> ratios) {
+  check_inputs(g, start, target, opt);
+  check_speeds(w_start, "start");
+  check_speeds(w_final, "final");
+  Solutions<TwoSpiral> out;
+  const double r = g.wheel_radius_m, a = g.half_track_m, wmax = opt.limits.max_rad_s;
+  if (over(w_start, wmax) || over(w_final, wmax)) {
+    out.reason = Reason::start_over_limit;
+    return out;
+  }
+  static constexpr double kDefaultRatio[] = {0.5};
+  if (ratios.empty()) ratios = kDefaultRatio;
+  const TwoSpiralProblem pb = make_problem(g, start, w_start, target, w_final);
+  const double base = wrap_angle_rad(target.theta_rad - start.theta_rad);
+  const double scale = std::abs(pb.zeta);
+  bool any_root = false, any_turn = false;
+  for (double rho : ratios) {
+    if (!(rho > 0 && rho < 1))
+      throw std::invalid_argument("motion: two-spiral time ratio must be in (0, 1), got " +
+                                  std::to_string(rho));
+    for (int k = -opt.extra_turns; k <= opt.extra_turns; ++k) {
+      const double dth = base + 2 * std::numbers::pi * k;
+      const double c = 4 * a * dth / r;
+      const double lo =
+          std::max(opt.min_time_s, min_time_for_turn(c, rho * pb.d0 + (1 - rho) * pb.df, wmax));
+      const double hi = opt.max_time_s;
+      if (lo > hi) continue;
+      any_turn = true;
+      find_roots([&](double T) { return pb.eval(dth, T, rho).g; }, lo, hi, 40,
+                 [&](double T) {
+                   any_root = true;
+                   TwoSpiral ts;
+                   if (pb.make(dth, T, rho, wmax, target, scale, ts)) push(out, ts);
+                 });
+    }
+  }
+  finish(out);
+  if (!out.ok())
+    out.reason = !any_turn  ? Reason::turn_too_fast
+                 : any_root ? Reason::wheel_limit
+                            : Reason::no_solution_in_window;
+  return out;
+}
+
+Solutions<TwoSpiral> solve_two_spiral_in_time(const DriveGeometry& g, const Pose& start,
+                                              const WheelSpeeds& w_start, const Pose& target,
+                                              const WheelSpeeds& w_final, double duration_s,
+                                              const SolverOptions& opt) {
+  check_inputs(g, start, target, opt);
+  check_speeds(w_start, "start");
+  check_speeds(w_final, "final");
+  if (!(std::isfinite(duration_s) && duration_s > 0))
+    throw std::invalid_argument("motion: two-spiral duration must be finite and > 0, got " +
+                                std::to_string(duration_s));
+  Solutions<TwoSpiral> out;
+  const double r = g.wheel_radius_m, a = g.half_track_m, wmax = opt.limits.max_rad_s;
+  if (over(w_start, wmax) || over(w_final, wmax)) {
+    out.reason = Reason::start_over_limit;
+    return out;
+  }
+  const TwoSpiralProblem pb = make_problem(g, start, w_start, target, w_final);
+  const double base = wrap_angle_rad(target.theta_rad - start.theta_rad);
+  const double scale = std::abs(pb.zeta);
+  bool any_root = false, any_turn = false;
+  for (int k = -opt.extra_turns; k <= opt.extra_turns; ++k) {
+    const double dth = base + 2 * std::numbers::pi * k;
+    const double c = 4 * a * dth / r;
+    // |Dm| <= 2 wmax: |c - (rho D0 + (1 - rho) Df) T| <= 2 wmax T is linear in rho.
+    if (std::abs(c) > 4 * wmax * duration_s) continue;
+    any_turn = true;
+    find_roots([&](double rho) { return pb.eval(dth, duration_s, rho).g; }, 0.02, 0.98, 24,
+               [&](double rho) {
+                 any_root = true;
+                 TwoSpiral ts;
+                 if (pb.make(dth, duration_s, rho, wmax, target, scale, ts)) push(out, ts);
+               });
+  }
+  finish(out);
+  if (!out.ok())
+    out.reason = !any_turn  ? Reason::turn_too_fast
+                 : any_root ? Reason::wheel_limit
+                            : Reason::no_solution_in_window;
+  return out;
+}
+
+std::vector<std::vector<Point>> reachable_region_equal_start(const DriveGeometry& g,
+                                                             const Pose& start,
+                                                             double w_start_rad_s,
+                                                             double theta1_rad,
+                                                             const SolverOptions& opt) {
+  check_inputs(g, start, start, opt);
+  const double r = g.wheel_radius_m, a = g.half_track_m, wmax = opt.limits.max_rad_s;
+  const double w0 = w_start_rad_s;
+  std::vector<std::vector<Point>> regions;
+  if (!(std::abs(w0) <= wmax)) return regions;
+  const double base = wrap_angle_rad(theta1_rad - start.theta_rad);
+  for (int k = -opt.extra_turns; k <= opt.extra_turns; ++k) {
+    const double dth = base + 2 * std::numbers::pi * k;
+    const double c = 4 * a * dth / r;
+    // Feasible (p, q) = (T, T w11): Tmin <= p <= Tmax, |q| <= wmax p, |q + c| <= wmax p.
+    struct V {
+      double p, q;
+    };
+    const double qb = wmax * opt.max_time_s + std::abs(c) + 1;
+    std::vector<V> poly{
+        {opt.min_time_s, -qb}, {opt.max_time_s, -qb}, {opt.max_time_s, qb}, {opt.min_time_s, qb}};
+    // half-planes alpha p + beta q <= gamma
+    const double hp[4][3] = {{-wmax, 1, 0}, {-wmax, -1, 0}, {-wmax, 1, -c}, {-wmax, -1, c}};
+    for (const auto& h : hp) {
+      std::vector<V> next;
+      for (std::size_t i = 0; i < poly.size(); ++i) {
+        const V P = poly[i], Q = poly[(i + 1) % poly.size()];
+        const double fp = h[0] * P.p + h[1] * P.q - h[2], fq = h[0] * Q.p + h[1] * Q.q - h[2];
+        if (fp <= 0) next.push_back(P);
+        if (fp * fq < 0) {
+          const double t = fp / (fp - fq);
+          next.push_back({P.p + t * (Q.p - P.p), P.q + t * (Q.q - P.q)});
+        }
+      }
+      poly = std::move(next);
+      if (poly.empty()) break;
+    }
+    if (poly.size() < 3) continue;
+    const detail::Moments m = detail::fresnel_moments(2 * dth, 0.0);
+    const cd rot = std::polar(1.0, start.theta_rad);
+    const cd c1 = r * w0 * (m.m0 - m.m1), c2 = r * m.m1, c0 = 2 * a * dth * m.m1;
+    std::vector<Point> region;
+    for (const V& v : poly) {
+      const cd z = cd(start.x_m, start.y_m) + rot * (c0 + v.p * c1 + v.q * c2);
+      region.push_back({z.real(), z.imag()});
+    }
+    regions.push_back(std::move(region));
+  }
+  return regions;
+}
+
+std::vector<Point> reachable_region(const DriveGeometry& g, const Pose& start,
+                                    const WheelSpeeds& w_start, double theta1_rad,
+                                    const SolverOptions& opt, std::size_t samples) {
+  check_inputs(g, start, start, opt);
+  check_speeds(w_start, "start");
+  const double r = g.wheel_radius_m, a = g.half_track_m, wmax = opt.limits.max_rad_s;
+  std::vector<Point> lo_curve, hi_curve;
+  if (over(w_start, wmax) || samples < 2) return {};
+  const double d0 = w_start.right_rad_s - w_start.left_rad_s;
+  const double dth = wrap_angle_rad(theta1_rad - start.theta_rad);
+  const double c = 4 * a * dth / r;
+  const double lo = std::max(opt.min_time_s, min_time_for_turn(c, d0, wmax));
+  const double hi = opt.max_time_s;
+  if (lo > hi) return {};
+  for (std::size_t i = 0; i < samples; ++i) {
+    const double T = lo + (hi - lo) * static_cast<double>(i) / static_cast<double>(samples - 1);
+    const double d1 = c / T - d0;
+    const double wlo = std::max(-wmax, -wmax - d1), whi = std::min(wmax, wmax - d1);
+    if (wlo > whi) continue;
+    for (int side = 0; side < 2; ++side) {
+      const double w11 = side == 0 ? wlo : whi;
+      const Segment s(g, start, w_start, {w11, w11 + d1}, T);
+      (side == 0 ? lo_curve : hi_curve).push_back({s.end_pose().x_m, s.end_pose().y_m});
+    }
+  }
+  std::vector<Point> outline = lo_curve;
+  outline.insert(outline.end(), hi_curve.rbegin(), hi_curve.rend());
+  return outline;
+}
+
+PathPlan plan_through_states(const DriveGeometry& g, const Pose& start, const WheelSpeeds& w_start,
+                             std::span<const Waypoint> points, const SolverOptions& opt) {
+  g.validate();
+  opt.validate();
+  validate_pose(start, "start");
+  check_speeds(w_start, "start");
+  PathPlan plan;
+  Pose p = start;
+  WheelSpeeds w = w_start;
+  static constexpr double kRatios[] = {0.5, 0.3, 0.7};
+  static constexpr double kStretch[] = {1.0, 1.25, 0.85, 1.6, 2.2, 3.0};
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    validate_pose(points[i].pose, "waypoint");
+    check_speeds(points[i].wheels, "waypoint");
+    const Pose& q = points[i].pose;
+    // Nominal duration: path length (chord, lengthened by the heading deviations from it)
+    // over the mean of the start and end speeds.
+    const double chord = std::hypot(q.x_m - p.x_m, q.y_m - p.y_m);
+    const double ang = std::atan2(q.y_m - p.y_m, q.x_m - p.x_m);
+    const double dev =
+        std::abs(wrap_angle_rad(p.theta_rad - ang)) + std::abs(wrap_angle_rad(q.theta_rad - ang));
+    const double vmean =
+        std::max(0.25 * g.wheel_radius_m * opt.limits.max_rad_s,
+                 g.wheel_radius_m *
+                     (std::abs(w.left_rad_s + w.right_rad_s) +
+                      std::abs(points[i].wheels.left_rad_s + points[i].wheels.right_rad_s)) /
+                     4);
+    const double t_nom = std::max(opt.min_time_s, chord * (1 + 0.25 * dev) / vmean);
+    Solutions<TwoSpiral> sol;
+    for (double k : kStretch) {
+      const double T = t_nom * k;
+      if (T > opt.max_time_s) break;
+      sol = solve_two_spiral_in_time(g, p, w, q, points[i].wheels, T, opt);
+      if (sol.ok()) break;
+    }
+    if (!sol.ok()) sol = solve_two_spiral(g, p, w, q, points[i].wheels, opt, kRatios);
+    if (!sol.ok()) {
+      plan.reason = sol.reason;
+      plan.failed_leg = i;
+      return plan;
+    }
+    plan.trajectory.append(sol.best().first);
+    plan.trajectory.append(sol.best().second);
+    p = sol.best().second.end_pose();
+    w = points[i].wheels;
+  }
+  return plan;
+}
+
+PathPlan plan_through(const DriveGeometry& g, const Pose& start, const WheelSpeeds& w_start,
+                      std::span<const Pose> poses, double cruise_m_s, const SolverOptions& opt,
+                      const WheelSpeeds& w_final) {
+  if (!(std::isfinite(cruise_m_s) && cruise_m_s > 0))
+    throw std::invalid_argument("motion: cruise speed must be finite and > 0, got " +
+                                std::to_string(cruise_m_s));
+  g.validate();
+  const double wc = cruise_m_s / g.wheel_radius_m;
+  if (wc > opt.limits.max_rad_s)
+    throw std::invalid_argument(
+        "motion: cruise speed " + std::to_string(cruise_m_s) + " m/s needs " + std::to_string(wc) +
+        " rad/s, over the wheel limit " + std::to_string(opt.limits.max_rad_s));
+  std::vector<Waypoint> pts;
+  pts.reserve(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    pts.push_back({poses[i], i + 1 == poses.size() ? w_final : WheelSpeeds{wc, wc}});
+  return plan_through_states(g, start, w_start, pts, opt);
+}
+
+}  // namespace argonaut::motion

@@ -3,5 +3,6 @@
 #pragma once
 
 #include "argonaut/motion/dynamics.hpp"
+#include "argonaut/motion/solver.hpp"
 #include "argonaut/motion/spiral.hpp"
 #include "argonaut/motion/types.hpp"

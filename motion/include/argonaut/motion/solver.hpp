@@ -1,0 +1,127 @@
+// Synthesis (paper section 2, (5)-(8)): spirals from a start pose with wheel speeds to a target
+// pose within wheel-speed limits and a time window, two-spiral moves that also fix the final
+// wheel speeds (speed and curvature), reachability regions and composite D2-smooth paths.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "argonaut/motion/spiral.hpp"
+
+namespace argonaut::motion {
+
+/// Why a target cannot be reached (Reason::ok when at least one solution was found).
+enum class Reason {
+  ok,
+  start_over_limit,       ///< the start (or final) wheel speeds already exceed the limit
+  turn_too_fast,          ///< the heading change needs |w2 - w1| > 2 w_max inside the time window
+  no_solution_in_window,  ///< the end-point equations have no root in the feasible time window
+  wheel_limit,            ///< roots exist, but every one needs a wheel speed over the limit
+  degenerate,             ///< target off the only reachable line (e.g. lateral offset, no turn)
+};
+[[nodiscard]] const char* to_string(Reason r) noexcept;
+
+struct SolverOptions {
+  WheelLimits limits{};
+  double min_time_s = 0.02;  ///< time window [min, max] for the whole move
+  double max_time_s = 20.0;
+  int extra_turns = 1;  ///< also try heading changes of +-2 pi k, k <= extra_turns
+  /// @throws std::invalid_argument for a bad limit, an empty or non-finite window, or
+  /// negative extra_turns.
+  void validate() const;
+};
+
+/// Every solution found (up to kMax), best (shortest time) first, or the reason there is none.
+template <typename T>
+struct Solutions {
+  static constexpr std::size_t kMax = 24;
+  std::array<T, kMax> items{};
+  std::size_t count = 0;
+  Reason reason = Reason::no_solution_in_window;
+  [[nodiscard]] bool ok() const noexcept { return count > 0; }
+  [[nodiscard]] const T& best() const noexcept { return items[0]; }
+  [[nodiscard]] std::span<const T> all() const noexcept { return {items.data(), count}; }
+};
+
+struct TwoSpiral {
+  Segment first, second;
+  [[nodiscard]] double duration_s() const noexcept {
+    return first.duration_s() + second.duration_s();
+  }
+};
+
+/// (8): equal start speeds w1 = w2 = w_start. The end point is affine in (T, T w11), so the
+/// target is a 2x2 linear system per heading branch (delta theta + 2 pi k).
+/// @throws std::invalid_argument for bad geometry, options or non-finite poses/speeds.
+[[nodiscard]] Solutions<Segment> solve_equal_start(const DriveGeometry& g, const Pose& start,
+                                                   double w_start_rad_s, const Pose& target,
+                                                   const SolverOptions& opt);
+
+/// (5)-(7): general start speeds. Unknowns T and w11; w21 follows from (6). The feasible time
+/// window follows analytically from |w21 - w11| <= 2 w_max (T >= T_min); inside it the lateral
+/// condition g(T) = 0 is bracketed and solved (Illinois), w11 then follows linearly.
+[[nodiscard]] Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
+                                              const WheelSpeeds& w_start, const Pose& target,
+                                              const SolverOptions& opt);
+
+/// Two spirals start -> (intermediate wheel speeds) -> target with the final wheel speeds fixed
+/// (final speed and curvature). T1 = ratio T, T2 = (1 - ratio) T for each ratio given.
+[[nodiscard]] Solutions<TwoSpiral> solve_two_spiral(const DriveGeometry& g, const Pose& start,
+                                                    const WheelSpeeds& w_start, const Pose& target,
+                                                    const WheelSpeeds& w_final,
+                                                    const SolverOptions& opt,
+                                                    std::span<const double> ratios = {});
+
+/// Two spirals with the total duration fixed: the split T1 / T is the unknown (roots in
+/// [0.02, 0.98]); well conditioned also where the pose pair is symmetric, where the fixed-split
+/// form above degenerates (every T fits). Used by the composite planner.
+[[nodiscard]] Solutions<TwoSpiral> solve_two_spiral_in_time(
+    const DriveGeometry& g, const Pose& start, const WheelSpeeds& w_start, const Pose& target,
+    const WheelSpeeds& w_final, double duration_s, const SolverOptions& opt);
+
+struct Point {
+  double x_m = 0, y_m = 0;
+};
+
+/// Reachability region of (8) for final heading theta1 (one convex polygon per heading branch;
+/// its edges are straight lines, the images of the wheel-limit and time-window constraints).
+[[nodiscard]] std::vector<std::vector<Point>> reachable_region_equal_start(
+    const DriveGeometry& g, const Pose& start, double w_start_rad_s, double theta1_rad,
+    const SolverOptions& opt);
+
+/// Reachability region for general start speeds (heading branch k = 0): the outline traced by
+/// the extreme admissible w11 over the feasible time window and by the window's ends.
+[[nodiscard]] std::vector<Point> reachable_region(const DriveGeometry& g, const Pose& start,
+                                                  const WheelSpeeds& w_start, double theta1_rad,
+                                                  const SolverOptions& opt,
+                                                  std::size_t samples = 200);
+
+/// A composite D2-smooth path through poses: two-spiral legs joined with continuous wheel speeds.
+/// At every intermediate pose the robot drives straight at cruise_m_s; it ends with w_final.
+struct PathPlan {
+  Trajectory trajectory;
+  Reason reason = Reason::ok;
+  std::size_t failed_leg = 0;  ///< index of the leg that failed when reason != ok
+  [[nodiscard]] bool ok() const noexcept { return reason == Reason::ok; }
+};
+/// @throws std::invalid_argument for bad geometry/options, non-finite poses, cruise <= 0.
+[[nodiscard]] PathPlan plan_through(const DriveGeometry& g, const Pose& start,
+                                    const WheelSpeeds& w_start, std::span<const Pose> poses,
+                                    double cruise_m_s, const SolverOptions& opt,
+                                    const WheelSpeeds& w_final = {});
+
+/// Same, with the wheel speeds at every pose given (the "reference points" of section 3).
+struct Waypoint {
+  Pose pose;
+  WheelSpeeds wheels;
+};
+[[nodiscard]] PathPlan plan_through_states(const DriveGeometry& g, const Pose& start,
+                                           const WheelSpeeds& w_start,
+                                           std::span<const Waypoint> points,
+                                           const SolverOptions& opt);
+
+}  // namespace argonaut::motion
