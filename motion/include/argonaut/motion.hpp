@@ -2,6 +2,7 @@
 // synthesis, control, the robot train and sound seeking (paper sections 2-4, docs/MOTION.md).
 #pragma once
 
+#include "argonaut/motion/controller.hpp"
 #include "argonaut/motion/dynamics.hpp"
 #include "argonaut/motion/solver.hpp"
 #include "argonaut/motion/spiral.hpp"
