@@ -9,6 +9,5 @@ argonaut_module(motion SOURCES
   src/solver.cpp
   src/controller.cpp
   src/train.cpp
-  src/seeking.cpp
-  src/obstacles.cpp)
+  src/seeking.cpp)
 target_link_libraries(argonaut_motion PUBLIC argonaut::direction_events PRIVATE Eigen3::Eigen)

@@ -396,6 +396,15 @@ Solutions<TwoSpiral> solve_two_spiral_in_time(const DriveGeometry& g, const Pose
     // |Dm| <= 2 wmax: |c - (rho D0 + (1 - rho) Df) T| <= 2 wmax T is linear in rho.
     if (std::abs(c) > 4 * wmax * duration_s) continue;
     any_turn = true;
+    // Symmetric and collinear cases make g vanish identically at rho = 1/2: take it directly.
+    if (std::abs(pb.eval(dth, duration_s, 0.5).g) <= 1e-12 * std::max(1.0, scale)) {
+      any_root = true;
+      TwoSpiral ts;
+      if (pb.make(dth, duration_s, 0.5, wmax, target, scale, ts)) {
+        push(out, ts);
+        continue;
+      }
+    }
     find_roots([&](double rho) { return pb.eval(dth, duration_s, rho).g; }, 0.02, 0.98, 24,
                [&](double rho) {
                  any_root = true;
@@ -403,7 +412,17 @@ Solutions<TwoSpiral> solve_two_spiral_in_time(const DriveGeometry& g, const Pose
                  if (pb.make(dth, duration_s, rho, wmax, target, scale, ts)) push(out, ts);
                });
   }
-  finish(out);
+  // All candidates take the same time: order by the peak intermediate wheel speed (smoothest
+  // first; this also puts forward motion ahead of reversals when the ends drive forward).
+  std::sort(out.items.begin(), out.items.begin() + static_cast<std::ptrdiff_t>(out.count),
+            [](const TwoSpiral& x, const TwoSpiral& y) {
+              auto peak = [](const TwoSpiral& t) {
+                return std::max(std::abs(t.first.end_wheels().left_rad_s),
+                                std::abs(t.first.end_wheels().right_rad_s));
+              };
+              return peak(x) < peak(y);
+            });
+  if (out.count) out.reason = Reason::ok;
   if (!out.ok())
     out.reason = !any_turn  ? Reason::turn_too_fast
                  : any_root ? Reason::wheel_limit

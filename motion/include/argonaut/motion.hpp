@@ -6,4 +6,5 @@
 #include "argonaut/motion/dynamics.hpp"
 #include "argonaut/motion/solver.hpp"
 #include "argonaut/motion/spiral.hpp"
+#include "argonaut/motion/train.hpp"
 #include "argonaut/motion/types.hpp"
