@@ -4,3 +4,4 @@ argonaut_test(motion_dynamics_test SOURCES dynamics_test.cpp LIBS argonaut::moti
 argonaut_test(motion_solver_test SOURCES solver_test.cpp LIBS argonaut::motion)
 argonaut_test(motion_controller_test SOURCES controller_test.cpp LIBS argonaut::motion)
 argonaut_test(motion_train_test SOURCES train_test.cpp LIBS argonaut::motion)
+argonaut_test(motion_seeking_test SOURCES seeking_test.cpp LIBS argonaut::motion)

@@ -1,0 +1,84 @@
+// Sound seeking (DESIGN.md sections 1 and 3): robot-frame bearings from direction, turned into
+// world-frame rays with the odometry at each event's time, triangulated (and ranged from the
+// received level when the source level is known), a smooth two-spiral path to a stand-off point,
+// re-planned as bearings arrive, slowing to a stop at the set distance.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <optional>
+
+#include "argonaut/direction/events.hpp"
+#include "argonaut/motion/controller.hpp"
+#include "argonaut/motion/solver.hpp"
+
+namespace argonaut::motion {
+
+struct SeekingConfig {
+  DriveGeometry geometry{};
+  WheelLimits limits{};
+  double cruise_m_s = 0.3;
+  double stop_distance_m = 0.5;        ///< stand-off from the source
+  double min_confidence = 0.3;         ///< bearings below are rejected
+  double max_age_s = 1.5;              ///< bearings older than this (event time vs now) are stale
+  double gate_rad = 0.35;              ///< a bearing this far from the estimate contradicts it
+  int contradictions_to_reset = 3;     ///< consecutive contradictions that mean the source moved
+  double min_spread_rad = 0.3;         ///< angular spread of rays needed to triangulate
+  double min_baseline_m = 0.3;         ///< spread of the ray origins needed to triangulate
+  double max_wheel_accel_rad_s2 = 40;  ///< command slew limit per wheel
+  double replan_shift_m = 0.05;        ///< re-plan when the estimate moves more than this
+  std::optional<double> source_level_db;  ///< level at 1 m (same scale as level_db): ranging
+  double control_period_s = 0.02;
+  /// @throws std::invalid_argument for bad geometry, limits or non-positive distances/speeds.
+  void validate() const;
+};
+
+struct SeekingCounters {
+  unsigned accepted = 0, stale = 0, low_confidence = 0, contradictory = 0, resets = 0, replans = 0,
+           plan_failures = 0;
+};
+
+enum class SeekPhase { waiting, bearing_only, homing, arrived };
+
+class SoundSeeking {
+ public:
+  /// @throws std::invalid_argument (SeekingConfig::validate).
+  explicit SoundSeeking(const SeekingConfig& config);
+  /// A new bearing with the odometry pose at the event's time; now_s on the event's clock
+  /// (BearingEvent::time_s()). Returns the command for now. noexcept; rejections are counted.
+  WheelCommand update(const direction::BearingEvent& event, const Pose& odometry_at_event,
+                      double now_s) noexcept;
+  /// Control tick with the current odometry pose.
+  WheelCommand step(const Pose& odometry_now, double now_s) noexcept;
+  [[nodiscard]] std::optional<Point> source_estimate() const noexcept { return estimate_; }
+  [[nodiscard]] SeekPhase phase() const noexcept { return phase_; }
+  [[nodiscard]] const SeekingCounters& counters() const noexcept { return counters_; }
+  [[nodiscard]] const Trajectory& plan() const noexcept { return plan_; }
+
+ private:
+  struct Ray {
+    double ox, oy, angle, weight, range;  // range < 0: unknown
+  };
+  void triangulate() noexcept;
+  void replan(const Pose& pose, double now_s) noexcept;
+  WheelCommand slew(WheelSpeeds w, double now_s) noexcept;
+  SeekingConfig c_;
+  TrackingController ctl_;
+  static constexpr std::size_t kRays = 16;
+  std::array<Ray, kRays> rays_{};
+  std::size_t ray_count_ = 0, ray_next_ = 0;
+  std::optional<Point> estimate_, planned_for_;
+  double last_bearing_world_ = 0;
+  bool have_bearing_ = false;
+  int contradictions_ = 0;
+  SeekPhase phase_ = SeekPhase::waiting;
+  SeekingCounters counters_;
+  Trajectory plan_;
+  double plan_t0_s_ = 0;
+  Pose last_pose_{};
+  WheelSpeeds last_cmd_{};
+  double last_cmd_t_s_ = 0;
+  bool have_cmd_t_ = false;
+};
+
+}  // namespace argonaut::motion
