@@ -1,0 +1,202 @@
+// bench-main: motion
+// Figures for docs/MOTION.md: spiral accuracy sweep against a long-double integration of (1),
+// solver and evaluation speed (one core), controller and robot-train figures.
+// Run: build/release/tests/bench/bench_motion
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "../motion/reference.hpp"
+#include "argonaut/motion.hpp"
+
+using namespace argonaut::motion;
+using Clock = std::chrono::steady_clock;
+
+template <typename F>
+double time_us(F&& f, int reps) {
+  for (int i = 0; i < reps / 10 + 1; ++i) f(i);
+  const auto t0 = Clock::now();
+  for (int i = 0; i < reps; ++i) f(i);
+  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / reps;
+}
+static volatile double sink;
+
+int main() {
+  // 1. accuracy sweep
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ur(0.02, 0.2), ua(0.05, 0.5), uw(-50, 50), uT(0.01, 20);
+  double worst_pos = 0, worst_th = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const DriveGeometry g{ur(rng), ua(rng)};
+    WheelSpeeds w0{uw(rng), uw(rng)}, w1{uw(rng), uw(rng)};
+    if (i % 4 == 1) {  // tiny and zero F-: |F-| from 0 and 1e-9 upward
+      const double fm = (i % 8 == 1) ? 0.0 : std::pow(10.0, -9 + 12.0 * (i % 97) / 96.0);
+      w1 = {w0.left_rad_s + 0.3, w0.right_rad_s + 0.3 + fm};
+    }
+    if (i % 4 == 2) {  // |F-| up to 1e3 (beyond the wheel-speed range)
+      const double fm = std::pow(10.0, 3.0 * (i % 31) / 30.0);
+      w1 = {w0.left_rad_s - fm / 2, w0.right_rad_s + fm / 2};
+    }
+    const double T = uT(rng);
+    const Segment s(g, {0, 0, 0.3}, w0, w1, T);
+    const auto ref = test::reference_end(g, {0, 0, 0.3}, w0, w1, T);
+    const double scale = std::max(1.0, s.length_m());
+    worst_pos = std::max(worst_pos, std::hypot(s.end_pose().x_m - static_cast<double>(ref.x),
+                                               s.end_pose().y_m - static_cast<double>(ref.y)) /
+                                        scale);
+    worst_th =
+        std::max(worst_th, std::abs(s.end_pose().theta_rad - static_cast<double>(ref.theta)));
+  }
+  std::printf(
+      "spiral end point: worst position error / max(1, length) = %.2e m, heading %.2e rad "
+      "(2000 random spirals, r 0.02-0.2, a 0.05-0.5, |w| <= 50, T <= 20 s, |F-| 0..1e3)\n",
+      worst_pos, worst_th);
+
+  // 2. speed
+  const DriveGeometry g{0.05, 0.15};
+  const Segment typical(g, {}, {6, 8}, {9, 5}, 2.0);
+  const double t_eval = time_us(
+      [&](int i) { sink = detail::fresnel_moments(1.3 + 1e-9 * i, 0.7).m0.real(); }, 2000000);
+  const double t_seg = time_us(
+      [&](int i) {
+        sink = Segment(g, {0, 0, 1e-9 * i}, {6, 8}, {9, 5}, 2.0).end_pose().x_m;
+      },
+      1000000);
+  SolverOptions o;
+  const Pose target{0.8, 0.4, 3 * std::numbers::pi / 4};
+  SolverOptions o0 = o;
+  o0.extra_turns = 0;
+  const double t_eq = time_us(
+      [&](int i) {
+        sink = static_cast<double>(solve_equal_start(g, {}, 5.0 + 1e-9 * i, target, o0).count);
+      },
+      200000);
+  const Pose tg = typical.end_pose();
+  const double t_gen = time_us(
+      [&](int i) {
+        sink = static_cast<double>(solve_spiral(g, {0, 0, 1e-12 * i}, {6, 8}, tg, o0).count);
+      },
+      20000);
+  const double t_gen_turns = time_us(
+      [&](int i) {
+        sink = static_cast<double>(solve_spiral(g, {0, 0, 1e-12 * i}, {6, 8}, tg, o).count);
+      },
+      20000);
+  const double t_two = time_us(
+      [&](int i) {
+        sink = static_cast<double>(
+            solve_two_spiral(g, {0, 0, 1e-12 * i}, {6, 8}, {1.2, 0.6, -0.5}, {12, 9}, o0).count);
+      },
+      5000);
+  std::vector<Pose> poses;
+  for (int i = 1; i <= 10; ++i)
+    poses.push_back(
+        {0.6 * i, 0.4 * std::sin(0.8 * i), std::atan(0.4 * 0.8 * std::cos(0.8 * i) / 0.6)});
+  SolverOptions oc;
+  oc.limits.max_rad_s = 16;
+  const double t_comp = time_us(
+      [&](int i) {
+        sink = plan_through(g, {0, 0, 1e-12 * i}, {0, 0}, poses, 0.4, oc).trajectory.duration_s();
+      },
+      500);
+  std::printf(
+      "speed: fresnel moments %.3f us; spiral end point (Segment) %.3f us; "
+      "equal-start solve (8) %.3f us; general single-spiral solve %.2f us (k=0), %.2f us "
+      "(k in -1..1); two-spiral solve %.2f us; composite 10 poses %.1f us\n",
+      t_eval, t_seg, t_eq, t_gen, t_gen_turns, t_two, t_comp);
+
+  // 3. controller
+  const auto plan = plan_through(g, {}, {0, 0}, poses, 0.4, oc);
+  const WheelLimits lim{20};
+  const SimResult nominal = simulate_closed_loop(g, plan.trajectory, lim, {}, {}, 0.01);
+  Trajectory circle;
+  circle.append(Segment(g, {}, {0, 0}, {7, 9}, 1.0));
+  circle.append(Segment(g, circle.segments().back().end_pose(), {7, 9}, {7, 9}, 20.0));
+  PlantModel pm;
+  pm.left_radius_error = 0.02;
+  const SimResult fb = simulate_closed_loop(g, circle, lim, {}, pm, 0.01);
+  ControllerConfig pure;
+  pure.position_feedback = false;
+  const SimResult dir = simulate_closed_loop(g, circle, lim, pure, pm, 0.01);
+  pm.external_localiser = false;
+  const SimResult odo = simulate_closed_loop(g, circle, lim, {}, pm, 0.01);
+  PlantModel noisy;
+  noisy.left_radius_error = 0.02;
+  noisy.wheel_noise_rad_s = 0.2;
+  noisy.localiser_noise_m = 0.002;
+  noisy.localiser_noise_rad = 0.002;
+  const SimResult path10 = simulate_closed_loop(g, plan.trajectory, lim, {}, noisy, 0.01);
+  std::printf(
+      "controller @100 Hz: nominal max tracking error %.2e m; 2%% left-radius error, "
+      "ideal localiser: steady cross-track %.2e m (pure direction tracker %.2e m); "
+      "odometry only: drift %.3f m after %.0f s\n",
+      nominal.max_tracking_error_m, fb.steady_cross_track_m, dir.steady_cross_track_m,
+      odo.odometry_drift_m, circle.duration_s());
+  std::printf(
+      "10-pose path, 2%% radius error + wheel noise 0.2 rad/s + localiser noise 2 mm/2 mrad: "
+      "RMS cross-track %.4f m, max %.4f m, max wheel %.2f rad/s (limit 20)\n",
+      path10.rms_cross_track_m, path10.max_cross_track_m, path10.max_wheel_rad_s);
+
+  // 4. robot train
+  {
+    TrainGeometry tg10{g, 10, 0.1, 0.3};
+    Trajectory c2;
+    const WheelSpeeds w = inverse_kinematics(g, {0.4, 0.4 / 1.5});
+    c2.append(Segment(g, {}, w, w, 300));
+    const TrainRun run = simulate_train(tg10, c2, 0.01, 10.0);
+    double worst = 0;
+    const auto& last = run.poses.back();
+    double rp = std::hypot(last[0].x_m, last[0].y_m - 1.5);
+    for (std::size_t i = 1; i < last.size(); ++i) {
+      const double ri = std::hypot(last[i].x_m, last[i].y_m - 1.5);
+      worst = std::max(worst, std::abs(ri * ri - (rp * rp + 0.01 - 0.09)));
+      rp = ri;
+    }
+    std::printf(
+        "train steady circle (10 carts, c=0.1, d=0.3): off-tracking law residual %.2e m^2\n",
+        worst);
+    const auto lp = plan_through(g, {}, {8, 8},
+                                 [&] {
+                                   std::vector<Pose> p;
+                                   for (int i = 1; i <= 10; ++i)
+                                     p.push_back({2.1 * i, 1.4 * std::sin(0.8 * i),
+                                                  std::atan(0.4 * 0.8 * std::cos(0.8 * i) / 0.6)});
+                                   return p;
+                                 }(),
+                                 0.4, o, {8, 8});
+    TrainGeometry t10{g, 10, 0.2, 0.2};
+    const TrainRun a = simulate_train(t10, lp.trajectory, 0.005, 1e9);
+    const TrainRun b = simulate_train(t10, lp.trajectory, 0.00125, 1e9);
+    double d = 0;
+    for (std::size_t i = 0; i < 10; ++i)
+      d = std::max(d, std::hypot(a.poses.back()[i].x_m - b.poses.back()[i].x_m,
+                                 a.poses.back()[i].y_m - b.poses.back()[i].y_m));
+    std::printf("train state, 10 carts over %.1f m: RK4 5 ms vs 1.25 ms differ by %.2e m\n",
+                lp.trajectory.length_m(), d);
+    for (std::size_t n : {4u, 10u}) {
+      const double bb = 0.2;
+      TrainGeometry tt{g, n, bb, bb};
+      const double wc = 0.3 / g.wheel_radius_m;
+      const std::vector<Pose> ps{{1.0, 0, 0},
+                                 {2.0, 1.0, std::numbers::pi / 2},
+                                 {2.0, 1.0 + 40 * bb, std::numbers::pi / 2}};
+      const auto p2 = plan_through(g, {}, {wc, wc}, ps, 0.3, o, {wc, wc});
+      const TrainRun tr = simulate_train(tt, p2.trajectory, 0.005, 0.05);
+      // tail deviation as a function of travel after the turn (lead y beyond 1.0)
+      std::printf("90-degree turn, %zu carts, c=d=b=0.2: tail max %.3e b;", n,
+                  tr.max_offtrack_m.back() / bb);
+      for (double after : {5.0, 10.0, 20.0, 30.0}) {
+        for (std::size_t k = 0; k < tr.t_s.size(); ++k)
+          if (tr.poses[k][0].y_m >= 1.0 + after * bb) {
+            std::printf(" %.0f b after: %.2e b;", after, tr.offtrack_m[k].back() / bb);
+            break;
+          }
+      }
+      std::printf("\n");
+    }
+  }
+  return 0;
+}

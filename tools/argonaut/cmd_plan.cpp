@@ -1,0 +1,165 @@
+// argonaut plan: a D2-smooth trajectory through goal poses (or a robot-train run) to CSV and SVG.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <argonaut/motion.hpp>
+
+#include "command.hpp"
+
+namespace argonaut::tools {
+namespace {
+
+namespace m = argonaut::motion;
+
+m::Pose parse_pose(const std::string& s) {
+  m::Pose p;
+  char c1 = 0, c2 = 0;
+  std::istringstream in(s);
+  if (!(in >> p.x_m >> c1 >> p.y_m >> c2 >> p.theta_rad) || c1 != ',' || c2 != ',')
+    throw std::invalid_argument("plan: a pose is x,y,theta (metres, metres, radians), got '" + s +
+                                "'");
+  m::validate_pose(p, "command-line");
+  return p;
+}
+
+struct Opts {
+  std::string start = "0,0,0";
+  std::vector<std::string> goals;
+  double r = 0.05, a = 0.15, wmax = 20, cruise = 0.4;
+  std::size_t train = 0;
+  double hinge_c = 0.2, hinge_d = 0.2;
+  std::string csv = "plan.csv", svg = "plan.svg";
+};
+
+int run(const Opts& o) {
+  const m::DriveGeometry g{o.r, o.a};
+  g.validate();
+  m::SolverOptions so;
+  so.limits.max_rad_s = o.wmax;
+  so.max_time_s = 60;
+  const m::Pose start = parse_pose(o.start);
+  std::vector<m::Pose> goals;
+  for (const auto& s : o.goals) goals.push_back(parse_pose(s));
+  if (goals.empty()) throw std::invalid_argument("plan: give at least one --goal x,y,theta");
+  const m::PathPlan plan = m::plan_through(g, start, {0, 0}, goals, o.cruise, so);
+  if (!plan.ok()) {
+    std::fprintf(stderr, "plan: goal %zu is unreachable: %s\n", plan.failed_leg + 1,
+                 m::to_string(plan.reason));
+    return kInputError;
+  }
+  const m::Trajectory& tr = plan.trajectory;
+  std::vector<std::vector<m::Pose>> carts;
+  if (o.train > 0) {
+    const m::TrainRun run = m::simulate_train({g, o.train, o.hinge_c, o.hinge_d}, tr, 0.005, 0.05);
+    carts = run.poses;
+    for (std::size_t i = 1; i < o.train; ++i)
+      std::printf("cart %zu: max deviation from the lead's path %.4f m, final %.6f m\n", i + 1,
+                  run.max_offtrack_m[i], run.final_offtrack_m[i]);
+  }
+  // CSV: t, pose, wheel speeds, curvature
+  std::ofstream csv(o.csv);
+  csv << "t_s,x_m,y_m,theta_rad,left_rad_s,right_rad_s,v_m_s,curvature_1_m\n";
+  const double T = tr.duration_s();
+  const int n = std::max(2, static_cast<int>(T / 0.02));
+  std::vector<m::MotionState> st;
+  for (int i = 0; i <= n; ++i) {
+    const m::MotionState s = tr.at(T * i / n);
+    st.push_back(s);
+    csv << s.t_s << ',' << s.pose.x_m << ',' << s.pose.y_m << ',' << s.pose.theta_rad << ','
+        << s.wheels.left_rad_s << ',' << s.wheels.right_rad_s << ',' << s.v_m_s << ','
+        << s.curvature_1_m << '\n';
+  }
+  // Reachability region of (8) for the first goal's heading, from the start at cruise speed.
+  const auto regions =
+      m::reachable_region_equal_start(g, start, o.cruise / o.r, goals[0].theta_rad, so);
+  // SVG: left panel path (+ region, train), right panel wheel speeds over time.
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  auto grow = [&](double x, double y) {
+    x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  };
+  for (const auto& s : st) grow(s.pose.x_m, s.pose.y_m);
+  for (const auto& c : carts)
+    for (const auto& p : c) grow(p.x_m, p.y_m);
+  const double span = std::max({x1 - x0, y1 - y0, 1e-3}) * 1.1;
+  const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
+  auto px = [&](double x) { return 20 + 460 * ((x - cx) / span + 0.5); };
+  auto py = [&](double y) { return 20 + 460 * (0.5 - (y - cy) / span); };
+  std::ofstream svg(o.svg);
+  svg << "<svg xmlns='http://www.w3.org/2000/svg' width='1000' height='500' "
+         "font-family='sans-serif' font-size='12'>\n"
+         "<rect width='1000' height='500' fill='white'/>\n";
+  for (const auto& reg : regions) {
+    svg << "<polygon fill='#dde8ff' stroke='#88a' points='";
+    for (const auto& p : reg) svg << px(p.x_m) << ',' << py(p.y_m) << ' ';
+    svg << "'/>\n";
+  }
+  for (std::size_t k = 1; k < o.train; ++k) {
+    svg << "<polyline fill='none' stroke='#e90' stroke-width='1' points='";
+    for (const auto& c : carts) svg << px(c[k].x_m) << ',' << py(c[k].y_m) << ' ';
+    svg << "'/>\n";
+  }
+  svg << "<polyline fill='none' stroke='black' stroke-width='2' points='";
+  for (const auto& s : st) svg << px(s.pose.x_m) << ',' << py(s.pose.y_m) << ' ';
+  svg << "'/>\n";
+  for (const auto& gp : goals)
+    svg << "<circle cx='" << px(gp.x_m) << "' cy='" << py(gp.y_m) << "' r='4' fill='red'/>\n";
+  svg << "<text x='20' y='495'>path (black), goals (red), reachable region of (8) (blue), carts "
+         "(orange)</text>\n";
+  const double wm = std::max(1e-9, tr.max_wheel_rad_s()) * 1.1;
+  auto tx = [&](double t) { return 520 + 460 * t / T; };
+  auto wy = [&](double w) { return 250 - 230 * w / wm; };
+  svg << "<line x1='520' y1='250' x2='980' y2='250' stroke='#999'/>\n";
+  for (int side = 0; side < 2; ++side) {
+    svg << "<polyline fill='none' stroke='" << (side ? "#c00" : "#06c") << "' points='";
+    for (const auto& s : st)
+      svg << tx(s.t_s) << ',' << wy(side ? s.wheels.right_rad_s : s.wheels.left_rad_s) << ' ';
+    svg << "'/>\n";
+  }
+  svg << "<text x='520' y='495'>wheel speeds over " << T << " s (left blue, right red, max "
+      << wm / 1.1 << " rad/s)</text>\n</svg>\n";
+  std::printf("plan: %zu segments, %.2f s, %.2f m, max wheel %.2f rad/s; wrote %s and %s\n",
+              tr.segments().size(), T, tr.length_m(), tr.max_wheel_rad_s(), o.csv.c_str(),
+              o.svg.c_str());
+  return kOk;
+}
+
+const Registrar registrar{Command{
+    "plan", 60, [](CLI::App& app, int& exit_code) {
+      auto opts = std::make_shared<Opts>();
+      CLI::App* sub = app.add_subcommand(
+          "plan",
+          "Plan a D2-smooth trajectory (Cornu spirals, continuous wheel speeds) through goal "
+          "poses;\n"
+          "write it to CSV and SVG (path, reachability region, wheel speeds), optionally with a\n"
+          "robot train following it.\n\n"
+          "Example: argonaut plan --start 0,0,0 --goal 1,0.4,0.8 --goal 2,1.2,0.4 --goal 3,1.2,0 "
+          "--train 4 --svg p.svg");
+      sub->add_option("--start", opts->start, "start pose x,y,theta (m, m, rad)");
+      sub->add_option("--goal", opts->goals, "goal pose x,y,theta (repeatable)")->required();
+      sub->add_option("--radius", opts->r, "wheel radius r (m)");
+      sub->add_option("--half-track", opts->a, "half-track a (m)");
+      sub->add_option("--wmax", opts->wmax, "wheel-speed limit (rad/s)");
+      sub->add_option("--cruise", opts->cruise, "speed at intermediate goals (m/s)");
+      sub->add_option("--train", opts->train, "simulate a train of N carts behind the robot");
+      sub->add_option("--hinge-c", opts->hinge_c, "hinge behind each axle (m)");
+      sub->add_option("--hinge-d", opts->hinge_d, "next axle behind the hinge (m)");
+      sub->add_option("--csv", opts->csv, "CSV output");
+      sub->add_option("--svg", opts->svg, "SVG output");
+      sub->callback([opts, &exit_code] {
+        try {
+          exit_code = run(*opts);
+        } catch (const std::invalid_argument& e) {
+          std::fprintf(stderr, "argonaut plan: %s\n", e.what());
+          exit_code = kUsageError;
+        }
+      });
+    }}};
+
+}  // namespace
+}  // namespace argonaut::tools
