@@ -1,0 +1,473 @@
+#include <fcntl.h>
+#include <linux/serial.h>
+#include <sys/ioctl.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+#include <boost/asio/post.hpp>
+
+#include "argonaut/sensornet/errc.hpp"
+#include "argonaut/sensornet/serial.hpp"
+
+namespace argonaut::sensornet {
+namespace detail {
+
+namespace {
+speed_t to_speed(std::uint32_t baud) {
+  switch (baud) {
+    case 1200:
+      return B1200;
+    case 2400:
+      return B2400;
+    case 4800:
+      return B4800;
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    case 230400:
+      return B230400;
+    case 460800:
+      return B460800;
+    case 921600:
+      return B921600;
+    case 1000000:
+      return B1000000;
+    default:
+      return B0;
+  }
+}
+}  // namespace
+
+bool configure_tty(int fd, std::uint32_t baud, std::error_code& ec) noexcept {
+  termios t{};
+  if (::tcgetattr(fd, &t) != 0) return true;  // not a tty (socket, pipe): nothing to set
+  ::cfmakeraw(&t);
+  t.c_cflag |= CLOCAL | CREAD;
+  t.c_cflag &= ~static_cast<tcflag_t>(CRTSCTS | CSTOPB | PARENB);
+  t.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);
+  t.c_cc[VMIN] = 1;
+  t.c_cc[VTIME] = 0;
+  if (baud != 0) {
+    const speed_t s = to_speed(baud);
+    if (s == B0) {
+      ec = errc::bad_config;
+      return false;
+    }
+    ::cfsetispeed(&t, s);
+    ::cfsetospeed(&t, s);
+  }
+  if (::tcsetattr(fd, TCSANOW, &t) != 0) {
+    ec = std::error_code(errno, std::generic_category());
+    return false;
+  }
+  return true;
+}
+
+int open_serial(const std::string& path, std::uint32_t baud, bool rs485, Rs485Mode& mode,
+                std::error_code& ec) noexcept {
+  const int fd = ::open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    ec = std::error_code(errno, std::generic_category());
+    return -1;
+  }
+  if (!configure_tty(fd, baud, ec)) {
+    ::close(fd);
+    return -1;
+  }
+  mode = Rs485Mode::not_requested;
+  if (rs485) {
+    serial_rs485 conf{};
+    conf.flags = SER_RS485_ENABLED | SER_RS485_RTS_ON_SEND;
+    mode = ::ioctl(fd, TIOCSRS485, &conf) == 0 ? Rs485Mode::kernel : Rs485Mode::unsupported;
+  }
+  return fd;
+}
+
+PacedWriter::PacedWriter(boost::asio::io_context& io, std::size_t capacity, std::uint32_t pace_baud)
+    : timer_(io), ring_(capacity), pace_baud_(pace_baud) {}
+
+bool PacedWriter::write(std::span<const std::byte> a, std::span<const std::byte> b) noexcept {
+  const std::size_t n = a.size() + b.size();
+  if (n > ring_.size() - count_) return false;
+  for (auto part : {a, b}) {
+    for (std::size_t i = 0; i < part.size();) {
+      const std::size_t tail = (head_ + count_) % ring_.size();
+      const std::size_t run = std::min(part.size() - i, ring_.size() - tail);
+      std::memcpy(ring_.data() + tail, part.data() + i, run);
+      count_ += run;
+      i += run;
+    }
+  }
+  kick();
+  return true;
+}
+
+void PacedWriter::clear() noexcept {
+  head_ = 0;
+  count_ = 0;
+  timer_.cancel();
+}
+
+void PacedWriter::kick() noexcept {
+  if (busy_ || count_ == 0 || !sd_ || !sd_->is_open()) return;
+  do_write();
+}
+
+void PacedWriter::do_write() noexcept {
+  std::size_t n = std::min(count_, ring_.size() - head_);
+  if (pace_baud_ > 0) {
+    const auto now = std::chrono::steady_clock::now();
+    const double rate = pace_baud_ / 10.0;  // bytes per second, 8N1
+    const double burst = std::max(1.0, rate * 0.0005);
+    if (last_credit_ == std::chrono::steady_clock::time_point{}) last_credit_ = now;
+    credit_bytes_ = std::min(
+        burst, credit_bytes_ + std::chrono::duration<double>(now - last_credit_).count() * rate);
+    last_credit_ = now;
+    if (credit_bytes_ < 1.0) {
+      busy_ = true;
+      const auto wait = std::chrono::duration<double>((1.0 - credit_bytes_) / rate);
+      timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(wait));
+      timer_.async_wait([this](const boost::system::error_code& ec) {
+        busy_ = false;
+        if (!ec) kick();
+      });
+      return;
+    }
+    n = std::min(n, static_cast<std::size_t>(credit_bytes_));
+    credit_bytes_ -= static_cast<double>(n);
+  }
+  busy_ = true;
+  sd_->async_write_some(boost::asio::buffer(ring_.data() + head_, n),
+                        [this](const boost::system::error_code& ec, std::size_t written) {
+                          busy_ = false;
+                          if (ec) {
+                            if (on_error) on_error(ec);
+                            return;
+                          }
+                          bytes_written += written;
+                          head_ = (head_ + written) % ring_.size();
+                          count_ -= written;
+                          if (count_ == 0) {
+                            head_ = 0;
+                            if (on_idle) on_idle();
+                          }
+                          kick();
+                        });
+}
+
+}  // namespace detail
+
+StreamLink::StreamLink(boost::asio::io_context& io, std::string name, const SerialConfig& config)
+    : Link(std::move(name)),
+      io_(io),
+      config_(config),
+      sd_(io),
+      reconnect_timer_(io),
+      writer_(io, config.tx_queue_bytes, config.pace_baud) {
+  if (config_.path.empty()) throw std::invalid_argument("StreamLink: empty device path");
+  if (config_.tx_queue_bytes < 2 * kMaxFrameBytes)
+    throw std::invalid_argument("StreamLink: tx_queue_bytes must be >= 2 * kMaxFrameBytes");
+  writer_.attach(&sd_);
+  writer_.on_error = [this](const boost::system::error_code& ec) { go_down(ec); };
+}
+
+StreamLink::StreamLink(boost::asio::io_context& io, std::string name, int fd,
+                       const SerialConfig& config)
+    : Link(std::move(name)),
+      io_(io),
+      config_(config),
+      sd_(io),
+      reconnect_timer_(io),
+      writer_(io, std::max(config.tx_queue_bytes, 2 * kMaxFrameBytes), config.pace_baud),
+      adopted_fd_(fd) {
+  config_.path.clear();
+  writer_.attach(&sd_);
+  writer_.on_error = [this](const boost::system::error_code& ec) { go_down(ec); };
+}
+
+StreamLink::~StreamLink() {
+  *alive_ = false;
+  stop();
+}
+
+void StreamLink::start() {
+  if (running_) return;
+  running_ = true;
+  if (adopted_fd_ >= 0) {
+    std::error_code ec;
+    ::fcntl(adopted_fd_, F_SETFL, ::fcntl(adopted_fd_, F_GETFL) | O_NONBLOCK);
+    detail::configure_tty(adopted_fd_, config_.baud, ec);
+    sd_.assign(adopted_fd_);
+    adopted_fd_ = -1;
+    go_up();
+    return;
+  }
+  if (try_open())
+    go_up();
+  else
+    schedule_reconnect();
+}
+
+void StreamLink::stop() {
+  running_ = false;
+  reconnect_timer_.cancel();
+  writer_.clear();
+  boost::system::error_code ignored;
+  if (sd_.is_open()) sd_.close(ignored);
+  up_ = false;
+}
+
+bool StreamLink::try_open() {
+  std::error_code ec;
+  const int fd = detail::open_serial(config_.path, config_.baud, config_.rs485, rs485_mode_, ec);
+  if (fd < 0) {
+    last_error_ = ec;
+    return false;
+  }
+  sd_.assign(fd);
+  return true;
+}
+
+void StreamLink::go_up() {
+  up_ = true;
+  if (ever_up_) ++counters_.reconnects;
+  ever_up_ = true;
+  acc_len_ = 0;
+  acc_overflow_ = false;
+  // A leading delimiter flushes whatever partial frame the peer holds.
+  const std::byte z{0};
+  writer_.write({&z, 1});
+  notify_state(LinkState::up);
+  read();
+}
+
+void StreamLink::go_down(const boost::system::error_code& ec) {
+  if (!up_) return;
+  up_ = false;
+  last_error_ = std::error_code(ec.value(), std::generic_category());
+  ++counters_.disconnects;
+  if (acc_len_ > 0) ++counters_.cut_frames;
+  acc_len_ = 0;
+  if (writer_.queued() > 0) ++counters_.tx_dropped;
+  writer_.clear();
+  boost::system::error_code ignored;
+  sd_.close(ignored);
+  notify_state(LinkState::down);
+  if (running_ && !config_.path.empty()) schedule_reconnect();
+}
+
+void StreamLink::schedule_reconnect() {
+  reconnect_timer_.expires_after(config_.reconnect_period);
+  reconnect_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (ec || !running_) return;
+    if (try_open())
+      go_up();
+    else
+      schedule_reconnect();
+  });
+}
+
+void StreamLink::read() {
+  sd_.async_read_some(boost::asio::buffer(rxbuf_),
+                      [this, alive = alive_](const boost::system::error_code& ec, std::size_t n) {
+                        if (!*alive || !running_) return;
+                        if (ec) {
+                          if (ec != boost::asio::error::operation_aborted) go_down(ec);
+                          return;
+                        }
+                        on_bytes(n);
+                        if (up_) read();
+                      });
+}
+
+void StreamLink::on_bytes(std::size_t n) {
+  counters_.bytes_rx += n;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::byte b = rxbuf_[i];
+    if (b != std::byte{0}) {
+      if (acc_len_ < acc_.size())
+        acc_[acc_len_++] = b;
+      else
+        acc_overflow_ = true;
+      continue;
+    }
+    if (acc_overflow_) {
+      ++counters_.oversize;
+    } else if (acc_len_ > 0) {
+      const std::size_t m = cobs_decode({acc_.data(), acc_len_}, decoded_);
+      if (m == 0)
+        ++counters_.framing_errors;
+      else if (check_frame({decoded_.data(), m}, counters_))
+        deliver({decoded_.data(), m});
+    }
+    acc_len_ = 0;
+    acc_overflow_ = false;
+  }
+}
+
+PushResult StreamLink::push(std::span<const std::byte> frame) noexcept {
+  if (frame.size() > kMaxFrameBytes) {
+    ++counters_.oversize;
+    return PushResult::rejected;
+  }
+  if (!up_) return PushResult::link_down;
+  const std::size_t m = cobs_encode(frame, {enc_.data(), enc_.size() - 1});
+  enc_[m] = std::byte{0};
+  if (!writer_.write({enc_.data(), m + 1})) {
+    ++counters_.tx_would_block;
+    return PushResult::try_again_later;
+  }
+  ++counters_.frames_tx;
+  counters_.bytes_tx += m + 1;
+  return PushResult::accepted;
+}
+
+// ---------------------------------------------------------------------------------------------
+Rs485Link::Rs485Link(boost::asio::io_context& io, std::string name, Link& medium,
+                     const Config& config)
+    : Link(std::move(name)),
+      medium_(medium),
+      config_(config),
+      timer_(io),
+      queue_(config.queue_frames) {
+  if (config_.master && config_.poll_list.empty())
+    throw std::invalid_argument("Rs485Link: a master needs a non-empty poll_list");
+  if (config_.queue_frames == 0)
+    throw std::invalid_argument("Rs485Link: queue_frames must be >= 1");
+  medium_.on_frame([this](std::span<const std::byte> f) { on_medium_frame(f); });
+  medium_.on_state([this](LinkState s) {
+    if (s == LinkState::down) {
+      counters_.tx_dropped += count_;
+      count_ = 0;
+      ++counters_.disconnects;
+    } else {
+      ++counters_.reconnects;
+    }
+    notify_state(s);
+  });
+}
+
+Rs485Link::~Rs485Link() {
+  stop();
+}
+
+void Rs485Link::start() {
+  running_ = true;
+  if (config_.master) poll_next();
+}
+
+void Rs485Link::stop() {
+  running_ = false;
+  timer_.cancel();
+}
+
+PushResult Rs485Link::push(std::span<const std::byte> frame) noexcept {
+  if (frame.size() > kMaxFrameBytes) {
+    ++counters_.oversize;
+    return PushResult::rejected;
+  }
+  if (medium_.state() != LinkState::up) return PushResult::link_down;
+  if (count_ == queue_.size()) {
+    ++counters_.tx_would_block;
+    return PushResult::try_again_later;
+  }
+  Slot& s = queue_[(head_ + count_) % queue_.size()];
+  std::memcpy(s.bytes.data(), frame.data(), frame.size());
+  s.len = frame.size();
+  ++count_;
+  return PushResult::accepted;
+}
+
+void Rs485Link::flush(std::size_t max_frames) {
+  while (count_ > 0 && max_frames-- > 0) {
+    Slot& s = queue_[head_];
+    if (medium_.push({s.bytes.data(), s.len}) != PushResult::accepted) break;
+    ++counters_.frames_tx;
+    counters_.bytes_tx += s.len;
+    head_ = (head_ + 1) % queue_.size();
+    --count_;
+  }
+}
+
+void Rs485Link::send_control(Kind k, Address dst) {
+  FrameHeader h;
+  h.kind = k;
+  h.src = config_.self;
+  h.dst = dst;
+  h.seq = poll_seq_;
+  const std::size_t n = encode_frame(h, {}, ctl_);
+  (void)medium_.push({ctl_.data(), n});
+}
+
+void Rs485Link::poll_next() {
+  if (!running_) return;
+  if (medium_.state() != LinkState::up) {
+    timer_.expires_after(config_.poll_timeout);
+    timer_.async_wait([this](const boost::system::error_code& ec) {
+      if (!ec) poll_next();
+    });
+    return;
+  }
+  flush(config_.max_frames_per_poll);  // the master's own turn
+  if (poll_index_ == 0 && config_.idle_gap.count() > 0 && !awaiting_) {
+    // idle gap handled by the timer below when the cycle wraps
+  }
+  const Address target = config_.poll_list[poll_index_];
+  poll_index_ = (poll_index_ + 1) % config_.poll_list.size();
+  ++poll_seq_;
+  send_control(Kind::poll, target);
+  ++polls_;
+  awaiting_ = true;
+  timer_.expires_after(config_.poll_timeout);
+  timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (ec || !awaiting_) return;
+    awaiting_ = false;
+    ++poll_misses_;
+    ++counters_.timeouts;
+    poll_next();
+  });
+}
+
+void Rs485Link::on_medium_frame(std::span<const std::byte> f) {
+  FrameView v;
+  if (decode_frame(f, v)) return;  // the medium already checked it
+  const FrameHeader& h = v.header;
+  if (h.kind == Kind::poll) {
+    if (!config_.master && h.dst == config_.self) {
+      poll_seq_ = h.seq;
+      flush(config_.max_frames_per_poll);
+      send_control(Kind::poll_end, h.src);
+    }
+    return;
+  }
+  if (h.kind == Kind::poll_end) {
+    if (config_.master && awaiting_ && h.dst == config_.self) {
+      awaiting_ = false;
+      timer_.cancel();
+      if (poll_index_ == 0 && config_.idle_gap.count() > 0) {
+        timer_.expires_after(config_.idle_gap);
+        timer_.async_wait([this](const boost::system::error_code& ec) {
+          if (!ec) poll_next();
+        });
+      } else {
+        poll_next();
+      }
+    }
+    return;
+  }
+  deliver(f);
+}
+
+}  // namespace argonaut::sensornet
