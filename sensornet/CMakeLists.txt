@@ -4,10 +4,10 @@ find_package(Boost 1.81 REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
 argonaut_module(sensornet SOURCES
-  src/core.cpp src/loopback.cpp src/node.cpp src/serial.cpp)
+  src/core.cpp src/loopback.cpp src/node.cpp src/serial.cpp src/fault.cpp)
 # Asio types (io_context, stream_descriptor, steady_timer) appear in the public headers.
 target_link_libraries(argonaut_sensornet PUBLIC Boost::headers Threads::Threads
-                                         PRIVATE PkgConfig::MODBUS)
+                                         PRIVATE PkgConfig::MODBUS util)
 # GCC 12 at -O3 reports -Wnull-dereference inside Asio's scheduler (inlined into our code): a
 # known false positive of Boost 1.81 headers, not of our code.
 target_compile_options(argonaut_sensornet PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-null-dereference>)

@@ -10,3 +10,4 @@
 #include "argonaut/sensornet/loopback.hpp"
 #include "argonaut/sensornet/node.hpp"
 #include "argonaut/sensornet/serial.hpp"
+#include "argonaut/sensornet/fault.hpp"
