@@ -11,3 +11,4 @@
 #include "argonaut/sensornet/node.hpp"
 #include "argonaut/sensornet/serial.hpp"
 #include "argonaut/sensornet/fault.hpp"
+#include "argonaut/sensornet/modbus.hpp"
