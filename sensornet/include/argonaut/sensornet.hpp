@@ -12,3 +12,4 @@
 #include "argonaut/sensornet/serial.hpp"
 #include "argonaut/sensornet/fault.hpp"
 #include "argonaut/sensornet/modbus.hpp"
+#include "argonaut/sensornet/star.hpp"

@@ -1,0 +1,189 @@
+// Star hubs with hierarchical path addresses (multi-level and single-level with a central
+// core), cut frames, and the TCP telemetry server with remote subscribers on loopback.
+#include <gtest/gtest.h>
+
+#include "argonaut/sensornet.hpp"
+
+using namespace argonaut::sensornet;
+using namespace std::chrono_literals;
+
+namespace {
+template <class Pred>
+bool run_until(boost::asio::io_context& io, Pred pred, std::chrono::milliseconds limit = 3000ms) {
+  const auto end = Clock::now() + limit;
+  while (!pred() && Clock::now() < end) io.run_for(1ms);
+  return pred();
+}
+Address A(const char* s) {
+  return *Address::parse(s);
+}
+using Pair = std::pair<std::unique_ptr<LoopbackLink>, std::unique_ptr<LoopbackLink>>;
+}  // namespace
+
+TEST(Star, MultiLevelRoutingAcrossLevelsAndCutFrames) {
+  boost::asio::io_context io;
+  Hub root({A("root")}), h1({A("1")}), h2({A("2")});
+  Pair r1 = LoopbackLink::make_pair(io), r2 = LoopbackLink::make_pair(io);
+  Pair l11 = LoopbackLink::make_pair(io), l12 = LoopbackLink::make_pair(io),
+       l21 = LoopbackLink::make_pair(io);
+  root.add_child(1, *r1.first);
+  h1.add_uplink(*r1.second);
+  root.add_child(2, *r2.first);
+  h2.add_uplink(*r2.second);
+  h1.add_child(1, *l11.first);
+  h1.add_child(2, *l12.first);
+  h2.add_child(1, *l21.first);
+  NodeConfig c;
+  c.heartbeat_period = 0ms;
+  c.address = A("1.1");
+  Node n11(io, c);
+  c.address = A("1.2");
+  Node n12(io, c);
+  c.address = A("2.1");
+  Node n21(io, c);
+  n11.add_link(*l11.second);
+  n12.add_link(*l12.second);
+  n21.add_link(*l21.second);
+  std::vector<Address> at21, at12;
+  n21.subscribe(9, [&](const Delivery& d, std::span<const std::byte>) { at21.push_back(d.src); });
+  n12.subscribe(9, [&](const Delivery& d, std::span<const std::byte>) { at12.push_back(d.src); });
+  std::vector<DeliveryFailure> failed;
+  n11.on_delivery_failed([&](const DeliveryFailure& f) { failed.push_back(f); });
+  for (Node* n : {&n11, &n12, &n21}) n->start();
+  const std::byte x{42};
+  PublishOptions o;
+  o.dst = A("2.1");
+  o.reliable = true;
+  o.ack_timeout = 5ms;
+  o.max_retries = 2;
+  ASSERT_FALSE(n11.publish(9, {&x, 1}, o));  // up two levels, down two levels
+  PublishOptions sib;
+  sib.dst = A("1.2");
+  ASSERT_FALSE(n11.publish(9, {&x, 1}, sib));  // sibling: through h1 only
+  ASSERT_TRUE(
+      run_until(io, [&] { return at21.size() == 1 && at12.size() == 1 && n11.pending() == 0; }));
+  EXPECT_EQ(at21[0], A("1.1"));
+  EXPECT_EQ(h1.counters().forwarded, 3u);  // 1.1->up, ->1.2, the ack coming back down
+  EXPECT_EQ(root.counters().forwarded, 2u);
+  EXPECT_TRUE(failed.empty());
+  // Broadcast reaches every leaf once.
+  ASSERT_FALSE(n21.publish(9, {&x, 1}));
+  ASSERT_TRUE(run_until(io, [&] { return at12.size() == 2; }));
+  // Cut the link to 2.1: an unreliable frame is marked cut and reported at once.
+  l21.first->set_up(false);
+  PublishOptions u;
+  u.dst = A("2.1");
+  ASSERT_FALSE(n11.publish(9, {&x, 1}, u));
+  ASSERT_TRUE(run_until(io, [&] { return failed.size() == 1; }));
+  EXPECT_EQ(failed[0].reason, FailReason::cut);
+  EXPECT_EQ(failed[0].dst, A("2.1"));
+  EXPECT_EQ(h2.counters().cut, 1u);
+  // A reliable one keeps retrying, then fails with reason `cut`.
+  ASSERT_FALSE(n11.publish(9, {&x, 1}, o));
+  ASSERT_TRUE(run_until(io, [&] { return failed.size() == 2; }));
+  EXPECT_EQ(failed[1].reason, FailReason::cut);
+  EXPECT_EQ(at21.size(), 1u);  // nothing was delivered through the cut
+  // An address outside any subtree: no route, cut at the root.
+  PublishOptions nowhere;
+  nowhere.dst = A("7.7");
+  ASSERT_FALSE(n11.publish(9, {&x, 1}, nowhere));
+  ASSERT_TRUE(run_until(io, [&] { return failed.size() == 3; }));
+  EXPECT_EQ(root.counters().cut, 1u);
+  // The link returns: traffic flows again.
+  l21.first->set_up(true);
+  ASSERT_FALSE(n11.publish(9, {&x, 1}, o));
+  ASSERT_TRUE(run_until(io, [&] { return at21.size() == 2; }));
+}
+
+TEST(Star, SingleLevelWithCentralCore) {
+  boost::asio::io_context io;
+  Hub hub({A("root")});
+  Pair core = LoopbackLink::make_pair(io), p1 = LoopbackLink::make_pair(io),
+       p2 = LoopbackLink::make_pair(io);
+  hub.add_local(*core.first);
+  hub.add_child(1, *p1.first);
+  hub.add_child(2, *p2.first);
+  NodeConfig c;
+  c.heartbeat_period = 0ms;
+  c.address = A("root");
+  Node central(io, c);
+  c.address = A("1");
+  Node s1(io, c);
+  c.address = A("2");
+  Node s2(io, c);
+  central.add_link(*core.second);
+  s1.add_link(*p1.second);
+  s2.add_link(*p2.second);
+  int at_core = 0, at_s2 = 0;
+  central.subscribe(1, [&](const Delivery&, std::span<const std::byte>) { ++at_core; });
+  s2.subscribe(1, [&](const Delivery&, std::span<const std::byte>) { ++at_s2; });
+  for (Node* n : {&central, &s1, &s2}) n->start();
+  const std::byte x{1};
+  PublishOptions to_core, to_s2;
+  to_core.dst = A("root");
+  to_core.reliable = true;
+  to_s2.dst = A("2");
+  to_s2.reliable = true;
+  for (int i = 0; i < 10; ++i) {
+    ASSERT_FALSE(s1.publish(1, {&x, 1}, to_core));
+    ASSERT_FALSE(s1.publish(1, {&x, 1}, to_s2));
+  }
+  ASSERT_TRUE(run_until(io, [&] { return at_core == 10 && at_s2 == 10 && s1.pending() == 0; }));
+  EXPECT_EQ(hub.counters().local, 10u);
+}
+
+TEST(Star, BadHubConfigurationIsRefused) {
+  EXPECT_THROW(Hub({A("1.2.3.4")}), std::invalid_argument);
+  EXPECT_THROW(Hub({kBroadcast}), std::invalid_argument);
+  boost::asio::io_context io;
+  Hub h({A("1")});
+  Pair p = LoopbackLink::make_pair(io);
+  EXPECT_THROW(h.add_child(0, *p.first), std::invalid_argument);
+  h.add_child(3, *p.first);
+  EXPECT_THROW(h.add_child(3, *p.second), std::invalid_argument);
+}
+
+TEST(Telemetry, RemoteClientsSubscribeOverLoopbackTcp) {
+  boost::asio::io_context io;
+  TelemetryServer server(io, "127.0.0.1", 0, 2);
+  ASSERT_GT(server.port(), 0);
+  std::vector<std::uint16_t> got_a, got_b;
+  TelemetryClient a(io, server.port(), {5}, [&](const Delivery& d, std::span<const std::byte>) {
+    got_a.push_back(d.subject);
+  });
+  TelemetryClient b(io, server.port(), {}, [&](const Delivery& d, std::span<const std::byte>) {
+    got_b.push_back(d.subject);
+  });
+  ASSERT_TRUE(run_until(io, [&] { return server.clients() == 2; }));
+  io.run_for(20ms);  // subscriptions arrive
+  const std::byte x{3};
+  server.publish(A("1"), 5, {&x, 1});
+  server.publish(A("1"), 6, {&x, 1}, 2ms);
+  ASSERT_TRUE(run_until(io, [&] { return got_a.size() == 1 && got_b.size() == 2; }));
+  EXPECT_EQ(got_a[0], 5);
+  // A third client is over the limit: refused and counted.
+  TelemetryClient c(io, server.port(), {}, nullptr);
+  ASSERT_TRUE(run_until(io, [&] { return server.counters().rejected == 1; }));
+  // Events a node receives are forwarded too.
+  auto [la, lb] = LoopbackLink::make_pair(io);
+  NodeConfig ca, cb;
+  ca.address = A("1");
+  cb.address = A("2");
+  Node na(io, ca), nb(io, cb);
+  na.add_link(*la);
+  nb.add_link(*lb);
+  server.attach(nb);
+  na.start();
+  nb.start();
+  ASSERT_FALSE(na.publish(5, {&x, 1}));
+  ASSERT_TRUE(run_until(io, [&] { return got_a.size() == 2; }));
+}
+
+TEST(Telemetry, NonLoopbackOrMalformedAddressIsRefused) {
+  boost::asio::io_context io;
+  EXPECT_THROW(TelemetryServer(io, "0.0.0.0", 0), std::invalid_argument);
+  EXPECT_THROW(TelemetryServer(io, "192.168.1.10", 0), std::invalid_argument);
+  EXPECT_THROW(TelemetryServer(io, "not-an-ip", 0), std::invalid_argument);
+  TelemetryServer s(io, "127.0.0.1", 0);
+  EXPECT_THROW(TelemetryServer(io, "127.0.0.1", s.port()), std::system_error);
+}
