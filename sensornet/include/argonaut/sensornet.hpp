@@ -13,3 +13,4 @@
 #include "argonaut/sensornet/fault.hpp"
 #include "argonaut/sensornet/modbus.hpp"
 #include "argonaut/sensornet/star.hpp"
+#include "argonaut/sensornet/can.hpp"
