@@ -101,6 +101,8 @@ PacedWriter::PacedWriter(boost::asio::io_context& io, std::size_t capacity, std:
 bool PacedWriter::write(std::span<const std::byte> a, std::span<const std::byte> b) noexcept {
   const std::size_t n = a.size() + b.size();
   if (n > ring_.size() - count_) return false;
+  if (count_ == 0 && !busy_ && line_free_ < std::chrono::steady_clock::now())
+    line_free_ = std::chrono::steady_clock::now();  // an idle line saves no credit
   for (auto part : {a, b}) {
     for (std::size_t i = 0; i < part.size();) {
       const std::size_t tail = (head_ + count_) % ring_.size();
@@ -128,25 +130,28 @@ void PacedWriter::kick() noexcept {
 void PacedWriter::do_write() noexcept {
   std::size_t n = std::min(count_, ring_.size() - head_);
   if (pace_baud_ > 0) {
-    const auto now = std::chrono::steady_clock::now();
+    // Emulated line: `line_free_` is when the last queued byte would have left a real UART.
+    // The writer may run at most kAhead in front of it, so the long-term rate is exact and no
+    // byte leaves more than kAhead early.
+    using namespace std::chrono;
+    constexpr auto kAhead = microseconds(3000);
+    constexpr auto kCatchUp = microseconds(10000);  // scheduling latency the line may make up for
+    const auto now = steady_clock::now();
     const double rate = pace_baud_ / 10.0;  // bytes per second, 8N1
-    const double burst = std::max(1.0, rate * 0.0005);
-    if (last_credit_ == std::chrono::steady_clock::time_point{}) last_credit_ = now;
-    credit_bytes_ = std::min(
-        burst, credit_bytes_ + std::chrono::duration<double>(now - last_credit_).count() * rate);
-    last_credit_ = now;
-    if (credit_bytes_ < 1.0) {
+    if (line_free_ < now - kCatchUp) line_free_ = now - kCatchUp;
+    const auto ahead = line_free_ - now;
+    if (ahead >= kAhead) {
       busy_ = true;
-      const auto wait = std::chrono::duration<double>((1.0 - credit_bytes_) / rate);
-      timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(wait));
+      timer_.expires_after(ahead - kAhead + duration_cast<steady_clock::duration>(duration<double>(1.0 / rate)));
       timer_.async_wait([this](const boost::system::error_code& ec) {
         busy_ = false;
         if (!ec) kick();
       });
       return;
     }
-    n = std::min(n, static_cast<std::size_t>(credit_bytes_));
-    credit_bytes_ -= static_cast<double>(n);
+    const double room = duration<double>(kAhead - ahead).count() * rate;
+    n = std::min(n, std::max<std::size_t>(1, static_cast<std::size_t>(room)));
+    line_free_ += duration_cast<steady_clock::duration>(duration<double>(static_cast<double>(n) / rate));
   }
   busy_ = true;
   sd_->async_write_some(boost::asio::buffer(ring_.data() + head_, n),

@@ -65,8 +65,7 @@ class PacedWriter {
   std::size_t head_ = 0, count_ = 0;
   bool busy_ = false;
   std::uint32_t pace_baud_;
-  double credit_bytes_ = 0;
-  std::chrono::steady_clock::time_point last_credit_{};
+  std::chrono::steady_clock::time_point line_free_{};
 };
 }  // namespace detail
 

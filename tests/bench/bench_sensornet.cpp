@@ -1,0 +1,183 @@
+// bench-main: sensornet
+// Figures for issue 5 (docs/SENSORNET.md). Usage:
+//   bench_sensornet [--quick]      (--quick: CI-sized fault runs, 2 seeds x 500 events)
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "../sensornet/fault_run.hpp"
+
+using namespace argonaut::sensornet;
+using namespace std::chrono_literals;
+
+namespace {
+double us(Clock::duration d) { return std::chrono::duration<double, std::micro>(d).count(); }
+
+void throughput_unpaced() {
+  boost::asio::io_context io;
+  Pty p = Pty::open();
+  SerialConfig sc;
+  sc.tx_queue_bytes = 256 * 1024;
+  StreamLink la(io, "m", p.master, sc), lb(io, "s", p.slave, sc);
+  NodeConfig ca, cb;
+  ca.address = Address::node(1);
+  cb.address = Address::node(2);
+  ca.heartbeat_period = cb.heartbeat_period = 0ms;
+  Node a(io, ca), b(io, cb);
+  a.add_link(la);
+  b.add_link(lb);
+  std::uint64_t got = 0;
+  b.subscribe(1, [&](const Delivery&, std::span<const std::byte>) { ++got; });
+  la.start();
+  lb.start();
+  a.start();
+  b.start();
+  std::array<std::byte, 32> payload{};
+  const auto t0 = Clock::now();
+  std::uint64_t sent = 0;
+  while (Clock::now() - t0 < 2s) {
+    for (int i = 0; i < 256; ++i) {
+      if (a.publish(1, payload)) break;
+      ++sent;
+    }
+    io.poll();
+  }
+  io.run_for(50ms);
+  const double s = std::chrono::duration<double>(Clock::now() - t0).count() - 0.05;
+  std::printf("unpaced openpty, 32-byte payloads: %.0f frames/s delivered (%llu sent, %llu received, crc %llu) [target >= 200000]\n",
+              static_cast<double>(got) / s, static_cast<unsigned long long>(sent), static_cast<unsigned long long>(got),
+              static_cast<unsigned long long>(lb.counters().crc_errors));
+}
+
+void paced_efficiency(std::size_t payload_bytes) {
+  boost::asio::io_context io;
+  Pty p = Pty::open();
+  SerialConfig sc;
+  sc.pace_baud = 115200;
+  StreamLink la(io, "m", p.master, sc), lb(io, "s", p.slave);
+  std::uint64_t frames = 0;
+  lb.on_frame([&](std::span<const std::byte>) { ++frames; });
+  la.start();
+  lb.start();
+  FrameHeader h;
+  std::vector<std::byte> payload(payload_bytes, std::byte{0x5A});
+  std::array<std::byte, kMaxFrameBytes> f{};
+  const std::size_t n = encode_frame(h, payload, f);
+  io.run_for(5ms);
+  const std::uint64_t b0 = lb.counters().bytes_rx;
+  const auto t0 = Clock::now();
+  while (Clock::now() - t0 < 2s) {
+    while (la.tx_queued_bytes() < 1024 && la.push({f.data(), n}) == PushResult::accepted) {
+    }
+    io.run_for(1ms);
+  }
+  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double line = 11520.0;  // 115200 baud, 8N1
+  const double wire = static_cast<double>(lb.counters().bytes_rx - b0) / s;
+  const double good = static_cast<double>(frames) * static_cast<double>(payload_bytes) / s;
+  std::printf("paced 115200 baud, %3zu-byte payloads: line use %.1f %% of line rate, payload goodput %.1f %% (%.0f B/s) [target >= 95 %%]\n",
+              payload_bytes, 100 * wire / line, 100 * good / line, good);
+}
+
+template <class Setup>
+void latency(const char* what, Setup setup) {
+  boost::asio::io_context io;
+  auto links = setup(io);
+  NodeConfig ca, cb;
+  ca.address = Address::node(1);
+  cb.address = Address::node(2);
+  ca.heartbeat_period = cb.heartbeat_period = 0ms;
+  Node a(io, ca), b(io, cb);
+  a.add_link(*links.first);
+  b.add_link(*links.second);
+  std::vector<double> lat;
+  lat.reserve(20000);
+  Clock::time_point sent_at{};
+  bool got = false;
+  b.subscribe(1, [&](const Delivery&, std::span<const std::byte>) {
+    lat.push_back(us(Clock::now() - sent_at));
+    got = true;
+  });
+  a.start();
+  b.start();
+  std::array<std::byte, 32> payload{};
+  for (int i = 0; i < 20000; ++i) {
+    got = false;
+    sent_at = Clock::now();
+    if (a.publish(1, payload)) continue;
+    const auto end = Clock::now() + 100ms;
+    while (!got && Clock::now() < end) io.run_one_for(1ms);
+  }
+  std::sort(lat.begin(), lat.end());
+  const auto pct = [&](double q) { return lat[static_cast<std::size_t>(q * static_cast<double>(lat.size() - 1))]; };
+  std::printf("latency %s: p50 %.1f us, p99 %.1f us, max %.1f us over %zu events [target p50 <= 100 us, p99 <= 1000 us]\n",
+              what, pct(0.5), pct(0.99), lat.back(), lat.size());
+}
+
+struct PtyLinks {
+  Pty p = Pty::open();
+  std::unique_ptr<StreamLink> a, b;
+};
+
+void faults(int seeds, std::size_t events) {
+  std::size_t sent = 0, delivered = 0, failed = 0, silent = 0, dup = 0, corrupt = 0, both = 0;
+  std::uint64_t injected_drop = 0, injected_corrupt = 0, injected_trunc = 0, injected_dup = 0, injected_garbage = 0,
+                bit_errors = 0, suppressed = 0, retries = 0, crc = 0;
+  double secs = 0;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const auto r = sensornet_test::run_fault_trial(static_cast<std::uint32_t>(seed), events, sensornet_test::issue_faults());
+    sent += r.sent;
+    delivered += r.delivered;
+    failed += r.failed_reported;
+    silent += r.silent_lost;
+    dup += r.duplicates_delivered;
+    corrupt += r.corrupt_accepted;
+    both += r.failed_but_delivered;
+    injected_drop += r.injected.dropped;
+    injected_corrupt += r.injected.corrupted;
+    injected_trunc += r.injected.truncated;
+    injected_dup += r.injected.duplicated;
+    injected_garbage += r.injected.garbage;
+    bit_errors += r.injected.bit_errors;
+    suppressed += r.duplicates_suppressed;
+    retries += r.retries;
+    crc += r.crc_errors;
+    secs += r.seconds;
+  }
+  std::printf("fault injection, %d seeds x %zu events (1 %% drop/corrupt/truncate/duplicate/garbage, BER 1e-3, 12 retries):\n"
+              "  sent %zu, delivered %zu, reported failed %zu (of which delivered but unacked %zu), SILENT LOSS %zu,\n"
+              "  corrupt accepted %zu, duplicates delivered %zu, duplicates suppressed %llu, retries %llu, crc errors %llu,\n"
+              "  injected: drops %llu corrupt %llu truncated %llu duplicated %llu garbage %llu bit errors %llu; %.1f s\n",
+              seeds, events, sent, delivered, failed, both, silent, corrupt, dup, static_cast<unsigned long long>(suppressed),
+              static_cast<unsigned long long>(retries), static_cast<unsigned long long>(crc),
+              static_cast<unsigned long long>(injected_drop), static_cast<unsigned long long>(injected_corrupt),
+              static_cast<unsigned long long>(injected_trunc), static_cast<unsigned long long>(injected_dup),
+              static_cast<unsigned long long>(injected_garbage), static_cast<unsigned long long>(bit_errors), secs);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  throughput_unpaced();
+  paced_efficiency(32);
+  paced_efficiency(240);
+  paced_efficiency(kMaxPayloadBytes);
+  latency("in process (loopback link)", [](boost::asio::io_context& io) { return LoopbackLink::make_pair(io); });
+  PtyLinks pl;
+  latency("unpaced openpty", [&](boost::asio::io_context& io) {
+    pl.a = std::make_unique<StreamLink>(io, "m", pl.p.master);
+    pl.b = std::make_unique<StreamLink>(io, "s", pl.p.slave);
+    pl.a->start();
+    pl.b->start();
+    return std::pair<Link*, Link*>{pl.a.get(), pl.b.get()};
+  });
+  if (quick)
+    faults(2, 500);
+  else
+    faults(20, 5000);
+  std::printf("unplug/resume: measured by sensornet_serial_test StreamLink.ReconnectsWhenSocatDiesAndReturns (see docs)\n");
+  return 0;
+}
