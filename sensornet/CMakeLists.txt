@@ -11,3 +11,6 @@ target_link_libraries(argonaut_sensornet PUBLIC Boost::headers Threads::Threads
 # GCC 12 at -O3 reports -Wnull-dereference inside Asio's scheduler (inlined into our code): a
 # known false positive of Boost 1.81 headers, not of our code.
 target_compile_options(argonaut_sensornet PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-null-dereference>)
+# The same false positive appears in every consumer that instantiates Asio through our headers.
+target_compile_options(argonaut_sensornet INTERFACE
+  $<BUILD_INTERFACE:$<$<CXX_COMPILER_ID:GNU>:-Wno-null-dereference>>)

@@ -142,7 +142,8 @@ void PacedWriter::do_write() noexcept {
     const auto ahead = line_free_ - now;
     if (ahead >= kAhead) {
       busy_ = true;
-      timer_.expires_after(ahead - kAhead + duration_cast<steady_clock::duration>(duration<double>(1.0 / rate)));
+      timer_.expires_after(ahead - kAhead +
+                           duration_cast<steady_clock::duration>(duration<double>(1.0 / rate)));
       timer_.async_wait([this](const boost::system::error_code& ec) {
         busy_ = false;
         if (!ec) kick();
@@ -151,7 +152,8 @@ void PacedWriter::do_write() noexcept {
     }
     const double room = duration<double>(kAhead - ahead).count() * rate;
     n = std::min(n, std::max<std::size_t>(1, static_cast<std::size_t>(room)));
-    line_free_ += duration_cast<steady_clock::duration>(duration<double>(static_cast<double>(n) / rate));
+    line_free_ +=
+        duration_cast<steady_clock::duration>(duration<double>(static_cast<double>(n) / rate));
   }
   busy_ = true;
   sd_->async_write_some(boost::asio::buffer(ring_.data() + head_, n),

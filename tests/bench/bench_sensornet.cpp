@@ -14,7 +14,9 @@ using namespace argonaut::sensornet;
 using namespace std::chrono_literals;
 
 namespace {
-double us(Clock::duration d) { return std::chrono::duration<double, std::micro>(d).count(); }
+double us(Clock::duration d) {
+  return std::chrono::duration<double, std::micro>(d).count();
+}
 
 void throughput_unpaced() {
   boost::asio::io_context io;
@@ -47,9 +49,12 @@ void throughput_unpaced() {
   }
   io.run_for(50ms);
   const double s = std::chrono::duration<double>(Clock::now() - t0).count() - 0.05;
-  std::printf("unpaced openpty, 32-byte payloads: %.0f frames/s delivered (%llu sent, %llu received, crc %llu) [target >= 200000]\n",
-              static_cast<double>(got) / s, static_cast<unsigned long long>(sent), static_cast<unsigned long long>(got),
-              static_cast<unsigned long long>(lb.counters().crc_errors));
+  std::printf(
+      "unpaced openpty, 32-byte payloads: %.0f frames/s delivered (%llu sent, %llu received, crc "
+      "%llu) [target >= 200000]\n",
+      static_cast<double>(got) / s, static_cast<unsigned long long>(sent),
+      static_cast<unsigned long long>(got),
+      static_cast<unsigned long long>(lb.counters().crc_errors));
 }
 
 void paced_efficiency(std::size_t payload_bytes) {
@@ -78,8 +83,10 @@ void paced_efficiency(std::size_t payload_bytes) {
   const double line = 11520.0;  // 115200 baud, 8N1
   const double wire = static_cast<double>(lb.counters().bytes_rx - b0) / s;
   const double good = static_cast<double>(frames) * static_cast<double>(payload_bytes) / s;
-  std::printf("paced 115200 baud, %3zu-byte payloads: line use %.1f %% of line rate, payload goodput %.1f %% (%.0f B/s) [target >= 95 %%]\n",
-              payload_bytes, 100 * wire / line, 100 * good / line, good);
+  std::printf(
+      "paced 115200 baud, %3zu-byte payloads: line use %.1f %% of line rate, payload goodput %.1f "
+      "%% (%.0f B/s) [target >= 95 %%]\n",
+      payload_bytes, 100 * wire / line, 100 * good / line, good);
 }
 
 template <class Setup>
@@ -112,9 +119,13 @@ void latency(const char* what, Setup setup) {
     while (!got && Clock::now() < end) io.run_one_for(1ms);
   }
   std::sort(lat.begin(), lat.end());
-  const auto pct = [&](double q) { return lat[static_cast<std::size_t>(q * static_cast<double>(lat.size() - 1))]; };
-  std::printf("latency %s: p50 %.1f us, p99 %.1f us, max %.1f us over %zu events [target p50 <= 100 us, p99 <= 1000 us]\n",
-              what, pct(0.5), pct(0.99), lat.back(), lat.size());
+  const auto pct = [&](double q) {
+    return lat[static_cast<std::size_t>(q * static_cast<double>(lat.size() - 1))];
+  };
+  std::printf(
+      "latency %s: p50 %.1f us, p99 %.1f us, max %.1f us over %zu events [target p50 <= 100 us, "
+      "p99 <= 1000 us]\n",
+      what, pct(0.5), pct(0.99), lat.back(), lat.size());
 }
 
 struct PtyLinks {
@@ -124,11 +135,12 @@ struct PtyLinks {
 
 void faults(int seeds, std::size_t events) {
   std::size_t sent = 0, delivered = 0, failed = 0, silent = 0, dup = 0, corrupt = 0, both = 0;
-  std::uint64_t injected_drop = 0, injected_corrupt = 0, injected_trunc = 0, injected_dup = 0, injected_garbage = 0,
-                bit_errors = 0, suppressed = 0, retries = 0, crc = 0;
+  std::uint64_t injected_drop = 0, injected_corrupt = 0, injected_trunc = 0, injected_dup = 0,
+                injected_garbage = 0, bit_errors = 0, suppressed = 0, retries = 0, crc = 0;
   double secs = 0;
   for (int seed = 1; seed <= seeds; ++seed) {
-    const auto r = sensornet_test::run_fault_trial(static_cast<std::uint32_t>(seed), events, sensornet_test::issue_faults());
+    const auto r = sensornet_test::run_fault_trial(static_cast<std::uint32_t>(seed), events,
+                                                   sensornet_test::issue_faults());
     sent += r.sent;
     delivered += r.delivered;
     failed += r.failed_reported;
@@ -147,15 +159,23 @@ void faults(int seeds, std::size_t events) {
     crc += r.crc_errors;
     secs += r.seconds;
   }
-  std::printf("fault injection, %d seeds x %zu events (1 %% drop/corrupt/truncate/duplicate/garbage, BER 1e-3, 12 retries):\n"
-              "  sent %zu, delivered %zu, reported failed %zu (of which delivered but unacked %zu), SILENT LOSS %zu,\n"
-              "  corrupt accepted %zu, duplicates delivered %zu, duplicates suppressed %llu, retries %llu, crc errors %llu,\n"
-              "  injected: drops %llu corrupt %llu truncated %llu duplicated %llu garbage %llu bit errors %llu; %.1f s\n",
-              seeds, events, sent, delivered, failed, both, silent, corrupt, dup, static_cast<unsigned long long>(suppressed),
-              static_cast<unsigned long long>(retries), static_cast<unsigned long long>(crc),
-              static_cast<unsigned long long>(injected_drop), static_cast<unsigned long long>(injected_corrupt),
-              static_cast<unsigned long long>(injected_trunc), static_cast<unsigned long long>(injected_dup),
-              static_cast<unsigned long long>(injected_garbage), static_cast<unsigned long long>(bit_errors), secs);
+  std::printf(
+      "fault injection, %d seeds x %zu events (1 %% drop/corrupt/truncate/duplicate/garbage, BER "
+      "1e-3, 12 retries):\n"
+      "  sent %zu, delivered %zu, reported failed %zu (of which delivered but unacked %zu), SILENT "
+      "LOSS %zu,\n"
+      "  corrupt accepted %zu, duplicates delivered %zu, duplicates suppressed %llu, retries %llu, "
+      "crc errors %llu,\n"
+      "  injected: drops %llu corrupt %llu truncated %llu duplicated %llu garbage %llu bit errors "
+      "%llu; %.1f s\n",
+      seeds, events, sent, delivered, failed, both, silent, corrupt, dup,
+      static_cast<unsigned long long>(suppressed), static_cast<unsigned long long>(retries),
+      static_cast<unsigned long long>(crc), static_cast<unsigned long long>(injected_drop),
+      static_cast<unsigned long long>(injected_corrupt),
+      static_cast<unsigned long long>(injected_trunc),
+      static_cast<unsigned long long>(injected_dup),
+      static_cast<unsigned long long>(injected_garbage),
+      static_cast<unsigned long long>(bit_errors), secs);
 }
 }  // namespace
 
@@ -165,7 +185,8 @@ int main(int argc, char** argv) {
   paced_efficiency(32);
   paced_efficiency(240);
   paced_efficiency(kMaxPayloadBytes);
-  latency("in process (loopback link)", [](boost::asio::io_context& io) { return LoopbackLink::make_pair(io); });
+  latency("in process (loopback link)",
+          [](boost::asio::io_context& io) { return LoopbackLink::make_pair(io); });
   PtyLinks pl;
   latency("unpaced openpty", [&](boost::asio::io_context& io) {
     pl.a = std::make_unique<StreamLink>(io, "m", pl.p.master);
@@ -178,6 +199,8 @@ int main(int argc, char** argv) {
     faults(2, 500);
   else
     faults(20, 5000);
-  std::printf("unplug/resume: measured by sensornet_serial_test StreamLink.ReconnectsWhenSocatDiesAndReturns (see docs)\n");
+  std::printf(
+      "unplug/resume: measured by sensornet_serial_test "
+      "StreamLink.ReconnectsWhenSocatDiesAndReturns (see docs)\n");
   return 0;
 }
