@@ -1,0 +1,112 @@
+#include "pairs.hpp"
+
+#include <cmath>
+
+namespace argonaut::direction::detail {
+
+bool live_linear(const ArrayGeometry& geo, const Covariance& cov, double& axis_rad) noexcept {
+  if (cov.live_count == geo.size()) {
+    axis_rad = geo.axis_rad();
+    return geo.is_linear();
+  }
+  const auto m = geo.mics();
+  std::size_t a = 0, b = 0;
+  double best = -1;
+  for (std::size_t i = 0; i < m.size(); ++i)
+    for (std::size_t j = i + 1; j < m.size(); ++j) {
+      if (!cov.live[i] || !cov.live[j]) continue;
+      const double d = std::hypot(m[i].x - m[j].x, m[i].y - m[j].y);
+      if (d > best) best = d, a = i, b = j;
+    }
+  if (best <= 0) {
+    axis_rad = 0;
+    return true;
+  }
+  const double ux = (m[b].x - m[a].x) / best, uy = (m[b].y - m[a].y) / best;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    if (!cov.live[i]) continue;
+    if (std::abs(-(m[i].x - m[a].x) * uy + (m[i].y - m[a].y) * ux) > 1e-3) return false;
+  }
+  axis_rad = std::atan2(uy, ux);
+  return true;
+}
+
+bool reported_side(double axis_rad, double az) noexcept {
+  double nx = -std::sin(axis_rad), ny = std::cos(axis_rad);
+  if (std::abs(nx) > 1e-9) {
+    if (nx < 0) nx = -nx, ny = -ny;
+  } else if (ny < 0) {
+    ny = -ny;
+  }
+  return nx * std::cos(az) + ny * std::sin(az) >= -1e-12;
+}
+
+PairCorrelator::PairCorrelator(const ArrayGeometry& geo, const EstimatorConfig& cfg, double c,
+                               std::size_t n, std::size_t bin_lo, std::size_t bins)
+    : n_(n), bin_lo_(bin_lo), bins_(bins), spec_(n / 2 + 1), time_(n) {
+  double max_lag = 0;
+  for (std::size_t i = 0; i < geo.size(); ++i)
+    for (std::size_t j = i + 1; j < geo.size(); ++j) {
+      const Vec3 &a = geo.mics()[i], &b = geo.mics()[j];
+      const double d = std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) +
+                                 (a.z - b.z) * (a.z - b.z));
+      pairs_.push_back({i, j, d * cfg.sample_rate_hz / c});
+      max_lag = std::max(max_lag, d * cfg.sample_rate_hz / c);
+    }
+  half_ = std::min<std::size_t>(static_cast<std::size_t>(std::ceil(max_lag)) + 4, n / 2 - 1);
+  width_ = 2 * half_ + 1;
+  live_.assign(pairs_.size(), false);
+  phat_.assign(pairs_.size() * bins_, {});
+  lags_.assign(pairs_.size() * width_, 0.0f);
+  std::lock_guard lock(fftw_planner_mutex());
+  plan_.reset(fftwf_plan_dft_c2r_1d(static_cast<int>(n), spec_.data(), time_.data(),
+                                    FFTW_ESTIMATE | FFTW_DESTROY_INPUT));
+}
+
+double PairCorrelator::compute(const Covariance& cov) noexcept {
+  double wsum = 0;
+  for (std::size_t b = 0; b < bins_; ++b) wsum += static_cast<double>(cov.weight[b]);
+  live_count_ = 0;
+  if (wsum <= 0) return 0;
+  const double norm = 2.0 * wsum;
+  inv_norm_ = static_cast<float>(1.0 / norm);
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const MicPair& mp = pairs_[p];
+    live_[p] = cov.live[mp.i] && cov.live[mp.j];
+    if (!live_[p]) continue;
+    ++live_count_;
+    const std::complex<float>* r = cov.r.data() + cov.pair_offset(mp.i, mp.j);
+    std::complex<float>* g = phat_.data() + p * bins_;
+    for (std::size_t k = 0; k <= n_ / 2; ++k) spec_[k][0] = spec_[k][1] = 0.0f;
+    for (std::size_t b = 0; b < bins_; ++b) {
+      const float mag = std::abs(r[b]);
+      g[b] = mag > 1e-30f ? r[b] * (cov.weight[b] / mag) : std::complex<float>{};
+      spec_[bin_lo_ + b][0] = g[b].real();
+      spec_[bin_lo_ + b][1] = g[b].imag();
+    }
+    plan_.execute();
+    float* out = lags_.data() + p * width_ + half_;
+    const long hw = static_cast<long>(half_);
+    const long nn = static_cast<long>(n_);
+    for (long l = -hw; l <= hw; ++l) out[l] = time_[static_cast<std::size_t>((l + nn) % nn)];
+  }
+  return norm;
+}
+
+double PairCorrelator::exact(std::size_t p, double tau_s, const Covariance& cov) const noexcept {
+  // sum_b Re(G_b e^{j w_b tau}) with a phasor recurrence; normalised like at().
+  const std::complex<float>* g = phat_.data() + p * bins_;
+  const double w0 = cov.omega(0);
+  const double dw = cov.omega(1) - w0;
+  std::complex<double> ph(std::cos(w0 * tau_s), std::sin(w0 * tau_s));
+  const std::complex<double> step(std::cos(dw * tau_s), std::sin(dw * tau_s));
+  double acc = 0;
+  for (std::size_t b = 0; b < bins_; ++b) {
+    acc +=
+        static_cast<double>(g[b].real()) * ph.real() - static_cast<double>(g[b].imag()) * ph.imag();
+    ph *= step;
+  }
+  return 2.0 * acc * static_cast<double>(inv_norm_);
+}
+
+}  // namespace argonaut::direction::detail

@@ -1,0 +1,65 @@
+// Private: PHAT-weighted cross-correlations of every microphone pair (GCC-PHAT), computed from
+// the covariance with one inverse FFT per pair, shared by SRP-PHAT and GCC-PHAT.
+#pragma once
+
+#include <complex>
+#include <cstddef>
+#include <vector>
+
+#include "frontend.hpp"
+
+namespace argonaut::direction::detail {
+
+struct MicPair {
+  std::size_t i = 0, j = 0;
+  double max_lag_samples = 0;  ///< |p_i - p_j| fs / c
+};
+
+/// Whether the live microphones lie on one horizontal line, and its direction.
+bool live_linear(const ArrayGeometry& geometry, const Covariance& cov, double& axis_rad) noexcept;
+/// The side of a linear array's axis that bearings are reported on (see ArrayGeometry).
+bool reported_side(double axis_rad, double azimuth_rad) noexcept;
+[[nodiscard]] inline double mirror_about(double axis_rad, double az) noexcept {
+  return wrap_pi(2.0 * axis_rad - az);
+}
+
+class PairCorrelator {
+ public:
+  PairCorrelator(const ArrayGeometry& geometry, const EstimatorConfig& config, double c_m_s,
+                 std::size_t fft_size, std::size_t bin_lo, std::size_t bins);
+
+  /// PHAT-normalises every live pair's cross-spectrum (times the bin weights) and inverse
+  /// transforms it. Returns the normaliser (2 * sum of weights) or 0 when no bin is used.
+  double compute(const Covariance& cov) noexcept;
+
+  [[nodiscard]] const std::vector<MicPair>& pairs() const noexcept { return pairs_; }
+  [[nodiscard]] bool pair_live(std::size_t p) const noexcept { return live_[p]; }
+  [[nodiscard]] std::size_t live_pairs() const noexcept { return live_count_; }
+  /// Cross-correlation of pair p at fractional lag (samples), cubic-interpolated, normalised so
+  /// a perfect plane wave gives 1. |lag| <= max_lag + 2.
+  [[nodiscard]] float at(std::size_t p, float lag) const noexcept {
+    return cubic_at(lags_.data() + p * width_, lag + static_cast<float>(half_)) * inv_norm_;
+  }
+  /// Exact (not interpolated) value at a delay in seconds, from the PHAT spectrum.
+  [[nodiscard]] double exact(std::size_t p, double tau_s, const Covariance& cov) const noexcept;
+  /// Raw lag buffer of pair p: index l in [-half, half] at lag_ptr(p)[l].
+  [[nodiscard]] const float* lag_ptr(std::size_t p) const noexcept {
+    return lags_.data() + p * width_ + half_;
+  }
+  [[nodiscard]] int half_width() const noexcept { return static_cast<int>(half_) - 3; }
+
+ private:
+  std::vector<MicPair> pairs_;
+  std::vector<bool> live_;
+  std::size_t live_count_ = 0;
+  std::size_t n_, bin_lo_, bins_;
+  std::size_t half_ = 0, width_ = 0;
+  float inv_norm_ = 0;
+  std::vector<std::complex<float>> phat_;  // [p * bins + b]
+  std::vector<float> lags_;                // [p * width + half + l]
+  FftwArray<fftwf_complex> spec_;
+  FftwArray<float> time_;
+  FftwPlan plan_;
+};
+
+}  // namespace argonaut::direction::detail
