@@ -142,7 +142,8 @@ std::size_t Music::estimate(const detail::Covariance& cov, std::span<Doa> out) n
   if (used == 0) return 0;
   std::span<float> s = spectrum_storage();
   const std::vector<float>& pick = m.options.normalise ? m.norm : m.raw;
-  std::copy(pick.begin(), pick.end(), s.begin());
+  // Peaks are picked on a dB scale: MUSIC peaks are too sharp for a linear height ratio.
+  for (std::size_t g = 0; g < g_n; ++g) s[g] = 10.0f * std::log10(std::max(pick[g], 1e-20f));
   double axis = 0;
   const bool linear = detail::live_linear(m.geometry, cov, axis);
   for (std::size_t g = 0; g < g_n; ++g)

@@ -98,15 +98,16 @@ double PairCorrelator::exact(std::size_t p, double tau_s, const Covariance& cov)
   const std::complex<float>* g = phat_.data() + p * bins_;
   const double w0 = cov.omega(0);
   const double dw = cov.omega(1) - w0;
-  std::complex<double> ph(std::cos(w0 * tau_s), std::sin(w0 * tau_s));
-  const std::complex<double> step(std::cos(dw * tau_s), std::sin(dw * tau_s));
-  double acc = 0;
+  std::complex<float> ph(static_cast<float>(std::cos(w0 * tau_s)),
+                         static_cast<float>(std::sin(w0 * tau_s)));
+  const std::complex<float> step(static_cast<float>(std::cos(dw * tau_s)),
+                                 static_cast<float>(std::sin(dw * tau_s)));
+  float acc = 0;
   for (std::size_t b = 0; b < bins_; ++b) {
-    acc +=
-        static_cast<double>(g[b].real()) * ph.real() - static_cast<double>(g[b].imag()) * ph.imag();
+    acc += g[b].real() * ph.real() - g[b].imag() * ph.imag();
     ph *= step;
   }
-  return 2.0 * acc * static_cast<double>(inv_norm_);
+  return 2.0 * static_cast<double>(acc) * static_cast<double>(inv_norm_);
 }
 
 }  // namespace argonaut::direction::detail

@@ -27,13 +27,15 @@ struct SrpPhat::Impl {
     peaks.resize(kMaxSources);
   }
 
-  /// Normalised exact steered response at an azimuth.
-  double response(double az, const detail::Covariance& cov) const noexcept {
+  /// Normalised steered response at any azimuth, from the interpolated pair correlations.
+  double response(double az) const noexcept {
     double s = 0;
+    const double scale = config.sample_rate_hz;
     for (std::size_t p = 0; p < pairs.pairs().size(); ++p) {
       if (!pairs.pair_live(p)) continue;
       const auto& mp = pairs.pairs()[p];
-      s += pairs.exact(p, geometry.tdoa_s(mp.i, mp.j, az, c_m_s), cov);
+      s += static_cast<double>(
+          pairs.at(p, static_cast<float>(geometry.tdoa_s(mp.i, mp.j, az, c_m_s) * scale)));
     }
     return s / static_cast<double>(pairs.live_pairs());
   }
@@ -86,7 +88,7 @@ std::size_t SrpPhat::estimate(const detail::Covariance& cov, std::span<Doa> out)
   for (std::size_t k = 0; k < found; ++k) {
     double value = 0;
     double az = detail::refine_parabolic(
-        detail::grid_azimuth(m.peaks[k], g_n), step, [&](double a) { return m.response(a, cov); },
+        detail::grid_azimuth(m.peaks[k], g_n), step, [&](double a) { return m.response(a); },
         value);
     if (linear && !detail::reported_side(axis, az)) az = detail::mirror_about(axis, az);
     Doa d;

@@ -50,7 +50,7 @@ struct EstimatorConfig {
   double temperature_c = 20;         ///< sets the speed of sound
   /// Streaming: time constant of the covariance's exponential average (seconds, > 0).
   double integration_s = 0.06;
-  std::size_t grid_points = 360;  ///< azimuth grid over the full circle (>= 36)
+  std::size_t grid_points = 180;  ///< coarse azimuth grid over the full circle (>= 36)
   std::size_t max_sources = 1;    ///< at most this many directions per estimate, <= kMaxSources
   /// MUSIC: dimension of the signal subspace (1 .. mics - 1); 0 means max_sources.
   std::size_t signal_dimension = 0;
@@ -149,7 +149,8 @@ class Estimator {
   [[nodiscard]] const EstimatorConfig& config() const noexcept;
   [[nodiscard]] double speed_of_sound() const noexcept;
   /// Spatial spectrum of the last estimate on the grid (grid_points values, azimuth of point g
-  /// is 2 pi g / grid_points, wrapped), normalised so its maximum is the peak statistic.
+  /// is 2 pi g / grid_points, wrapped), (SRP/GCC: the normalised steered response; MUSIC: the
+  /// pseudo-spectrum in dB).
   [[nodiscard]] std::span<const float> spectrum() const noexcept;
 
  protected:

@@ -3,10 +3,10 @@
 // Per estimate: the PHAT-weighted cross-correlation of every microphone pair is computed with
 // one inverse FFT per pair (GCC-PHAT); the steered response at each azimuth of a coarse grid is
 // the sum of those correlations at the pair delays the azimuth implies (cubic interpolation);
-// the best peaks (up to max_sources, with suppression) are then refined in the frequency domain
-// by parabolic steps on the exact steered response. Cost per hop: mics r2c FFTs (front end),
-// pairs c2r FFTs, pairs * grid_points interpolations, ~6 exact evaluations of pairs * bins per
-// source. A linear array (a pair) searches one side of its axis and marks bearings mirrored.
+// the best peaks (up to max_sources, with suppression) are then refined off the grid by two
+// rounds of parabolic steps on the interpolated steered response. Cost per hop: mics r2c FFTs
+// (front end), pairs c2r FFTs, pairs * (grid_points + 7 per source) interpolations. A linear array
+// (a pair) searches one side of its axis and marks bearings mirrored.
 //
 // Peak statistic (Doa::quality): the normalised steered response at the peak, the mean over
 // pairs and bins of cos(phase error), in [-1, 1]; 1 for a clean plane wave.
