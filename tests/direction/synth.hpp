@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "argonaut/audio/block.hpp"
+#include "argonaut/direction/estimator.hpp"
 #include "argonaut/direction/geometry.hpp"
 
 namespace argonaut::direction::test {

@@ -1,0 +1,375 @@
+// bench-main: direction audio
+// Direction-finding accuracy sweep (issue 3): rooms from audio's ShoeboxRoom, spherically
+// diffuse noise (tests/direction/synth.hpp; audio has no public diffuse-noise field yet),
+// sources at random azimuths 1-4 m away, 48 kHz, 1.3 s of white-noise bursts, speech
+// (espeak-ng through audio::speech_babble) and tone sequences; RT60 0 / 0.3 / 0.6 s; SNR
+// 20 / 10 / 0 dB against the received signal's active power; arrays: a 20 cm pair, a 15 cm
+// square, an 8-mic circle of 10 cm radius. Prints the table in docs/DIRECTION.md, 0.3 s clips,
+// two sources, a moving source, and the confidence calibration.
+//   build/release/tests/bench/bench_direction [--trials N] [--estimator NAME] [--quick]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "../direction/synth.hpp"
+#include "argonaut/audio/channel_sim.hpp"
+#include "argonaut/direction.hpp"
+
+using namespace argonaut;
+using namespace argonaut::direction;
+
+namespace {
+
+constexpr double kRate = 48000;
+constexpr double kClip = 1.3;
+
+struct ArrayCase {
+  const char* name;
+  ArrayGeometry geo;
+};
+
+struct Scene {
+  audio::Buffer clean;  // roomed signal at the mics
+  std::vector<Vec3> mics;
+  double truth = 0;       // azimuth in the array frame
+  std::size_t onset = 0;  // direct-sound arrival
+  double power = 0;
+};
+
+std::vector<Vec3> place(const ArrayGeometry& geo, Vec3 at) {
+  std::vector<Vec3> m;
+  for (const Vec3& p : geo.mics()) m.push_back({at.x + p.x, at.y + p.y, at.z + p.z});
+  return m;
+}
+
+audio::Buffer mono(std::vector<float> x) {
+  audio::Buffer b(1, x.size(), kRate);
+  b.channel[0] = std::move(x);
+  return b;
+}
+
+std::vector<float> bursts(std::uint64_t seed) {
+  auto x = test::white(static_cast<std::size_t>(kClip * kRate), seed, 0.1f);
+  const auto on = static_cast<std::size_t>(0.15 * kRate),
+             period = static_cast<std::size_t>(0.2 * kRate);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (i % period >= on) x[i] = 0;
+  return x;
+}
+
+std::vector<float> signal_of(int kind, std::uint64_t seed) {
+  if (kind == 0) return bursts(seed);
+  if (kind == 1) {
+    auto b = audio::speech_babble(1, kClip, kRate, seed);
+    auto x = b.channel[0];
+    x.resize(static_cast<std::size_t>(kClip * kRate), 0.0f);
+    return x;
+  }
+  return test::tone_sequence(26, 0.05, 800, 4000, kRate, seed);
+}
+
+Scene make_scene(const ArrayGeometry& geo, double rt60, const std::vector<float>& sig,
+                 std::mt19937_64& rng, std::uint64_t seed) {
+  std::uniform_real_distribution<double> u(0, 1);
+  const Vec3 room{8, 6, 3};
+  for (;;) {
+    const Vec3 c{2.0 + 4.0 * u(rng), 1.5 + 3.0 * u(rng), 1.2};
+    const double az = (2 * u(rng) - 1) * std::numbers::pi, r = 1 + 3 * u(rng);
+    const Vec3 s{c.x + r * std::cos(az), c.y + r * std::sin(az), 1.0 + 0.6 * u(rng)};
+    if (s.x < 0.5 || s.y < 0.5 || s.x > room.x - 0.5 || s.y > room.y - 0.5) continue;
+    audio::RoomConfig rc;
+    rc.size_m = room;
+    rc.rt60_s = rt60;
+    rc.speed_of_sound_m_s = speed_of_sound_m_s(20);
+    rc.seed = seed;
+    const audio::ShoeboxRoom sh(rc);
+    Scene sc;
+    sc.mics = place(geo, c);
+    sc.clean = sh.render(mono(sig), s, sc.mics);
+    sc.truth = std::atan2(s.y - c.y, s.x - c.x);
+    const double dist = std::sqrt(r * r + (s.z - c.z) * (s.z - c.z));
+    sc.onset = static_cast<std::size_t>(dist / rc.speed_of_sound_m_s * kRate);
+    sc.power = audio::active_power(sc.clean.channel[0], kRate);
+    return sc;
+  }
+}
+
+audio::Buffer with_noise(const Scene& sc, const audio::Buffer& unit_noise, double snr_db) {
+  audio::Buffer out = sc.clean;
+  const auto g = static_cast<float>(std::sqrt(sc.power / std::pow(10.0, snr_db / 10)));
+  for (std::size_t c = 0; c < out.channels(); ++c)
+    for (std::size_t i = 0; i < out.frames(); ++i)
+      out.channel[c][i] += g * unit_noise.channel[c][i];
+  return out;
+}
+
+struct View {
+  std::vector<const float*> p;
+  audio::BlockView v;
+  explicit View(const audio::Buffer& b) {
+    for (const auto& ch : b.channel) p.push_back(ch.data());
+    v = {std::span<const float* const>(p), b.frames(), b.sample_rate_hz};
+  }
+};
+
+double error_deg(const ArrayGeometry& geo, const Doa& d, double truth) {
+  double e = angle_distance(d.azimuth_rad, truth);
+  if (d.mirrored) e = std::min(e, angle_distance(d.azimuth_rad, geo.mirror(truth)));
+  return rad_to_deg(e);
+}
+
+struct Cell {
+  int n = 0, w5 = 0, w10 = 0;
+  std::vector<double> errs;
+  void add(double e) {
+    ++n;
+    w5 += e < 5;
+    w10 += e < 10;
+    errs.push_back(e);
+  }
+  double median() {
+    if (errs.empty()) return NAN;
+    std::sort(errs.begin(), errs.end());
+    return errs[errs.size() / 2];
+  }
+};
+
+struct Calib {
+  std::vector<std::pair<float, int>> q_ok;  // (quality, error < 10)
+  std::vector<std::pair<float, int>> conf_ok;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int trials = 10;
+  std::string estimator = "SRP-PHAT";
+  bool quick = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--trials") && i + 1 < argc)
+      trials = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--estimator") && i + 1 < argc)
+      estimator = argv[++i];
+    else if (!std::strcmp(argv[i], "--quick"))
+      quick = true;
+  }
+  const std::vector<ArrayCase> arrays = {{"2 mics 20 cm", ArrayGeometry::pair(0.2)},
+                                         {"4 mics sq 15 cm", ArrayGeometry::square(0.15)},
+                                         {"8 mics r 10 cm", ArrayGeometry::circle(8, 0.1)}};
+  const double rt60s[] = {0.0, 0.3, 0.6};
+  const double snrs[] = {20, 10, 0};
+  const char* signals[] = {"bursts", "speech", "tones"};
+  std::printf("# direction accuracy: estimator %s, %d trials per cell, whole 1.3 s clips\n",
+              estimator.c_str(), trials);
+  std::printf(
+      "| array | RT60 s | SNR dB | signal | n | within 5 deg | within 10 deg | median deg |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  Calib calib;
+  Cell clip_all, clip_pair, tones_all;
+  std::vector<double> sweep_ms;
+  const auto t_start = std::chrono::steady_clock::now();
+  for (const auto& ac : arrays) {
+    auto est = make_estimator(estimator, ac.geo);
+    Cell worst_cells[3][3][3];
+    for (std::size_t ri = 0; ri < 3; ++ri) {
+      for (int s = 0; s < 3; ++s) {
+        for (int t = 0; t < trials; ++t) {
+          const std::uint64_t seed =
+              1000 * ri + 100 * static_cast<std::uint64_t>(s) + static_cast<std::uint64_t>(t) + 7;
+          std::mt19937_64 rng(seed);
+          const auto sig = signal_of(s, seed);
+          const Scene sc = make_scene(ac.geo, rt60s[ri], sig, rng, seed);
+          const auto noise = test::diffuse_noise(sc.mics, sc.clean.frames(), kRate, seed + 5);
+          for (std::size_t si = 0; si < 3; ++si) {
+            const auto buf = with_noise(sc, noise, snrs[si]);
+            View v(buf);
+            const auto doas = est->locate(v.v, 0, buf.frames());
+            const double e = doas.empty() ? 180.0 : error_deg(ac.geo, doas[0], sc.truth);
+            worst_cells[ri][si][s].add(e);
+            if (!doas.empty()) {
+              calib.q_ok.push_back({doas[0].quality, e < 10});
+              calib.conf_ok.push_back({doas[0].confidence, e < 10});
+            }
+            if (s == 2) tones_all.add(e);
+            // 0.3 s clip from the direct sound's arrival.
+            const std::size_t b0 = std::min(sc.onset, buf.frames() - 1);
+            const std::size_t b1 =
+                std::min(buf.frames(), b0 + static_cast<std::size_t>(0.3 * kRate));
+            const auto d2 = est->locate(v.v, b0, b1);
+            const double e2 = d2.empty() ? 180.0 : error_deg(ac.geo, d2[0], sc.truth);
+            clip_all.add(e2);
+            if (ac.geo.size() == 2) clip_pair.add(e2);
+            if (!d2.empty()) {
+              calib.q_ok.push_back({d2[0].quality, e2 < 10});
+              calib.conf_ok.push_back({d2[0].confidence, e2 < 10});
+            }
+          }
+        }
+        if (quick) break;
+      }
+    }
+    for (std::size_t ri = 0; ri < 3; ++ri)
+      for (std::size_t si = 0; si < 3; ++si) {
+        Cell all;
+        for (int s = 0; s < 3; ++s) {
+          Cell& c = worst_cells[ri][si][s];
+          if (c.n == 0) continue;
+          std::printf("| %s | %.1f | %.0f | %s | %d | %.0f %% | %.0f %% | %.1f |\n", ac.name,
+                      rt60s[ri], snrs[si], signals[s], c.n, 100.0 * c.w5 / c.n, 100.0 * c.w10 / c.n,
+                      c.median());
+          for (double e : c.errs) all.add(e);
+        }
+        std::printf(
+            "| **%s** | **%.1f** | **%.0f** | **all** | %d | **%.0f %%** | **%.0f %%** | **%.1f** "
+            "|\n",
+            ac.name, rt60s[ri], snrs[si], all.n, 100.0 * all.w5 / all.n, 100.0 * all.w10 / all.n,
+            all.median());
+      }
+    std::fflush(stdout);
+  }
+  std::printf("\n0.3 s clips: %.0f %% within 10 deg overall (n=%d), %.0f %% for 2 mics (n=%d)\n",
+              100.0 * clip_all.w10 / std::max(1, clip_all.n), clip_all.n,
+              100.0 * clip_pair.w10 / std::max(1, clip_pair.n), clip_pair.n);
+  std::printf(
+      "tone sequences (whole clips, all arrays and conditions): %.0f %% within 10 deg (n=%d)\n",
+      100.0 * tones_all.w10 / std::max(1, tones_all.n), tones_all.n);
+
+  // Two sources >= 30 degrees apart, white-noise bursts, RT60 0.3 s, SNR 10 dB.
+  for (const auto& ac : arrays) {
+    if (ac.geo.size() == 8) continue;
+    EstimatorConfig cfg;
+    cfg.max_sources = 2;
+    auto est = make_estimator(estimator, ac.geo, cfg);
+    int found = 0, total = 0;
+    for (int t = 0; t < trials * 2; ++t) {
+      const std::uint64_t seed = 50000 + static_cast<std::uint64_t>(t);
+      std::mt19937_64 rng(seed);
+      std::uniform_real_distribution<double> u(0, 1);
+      const Vec3 c{4, 3, 1.2};
+      const double a1 = (2 * u(rng) - 1) * std::numbers::pi;
+      const double sep = deg_to_rad(30 + 150 * u(rng));
+      const double a2 = wrap_pi(a1 + (u(rng) < 0.5 ? sep : -sep));
+      audio::RoomConfig rc;
+      rc.size_m = {8, 6, 3};
+      rc.rt60_s = 0.3;
+      rc.speed_of_sound_m_s = speed_of_sound_m_s(20);
+      const audio::ShoeboxRoom room(rc);
+      const auto mics = place(ac.geo, c);
+      const double r1 = 1 + 1.5 * u(rng), r2 = 1 + 1.5 * u(rng);
+      auto b = room.render(mono(test::white(static_cast<std::size_t>(kClip * kRate), seed, 0.1f)),
+                           {c.x + r1 * std::cos(a1), c.y + r1 * std::sin(a1), 1.3}, mics);
+      const auto b2 =
+          room.render(mono(test::white(static_cast<std::size_t>(kClip * kRate), seed + 1, 0.1f)),
+                      {c.x + r2 * std::cos(a2), c.y + r2 * std::sin(a2), 1.3}, mics);
+      for (std::size_t ch = 0; ch < b.channels(); ++ch)
+        for (std::size_t i = 0; i < std::min(b.frames(), b2.frames()); ++i)
+          b.channel[ch][i] += b2.channel[ch][i];
+      Scene sc;
+      sc.clean = b;
+      sc.mics = mics;
+      sc.power = audio::active_power(b.channel[0], kRate);
+      const auto noisy = with_noise(sc, test::diffuse_noise(mics, b.frames(), kRate, seed + 3), 10);
+      View v(noisy);
+      const auto doas = est->locate(v.v, 0, noisy.frames());
+      for (double truth : {a1, a2}) {
+        ++total;
+        bool ok = false;
+        for (const Doa& d : doas) ok = ok || error_deg(ac.geo, d, truth) < 10;
+        found += ok;
+      }
+    }
+    std::printf(
+        "two sources (>= 30 deg apart, RT60 0.3 s, SNR 10 dB), %s: %.0f %% of sources found within "
+        "10 deg (n=%d)\n",
+        ac.name, 100.0 * found / total, total);
+  }
+
+  // A moving source at 45 deg/s for 30 s (4 and 8 mics), RT60 0.3 s, SNR 20 dB, white noise.
+  for (const auto& ac : arrays) {
+    if (ac.geo.size() == 2) continue;
+    const double seconds = quick ? 6 : 30, r = 2.0;
+    audio::RoomConfig rc;
+    rc.size_m = {8, 6, 3};
+    rc.rt60_s = 0.3;
+    rc.speed_of_sound_m_s = speed_of_sound_m_s(20);
+    const audio::ShoeboxRoom room(rc);
+    const Vec3 c{4, 3, 1.2};
+    std::vector<audio::Waypoint> path;
+    for (int i = 0; i <= static_cast<int>(seconds * 10); ++i) {
+      const double t = i / 10.0, az = deg_to_rad(45 * t);
+      path.push_back({t, {c.x + r * std::cos(az), c.y + r * std::sin(az), 1.4}});
+    }
+    const auto mics = place(ac.geo, c);
+    auto buf = room.render_moving(
+        mono(test::white(static_cast<std::size_t>(seconds * kRate), 77, 0.1f)), path, mics);
+    Scene sc;
+    sc.clean = buf;
+    sc.mics = mics;
+    sc.power = audio::active_power(buf.channel[0], kRate);
+    buf = with_noise(sc, test::diffuse_noise(mics, buf.frames(), kRate, 78), 20);
+    auto est = make_estimator(estimator, ac.geo);
+    Tracker tracker(ac.geo);
+    struct Sink final : DoaSink {
+      Tracker* tr;
+      double sq = 0, first = -1;
+      int n = 0;
+      std::vector<int> ids;
+      void on_estimate(const Estimate& e) noexcept override {
+        BearingEvent ev[4];
+        const std::size_t k = tr->update(e, ev);
+        for (std::size_t i = 0; i < k; ++i) {
+          const double t = e.time_s();
+          if (first < 0) first = t;
+          const double truth = deg_to_rad(45 * (t - 2.0 / 343.2));
+          const double d = rad_to_deg(angle_distance(ev[i].azimuth_array_rad, truth));
+          sq += d * d;
+          ++n;
+          if (ids.empty() || ids.back() != ev[i].track) ids.push_back(ev[i].track);
+        }
+      }
+    } sink;
+    sink.tr = &tracker;
+    audio::BlockCutter cut(buf);
+    while (auto* v = cut.next(480)) (void)est->process(*v, sink);
+    std::printf(
+        "moving source 45 deg/s, %.0f s, %s: RMS error %.2f deg over %d events, %zu identity "
+        "switches, "
+        "first bearing %.0f ms after the direct sound arrives\n",
+        seconds, ac.name, std::sqrt(sink.sq / std::max(1, sink.n)), sink.n,
+        sink.ids.empty() ? 0 : sink.ids.size() - 1, 1000 * (sink.first - 2.0 / 343.2));
+  }
+
+  // Calibration: observed P(error < 10 deg) per confidence bin, and a logistic fit on quality.
+  std::printf(
+      "\nconfidence calibration (all single-source estimates above):\n| confidence | n | observed "
+      "P(err < 10 deg) |\n|---|---|---|\n");
+  for (int b = 0; b < 10; ++b) {
+    int n = 0, ok = 0;
+    for (auto [c, k] : calib.conf_ok)
+      if (static_cast<double>(c) >= b / 10.0 && (static_cast<double>(c) < (b + 1) / 10.0 || (b == 9 && c <= 1.0f))) ++n, ok += k;
+    if (n)
+      std::printf("| %.1f-%.1f | %d | %.2f |\n", b / 10.0, (b + 1) / 10.0, n,
+                  static_cast<double>(ok) / n);
+  }
+  double best_ll = -1e300, bq0 = 0, bk = 0;
+  for (double q0 = -0.2; q0 <= 1.0; q0 += 0.01)
+    for (double k = 1; k <= 80; k += 1) {
+      double ll = 0;
+      for (auto [q, ok] : calib.q_ok) {
+        const double p = std::clamp(1 / (1 + std::exp(-k * (q - q0))), 1e-6, 1 - 1e-6);
+        ll += ok ? std::log(p) : std::log(1 - p);
+      }
+      if (ll > best_ll) best_ll = ll, bq0 = q0, bk = k;
+    }
+  std::printf("logistic fit of P(err < 10 deg) on quality: q0 = %.2f, k = %.0f (n = %zu)\n", bq0,
+              bk, calib.q_ok.size());
+  std::printf("sweep time %.0f s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count());
+  return 0;
+}
