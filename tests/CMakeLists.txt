@@ -14,6 +14,8 @@ function(argonaut_test name)
   else()
     set(labels unit ${ARG_LABELS})
   endif()
+  # gtest_discover_tests flattens PROPERTIES, so a list value needs its ';' escaped.
+  string(REPLACE ";" "\\;" labels "${labels}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}"
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endfunction()
