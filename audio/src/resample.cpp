@@ -20,7 +20,7 @@
 namespace argonaut::audio {
 namespace {
 constexpr std::size_t kChunkIn = 256;  // input samples per soxr_process call
-constexpr std::size_t kTmpOut = 8192;  // soxr output scratch per call
+constexpr std::size_t kTmpOut = 1024;  // soxr output scratch per call (soxr never exceeds it)
 }  // namespace
 
 struct Resampler::Impl {
@@ -63,7 +63,7 @@ struct Resampler::Impl {
   }
 };
 
-Resampler::Resampler(double input_rate_hz, double output_rate_hz)
+Resampler::Resampler(double input_rate_hz, double output_rate_hz, ResampleQuality quality)
     : input_rate_hz_(input_rate_hz),
       output_rate_hz_(output_rate_hz),
       impl_(std::make_unique<Impl>()) {
@@ -78,7 +78,11 @@ Resampler::Resampler(double input_rate_hz, double output_rate_hz)
                                 " outside [1/256, 256]");
   soxr_error_t err = nullptr;
   const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT32_I);
-  const soxr_quality_spec_t q = soxr_quality_spec(SOXR_HQ, 0);
+  const unsigned long recipe = quality == ResampleQuality::low      ? SOXR_LQ
+                               : quality == ResampleQuality::medium   ? SOXR_MQ
+                               : quality == ResampleQuality::high     ? SOXR_HQ
+                                                                      : SOXR_VHQ;
+  const soxr_quality_spec_t q = soxr_quality_spec(recipe, 0);
   const soxr_runtime_spec_t rt = soxr_runtime_spec(1);
   impl_->soxr = soxr_create(input_rate_hz, output_rate_hz, 1, &err, &io, &q, &rt);
   if (err || !impl_->soxr)
@@ -86,7 +90,7 @@ Resampler::Resampler(double input_rate_hz, double output_rate_hz)
                                 (err ? err : "unknown"));
   impl_->tmp.resize(kTmpOut + static_cast<std::size_t>(std::ceil(kChunkIn * ratio)) + 16);
   impl_->burst = detail::resampler_burst_bound(ratio);
-  impl_->fifo.resize(impl_->burst * 2 + impl_->tmp.size() * 2);
+  impl_->fifo.resize(impl_->burst + impl_->tmp.size() * 2);
 }
 
 Resampler::~Resampler() = default;

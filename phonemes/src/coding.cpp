@@ -15,9 +15,11 @@ int parity_of(unsigned x) noexcept { return __builtin_parity(x); }
 // Generator polynomials, in the convention libfec's decoders use by default.
 constexpr unsigned kV27[2] = {V27POLYA, V27POLYB};
 constexpr unsigned kV39[3] = {V39POLYA, V39POLYB, V39POLYC};
+constexpr unsigned kV29[2] = {V29POLYA, V29POLYB};
+bool is_k9(InnerCode code) { return code == InnerCode::conv_r13_k9 || code == InnerCode::conv_r12_k9; }
 }  // namespace
 
-unsigned tail_bits(InnerCode code) noexcept { return code == InnerCode::conv_r13_k9 ? 8 : 6; }
+unsigned tail_bits(InnerCode code) noexcept { return is_k9(code) ? 8 : 6; }
 
 std::size_t coded_bits(InnerCode code, std::size_t info_bytes) noexcept {
   const std::size_t n = info_bytes * 8 + tail_bits(code);
@@ -25,6 +27,7 @@ std::size_t coded_bits(InnerCode code, std::size_t info_bytes) noexcept {
     case InnerCode::conv_r12_k7: return 2 * n;
     case InnerCode::conv_r23_k7: return n + (n + 1) / 2;  // pattern 11 10: 3 bits per 2 inputs
     case InnerCode::conv_r13_k9: return 3 * n;
+    case InnerCode::conv_r12_k9: return 2 * n;
   }
   return 0;
 }
@@ -37,6 +40,8 @@ void conv_encode(InnerCode code, std::span<const std::uint8_t> bytes, std::vecto
     state = (state << 1) | bit;
     if (code == InnerCode::conv_r13_k9) {
       for (unsigned poly : kV39) out.push_back(static_cast<std::uint8_t>(parity_of(state & poly)));
+    } else if (code == InnerCode::conv_r12_k9) {
+      for (unsigned poly : kV29) out.push_back(static_cast<std::uint8_t>(parity_of(state & poly)));
     } else {
       out.push_back(static_cast<std::uint8_t>(parity_of(state & kV27[0])));
       if (code == InnerCode::conv_r12_k7 || i % 2 == 0)
@@ -48,20 +53,23 @@ void conv_encode(InnerCode code, std::span<const std::uint8_t> bytes, std::vecto
 ViterbiDecoder::ViterbiDecoder(InnerCode code, std::size_t max_info_bytes)
     : code_(code), max_info_bytes_(max_info_bytes) {
   const int bits = static_cast<int>(max_info_bytes * 8 + tail_bits(code));
-  decoder_ = code == InnerCode::conv_r13_k9 ? create_viterbi39(bits) : create_viterbi27(bits);
+  decoder_ = code == InnerCode::conv_r13_k9   ? create_viterbi39(bits)
+             : code == InnerCode::conv_r12_k9 ? create_viterbi29(bits)
+                                              : create_viterbi27(bits);
   if (decoder_ == nullptr) throw std::runtime_error("libfec: cannot create Viterbi decoder");
   depunctured_.resize(static_cast<std::size_t>(bits) * (code == InnerCode::conv_r13_k9 ? 3 : 2));
 }
 
 ViterbiDecoder::~ViterbiDecoder() {
   if (code_ == InnerCode::conv_r13_k9) delete_viterbi39(decoder_);
+  else if (code_ == InnerCode::conv_r12_k9) delete_viterbi29(decoder_);
   else delete_viterbi27(decoder_);
 }
 
 std::size_t ViterbiDecoder::heap_bytes() const noexcept {
   // libfec keeps 64 (k=7) or 256 (k=9) states of decisions per bit plus two metric arrays.
   const std::size_t bits = max_info_bytes_ * 8 + tail_bits(code_);
-  const std::size_t per_bit = code_ == InnerCode::conv_r13_k9 ? 256 / 8 : 64 / 8;
+  const std::size_t per_bit = is_k9(code_) ? 256 / 8 : 64 / 8;
   return depunctured_.capacity() + bits * per_bit + 4096;
 }
 
@@ -84,6 +92,10 @@ bool ViterbiDecoder::decode(std::span<const std::uint8_t> soft, std::size_t info
     init_viterbi39(decoder_, 0);
     update_viterbi39_blk(decoder_, depunctured_.data(), static_cast<int>(n));
     chainback_viterbi39(decoder_, out.data(), static_cast<unsigned>(info_bytes * 8), 0);
+  } else if (code_ == InnerCode::conv_r12_k9) {
+    init_viterbi29(decoder_, 0);
+    update_viterbi29_blk(decoder_, depunctured_.data(), static_cast<int>(n));
+    chainback_viterbi29(decoder_, out.data(), static_cast<unsigned>(info_bytes * 8), 0);
   } else {
     init_viterbi27(decoder_, 0);
     update_viterbi27_blk(decoder_, depunctured_.data(), static_cast<int>(n));

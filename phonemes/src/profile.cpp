@@ -76,13 +76,13 @@ Profile robust_profile() {
   p.name = "robust";
   p.mode = Mode::coded;
   p.internal_rate_hz = 16000;
-  p.symbol_samples = 1024;  // 64 ms, 15.6 Hz spacing
-  p.base_tone = 32;         // 500 Hz .. 3.5 kHz: fits 8 kHz input
+  p.symbol_samples = 1200;  // 75 ms, 13.3 Hz spacing
+  p.base_tone = 38;         // 507 Hz .. 3.05 kHz: fits 8 kHz input
   p.tone_count = 192;
-  p.tones_per_symbol = 32;  // 6 sub-bands of 32 tones
-  p.hop_step = 5;
+  p.tones_per_symbol = 64;  // 64-FSK on 3 sub-bands; a sub-band recurs every 225 ms
+  p.hop_step = 1;
   p.preamble = {5, 150, 70, 185, 40, 120, 95, 170};
-  p.inner_code = InnerCode::conv_r12_k7;
+  p.inner_code = InnerCode::conv_r12_k9;
   p.rs_parity_bytes = 2;
   p.max_payload_bytes = 64;
   return p;

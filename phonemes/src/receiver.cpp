@@ -38,6 +38,7 @@ constexpr std::size_t kInputChunk = 1024;
 // A single cell of the preamble score counts at most this much, so that one strong tone (a
 // data symbol, an interferer) cannot make a preamble on its own.
 constexpr float kCellCap = 10.0f;
+constexpr double kMinPreambleQuality = 3.0;
 
 // ln I0(x), the non-coherent detector's log-likelihood kernel.
 double log_bessel_i0(double x) noexcept {
@@ -94,7 +95,7 @@ struct Receiver::Impl {
 
   // ---- history ring at the internal rate ----------------------------------------------------
   std::vector<float> ring;
-  std::size_t ring_mask = 0;
+  std::size_t ring_write = 0;  // == written % ring.size()
   std::int64_t written = 0;  // internal samples written so far
   std::vector<float> window_scratch;
 
@@ -130,9 +131,14 @@ struct Receiver::Impl {
     std::size_t length = 0;
     std::array<std::uint8_t, detail::kHeaderBytes> header{};
     FrameShape shape{};
-    std::vector<float> amplitude;  // [symbol][offset][candidate] sqrt energies
+    // [symbol][offset][candidate] sqrt energies, 16-bit relative to the symbol's largest
+    std::vector<std::uint16_t> amplitude;
+    std::vector<float> amplitude_scale;  // [symbol]
     std::vector<float> energy;     // [symbol][candidate] at the fitted timing
     std::vector<float> noise;      // [symbol] local noise estimate
+    // Preamble and header symbols: energy of every candidate with the frequencies moved by
+    // -/+ probe_drift (at the nominal timing), for a frequency-domain drift refinement.
+    std::vector<float> probe;      // [symbol][2][candidate]
   };
   std::vector<Slot> slots;
   std::size_t max_symbols = 0;
@@ -141,6 +147,8 @@ struct Receiver::Impl {
   std::vector<float> tone_gain;      // calibrated energy per grid tone
   std::vector<float> noise_scratch;
   std::vector<float> peak_curve;  // [symbol][offset]
+  std::vector<float> amplitude_scratch;  // [offset][candidate] of one symbol
+  double probe_drift = 0;  // relative frequency shift of the drift probes
   std::vector<std::uint8_t> soft, soft_deinterleaved;
   std::vector<std::uint8_t> bits_out;
   std::vector<std::uint16_t> hard;
@@ -177,7 +185,12 @@ struct Receiver::Impl {
     max_symbols = longest.total();
 
     if (std::abs(rate - internal_rate_hz) > 1e-9) {
-      resampler = std::make_unique<audio::Resampler>(rate, internal_rate_hz);
+      // 16-bit precision is ample for tones 20 dB and more above the noise; where the band sits
+      // well inside the passband the low recipe's shorter filters keep the state small (see
+      // docs/PHONEMES.md, memory).
+      const bool roomy = profile.band_high_hz() * (1 + kMaxDrift) < 0.35 * std::min(rate, internal_rate_hz);
+      resampler = std::make_unique<audio::Resampler>(
+          rate, internal_rate_hz, roomy ? audio::ResampleQuality::low : audio::ResampleQuality::medium);
       chunk_in.resize(kInputChunk);
       chunk_out.resize(resampler->max_output(kInputChunk) + 64);
     } else {
@@ -187,10 +200,8 @@ struct Receiver::Impl {
     // History: the preamble, the detector's latency and a few symbols, with drift room.
     const double need = (static_cast<double>(preamble_count) + 6.0) * static_cast<double>(n) * 1.05 +
                         4.0 * static_cast<double>(n);
-    std::size_t size = 1;
-    while (static_cast<double>(size) < need) size <<= 1;
+    const std::size_t size = (static_cast<std::size_t>(need) / 256 + 1) * 256;
     ring.assign(size, 0.0f);
-    ring_mask = size - 1;
     window_scratch.resize(n + n / 2 + 8);
 
     hop = n / 2;
@@ -223,13 +234,17 @@ struct Receiver::Impl {
 
     slots.resize(options.decode_slots);
     for (auto& s : slots) {
-      s.amplitude.assign(max_symbols * kOffsets * candidates, 0.0f);
+      s.amplitude.assign(max_symbols * kOffsets * candidates, 0);
+      s.amplitude_scale.assign(max_symbols, 0.0f);
       s.energy.assign(max_symbols * candidates, 0.0f);
       s.noise.assign(max_symbols, 0.0f);
+      s.probe.assign((preamble_count + header_symbols()) * 2 * candidates, 0.0f);
     }
+    probe_drift = 0.25 * profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count * 3 / 4);
     tone_gain.assign(profile.tone_count, 0.0f);
     noise_scratch.assign(max_symbols, 0.0f);
     peak_curve.assign(max_symbols * kOffsets, 0.0f);
+    amplitude_scratch.assign(kOffsets * candidates, 0.0f);
     lambda.resize(candidates);
     hard.resize(max_symbols);
     if (profile.mode == Mode::coded) {
@@ -252,16 +267,17 @@ struct Receiver::Impl {
     if (fft_out) fftwf_free(fft_out);
   }
 
-  [[nodiscard]] float sample(std::int64_t t) const noexcept {
-    return ring[static_cast<std::size_t>(t) & ring_mask];
-  }
 
   // Copies internal samples [start, start + len) from the ring; false if not (or no longer) there.
   bool fetch(std::int64_t start, std::size_t len, float* out) const noexcept {
     if (start < 0 || start + static_cast<std::int64_t>(len) > written ||
         start < written - static_cast<std::int64_t>(ring.size()))
       return false;
-    for (std::size_t i = 0; i < len; ++i) out[i] = sample(start + static_cast<std::int64_t>(i));
+    const std::size_t size = ring.size();
+    const std::size_t first = static_cast<std::size_t>(start) % size;
+    const std::size_t head = std::min(len, size - first);
+    std::copy_n(ring.data() + first, head, out);
+    std::copy_n(ring.data(), len - head, out + head);
     return true;
   }
 
@@ -275,7 +291,8 @@ struct Receiver::Impl {
   // ---------------------------------------------------------------------------------------------
   void push_internal(const float* x, std::size_t count, FrameSink& sink) noexcept {
     for (std::size_t i = 0; i < count; ++i) {
-      ring[static_cast<std::size_t>(written) & ring_mask] = x[i];
+      ring[ring_write] = x[i];
+      if (++ring_write == ring.size()) ring_write = 0;
       ++written;
       // STFT frame f covers [f * hop, f * hop + n).
       if (written >= frames_done * static_cast<std::int64_t>(hop) + static_cast<std::int64_t>(n)) {
@@ -289,7 +306,8 @@ struct Receiver::Impl {
 
   void detect_frame() noexcept {
     const std::int64_t start = frames_done * static_cast<std::int64_t>(hop);
-    for (std::size_t i = 0; i < n; ++i) fft_in[i] = sample(start + static_cast<std::int64_t>(i)) * hann[i];
+    fetch(start, n, fft_in);
+    for (std::size_t i = 0; i < n; ++i) fft_in[i] *= hann[i];
     fftwf_execute(plan);
     float* row = &spectra[(static_cast<std::size_t>(frames_done) & (spectra_frames - 1)) * bins];
     for (std::size_t b = 0; b < bins; ++b) {
@@ -408,20 +426,23 @@ struct Receiver::Impl {
       }
     }
     TRACE("fine t0 %.1f drift %.5f energy %g\n", best_t, best_d, best);
-    if (best <= 0 || !verify_preamble(best_t, best_d)) {
+    const double quality = best > 0 ? preamble_quality(best_t, best_d) : 0.0;
+    if (quality < kMinPreambleQuality) {
       ++counters.rejected_detections;
       return;
     }
-    *slot = Slot{true, best_t, best_d, c.score, 0, 0, false, 0, {}, {}, std::move(slot->amplitude),
-                 std::move(slot->energy), std::move(slot->noise)};
+    *slot = Slot{true, best_t, best_d, quality, 0, 0, false, 0, {}, {}, std::move(slot->amplitude),
+                 std::move(slot->amplitude_scale), std::move(slot->energy), std::move(slot->noise),
+                 std::move(slot->probe)};
     slot->shape.preamble = preamble_count;
     slot->shape.header = header_symbols();
     slot->total = preamble_count + slot->shape.header;
   }
 
-  // A detected preamble must show its tone clearly in most of its symbols: the median over
-  // symbols of (energy at the expected tone) / (mean energy at six other grid tones) >= 3.
-  bool verify_preamble(double t0, double drift) noexcept {
+  // How clearly a preamble shows its tones: the median over its symbols of (energy at the
+  // expected tone) / (mean energy at six other grid tones). A detection needs
+  // kMinPreambleQuality.
+  double preamble_quality(double t0, double drift) noexcept {
     double ratio[64], expected[64], other[64];
     const std::size_t count = std::min<std::size_t>(preamble_count, 64);
     double strongest = 0;
@@ -442,7 +463,7 @@ struct Receiver::Impl {
     for (std::size_t s = 0; s < count; ++s)
       ratio[s] = expected[s] / std::max(other[s], std::max(1e-3 * strongest, 1e-30));
     std::nth_element(ratio, ratio + count / 2, ratio + count);
-    return ratio[count / 2] >= 3.0;
+    return ratio[count / 2];
   }
 
   [[nodiscard]] std::size_t header_symbols() const noexcept {
@@ -491,7 +512,8 @@ struct Receiver::Impl {
 
   void measure_symbol(Slot& s, std::size_t j, double t) noexcept {
     const std::size_t count = candidate_count(j);
-    float* a = &s.amplitude[j * kOffsets * candidates];
+    float* a = amplitude_scratch.data();
+    float largest = 0;
     for (int o = 0; o < kOffsets; ++o) {
       const double start = t + (o - 2) * static_cast<double>(n) / 8;
       const auto first = static_cast<std::int64_t>(std::llround(start));
@@ -499,9 +521,33 @@ struct Receiver::Impl {
       for (std::size_t c = 0; c < count; ++c) {
         const double f = profile.tone_hz(candidate_tone(s, j, c)) * (1 + s.drift);
         const double e = goertzel(window_scratch.data(), n, 2 * std::numbers::pi * f / internal_rate_hz);
-        a[static_cast<std::size_t>(o) * candidates + c] = static_cast<float>(std::sqrt(std::max(0.0, e)));
+        const auto amp = static_cast<float>(std::sqrt(std::max(0.0, e)));
+        a[static_cast<std::size_t>(o) * candidates + c] = amp;
+        largest = std::max(largest, amp);
       }
     }
+    if (j < preamble_count + header_symbols()) {
+      // Frequency probes at the nominal timing (offset 0), for refine_drift().
+      const auto first = static_cast<std::int64_t>(std::llround(t));
+      fetch(first, n, window_scratch.data());
+      for (int side = 0; side < 2; ++side) {
+        const double d = (1 + s.drift) * (1 + (side == 0 ? -probe_drift : probe_drift));
+        for (std::size_t c = 0; c < count; ++c) {
+          const double f = profile.tone_hz(candidate_tone(s, j, c)) * d;
+          s.probe[(j * 2 + static_cast<std::size_t>(side)) * candidates + c] = static_cast<float>(
+              goertzel(window_scratch.data(), n, 2 * std::numbers::pi * f / internal_rate_hz));
+        }
+      }
+    }
+    // 16 bits relative to the symbol's largest amplitude: 1e-5 resolution, half the memory.
+    const float scale = largest > 0 ? largest / 65535.0f : 0.0f;
+    s.amplitude_scale[j] = scale;
+    std::uint16_t* q = &s.amplitude[j * kOffsets * candidates];
+    for (std::size_t k = 0; k < static_cast<std::size_t>(kOffsets) * candidates; ++k)
+      q[k] = scale > 0 ? static_cast<std::uint16_t>(std::lround(std::min(65535.0f, a[k] / scale))) : 0;
+  }
+  [[nodiscard]] float stored_amplitude(const Slot& s, std::size_t j, int o, std::size_t c) const noexcept {
+    return s.amplitude_scale[j] * s.amplitude[(j * kOffsets + static_cast<std::size_t>(o)) * candidates + c];
   }
 
   // Interpolated amplitude of candidate c of symbol j at timing offset delta (samples).
@@ -511,9 +557,7 @@ struct Receiver::Impl {
     u = std::clamp(u, 0.0, static_cast<double>(kOffsets - 1));
     const auto k = std::min(static_cast<int>(u), kOffsets - 2);
     const double frac = u - k;
-    const float* a = &s.amplitude[j * kOffsets * candidates];
-    return a[static_cast<std::size_t>(k) * candidates + c] * (1 - frac) +
-           a[static_cast<std::size_t>(k + 1) * candidates + c] * frac;
+    return stored_amplitude(s, j, k, c) * (1 - frac) + stored_amplitude(s, j, k + 1, c) * frac;
   }
 
   [[nodiscard]] double peak_amplitude_at(std::size_t j, double delta) const noexcept {
@@ -536,10 +580,9 @@ struct Receiver::Impl {
     const double range = nn / 4;
     // The strongest candidate's amplitude at each offset: the fit's objective per symbol.
     for (std::size_t j = first; j < count; ++j) {
-      const float* a = &s.amplitude[j * kOffsets * candidates];
       for (int o = 0; o < kOffsets; ++o) {
         float m = 0;
-        for (std::size_t c = 0; c < candidate_count(j); ++c) m = std::max(m, a[static_cast<std::size_t>(o) * candidates + c]);
+        for (std::size_t c = 0; c < candidate_count(j); ++c) m = std::max(m, stored_amplitude(s, j, o, c));
         peak_curve[j * kOffsets + static_cast<std::size_t>(o)] = m;
       }
     }
@@ -581,6 +624,26 @@ struct Receiver::Impl {
     return {best_a, best_b};
   }
 
+  // Drift from frequency: the summed energy of each preamble and header symbol's strongest
+  // tone at -probe, 0, +probe relative frequency shift, with a parabola through the three.
+  // Long symbols make this far sharper than the timing slope. Returns the correction.
+  double refine_drift(const Slot& s, std::size_t count) const noexcept {
+    double minus = 0, centre = 0, plus = 0;
+    for (std::size_t j = 0; j < count; ++j) {
+      std::size_t best = 0;
+      for (std::size_t c = 1; c < candidate_count(j); ++c)
+        if (s.energy[j * candidates + c] > s.energy[j * candidates + best]) best = c;
+      const double a = stored_amplitude(s, j, 2, best);
+      centre += a * a;
+      minus += s.probe[(j * 2) * candidates + best];
+      plus += s.probe[(j * 2 + 1) * candidates + best];
+    }
+    const double curvature = minus - 2 * centre + plus;
+    if (!(curvature < 0)) return 0;
+    const double shift = 0.5 * (minus - plus) / curvature;  // in units of probe_drift
+    return std::clamp(shift, -1.0, 1.0) * probe_drift;
+  }
+
   // Moves the slot's timing model by a fit: start += a, symbol period += b.
   void apply_fit(Slot& s, const TimingFit& fit) const noexcept {
     const double nn = static_cast<double>(n);
@@ -618,6 +681,28 @@ struct Receiver::Impl {
       else if (above_f < 0 || above_f == below_f) g = below_g;
       else g = below_g + (above_g - below_g) * (static_cast<double>(k) - below_f) / (above_f - below_f);
       tone_gain[k] = static_cast<float>(std::max(g, 0.05 * floor));
+    }
+    // The preamble gives few, noisy samples of the response; the data symbols give many of the
+    // average signal energy. Per-tone gain = average energy x the preamble's shape, shrunk
+    // toward flat (square root) and bounded, so that noise in a few preamble symbols does not
+    // mislead the likelihoods.
+    double es = 0;
+    std::size_t used = 0;
+    for (std::size_t j = preamble_count; j < count; ++j) {
+      double peak = 0;
+      for (std::size_t c = 0; c < candidates; ++c) peak = std::max(peak, static_cast<double>(s.energy[j * candidates + c]));
+      es += peak;
+      ++used;
+    }
+    if (used > 0) {
+      es = std::max(es / static_cast<double>(used) - floor, 0.05 * floor);
+      double mean_gain = 0;
+      for (std::size_t k = 0; k < profile.tone_count; ++k) mean_gain += tone_gain[k];
+      mean_gain /= static_cast<double>(profile.tone_count);
+      for (std::size_t k = 0; k < profile.tone_count; ++k) {
+        const double shape = std::clamp(tone_gain[k] / std::max(mean_gain, 1e-30), 0.25, 4.0);
+        tone_gain[k] = static_cast<float>(es * std::sqrt(shape));
+      }
     }
     return floor;
   }
@@ -692,7 +777,27 @@ struct Receiver::Impl {
     }
     // The preamble and header together pin the timing better than the preamble alone: the
     // payload's symbols are measured on the refined model.
+    const double drift_fix = refine_drift(s, count);
     apply_fit(s, fit);
+    {
+      // Keep the fitted time of the last header symbol; take the drift from frequency.
+      const double last = static_cast<double>(count - 1) * static_cast<double>(n);
+      const double t_last = s.t0 + last / (1 + s.drift);
+      const double before = s.drift;
+      s.drift = (1 + before) * (1 + drift_fix) - 1;
+      s.t0 = t_last - last / (1 + s.drift);
+    }
+    // Two slots on one transmission (a detection on its preamble and one on an echo or a
+    // neighbouring alignment): keep the better-aligned one.
+    for (auto& other : slots) {
+      if (&other == &s || !other.active || !other.header_done) continue;
+      if (std::abs(other.t0 - s.t0) > 4 * static_cast<double>(n)) continue;
+      if (other.score >= s.score) {
+        s.active = false;
+        return;
+      }
+      other.active = false;
+    }
     s.header_done = true;
     s.length = length;
     s.shape = frame_shape_for(length);
@@ -935,12 +1040,14 @@ struct Receiver::Impl {
     bytes += nfft * sizeof(float) + (nfft / 2 + 1) * sizeof(fftwf_complex);
     bytes += drift_grid.size() * sizeof(double) + lambda.size() * sizeof(double) + s_lambda_.size() * sizeof(double);
     for (const auto& s : slots)
-      bytes += (s.amplitude.size() + s.energy.size() + s.noise.size()) * sizeof(float) + sizeof(Slot);
+      bytes += s.amplitude.size() * sizeof(std::uint16_t) +
+               (s.amplitude_scale.size() + s.energy.size() + s.noise.size()) * sizeof(float) + sizeof(Slot);
+    bytes += amplitude_scratch.size() * sizeof(float);
     bytes += soft.size() + soft_deinterleaved.size() + bits_out.size() + reencoded_bits.capacity() +
              hard.size() * sizeof(std::uint16_t) + reencoded.capacity() * sizeof(std::uint16_t);
     if (viterbi) bytes += viterbi->heap_bytes();
     if (rs) bytes += 2048;
-    if (resampler) bytes += 64 * 1024;  // libsoxr's state, measured with heaptrack (docs/PHONEMES.md)
+    if (resampler) bytes += 64 * 1024;  // libsoxr and its FIFO, measured with mallinfo2 (bench_phonemes)
     bytes += 16 * 1024;                 // FFTW plan
     return bytes;
   }

@@ -40,7 +40,8 @@ TEST_P(ConvCodes, CleanRoundTripAndErrorCorrection) {
 }
 
 INSTANTIATE_TEST_SUITE_P(All, ConvCodes,
-                         ::testing::Values(InnerCode::conv_r12_k7, InnerCode::conv_r23_k7, InnerCode::conv_r13_k9));
+                         ::testing::Values(InnerCode::conv_r12_k7, InnerCode::conv_r23_k7, InnerCode::conv_r13_k9,
+                                           InnerCode::conv_r12_k9));
 
 TEST(ReedSolomon, CorrectsUpToHalfTheParityAndRefusesMore) {
   ReedSolomon rs(4);

@@ -3,7 +3,7 @@
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-if(TARGET argonaut::direction)
+if(TARGET argonaut::direction AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/listen_direction.cpp)
   set(listen_extras listen_direction.cpp)
 else()
   set(listen_extras listen_plain.cpp)

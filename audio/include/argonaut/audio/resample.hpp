@@ -11,10 +11,15 @@ namespace argonaut::audio {
 
 /// Streaming mono resampler. The output for a given input stream does not depend on how the
 /// input is cut into blocks. Allocates only in the constructor.
+/// libsoxr's quality recipes. `medium` (16-bit precision) keeps a receiver's state small;
+/// `high` (20-bit, the default) is for audio that is listened to or analysed further.
+enum class ResampleQuality { low, medium, high, very_high };
+
 class Resampler {
  public:
   /// @throws std::invalid_argument if a rate is <= 0.
-  Resampler(double input_rate_hz, double output_rate_hz);
+  Resampler(double input_rate_hz, double output_rate_hz,
+            ResampleQuality quality = ResampleQuality::high);
   ~Resampler();
   Resampler(const Resampler&) = delete;
   Resampler& operator=(const Resampler&) = delete;

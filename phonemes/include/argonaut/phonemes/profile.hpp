@@ -22,6 +22,7 @@ enum class InnerCode : std::uint8_t {
   conv_r12_k7,  ///< libfec viterbi27, rate 1/2
   conv_r23_k7,  ///< viterbi27 punctured to rate 2/3 (pattern 11 10)
   conv_r13_k9,  ///< libfec viterbi39, rate 1/3
+  conv_r12_k9,  ///< libfec viterbi29, rate 1/2, constraint length 9
 };
 
 /// A fragment of the paper (section 6): one tone with amplitude, frequency and duration.
