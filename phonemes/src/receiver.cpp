@@ -148,6 +148,10 @@ struct Receiver::Impl {
   std::vector<float> noise_scratch;
   std::vector<float> peak_curve;  // [symbol][offset]
   std::vector<float> amplitude_scratch;  // [offset][candidate] of one symbol
+  std::vector<std::uint8_t> decoded;      // the last pass's Viterbi output, before RS
+  std::vector<std::uint16_t> sent_tones;  // [symbol] re-encoded tone within the sub-band
+  std::vector<double> gain_sum;
+  std::vector<unsigned> gain_count;
   double probe_drift = 0;  // relative frequency shift of the drift probes
   std::vector<std::uint8_t> soft, soft_deinterleaved;
   std::vector<std::uint8_t> bits_out;
@@ -256,6 +260,10 @@ struct Receiver::Impl {
       soft.resize(max_bits + 8);
       soft_deinterleaved.resize(max_bits + 8);
       bits_out.resize(max_info + 1);
+      decoded.resize(max_info + 1);
+      sent_tones.assign(max_symbols, 0);
+      gain_sum.assign(profile.tone_count, 0.0);
+      gain_count.assign(profile.tone_count, 0u);
       reencoded_bits.reserve(max_bits + 8);
       reencoded.reserve(max_symbols + 8);
     }
@@ -317,10 +325,11 @@ struct Receiver::Impl {
     }
     std::nth_element(median_scratch.begin(), median_scratch.begin() + static_cast<std::ptrdiff_t>(bins / 2),
                      median_scratch.end());
-    // Noise floor: the band's median power, but no lower than 20 dB under the frame's peak so
-    // that in a clean signal the window's leakage around a strong tone does not count as tones.
+    // Noise floor: the band's median power, but no lower than 10 dB under the frame's peak, so
+    // that in a clean or reverberant signal only the frame's strongest tones count: the window's
+    // leakage and the tones still ringing from earlier symbols stay below the cap.
     const float peak = *std::max_element(median_scratch.begin(), median_scratch.end());
-    const float median = std::max(median_scratch[bins / 2], peak * 1e-2f);
+    const float median = std::max(median_scratch[bins / 2], peak * 0.1f);
     const float scale = median > 0 ? 1.0f / median : 0.0f;
     for (std::size_t b = 0; b < bins; ++b) row[b] *= scale;
 
@@ -366,11 +375,13 @@ struct Receiver::Impl {
     }
   }
 
-  // Preamble energy for a (start, drift) hypothesis, summed over its symbols.
-  double preamble_energy(double t0, double drift) noexcept {
+  // Preamble energy for a (start, drift) hypothesis, summed over its symbols. The symbols'
+  // times follow `time_drift` (the detector's), the tones `drift`: over a short preamble in a
+  // reverberant room, per-symbol timing wanders too much to carry the drift.
+  double preamble_energy(double t0, double drift, double time_drift) noexcept {
     double sum = 0;
     for (std::size_t s = 0; s < preamble_count; ++s) {
-      const double t = t0 + static_cast<double>(s * n) / (1 + drift);
+      const double t = t0 + static_cast<double>(s * n) / (1 + time_drift);
       const double e = energy_at(t, profile.tone_hz(profile.preamble[s]) * (1 + drift));
       if (e < 0) return -1;
       sum += e;
@@ -416,7 +427,7 @@ struct Receiver::Impl {
       for (int i = -4; i <= 4; ++i) {
         for (int k = -4; k <= 4; ++k) {
           const double t = t_c + i * t_step, d = d_c + k * d_step;
-          const double e = preamble_energy(t, d);
+          const double e = preamble_energy(t, d, c.drift);
           if (e > best) {
             best = e;
             best_t = t;
@@ -644,12 +655,18 @@ struct Receiver::Impl {
     return std::clamp(shift, -1.0, 1.0) * probe_drift;
   }
 
-  // Moves the slot's timing model by a fit: start += a, symbol period += b.
-  void apply_fit(Slot& s, const TimingFit& fit) const noexcept {
-    const double nn = static_cast<double>(n);
-    const double period = nn / (1 + s.drift) + fit.slope;
-    s.t0 += fit.offset;
-    s.drift = nn / period - 1;
+  // Moves the slot's timing model onto a fit over symbols [first, count) and a new drift: the
+  // fitted time of the middle symbol is kept, the symbol period follows the drift. The fit's
+  // slope is not taken as drift: in a reverberant room each symbol's energy peak wanders, and
+  // frequency (refine_drift) measures the drift far better.
+  void anchor_timing(Slot& s, const TimingFit& fit, std::size_t first, std::size_t count,
+                     double new_drift) const noexcept {
+    const std::size_t mid = (first + count - 1) / 2;
+    const auto mid_samples =
+        static_cast<double>(detail::symbol_start_samples(profile, s.shape, fragments, mid));
+    const double t_mid = s.t0 + mid_samples / (1 + s.drift) + fit.offset + fit.slope * static_cast<double>(mid);
+    s.drift = new_drift;
+    s.t0 = t_mid - mid_samples / (1 + new_drift);
   }
 
   // Per-tone signal energy from the preamble, interpolated over the grid (linear in frequency
@@ -777,16 +794,7 @@ struct Receiver::Impl {
     }
     // The preamble and header together pin the timing better than the preamble alone: the
     // payload's symbols are measured on the refined model.
-    const double drift_fix = refine_drift(s, count);
-    apply_fit(s, fit);
-    {
-      // Keep the fitted time of the last header symbol; take the drift from frequency.
-      const double last = static_cast<double>(count - 1) * static_cast<double>(n);
-      const double t_last = s.t0 + last / (1 + s.drift);
-      const double before = s.drift;
-      s.drift = (1 + before) * (1 + drift_fix) - 1;
-      s.t0 = t_last - last / (1 + s.drift);
-    }
+    anchor_timing(s, fit, 0, count, (1 + s.drift) * (1 + refine_drift(s, count)) - 1);
     // Two slots on one transmission (a detection on its preamble and one on an echo or a
     // neighbouring alignment): keep the better-aligned one.
     for (auto& other : slots) {
@@ -840,7 +848,7 @@ struct Receiver::Impl {
     const std::size_t payload_start = preamble_count + s.shape.header;
     const TimingFit fit = fit_timing(s, payload_start, count);
     const double floor = calibrate(s, count);
-    apply_fit(s, fit);
+    anchor_timing(s, fit, payload_start, count, s.drift);
     Frame& f = frame;
     f = Frame{};
     f.header_ok = true;
@@ -854,21 +862,26 @@ struct Receiver::Impl {
     bool ok = false;
     if (profile.mode == Mode::coded) {
       const std::size_t block = s.length + detail::kCrcBytes + profile.rs_parity_bytes;
-      if (decode_block(s, payload_first, s.shape.payload, block, floor)) {
+      // Up to three passes: when a pass fails its checks, its decisions, re-encoded, tell which
+      // tone was sent in each symbol, so every tone's gain in this room is measured from the
+      // frame itself (the preamble samples only a few tones); the next pass uses those gains.
+      for (int pass = 0; pass < 3 && !ok; ++pass) {
+        if (pass > 0 && !learn_tone_gains(s, payload_first, block)) break;
+        if (!decode_block(s, payload_first, s.shape.payload, block, floor)) break;
+        std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(block), decoded.begin());
         const int fixed = rs->decode(std::span<std::uint8_t>(bits_out.data(), block));
-        if (fixed >= 0) {
-          f.rs_corrected_bytes = static_cast<std::uint32_t>(fixed);
-          // CRC-24 over the header's first four bytes and the payload.
-          std::uint8_t checked[4 + Frame::kMaxPayload];
-          std::copy(s.header.begin(), s.header.begin() + 4, checked);
-          std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(s.length), checked + 4);
-          const std::uint32_t crc = crc24(std::span<const std::uint8_t>(checked, 4 + s.length));
-          const std::uint32_t sent = (std::uint32_t{bits_out[s.length]} << 16) |
-                                     (std::uint32_t{bits_out[s.length + 1]} << 8) | bits_out[s.length + 2];
-          ok = crc == sent;
-        }
         f.length = s.length;
         for (std::size_t i = 0; i < s.length; ++i) f.payload[i] = static_cast<char>(bits_out[i]);
+        if (fixed < 0) continue;
+        f.rs_corrected_bytes = static_cast<std::uint32_t>(fixed);
+        // CRC-24 over the header's first four bytes and the payload.
+        std::uint8_t checked[4 + Frame::kMaxPayload];
+        std::copy(s.header.begin(), s.header.begin() + 4, checked);
+        std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(s.length), checked + 4);
+        const std::uint32_t crc = crc24(std::span<const std::uint8_t>(checked, 4 + s.length));
+        const std::uint32_t sent = (std::uint32_t{bits_out[s.length]} << 16) |
+                                   (std::uint32_t{bits_out[s.length + 1]} << 8) | bits_out[s.length + 2];
+        ok = crc == sent;
       }
       if (ok) f.corrected_symbols = count_corrected(s, payload_first);
     } else {
@@ -879,6 +892,51 @@ struct Receiver::Impl {
     if (ok) ++counters.frames_ok;
     else ++counters.frames_damaged;
     if (ok || options.report_damaged) sink.on_frame(f);
+  }
+
+  // Re-encodes `bytes` into the tones (within their sub-band) of `symbols` coded symbols.
+  void reencode(std::span<const std::uint8_t> bytes, std::size_t symbols, std::uint16_t* tones) noexcept {
+    reencoded_bits.clear();
+    detail::conv_encode(profile.inner_code, bytes, reencoded_bits);
+    const unsigned b = profile.bits_per_symbol();
+    const std::size_t nbits = symbols * b;
+    reencoded_bits.resize(nbits, 0);
+    const std::size_t step = detail::interleave_step(nbits);
+    std::uint8_t* channel = soft_deinterleaved.data();  // scratch: bits in channel order
+    for (std::size_t j = 0; j < nbits; ++j) channel[(j * step) % nbits] = reencoded_bits[j];
+    for (std::size_t q = 0; q < symbols; ++q) {
+      unsigned v = 0;
+      for (unsigned k = 0; k < b; ++k) v = (v << 1) | channel[q * b + k];
+      tones[q] = static_cast<std::uint16_t>(detail::gray_inverse(v));
+    }
+  }
+
+  // Decision-directed per-tone gains from the last pass's (unchecked) decoding: the mean
+  // energy of each tone over the symbols that, re-encoded, sent it. Tones never sent keep the
+  // calibrated gain. False if nothing could be learnt.
+  bool learn_tone_gains(const Slot& s, std::size_t payload_first, std::size_t block) noexcept {
+    reencode(std::span<const std::uint8_t>(s.header.data(), detail::kHeaderBytes), s.shape.header,
+             sent_tones.data() + preamble_count);
+    reencode(std::span<const std::uint8_t>(decoded.data(), block), s.shape.payload,
+             sent_tones.data() + payload_first);
+    std::fill(gain_sum.begin(), gain_sum.end(), 0.0);
+    std::fill(gain_count.begin(), gain_count.end(), 0u);
+    for (std::size_t j = preamble_count; j < s.total; ++j) {
+      const std::size_t c = sent_tones[j];
+      const std::size_t tone = candidate_tone(s, j, c);
+      gain_sum[tone] += s.energy[j * candidates + c] - s.noise[j];
+      ++gain_count[tone];
+    }
+    bool any = false;
+    for (std::size_t k = 0; k < profile.tone_count; ++k) {
+      if (gain_count[k] == 0) continue;
+      const double measured = std::max(gain_sum[k] / gain_count[k], 0.02 * static_cast<double>(tone_gain[k]));
+      // One or two samples per tone: blend with the calibrated gain by sample count.
+      const double w = static_cast<double>(gain_count[k]) / (static_cast<double>(gain_count[k]) + 1.0);
+      tone_gain[k] = static_cast<float>(w * measured + (1 - w) * tone_gain[k]);
+      any = true;
+    }
+    return any;
   }
 
   // Re-encodes the decoded header and payload and counts channel symbols decided wrongly.

@@ -103,7 +103,9 @@ int run_condition(const Condition& c) {
       const double pi = audio::active_power(i.signal.channel[0], 48000);
       i.gain = std::sqrt(ps / pi * std::pow(10.0, -c.sir_db / 10));
       i.position_m = {e.position_m.x + 0.5, e.position_m.y - 0.3, e.position_m.z};
-      i.start_s = -cfg.lead_in_s;
+      // The interferer starts first and outlasts the message.
+      i.start_s = 0;
+      emitters[0].start_s = 0.7;
       emitters.push_back(i);
     }
     const audio::Buffer heard = audio::simulate(cfg, emitters);
