@@ -111,6 +111,8 @@ struct Receiver::Impl {
   std::size_t spectra_frames = 0;
   std::int64_t frames_done = 0;  // STFT frames computed; frame f starts at sample f * hop
   std::vector<float> median_scratch;
+  std::vector<float> raw_row, contrast_row;  // one frame's band powers and their contrast
+  [[nodiscard]] float median_scratch_row(std::size_t b) const noexcept { return raw_row[b]; }
   std::vector<double> drift_grid;
   struct Candidate {
     bool active = false;
@@ -230,6 +232,8 @@ struct Receiver::Impl {
     while (static_cast<double>(spectra_frames) < frames_needed) spectra_frames <<= 1;
     spectra.assign(spectra_frames * bins, 0.0f);
     median_scratch.resize(bins);
+    raw_row.resize(bins);
+    contrast_row.resize(bins);
     // Drift hypotheses: the highest tone moves by at most a quarter of a tone spacing between
     // neighbours.
     const double step = 0.5 * 0.25 * profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count - 1) * 2;
@@ -322,16 +326,30 @@ struct Receiver::Impl {
       const auto& c = fft_out[bin_lo + b];
       row[b] = c[0] * c[0] + c[1] * c[1];
       median_scratch[b] = row[b];
+      raw_row[b] = row[b];
     }
     std::nth_element(median_scratch.begin(), median_scratch.begin() + static_cast<std::ptrdiff_t>(bins / 2),
                      median_scratch.end());
-    // Noise floor: the band's median power, but no lower than 10 dB under the frame's peak, so
-    // that in a clean or reverberant signal only the frame's strongest tones count: the window's
-    // leakage and the tones still ringing from earlier symbols stay below the cap.
+    // Noise floor: the band's median power, but no lower than 30 dB under the frame's peak (a
+    // clean signal has no noise to speak of).
     const float peak = *std::max_element(median_scratch.begin(), median_scratch.end());
-    const float median = std::max(median_scratch[bins / 2], peak * 0.1f);
-    const float scale = median > 0 ? 1.0f / median : 0.0f;
-    for (std::size_t b = 0; b < bins; ++b) row[b] *= scale;
+    const float median = std::max(median_scratch[bins / 2], peak * 1e-3f);
+    if (median <= 0) return;
+    // Each bin against the larger of the frame's floor and its own neighbourhood (3 to 6 bins
+    // away on both sides, i.e. 1.5 to 3 tone spacings): a cell counts only where a tone stands
+    // out locally, so a loud interferer elsewhere in the band, babble or a ringing neighbour
+    // tone does not swamp or fake the preamble.
+    for (std::size_t b = 0; b < bins; ++b) {
+      double local = 0;
+      int used = 0;
+      for (int k = 3; k <= 6; ++k) {
+        if (b >= static_cast<std::size_t>(k)) { local += median_scratch_row(b - static_cast<std::size_t>(k)); ++used; }
+        if (b + static_cast<std::size_t>(k) < bins) { local += median_scratch_row(b + static_cast<std::size_t>(k)); ++used; }
+      }
+      const double reference = std::max(static_cast<double>(median), used ? local / used : 0.0);
+      contrast_row[b] = static_cast<float>(row[b] / reference);
+    }
+    std::copy(contrast_row.begin(), contrast_row.end(), row);
 
     const auto frames_per_symbol = static_cast<double>(n) / static_cast<double>(hop);
     const double span = static_cast<double>(preamble_count - 1) * frames_per_symbol * (1 + kMaxDrift);
@@ -384,7 +402,8 @@ struct Receiver::Impl {
       const double t = t0 + static_cast<double>(s * n) / (1 + time_drift);
       const double e = energy_at(t, profile.tone_hz(profile.preamble[s]) * (1 + drift));
       if (e < 0) return -1;
-      sum += e;
+      // Logarithms: one symbol hit by a loud interferer must not pull the whole preamble.
+      sum += std::log(e + 1e-20);
     }
     return sum;
   }
@@ -416,7 +435,7 @@ struct Receiver::Impl {
       return;
     }
     // Coarse-to-fine search of the start and the drift on the preamble itself.
-    double best = -1, best_t = t0_coarse, best_d = c.drift;
+    double best = -1e300, best_t = t0_coarse, best_d = c.drift;
     const double step_coarse = profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count - 1) * 0.25;
     // The detector places the start within half a hop (n/4) and the drift within half a grid
     // step; stage 1 covers that, stage 2 refines by 4.
@@ -428,7 +447,7 @@ struct Receiver::Impl {
         for (int k = -4; k <= 4; ++k) {
           const double t = t_c + i * t_step, d = d_c + k * d_step;
           const double e = preamble_energy(t, d, c.drift);
-          if (e > best) {
+          if (e != -1 && e > best) {
             best = e;
             best_t = t;
             best_d = d;
@@ -437,7 +456,7 @@ struct Receiver::Impl {
       }
     }
     TRACE("fine t0 %.1f drift %.5f energy %g\n", best_t, best_d, best);
-    const double quality = best > 0 ? preamble_quality(best_t, best_d) : 0.0;
+    const double quality = best > -1e300 ? preamble_quality(best_t, best_d) : 0.0;
     if (quality < kMinPreambleQuality) {
       ++counters.rejected_detections;
       return;
@@ -644,10 +663,14 @@ struct Receiver::Impl {
       std::size_t best = 0;
       for (std::size_t c = 1; c < candidate_count(j); ++c)
         if (s.energy[j * candidates + c] > s.energy[j * candidates + best]) best = c;
+      // Each symbol weighs the same (normalised by its centre energy), so that a symbol hit by
+      // an interferer cannot pull the estimate.
       const double a = stored_amplitude(s, j, 2, best);
-      centre += a * a;
-      minus += s.probe[(j * 2) * candidates + best];
-      plus += s.probe[(j * 2 + 1) * candidates + best];
+      const double e0 = a * a;
+      if (!(e0 > 0)) continue;
+      centre += 1;
+      minus += std::min(4.0, s.probe[(j * 2) * candidates + best] / e0);
+      plus += std::min(4.0, s.probe[(j * 2 + 1) * candidates + best] / e0);
     }
     const double curvature = minus - 2 * centre + plus;
     if (!(curvature < 0)) return 0;
@@ -730,7 +753,9 @@ struct Receiver::Impl {
     const double noise = std::max(floor, static_cast<double>(s.noise[j]));
     for (std::size_t c = 0; c < candidates; ++c) {
       const double g = tone_gain[candidate_tone(s, j, c)];
-      const double e = s.energy[j * candidates + c];
+      // Energy far above what this tone's signal and the noise can give is an interferer (a
+      // whistle, a sweep, a voice): clipped, so that it cannot make a confident wrong decision.
+      const double e = std::min(static_cast<double>(s.energy[j * candidates + c]), 4.0 * (g + noise));
       lambda[c] = log_bessel_i0(2 * std::sqrt(g * e) / noise) - g / noise;
     }
   }
