@@ -375,9 +375,10 @@ struct Receiver::Impl {
         const float frac = static_cast<float>(bin - std::floor(bin));
         const float cell = r[b0] * (1 - frac) + r[b0 + 1] * frac;
         score += std::min(kCellCap, cell);
-        tie_break += std::min(cell, 1e4f);
+        tie_break += std::log(std::clamp(cell, 1e-3f, 1e4f));
       }
-      // Saturated cells tie; the uncapped sum picks the drift that lands on the bins.
+      // Saturated cells tie; the uncapped log sum picks the drift that lands on the bins (logs,
+      // so that one cell under a loud interferer cannot decide it).
       score = score / static_cast<double>(preamble_count) + 1e-9 * tie_break;
       if (score > best) {
         best = score;
@@ -795,9 +796,35 @@ struct Receiver::Impl {
                            std::span<std::uint8_t>(bits_out.data(), info_bytes));
   }
 
+  // Moves the energies of symbols [0, count) to a relative drift correction within the probes'
+  // reach, by quadratic interpolation through the energies at -probe, 0 and +probe.
+  void shift_energies(Slot& s, std::size_t count, double correction) noexcept {
+    const double x = std::clamp(correction / probe_drift, -1.0, 1.0);
+    if (x == 0) return;
+    for (std::size_t j = 0; j < count; ++j) {
+      double total = 0, peak = 0;
+      const std::size_t cc = candidate_count(j);
+      for (std::size_t c = 0; c < cc; ++c) {
+        const double a0 = stored_amplitude(s, j, 2, c);
+        const double e0 = a0 * a0;
+        const double em = s.probe[(j * 2) * candidates + c], ep = s.probe[(j * 2 + 1) * candidates + c];
+        const double e = std::max(0.0, e0 + 0.5 * x * (ep - em) + 0.5 * x * x * (ep - 2 * e0 + em));
+        float& stored = s.energy[j * candidates + c];
+        stored = e0 > 0 ? static_cast<float>(stored * (e / e0)) : static_cast<float>(e);
+        total += stored;
+        peak = std::max(peak, static_cast<double>(stored));
+      }
+      s.noise[j] = cc > 1 ? static_cast<float>((total - peak) / static_cast<double>(cc - 1)) : 0.0f;
+    }
+  }
+
   void finish_header(Slot& s) noexcept {
     const std::size_t count = s.total;
     const TimingFit fit = fit_timing(s, 0, count);
+    // The preamble alone pins the drift to a few tenths of a percent in a hostile room; the
+    // header's own symbols do better: correct their energies before deciding them.
+    const double drift_fix = refine_drift(s, count);
+    shift_energies(s, count, drift_fix);
     const double floor = calibrate(s, count);
     bool ok = false;
     if (profile.mode == Mode::coded) {
@@ -819,7 +846,7 @@ struct Receiver::Impl {
     }
     // The preamble and header together pin the timing better than the preamble alone: the
     // payload's symbols are measured on the refined model.
-    anchor_timing(s, fit, 0, count, (1 + s.drift) * (1 + refine_drift(s, count)) - 1);
+    anchor_timing(s, fit, 0, count, (1 + s.drift) * (1 + drift_fix) - 1);
     // Two slots on one transmission (a detection on its preamble and one on an echo or a
     // neighbouring alignment): keep the better-aligned one.
     for (auto& other : slots) {
