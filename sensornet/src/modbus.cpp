@@ -111,22 +111,26 @@ void ModbusRtuSlave::read() {
           ++counters_.disconnects;
           return;
         }
-        for (std::size_t i = 0; i < n; ++i) {
-          if (len_ == buf_.size()) {  // never a valid frame: drop the oldest half
-            std::memmove(buf_.data(), buf_.data() + 256, 256);
-            len_ = 256;
-          }
-          buf_[len_++] = rx_[i];
-        }
-        grace_ = false;  // fresh bytes: a later silence may grant another grace period
-        if (!try_frame(false)) {
-          silence_.expires_after(t35_);
-          silence_.async_wait([this](const boost::system::error_code& e) {
-            if (!e) on_silence();
-          });
-        }
+        feed({rx_.data(), n});
         read();
       });
+}
+
+void ModbusRtuSlave::feed(std::span<const std::byte> bytes) {
+  for (const std::byte b : bytes) {
+    if (len_ == buf_.size()) {  // never a valid frame: drop the oldest half
+      std::memmove(buf_.data(), buf_.data() + 256, 256);
+      len_ = 256;
+    }
+    buf_[len_++] = b;
+  }
+  grace_ = false;  // fresh bytes: a later silence may grant another grace period
+  if (!try_frame(false)) {
+    silence_.expires_after(t35_);
+    silence_.async_wait([this](const boost::system::error_code& e) {
+      if (!e) on_silence();
+    });
+  }
 }
 
 bool ModbusRtuSlave::plausible_prefix() const noexcept {
@@ -354,19 +358,23 @@ void ModbusRtuMaster::read() {
                             finish(std::error_code(ec.value(), std::generic_category()), {});
                           return;
                         }
-                        for (std::size_t i = 0; i < n; ++i) {
-                          if (len_ == buf_.size()) {
-                            std::memmove(buf_.data(), buf_.data() + 256, 256);
-                            len_ = 256;
-                          }
-                          buf_[len_++] = rx_[i];
-                        }
-                        if (in_flight_)
-                          check_response();
-                        else
-                          len_ = 0;  // unsolicited bytes
+                        feed({rx_.data(), n});
                         read();
                       });
+}
+
+void ModbusRtuMaster::feed(std::span<const std::byte> bytes) {
+  for (const std::byte b : bytes) {
+    if (len_ == buf_.size()) {
+      std::memmove(buf_.data(), buf_.data() + 256, 256);
+      len_ = 256;
+    }
+    buf_[len_++] = b;
+  }
+  if (in_flight_)
+    check_response();
+  else
+    len_ = 0;  // unsolicited bytes
 }
 
 void ModbusRtuMaster::check_response() {

@@ -74,6 +74,10 @@ class ModbusRtuSlave {
   void start();
   void stop();
   [[nodiscard]] const ModbusCounters& counters() const noexcept { return counters_; }
+  /// Hands received bytes to the framer, as the read handler does (tests and fuzzing).
+  void feed(std::span<const std::byte> bytes);
+  /// Acts as if t3.5 of silence had passed (tests and fuzzing).
+  void silence() { on_silence(); }
 
  private:
   void read();
@@ -121,6 +125,8 @@ class ModbusRtuMaster {
                                                std::span<const std::uint16_t> values, Callback cb);
   [[nodiscard]] const ModbusCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] bool busy() const noexcept { return in_flight_; }
+  /// Hands received bytes to the response parser, as the read handler does (tests, fuzzing).
+  void feed(std::span<const std::byte> bytes);
 
  private:
   std::error_code send(std::size_t body_len, Callback cb);
