@@ -12,6 +12,8 @@ packages=(
   libfec-dev
   # sensornet/
   libboost1.81-dev libmodbus-dev libserial-dev socat
+  # sensornet/ CAN tests: Debian's kernel under qemu with a busybox initramfs (can_qemu.sh)
+  qemu-system-x86 busybox-static iproute2
   # tools/ and tests
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
   # test-time signals and live-audio loopback

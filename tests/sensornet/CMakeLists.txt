@@ -10,5 +10,11 @@ sensornet_test(sensornet_modbus_test modbus_test.cpp)
 target_link_libraries(sensornet_modbus_test PRIVATE PkgConfig::MODBUS_TEST)
 sensornet_test(sensornet_star_test star_test.cpp)
 sensornet_test(sensornet_can_test can_test.cpp)
-add_test(NAME sensornet_can_qemu COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/can_qemu.sh)
+# The SocketCAN runner used by can_qemu.sh (inside the qemu guest, or directly on a host with vcan).
+add_executable(sensornet_can_socket can_socket_run.cpp)
+target_link_libraries(sensornet_can_socket PRIVATE argonaut::sensornet)
+argonaut_warnings(sensornet_can_socket)
+# CI size: 1e4 CAN frames per run (the 1e5 figure is a documented benchmark command).
+add_test(NAME sensornet_can_qemu
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/can_qemu.sh $<TARGET_FILE:sensornet_can_socket> 10000)
 set_tests_properties(sensornet_can_qemu PROPERTIES LABELS "integration;sensornet" SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -1,21 +1,115 @@
 #!/usr/bin/env bash
-# CAN on a real SocketCAN stack. Runs directly where the host kernel has vcan; otherwise the plan
-# is to boot Debian's stock kernel under qemu-system-x86 with a small initramfs (vcan + two
-# emulated SJA1000 controllers on a QEMU can-bus). Exits 77 (CTest: skipped) with the reason
-# when neither is possible. See docs/SENSORNET.md "CAN tests".
+# CAN on a real SocketCAN stack, with sensornet_can_socket (can_socket_run.cpp) as the program.
+#   can_qemu.sh RUNNER [FRAMES]        FRAMES = CAN frames per flat-out run (default 10000, CI)
+# Where the host kernel has vcan, runs directly on a vcan interface. Otherwise boots Debian's
+# stock kernel (linux-image-amd64's linux-image-6.1.0-*-amd64, fetched with apt-get download
+# into the build dir) under qemu-system-x86_64 (software emulation) with a small initramfs:
+# busybox-static, the CAN modules, iproute2's ip, the runner and their shared libraries. Inside:
+# flat-out and bus-off runs on vcan0, then on two emulated SJA1000 controllers (QEMU kvaser_pci)
+# on one QEMU can-bus (can0 -> can1). The guest prints "can_socket: ..." lines; this script
+# passes them on and fails unless every run says RESULT ok. Exits 77 (CTest: skipped) with the
+# reason when neither path is available. docs/SENSORNET.md "CAN tests" has the figures.
 set -u
-if ip link add dev snvcan0 type vcan 2>/dev/null; then
+runner=${1:?usage: can_qemu.sh RUNNER [FRAMES]}
+frames=${2:-10000}
+runner=$(readlink -f "$runner")
+[ -x "$runner" ] || { echo "can_qemu: runner $runner not built"; exit 1; }
+work=${CAN_QEMU_DIR:-$(dirname "$runner")/can_qemu}
+mkdir -p "$work"
+
+check_results() {  # $1 = log, $2 = expected number of runs
+  grep -a '^can_socket: ' "$1" | tr -d '\r'
+  local ok fail
+  ok=$(grep -a -c '^can_socket: RESULT ok' "$1")
+  fail=$(grep -a -c '^can_socket: RESULT fail' "$1")
+  echo "can_qemu: $ok of $2 runs ok, $fail failed"
+  [ "$ok" -eq "$2" ] && [ "$fail" -eq 0 ]
+}
+
+# 1. The host kernel has vcan: run directly.
+if ip link add dev snvcan0 type vcan 2>/dev/null || { modprobe vcan 2>/dev/null && ip link add dev snvcan0 type vcan 2>/dev/null; }; then
+  ip link set snvcan0 up
+  log=$work/host.log
+  { "$runner" --tx snvcan0 --rx snvcan0 --frames "$frames"; "$runner" --busoff --tx snvcan0 --rx snvcan0; } >"$log" 2>&1
   ip link del dev snvcan0
-  echo "can_qemu: host has vcan, but the direct vcan runner is not written yet (see docs)"; exit 77
+  echo "can_qemu: host vcan"
+  check_results "$log" 2; exit $?
 fi
-if ! command -v qemu-system-x86_64 >/dev/null 2>&1; then
-  echo "can_qemu: SKIPPED: host kernel has no SocketCAN and qemu-system-x86 is not installed"
-  echo "          (apt-get install qemu-system-x86; a kernel image comes from linux-image-amd64)"
-  exit 77
+
+# 2. Otherwise under qemu.
+command -v qemu-system-x86_64 >/dev/null 2>&1 || {
+  echo "can_qemu: SKIPPED: host kernel has no SocketCAN (vcan) and qemu-system-x86 is not installed (tools/install-deps.sh)"
+  exit 77; }
+[ -x /bin/busybox ] && ! ldd /bin/busybox >/dev/null 2>&1 || {
+  echo "can_qemu: SKIPPED: no static /bin/busybox (install busybox-static, tools/install-deps.sh)"; exit 77; }
+iproute=$(command -v ip) || { echo "can_qemu: SKIPPED: iproute2's ip not found"; exit 77; }
+
+kdir=$work/kernel
+vmlinuz=$(ls "$kdir"/boot/vmlinuz-* 2>/dev/null | head -n1)
+if [ -z "$vmlinuz" ]; then
+  pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
+  [ -n "$pkg" ] || { echo "can_qemu: SKIPPED: apt does not know linux-image-amd64"; exit 77; }
+  rm -rf "$kdir" && mkdir -p "$kdir"
+  ( cd "$work" && apt-get download "$pkg" >"$work/download.log" 2>&1 ) || {
+    echo "can_qemu: SKIPPED: apt-get download $pkg failed (see $work/download.log)"; exit 77; }
+  dpkg-deb -x "$work/$pkg"_*.deb "$kdir" && rm -f "$work/$pkg"_*.deb
+  vmlinuz=$(ls "$kdir"/boot/vmlinuz-* 2>/dev/null | head -n1)
+  [ -n "$vmlinuz" ] || { echo "can_qemu: SKIPPED: no vmlinuz in $pkg"; exit 77; }
 fi
-if [ ! -e /dev/kvm ]; then
-  echo "can_qemu: SKIPPED: qemu present but no KVM; the software-emulated boot and the"
-  echo "          initramfs builder are not implemented yet (docs/SENSORNET.md, undone items)"
-  exit 77
-fi
-echo "can_qemu: SKIPPED: qemu runner not implemented yet"; exit 77
+kver=${vmlinuz##*/vmlinuz-}
+mods=$kdir/lib/modules/$kver/kernel
+
+# The initramfs: rebuilt each run (the runner may have changed), in under a second.
+root=$work/initramfs
+rm -rf "$root" && mkdir -p "$root"/{bin,proc,sys,dev,tmp,mod}
+cp /bin/busybox "$root/bin/"
+for m in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko drivers/net/can/vcan.ko \
+         drivers/net/can/sja1000/sja1000.ko drivers/net/can/sja1000/kvaser_pci.ko; do
+  f=$mods/$m
+  [ -f "$f" ] || f=$(ls "$f".* 2>/dev/null | head -n1)
+  [ -f "$f" ] || { echo "can_qemu: SKIPPED: module $m missing from $kver"; exit 77; }
+  case $f in
+    *.xz) xz -dc "$f" >"$root/mod/$(basename "$m")" ;;
+    *.zst) zstd -qdc "$f" >"$root/mod/$(basename "$m")" ;;
+    *) cp "$f" "$root/mod/" ;;
+  esac
+done
+cp "$runner" "$root/bin/can_socket"
+mkdir -p "$root/sbin" && cp "$iproute" "$root/sbin/ip"  # called as /sbin/ip: busybox has an ip too
+for bin in "$runner" "$iproute"; do  # their shared libraries, at the same paths
+  for lib in $(ldd "$bin" | awk '/=> \//{print $3} /^\t\/lib/{print $1}'); do
+    cp -L --parents "$lib" "$root/" 2>/dev/null
+  done
+done
+cat >"$root/init" <<INIT
+#!/bin/busybox sh
+/bin/busybox --install -s /bin
+export PATH=/bin
+mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev
+for m in can can-raw can-dev vcan sja1000 kvaser_pci; do insmod /mod/\$m.ko || echo "can_qemu-guest: insmod \$m failed"; done
+/sbin/ip link add dev vcan0 type vcan && /sbin/ip link set vcan0 up
+can_socket --tx vcan0 --rx vcan0 --frames $frames
+can_socket --busoff --tx vcan0 --rx vcan0
+/sbin/ip link set can0 type can bitrate 1000000 && /sbin/ip link set can0 up
+/sbin/ip link set can1 type can bitrate 1000000 && /sbin/ip link set can1 up
+can_socket --tx can0 --rx can1 --frames $frames
+can_socket --busoff --tx can0 --rx can1
+/sbin/ip -s -d link show can1 | head -n 12
+echo "can_qemu-guest: done"
+poweroff -f
+INIT
+chmod +x "$root/init"
+( cd "$root" && find . | /bin/busybox cpio -o -H newc 2>/dev/null | gzip -1 >"$work/initramfs.cpio.gz" )
+
+log=$work/guest.log
+start=$(date +%s)
+timeout 280 qemu-system-x86_64 -nographic -no-reboot -m 512 -smp 1 \
+  -kernel "$vmlinuz" -initrd "$work/initramfs.cpio.gz" \
+  -append 'console=ttyS0 panic=-1 loglevel=3' \
+  -object can-bus,id=canbus0 \
+  -device kvaser_pci,canbus=canbus0 -device kvaser_pci,canbus=canbus0 \
+  -net none >"$log" 2>&1 </dev/null
+rc=$?
+echo "can_qemu: qemu (kernel $kver, TCG) exited $rc after $(( $(date +%s) - start )) s; log $log"
+grep -a -E 'can_qemu-guest|insmod|RTNETLINK|Cannot' "$log" | tr -d '\r'
+check_results "$log" 4
