@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "../sensornet/fault_run.hpp"
+#include "../sensornet/socat.hpp"
 
 using namespace argonaut::sensornet;
 using namespace std::chrono_literals;
@@ -177,6 +178,69 @@ void faults(int seeds, std::size_t events) {
       static_cast<unsigned long long>(injected_garbage),
       static_cast<unsigned long long>(bit_errors), secs);
 }
+
+// A port unplugged and plugged back: socat (the pty pair) killed and restarted while one frame
+// per millisecond is pushed. Detection = kill -> on_state(down); resume = socat back (its ptys
+// exist) -> first frame delivered on the other side.
+void unplug(int rounds) {
+  using sensornet_test::Socat;
+  if (!sensornet_test::have_socat()) {
+    std::printf("unplug/resume: socat not installed, not measured\n");
+    return;
+  }
+  std::vector<double> detect, resume;
+  for (int r = 0; r < rounds; ++r) {
+    boost::asio::io_context io;
+    Socat socat("/tmp/sensornet_bench_" + std::to_string(::getpid()));
+    if (!socat.start()) continue;
+    SerialConfig ca, cb;
+    ca.path = socat.a();
+    cb.path = socat.b();
+    StreamLink la(io, "a", ca), lb(io, "b", cb);
+    Clock::time_point down_at{}, delivered_at{};
+    std::uint64_t got = 0;
+    la.on_state([&](LinkState s) {
+      if (s == LinkState::down && down_at == Clock::time_point{}) down_at = Clock::now();
+    });
+    lb.on_frame([&](std::span<const std::byte>) {
+      ++got;
+      delivered_at = Clock::now();
+    });
+    la.start();
+    lb.start();
+    FrameHeader h;
+    std::array<std::byte, kMaxFrameBytes> f{};
+    const std::size_t n = encode_frame(h, {}, f);
+    auto pump = [&](Clock::duration d) {
+      const auto end = Clock::now() + d;
+      while (Clock::now() < end) {
+        (void)la.push({f.data(), n});
+        io.run_for(1ms);
+      }
+    };
+    pump(50ms);
+    const auto killed = Clock::now();
+    socat.kill();
+    while (down_at == Clock::time_point{} && Clock::now() - killed < 1s) io.run_for(1ms);
+    if (down_at == Clock::time_point{}) continue;
+    detect.push_back(us(down_at - killed) / 1000.0);
+    pump(30ms);
+    if (!socat.start()) continue;
+    const auto back = Clock::now();
+    const std::uint64_t before = got;
+    while (got == before && Clock::now() - back < 2s) pump(1ms);
+    if (got > before) resume.push_back(us(delivered_at - back) / 1000.0);
+  }
+  auto show = [](const char* what, std::vector<double> v, double target) {
+    if (v.empty()) return std::printf("  %s: not measured\n", what), void();
+    std::sort(v.begin(), v.end());
+    std::printf("  %s: %zu rounds, median %.2f ms, max %.2f ms (target < %.0f ms)\n", what,
+                v.size(), v[v.size() / 2], v.back(), target);
+  };
+  std::printf("unplug/resume (socat pty pair killed and restarted, 1 frame/ms):\n");
+  show("unplug reported after", detect, 10);
+  show("traffic resumed after the port returned", resume, 100);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -199,8 +263,6 @@ int main(int argc, char** argv) {
     faults(2, 500);
   else
     faults(20, 5000);
-  std::printf(
-      "unplug/resume: measured by sensornet_serial_test "
-      "StreamLink.ReconnectsWhenSocatDiesAndReturns (see docs)\n");
+  unplug(quick ? 3 : 10);
   return 0;
 }

@@ -11,11 +11,14 @@
 #include <string>
 
 #include "fault_run.hpp"
+#include "socat.hpp"
 
 using namespace argonaut::sensornet;
 using namespace std::chrono_literals;
 using sensornet_test::issue_faults;
 using sensornet_test::run_fault_trial;
+using sensornet_test::have_socat;
+using sensornet_test::Socat;
 
 namespace {
 template <class Pred>
@@ -25,46 +28,6 @@ bool run_until(boost::asio::io_context& io, Pred pred, std::chrono::milliseconds
   return pred();
 }
 
-/// A socat pty pair with stable link names, restartable (the "port" that disappears).
-class Socat {
- public:
-  explicit Socat(std::string dir) : dir_(std::move(dir)) {
-    std::filesystem::create_directories(dir_);
-  }
-  ~Socat() { kill(); }
-  bool start() {
-    std::filesystem::remove(a());
-    std::filesystem::remove(b());
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      const std::string la = "pty,raw,echo=0,link=" + a(), lb = "pty,raw,echo=0,link=" + b();
-      ::execlp("socat", "socat", la.c_str(), lb.c_str(), static_cast<char*>(nullptr));
-      ::_exit(127);
-    }
-    for (int i = 0; i < 400; ++i) {
-      if (std::filesystem::exists(a()) && std::filesystem::exists(b())) return true;
-      ::usleep(5000);
-    }
-    return false;
-  }
-  void kill() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-      pid_ = -1;
-    }
-  }
-  std::string a() const { return dir_ + "/a"; }
-  std::string b() const { return dir_ + "/b"; }
-
- private:
-  std::string dir_;
-  pid_t pid_ = -1;
-};
-
-bool have_socat() {
-  return std::system("command -v socat >/dev/null 2>&1") == 0;
-}
 }  // namespace
 
 TEST(StreamLink, OpenptyRoundTripInOrder) {
