@@ -398,14 +398,21 @@ struct Receiver::Impl {
   // times follow `time_drift` (the detector's), the tones `drift`: over a short preamble in a
   // reverberant room, per-symbol timing wanders too much to carry the drift.
   double preamble_energy(double t0, double drift, double time_drift) noexcept {
-    double sum = 0;
-    for (std::size_t s = 0; s < preamble_count; ++s) {
+    double e[64];
+    const std::size_t count = std::min<std::size_t>(preamble_count, 64);
+    for (std::size_t s = 0; s < count; ++s) {
       const double t = t0 + static_cast<double>(s * n) / (1 + time_drift);
-      const double e = energy_at(t, profile.tone_hz(profile.preamble[s]) * (1 + drift));
-      if (e < 0) return -1;
-      // Logarithms: one symbol hit by a loud interferer must not pull the whole preamble.
-      sum += std::log(e + 1e-20);
+      e[s] = energy_at(t, profile.tone_hz(profile.preamble[s]) * (1 + drift));
+      if (e[s] < 0) return -1;
     }
+    // Logarithms, each capped at twice the median symbol: one symbol hit by a loud interferer
+    // must not pull the whole preamble toward it.
+    double sorted[64];
+    std::copy(e, e + count, sorted);
+    std::nth_element(sorted, sorted + count / 2, sorted + count);
+    const double cap = 2 * sorted[count / 2] + 1e-20;
+    double sum = 0;
+    for (std::size_t s = 0; s < count; ++s) sum += std::log(std::min(e[s], cap) + 1e-20);
     return sum;
   }
 
@@ -752,11 +759,17 @@ struct Receiver::Impl {
   // per-tone signal energy and the larger of the local and the frame noise estimate).
   void likelihoods(const Slot& s, std::size_t j, double floor) noexcept {
     const double noise = std::max(floor, static_cast<double>(s.noise[j]));
+    double peak = 0;
+    for (std::size_t c = 0; c < candidates; ++c) peak = std::max(peak, static_cast<double>(s.energy[j * candidates + c]));
     for (std::size_t c = 0; c < candidates; ++c) {
-      const double g = tone_gain[candidate_tone(s, j, c)];
+      // The calibrated gain, but no more than this symbol's own strongest tone shows: a symbol
+      // whose tone sits in a notch of the room's response (or is lost in a fade) must come out
+      // uncertain, not confidently wrong.
+      const double calibrated = tone_gain[candidate_tone(s, j, c)];
+      const double g = std::min(calibrated, std::max(peak - noise, 0.05 * calibrated));
       // Energy far above what this tone's signal and the noise can give is an interferer (a
       // whistle, a sweep, a voice): clipped, so that it cannot make a confident wrong decision.
-      const double e = std::min(static_cast<double>(s.energy[j * candidates + c]), 4.0 * (g + noise));
+      const double e = std::min(static_cast<double>(s.energy[j * candidates + c]), 2.0 * (g + noise));
       lambda[c] = log_bessel_i0(2 * std::sqrt(g * e) / noise) - g / noise;
     }
   }
