@@ -1,0 +1,186 @@
+#include "hearing_node.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace argonaut::tools {
+
+direction::Cue cue_from_frame(const phonemes::Frame& f) noexcept {
+  direction::Cue cue;
+  cue.first_frame = f.first_frame;
+  cue.end_frame = f.end_frame;
+  cue.sample_rate_hz = f.sample_rate_hz;
+  cue.band_low_hz = f.band_low_hz;
+  cue.band_high_hz = f.band_high_hz;
+  if (f.profile) {
+    const double scale = 1.0 + static_cast<double>(f.drift);
+    const std::size_t n = std::min(f.profile->tone_count, direction::Cue::kMaxTones);
+    for (std::size_t k = 0; k < n; ++k)
+      cue.tones_hz[k] = static_cast<float>(f.profile->tone_hz(k) * scale);
+    cue.tone_count = n;
+  }
+  return cue;
+}
+
+void AudioHistory::reset(std::size_t channels, double rate_hz) {
+  rate_hz_ = rate_hz;
+  first_frame_ = 0;
+  channel_.assign(channels, {});
+}
+
+void AudioHistory::append(const audio::BlockView& block) {
+  if (channel_.size() != block.channels() || rate_hz_ != block.sample_rate_hz)
+    reset(block.channels(), block.sample_rate_hz);
+  const auto stored = static_cast<std::int64_t>(channel_.empty() ? 0 : channel_[0].size());
+  if (channel_.empty()) return;
+  if (first_frame_ + stored != block.first_frame) {  // a gap: start over at this block
+    for (auto& c : channel_) c.clear();
+    first_frame_ = block.first_frame;
+  }
+  for (std::size_t c = 0; c < channel_.size(); ++c)
+    channel_[c].insert(channel_[c].end(), block.channel[c], block.channel[c] + block.frames);
+  const auto keep = static_cast<std::size_t>(seconds_ * rate_hz_);
+  if (channel_[0].size() > 2 * keep) {
+    const std::size_t drop = channel_[0].size() - keep;
+    for (auto& c : channel_) c.erase(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(drop));
+    first_frame_ += static_cast<std::int64_t>(drop);
+  }
+}
+
+bool AudioHistory::covers(std::int64_t first, std::int64_t end) const noexcept {
+  if (channel_.empty()) return false;
+  const auto stored = static_cast<std::int64_t>(channel_[0].size());
+  return end > first && first < first_frame_ + stored && end > first_frame_;
+}
+
+std::optional<direction::BearingEvent> AudioHistory::locate(direction::CueLocator& locator,
+                                                            const direction::Cue& cue) const {
+  if (!covers(cue.first_frame, cue.end_frame)) return std::nullopt;
+  std::vector<const float*> ptr;
+  for (const auto& c : channel_) ptr.push_back(c.data());
+  audio::BlockView v;
+  v.channel = std::span<const float* const>(ptr.data(), ptr.size());
+  v.frames = channel_[0].size();
+  v.sample_rate_hz = rate_hz_;
+  v.first_frame = first_frame_;
+  return locator.locate(v, cue);
+}
+
+namespace {
+std::uint16_t s16(double v) noexcept {
+  const double c = std::clamp(std::round(v), -32768.0, 32767.0);
+  return static_cast<std::uint16_t>(static_cast<std::int16_t>(c));
+}
+std::uint16_t u16(double v) noexcept {
+  if (!(v > 0)) return 0;
+  return static_cast<std::uint16_t>(std::min(std::round(v), 65535.0));
+}
+}  // namespace
+
+void fill_hearing_registers(std::span<std::uint16_t> regs,
+                            std::span<const direction::BearingEvent> latest,
+                            const phonemes::HeardMessage* m, double now_s,
+                            std::uint16_t bearing_count, std::uint16_t message_count) {
+  using namespace hearing_map;
+  if (regs.size() < kSize)
+    throw std::invalid_argument("the hearing register map needs " + std::to_string(kSize) +
+                                " registers, the bank has " + std::to_string(regs.size()));
+  std::fill(regs.begin(), regs.begin() + kSize, std::uint16_t{0});
+  regs[kVersion] = 1;
+  regs[kBearingCount] = bearing_count;
+  regs[kMessageCount] = message_count;
+  const std::size_t n = std::min<std::size_t>(latest.size(), kSlots);
+  regs[kSlotsValid] = static_cast<std::uint16_t>(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const direction::BearingEvent& e = latest[i];
+    const std::size_t s = kSlot0 + i * kSlotSize;
+    regs[s + kAzimuthRobot] = s16(direction::rad_to_deg(e.azimuth_robot_rad) * 100);
+    regs[s + kAzimuthArray] = s16(direction::rad_to_deg(e.azimuth_array_rad) * 100);
+    regs[s + kConfidence] = u16(static_cast<double>(e.confidence) * 1000);
+    regs[s + kTrack] = e.track;
+    regs[s + kAgeMs] = u16((now_s - e.time_s()) * 1000);
+    regs[s + kFlags] = e.mirrored ? 1 : 0;
+    regs[s + kLevel] = s16(static_cast<double>(e.level_db) * 100);
+  }
+  if (m) {
+    regs[kMsgFlags] =
+        static_cast<std::uint16_t>(1u | (m->ok ? 2u : 0u) | (m->more ? 4u : 0u));
+    regs[kMsgFrom] = m->from;
+    regs[kMsgTo] = m->to;
+    regs[kMsgLength] = static_cast<std::uint16_t>(m->length);
+    regs[kMsgSnr] = s16(static_cast<double>(m->snr_db) * 100);
+    regs[kMsgAgeMs] = u16((now_s - m->end_s()) * 1000);
+    const std::size_t bytes = std::min<std::size_t>(m->length, 2u * kMsgTextRegisters);
+    for (std::size_t i = 0; i < bytes; ++i) {
+      const auto b = static_cast<std::uint16_t>(static_cast<unsigned char>(m->text_bytes[i]));
+      regs[kMsgText + i / 2] =
+          static_cast<std::uint16_t>(regs[kMsgText + i / 2] | (i % 2 == 0 ? b << 8 : b));
+    }
+  }
+}
+
+HearingNode::HearingNode(const phonemes::Profile& profile, double rate_hz,
+                         const direction::ArrayGeometry& geometry, std::uint8_t address)
+    : receiver_(std::make_unique<phonemes::Receiver>(profile, rate_hz)),
+      locator_(geometry, direction::CueLocator::default_config(rate_hz)),
+      address_(address) {
+  history_.reset(geometry.size(), rate_hz);
+  latest_.reserve(hearing_map::kSlots + 1);
+  fill_hearing_registers(bank_.input(), {}, nullptr, 0, 0, 0);
+}
+
+void HearingNode::attach_bus(sensornet::Node& node, sensornet::Address dst) {
+  bus_ = &node;
+  dst_ = dst;
+}
+
+void HearingNode::process(const audio::BlockView& block) {
+  history_.append(block);
+  receiver_->process(block, *this);
+}
+
+void HearingNode::flush() { receiver_->flush(*this); }
+
+void HearingNode::update_registers(double now_s) {
+  fill_hearing_registers(bank_.input(), latest_, last_message_ ? &*last_message_ : nullptr, now_s,
+                         bearing_count_, message_count_);
+}
+
+void HearingNode::on_frame(const phonemes::Frame& f) {
+  HeardReport r;
+  r.frame = f;
+  r.for_us = f.ok && (f.to == address_ || f.to == phonemes::kBroadcast);
+  if (f.ok) {
+    const std::size_t n = phonemes::encode(f, buf_);
+    last_message_ = phonemes::decode(std::span<const std::byte>(buf_.data(), n));
+    ++message_count_;
+    if (bus_ && n > 0) {
+      r.message_error = bus_->publish(kSubjectHeard, std::span<const std::byte>(buf_.data(), n),
+                                      sensornet::PublishOptions{.dst = dst_});
+      if (!r.message_error) r.message_bytes = n;
+    }
+  }
+  if (r.for_us) {
+    const direction::Cue cue = cue_from_frame(f);
+    r.bearing = history_.locate(locator_, cue);
+    if (r.bearing) {
+      r.bearing->track = f.from;  // one track per sender address
+      latest_.insert(latest_.begin(), *r.bearing);
+      if (latest_.size() > hearing_map::kSlots) latest_.pop_back();
+      ++bearing_count_;
+      if (bus_) {
+        std::array<std::byte, direction::kBearingWireSize> b{};
+        const std::size_t n = direction::encode(*r.bearing, b);
+        r.bearing_error = bus_->publish(kSubjectBearing, std::span<const std::byte>(b.data(), n),
+                                        sensornet::PublishOptions{.dst = dst_});
+        if (!r.bearing_error) r.bearing_bytes = n;
+      }
+    }
+  }
+  update_registers(f.end_s());
+  if (on_heard) on_heard(r);
+}
+
+}  // namespace argonaut::tools
