@@ -124,6 +124,14 @@ const Registrar registrar{Command{"demo", 5, [](CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.2, 3.0));
   cmd->add_option("--period", o->world.call_period_s, "A calls again after this many s")
       ->check(CLI::Range(1.0, 30.0));
+  cmd->add_option("--profile,-p", o->world.profile, "Phoneme profile of A's call");
+  cmd->add_option("--caller", o->world.caller_x_m, "Robot A's x, m (y with --caller-y)");
+  cmd->add_option("--caller-y", o->world.caller_y_m, "Robot A's y, m");
+  cmd->add_option("--start-x", o->world.start.x_m, "Robot B's start x, m");
+  cmd->add_option("--start-y", o->world.start.y_m, "Robot B's start y, m");
+  cmd->add_option("--max-time", o->world.max_time_s, "Give up after this many simulated s");
+  cmd->add_flag("--fast", o->world.fast, "Bearings from a noisy model instead of audio");
+  cmd->add_flag("--ranging", o->world.ranging, "Also range from the received level");
   cmd->add_flag("--quiet,-q", o->quiet, "Print only the verdict on failure");
   cmd->callback([o, &exit_code] {
     try {

@@ -93,11 +93,8 @@ WorldResult run_world(const WorldConfig& cfg,
   // of one team know each other's speaker level), so each bearing's level gives a rough range.
   double level_1m_db = 0;
   {
-    audio::RoomConfig free = rc;
-    free.rt60_s = 0;
-    const audio::ShoeboxRoom open(free);
     const motion::Pose at{speaker.x, speaker.y - 1.0, kPi / 2};
-    const audio::Buffer b = open.render(call, speaker, mic_positions(geo, at, cfg.mic_height_m));
+    const audio::Buffer b = room.render(call, speaker, mic_positions(geo, at, cfg.mic_height_m));
     direction::Cue cue;
     cue.first_frame = 0;
     cue.end_frame = static_cast<std::int64_t>(b.frames());
@@ -131,8 +128,9 @@ WorldResult run_world(const WorldConfig& cfg,
   sc.cruise_m_s = 0.3;
   sc.stop_distance_m = cfg.stop_distance_m;
   sc.max_age_s = airtime + 1.5;  // a call's bearing is known only once the call has ended
-  sc.source_level_db = level_1m_db;
-  motion::SoundSeeking seek(sc);
+  if (cfg.ranging) sc.source_level_db = level_1m_db;
+  auto seeker = std::make_unique<motion::SoundSeeking>(sc);
+  int restarts = 0;
   const double dt = sc.control_period_s;
   const auto hop = static_cast<std::size_t>(std::lround(dt * fs));
 
@@ -189,18 +187,30 @@ WorldResult run_world(const WorldConfig& cfg,
     log(format("bus: bearing event -> motion (%zu bytes, %lld us)", payload.size(),
                static_cast<long long>(d.age.count())));
     const motion::Pose at = odo_at(ev->time_s());
-    (void)seek.update(*ev, at, now);
+    if (seeker->phase() == motion::SeekPhase::arrived) {
+      // B stopped, yet A still calls: if A sounds farther than the stand-off (range from the
+      // received level, calibrated 1 m from A in this room), seek again from here.
+      const double range = std::pow(10.0, (level_1m_db - ev->level_db) / 20.0);
+      if (range > cfg.stop_distance_m + 0.4) {
+        ++restarts;
+        log(format("t=%.2f s motion: A still calls, about %.1f m away by its level: seeking again",
+                   now, range));
+        seeker = std::make_unique<motion::SoundSeeking>(sc);
+        replans_seen = 0;
+      }
+    }
+    (void)seeker->update(*ev, at, now);
     const motion::Pose tr = truth_at(ev->time_s());
     const double true_az = motion::wrap_angle_rad(
         std::atan2(cfg.caller_y_m - tr.y_m, cfg.caller_x_m - tr.x_m) - tr.theta_rad);
     res.bearing_log.push_back({now, ev->time_s(), deg(ev->azimuth_robot_rad),
                                static_cast<double>(ev->confidence), deg(true_az), tr});
     ++res.bearings;
-    if (seek.counters().replans != replans_seen) {
-      replans_seen = seek.counters().replans;
-      if (auto e = seek.source_estimate())
+    if (seeker->counters().replans != replans_seen) {
+      replans_seen = seeker->counters().replans;
+      if (auto e = seeker->source_estimate())
         log(format("t=%.2f s motion: caller estimated at (%.2f, %.2f) m; new path, %.2f s", now,
-                   e->x_m, e->y_m, seek.plan().duration_s()));
+                   e->x_m, e->y_m, seeker->plan().duration_s()));
     }
   });
 
@@ -244,11 +254,12 @@ WorldResult run_world(const WorldConfig& cfg,
   const double r_right = sc.geometry.wheel_radius_m * (1 + cfg.radius_error);
   const double a = sc.geometry.half_track_m;
   bool stopped = false;
+  double stopped_at = 0;
 
   for (long k = 0;; ++k) {
     now = static_cast<double>(k) * static_cast<double>(hop) / fs;
     if (now > cfg.max_time_s) break;
-    if (!stopped && now >= next_call && (cfg.max_calls == 0 || res.calls < cfg.max_calls)) {
+    if (now >= next_call && (cfg.max_calls == 0 || res.calls < cfg.max_calls)) {
       ++res.calls;
       said_at.push_back(now);
       log(format("t=%.2f s robot A says '%s' (from %d to %d, %.2f s of tones); B is %.2f m away",
@@ -303,10 +314,10 @@ WorldResult run_world(const WorldConfig& cfg,
     io.poll();
     io.restart();
 
-    cmd = seek.step(odo.pose(), now);
+    cmd = seeker->step(odo.pose(), now);
     res.path.push_back({now, truth, odo.pose(), cmd.wheels.left_rad_s, cmd.wheels.right_rad_s,
-                        static_cast<int>(seek.phase())});
-    if (now >= next_progress && seek.phase() != motion::SeekPhase::waiting && !stopped) {
+                        static_cast<int>(seeker->phase())});
+    if (now >= next_progress && seeker->phase() != motion::SeekPhase::waiting && !stopped) {
       const motion::BodyVelocity bv = motion::forward_kinematics(sc.geometry, cmd.wheels);
       log(format("t=%.2f s B drives: %.2f m to go (%.2f m from A), v %.2f m/s", now,
                  std::max(0.0, dist_to_a(truth) - cfg.stop_distance_m), dist_to_a(truth),
@@ -315,14 +326,22 @@ WorldResult run_world(const WorldConfig& cfg,
     }
     if (cmd.stop && !stopped) {
       stopped = true;
-      res.arrived = true;
-      res.time_s = now;
-      log(format("t=%.2f s B stopped: arrived %.2f m from A (stop distance %.2f m)", now,
+      stopped_at = now;
+      log(format("t=%.2f s B stops %.2f m from A (stop distance %.2f m); listening for A", now,
                  dist_to_a(truth), cfg.stop_distance_m));
-      if (cfg.fast) break;
-      // keep listening until every call already in the air has been heard out
+    } else if (!cmd.stop && stopped) {
+      stopped = false;
     }
-    if (stopped && (cfg.fast || now > said_at.back() + airtime + 1.0)) break;
+    // arrived: stopped, and the next call heard out without a reason to move again
+    if (stopped && now > stopped_at + cfg.call_period_s + airtime + 0.5) {
+      // the simulation's judge: B must really be near A, not just believe it
+      res.arrived = dist_to_a(truth) <= cfg.stop_distance_m + cfg.arrival_tolerance_m;
+      res.time_s = stopped_at;
+      log(format(res.arrived ? "t=%.2f s B arrived %.2f m from A"
+                             : "t=%.2f s B gave up %.2f m from A: not there",
+                 stopped_at, dist_to_a(truth)));
+      break;
+    }
     // plant
     const double wl = cmd.wheels.left_rad_s, wr = cmd.wheels.right_rad_s;
     truth = motion::integrate_constant({1.0, a}, truth, {r_left * wl, r_right * wr}, dt);
@@ -335,12 +354,12 @@ WorldResult run_world(const WorldConfig& cfg,
   if (!cfg.fast) hearing.flush();
   if (!res.arrived) res.time_s = now;
   res.final_distance_m = dist_to_a(truth);
-  if (auto e = seek.source_estimate()) {
+  if (auto e = seeker->source_estimate()) {
     res.estimate_x_m = e->x_m;
     res.estimate_y_m = e->y_m;
   }
-  res.replans = seek.counters().replans;
-  const auto& sc_c = seek.counters();
+  res.replans = seeker->counters().replans;
+  const auto& sc_c = seeker->counters();
   res.rejected_bearings = sc_c.stale + sc_c.low_confidence + sc_c.contradictory;
   if (!cfg.keep_audio || cfg.fast) res.heard = audio::Buffer();
   hearing_bus.stop();

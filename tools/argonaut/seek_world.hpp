@@ -24,8 +24,8 @@ struct WorldConfig {
   double snr_db = 30;  ///< white noise against A's call as emitted (at 1 m), as audio defines it
   std::uint64_t seed = 1;
   double caller_x_m = 1.5, caller_y_m = 4.5;  ///< robot A (its speaker)
-  motion::Pose start{6.5, 1.5, 1.2};          ///< robot B (axle midpoint, heading)
-  double speaker_height_m = 0.35, mic_height_m = 0.35;
+  motion::Pose start{3.6, 3.2, 1.2};          ///< robot B (axle midpoint, heading)
+  double speaker_height_m = 1.0, mic_height_m = 1.0;
   double array_side_m = 0.15;  ///< B's square 4-mic array, centred on B
   double rate_hz = 48000;
   std::string profile = "default";
@@ -35,10 +35,12 @@ struct WorldConfig {
   double call_period_s = 3.0;  ///< A calls again this long after each call starts
   int max_calls = 0;           ///< 0: until B arrives or time runs out
   double stop_distance_m = 0.5;
+  double arrival_tolerance_m = 0.4;  ///< judged on the true pose
   double max_time_s = 80;
   bool fast = false;               ///< seek --fast: a bearing model instead of audio
   double fast_noise_deg = 3;       ///< its noise
   double radius_error = 0.01;      ///< plant: right wheel 1 % larger than nominal
+  bool ranging = false;  ///< range from the received level (A's level at 1 m calibrated)
   bool keep_audio = true;          ///< keep B's 4-channel audio (heard.wav)
 };
 
