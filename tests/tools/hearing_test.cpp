@@ -44,7 +44,8 @@ phonemes::HeardMessage message() {
 
 TEST(HearingMap, FillsRegisterByRegister) {
   std::vector<std::uint16_t> regs(hm::kSize, 0xFFFF);
-  const direction::BearingEvent ev[] = {bearing(-37.5, 0.93f, 1, 1.0), bearing(120.25, 0.5f, 3, 0.5)};
+  const direction::BearingEvent ev[] = {bearing(-37.5, 0.93f, 1, 1.0),
+                                        bearing(120.25, 0.5f, 3, 0.5)};
   const phonemes::HeardMessage m = message();
   fill_hearing_registers(regs, ev, &m, 1.25, 7, 3);
   EXPECT_EQ(regs[hm::kVersion], 1);
@@ -56,8 +57,7 @@ TEST(HearingMap, FillsRegisterByRegister) {
   EXPECT_EQ(regs[hm::kSlot0 + hm::kTrack], 1);
   EXPECT_EQ(regs[hm::kSlot0 + hm::kAgeMs], 250);
   EXPECT_EQ(static_cast<std::int16_t>(regs[hm::kSlot0 + hm::kLevel]), -2350);
-  EXPECT_EQ(static_cast<std::int16_t>(regs[hm::kSlot0 + hm::kSlotSize + hm::kAzimuthRobot]),
-            12025);
+  EXPECT_EQ(static_cast<std::int16_t>(regs[hm::kSlot0 + hm::kSlotSize + hm::kAzimuthRobot]), 12025);
   EXPECT_EQ(regs[hm::kSlot0 + hm::kSlotSize + hm::kAgeMs], 750);
   EXPECT_EQ(regs[hm::kSlot0 + 2 * hm::kSlotSize], 0);  // unused slot cleared
   EXPECT_EQ(regs[hm::kMsgFlags], 3);
@@ -67,7 +67,7 @@ TEST(HearingMap, FillsRegisterByRegister) {
   EXPECT_EQ(static_cast<std::int16_t>(regs[hm::kMsgSnr]), 1234);
   EXPECT_EQ(regs[hm::kMsgAgeMs], 250);
   EXPECT_EQ(regs[hm::kMsgText], ('c' << 8) | 'o');
-  EXPECT_EQ(regs[hm::kMsgText + 4], ('t' << 8) | 'o');
+  EXPECT_EQ(regs[hm::kMsgText + 2], (' ' << 8) | 't');
   EXPECT_EQ(regs[hm::kMsgText + 5], 0);  // padding
   std::vector<std::uint16_t> small(10);
   EXPECT_THROW(fill_hearing_registers(small, ev, &m, 0, 0, 0), std::invalid_argument);
@@ -101,13 +101,15 @@ TEST(HearingMap, ReadByModbusMasterOverPty) {
   std::vector<std::uint16_t> got;
   std::error_code last;
   bool done = false;
-  ASSERT_FALSE(master.read_input(5, 0, hm::kSize, [&](std::error_code ec, std::span<const std::uint16_t> r) {
-    last = ec;
-    got.assign(r.begin(), r.end());
-    done = true;
-  }));
+  ASSERT_FALSE(
+      master.read_input(5, 0, hm::kSize, [&](std::error_code ec, std::span<const std::uint16_t> r) {
+        last = ec;
+        got.assign(r.begin(), r.end());
+        done = true;
+      }));
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
-  while (!done && std::chrono::steady_clock::now() < until) io.run_for(std::chrono::milliseconds(5));
+  while (!done && std::chrono::steady_clock::now() < until)
+    io.run_for(std::chrono::milliseconds(5));
   ASSERT_TRUE(done);
   ASSERT_FALSE(last) << last.message();
   ASSERT_EQ(got.size(), hm::kSize);

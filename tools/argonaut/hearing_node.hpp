@@ -53,12 +53,12 @@ class AudioHistory {
 // The hearing module's Modbus register map (input registers, function 0x04), version 1.
 // ---------------------------------------------------------------------------------------------
 namespace hearing_map {
-inline constexpr std::uint16_t kVersion = 0;        ///< map version (1)
-inline constexpr std::uint16_t kBearingCount = 1;   ///< bearing events so far (mod 65536)
-inline constexpr std::uint16_t kMessageCount = 2;   ///< messages decoded so far (mod 65536)
-inline constexpr std::uint16_t kSlotsValid = 3;     ///< bearing slots in use (0..kSlots)
-inline constexpr std::uint16_t kSlot0 = 4;          ///< first bearing slot
-inline constexpr std::uint16_t kSlots = 4;          ///< slot 0 the latest event, then older ones
+inline constexpr std::uint16_t kVersion = 0;       ///< map version (1)
+inline constexpr std::uint16_t kBearingCount = 1;  ///< bearing events so far (mod 65536)
+inline constexpr std::uint16_t kMessageCount = 2;  ///< messages decoded so far (mod 65536)
+inline constexpr std::uint16_t kSlotsValid = 3;    ///< bearing slots in use (0..kSlots)
+inline constexpr std::uint16_t kSlot0 = 4;         ///< first bearing slot
+inline constexpr std::uint16_t kSlots = 4;         ///< slot 0 the latest event, then older ones
 inline constexpr std::uint16_t kSlotSize = 8;
 // offsets inside a slot
 inline constexpr std::uint16_t kAzimuthRobot = 0;  ///< int16, deg x 100, robot frame

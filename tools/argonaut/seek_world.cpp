@@ -30,7 +30,9 @@ std::string format(const char* fmt, auto... args) {
   return buf;
 }
 
-double deg(double rad) { return rad * 180.0 / kPi; }
+double deg(double rad) {
+  return rad * 180.0 / kPi;
+}
 
 std::vector<audio::Vec3> mic_positions(const direction::ArrayGeometry& geo, const motion::Pose& p,
                                        double height) {
@@ -44,7 +46,8 @@ std::vector<audio::Vec3> mic_positions(const direction::ArrayGeometry& geo, cons
 void validate(const WorldConfig& c) {
   auto inside = [&](double x, double y, const char* what) {
     if (!(x > 0.2 && x < c.room_x_m - 0.2 && y > 0.2 && y < c.room_y_m - 0.2))
-      throw std::invalid_argument(std::string(what) + " must be inside the room, 0.2 m from the walls");
+      throw std::invalid_argument(std::string(what) +
+                                  " must be inside the room, 0.2 m from the walls");
   };
   if (!(c.room_x_m > 1 && c.room_y_m > 1 && c.room_z_m > 1))
     throw std::invalid_argument("the room must be larger than 1 m in every direction");
@@ -227,7 +230,8 @@ WorldResult run_world(const WorldConfig& cfg,
     const double said = said_at.empty() ? 0 : said_at.back();
     res.messages.push_back({said, now, text, f.from, f.to, static_cast<double>(f.snr_db), true});
     if (!r.for_us) {
-      log(format("t=%.2f s B heard '%s' from %u to %u: not for B", now, text.c_str(), f.from, f.to));
+      log(format("t=%.2f s B heard '%s' from %u to %u: not for B", now, text.c_str(), f.from,
+                 f.to));
       return;
     }
     res.decoded = true;
@@ -381,11 +385,11 @@ void write_world_svg(const std::string& path, const WorldConfig& c, const WorldR
     << "<rect x='" << X(0) << "' y='" << Y(c.room_y_m) << "' width='" << c.room_x_m * s
     << "' height='" << c.room_y_m * s << "' fill='#f7f7f2' stroke='#444' stroke-width='2'/>\n";
   for (int i = 1; i < static_cast<int>(c.room_x_m); ++i)
-    o << "<line x1='" << X(i) << "' x2='" << X(i) << "' y1='" << Y(0) << "' y2='"
-      << Y(c.room_y_m) << "' stroke='#e4e4e4'/>\n";
+    o << "<line x1='" << X(i) << "' x2='" << X(i) << "' y1='" << Y(0) << "' y2='" << Y(c.room_y_m)
+      << "' stroke='#e4e4e4'/>\n";
   for (int i = 1; i < static_cast<int>(c.room_y_m); ++i)
-    o << "<line x1='" << X(0) << "' x2='" << X(c.room_x_m) << "' y1='" << Y(i) << "' y2='"
-      << Y(i) << "' stroke='#e4e4e4'/>\n";
+    o << "<line x1='" << X(0) << "' x2='" << X(c.room_x_m) << "' y1='" << Y(i) << "' y2='" << Y(i)
+      << "' stroke='#e4e4e4'/>\n";
   // bearings: rays from B's pose at each event, world frame
   for (const BearingRecord& b : r.bearing_log) {
     const double ang = b.pose.theta_rad + b.azimuth_robot_deg * kPi / 180;
@@ -395,13 +399,14 @@ void write_world_svg(const std::string& path, const WorldConfig& c, const WorldR
       << "' stroke='#ff7f0e' stroke-opacity='" << 0.3 + 0.6 * b.confidence
       << "' stroke-dasharray='6,4'/>\n";
   }
-  o << "<circle cx='" << X(c.caller_x_m) << "' cy='" << Y(c.caller_y_m) << "' r='" << c.stop_distance_m * s
-    << "' fill='none' stroke='#d62728' stroke-dasharray='3,3'/>\n";
+  o << "<circle cx='" << X(c.caller_x_m) << "' cy='" << Y(c.caller_y_m) << "' r='"
+    << c.stop_distance_m * s << "' fill='none' stroke='#d62728' stroke-dasharray='3,3'/>\n";
   o << "<polyline fill='none' stroke='#1f77b4' stroke-width='2.5' points='";
   for (std::size_t i = 0; i < r.path.size(); i += 5)
     o << X(r.path[i].truth.x_m) << ',' << Y(r.path[i].truth.y_m) << ' ';
   if (!r.path.empty()) o << X(r.path.back().truth.x_m) << ',' << Y(r.path.back().truth.y_m);
-  o << "'/>\n<polyline fill='none' stroke='#1f77b4' stroke-width='1' stroke-dasharray='2,3' points='";
+  o << "'/>\n<polyline fill='none' stroke='#1f77b4' stroke-width='1' stroke-dasharray='2,3' "
+       "points='";
   for (std::size_t i = 0; i < r.path.size(); i += 5)
     o << X(r.path[i].odometry.x_m) << ',' << Y(r.path[i].odometry.y_m) << ' ';
   o << "'/>\n";
@@ -419,7 +424,8 @@ void write_world_svg(const std::string& path, const WorldConfig& c, const WorldR
     o << "<text x='" << X(*r.estimate_x_m) - 5 << "' y='" << Y(*r.estimate_y_m) + 5
       << "' fill='#2ca02c' font-size='16'>x</text>\n";
   o << "<text x='" << m << "' y='" << h - 12 << "'>room " << c.room_x_m << " x " << c.room_y_m
-    << " m, RT60 " << c.rt60_s << " s; B's path (solid: true, dotted: odometry), bearings heard "
+    << " m, RT60 " << c.rt60_s
+    << " s; B's path (solid: true, dotted: odometry), bearings heard "
        "(dashed), caller estimate (x), stop circle</text>\n</svg>\n";
 }
 

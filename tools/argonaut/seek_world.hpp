@@ -37,11 +37,11 @@ struct WorldConfig {
   double stop_distance_m = 0.5;
   double arrival_tolerance_m = 0.4;  ///< judged on the true pose
   double max_time_s = 80;
-  bool fast = false;               ///< seek --fast: a bearing model instead of audio
-  double fast_noise_deg = 3;       ///< its noise
-  double radius_error = 0.01;      ///< plant: right wheel 1 % larger than nominal
-  bool ranging = false;  ///< range from the received level (A's level at 1 m calibrated)
-  bool keep_audio = true;          ///< keep B's 4-channel audio (heard.wav)
+  bool fast = false;           ///< seek --fast: a bearing model instead of audio
+  double fast_noise_deg = 3;   ///< its noise
+  double radius_error = 0.01;  ///< plant: right wheel 1 % larger than nominal
+  bool ranging = false;        ///< range from the received level (A's level at 1 m calibrated)
+  bool keep_audio = true;      ///< keep B's 4-channel audio (heard.wav)
 };
 
 struct PathSample {
@@ -52,8 +52,8 @@ struct PathSample {
 };
 
 struct BearingRecord {
-  double t_s;       ///< when the motion node received it
-  double event_s;   ///< the event's own time (start of the message)
+  double t_s;      ///< when the motion node received it
+  double event_s;  ///< the event's own time (start of the message)
   double azimuth_robot_deg, confidence, true_deg;
   motion::Pose pose;  ///< B's true pose at the event
 };
