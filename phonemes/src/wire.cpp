@@ -9,18 +9,19 @@ namespace argonaut::phonemes {
 namespace {
 template <typename U>
 void put(std::byte* p, U v) noexcept {
-  for (std::size_t i = 0; i < sizeof(U); ++i)
-    p[i] = static_cast<std::byte>((v >> (8 * i)) & 0xFFu);
+  for (std::size_t i = 0; i < sizeof(U); ++i) p[i] = static_cast<std::byte>((v >> (8 * i)) & 0xFFu);
 }
 template <typename U>
 U get(const std::byte* p) noexcept {
   U v = 0;
   for (std::size_t i = 0; i < sizeof(U); ++i)
-    v = static_cast<U>(v | static_cast<U>(static_cast<U>(std::to_integer<std::uint8_t>(p[i]))
-                                          << (8 * i)));
+    v = static_cast<U>(
+        v | static_cast<U>(static_cast<U>(std::to_integer<std::uint8_t>(p[i])) << (8 * i)));
   return v;
 }
-std::size_t text_length(const Frame& f) noexcept { return std::min(f.length, Frame::kMaxPayload); }
+std::size_t text_length(const Frame& f) noexcept {
+  return std::min(f.length, Frame::kMaxPayload);
+}
 }  // namespace
 
 std::size_t heard_wire_size(const Frame& frame) noexcept {
