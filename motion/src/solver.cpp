@@ -3,6 +3,7 @@
 #include <cmath>
 #include <complex>
 #include <limits>
+#include <optional>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -511,8 +512,250 @@ std::vector<Point> reachable_region(const DriveGeometry& g, const Pose& start,
   return outline;
 }
 
-PathPlan plan_through_states(const DriveGeometry& g, const Pose& start, const WheelSpeeds& w_start,
-                             std::span<const Waypoint> points, const SolverOptions& opt) {
+namespace {
+constexpr double kTwoPi = 2 * std::numbers::pi;
+double mod2pi(double x) noexcept {
+  x = std::fmod(x, kTwoPi);
+  return x < 0 ? x + kTwoPi : x;
+}
+cd left_of(double th) noexcept {
+  return {-std::sin(th), std::cos(th)};
+}
+}  // namespace
+
+DubinsPath dubins_csc(const Pose& from, const Pose& to, double R) {
+  validate_pose(from, "Dubins start");
+  validate_pose(to, "Dubins goal");
+  if (!(std::isfinite(R) && R > 0))
+    throw std::invalid_argument("motion: Dubins turn radius must be > 0, got " + std::to_string(R));
+  const cd p0(from.x_m, from.y_m), p1(to.x_m, to.y_m);
+  DubinsPath best;
+  double best_len = std::numeric_limits<double>::infinity();
+  for (int w = 0; w < 4; ++w) {
+    const bool l1 = (w & 1) == 0, l2 = (w & 2) == 0;
+    // circle centres: R to the left (L) or right (R) of the heading
+    const cd c0 = p0 + (l1 ? R : -R) * left_of(from.theta_rad);
+    const cd c1 = p1 + (l2 ? R : -R) * left_of(to.theta_rad);
+    const cd dc = c1 - c0;
+    const double D = std::abs(dc);
+    double psi = 0, ell = 0;
+    if (l1 == l2) {  // outer tangent: c1 - c0 = ell u(psi)
+      ell = D;
+      psi = D > 0 ? std::arg(dc) : from.theta_rad;
+    } else {  // inner tangent: c1 - c0 = ell u(psi) -+ 2R left(psi)
+      if (D < 2 * R) continue;
+      ell = std::sqrt(std::max(0.0, D * D - 4 * R * R));
+      psi = std::arg(dc) + (l1 ? 1 : -1) * std::atan2(2 * R, ell);
+    }
+    DubinsPath d;
+    d.left1 = l1, d.left2 = l2, d.radius_m = R, d.straight_m = ell;
+    d.arc1_rad = l1 ? mod2pi(psi - from.theta_rad) : mod2pi(from.theta_rad - psi);
+    d.arc2_rad = l2 ? mod2pi(to.theta_rad - psi) : mod2pi(psi - to.theta_rad);
+    // full turns that are rounding noise
+    if (d.arc1_rad > kTwoPi - 1e-9) d.arc1_rad = 0;
+    if (d.arc2_rad > kTwoPi - 1e-9) d.arc2_rad = 0;
+    if (d.length_m() < best_len) best_len = d.length_m(), best = d;
+  }
+  return best;
+}
+
+std::vector<Pose> dubins_waypoints(const Pose& from, const Pose& to, const DubinsPath& d,
+                                   double max_arc_rad, double max_straight_m) {
+  std::vector<Pose> out;
+  const double R = d.radius_m;
+  auto arc = [&](Pose p, bool left, double ang) {
+    if (ang < 1e-3) return p;
+    const int n = std::max(1, static_cast<int>(std::ceil(ang / max_arc_rad - 1e-9)));
+    const cd c = cd(p.x_m, p.y_m) + (left ? R : -R) * left_of(p.theta_rad);
+    const double th0 = p.theta_rad;
+    for (int i = 1; i <= n; ++i) {
+      const double th = th0 + (left ? 1 : -1) * ang * i / n;
+      const cd q = c - (left ? R : -R) * left_of(th);
+      p = {q.real(), q.imag(), th};
+      out.push_back(p);
+    }
+    return p;
+  };
+  Pose p = arc(from, d.left1, d.arc1_rad);
+  if (d.straight_m > 1e-6) {
+    const int n = std::max(1, static_cast<int>(std::ceil(d.straight_m / max_straight_m - 1e-9)));
+    const Pose s = p;
+    for (int i = 1; i <= n; ++i) {
+      const double l = d.straight_m * i / n;
+      p = {s.x_m + l * std::cos(s.theta_rad), s.y_m + l * std::sin(s.theta_rad), s.theta_rad};
+      out.push_back(p);
+    }
+  }
+  arc(p, d.left2, d.arc2_rad);
+  // the last point is the goal itself (exact, not the rounded arc end)
+  if (out.empty() || std::hypot(out.back().x_m - to.x_m, out.back().y_m - to.y_m) > 1e-6 * R)
+    out.push_back(to);
+  else
+    out.back() = to;
+  return out;
+}
+
+double default_turn_radius_m(const DriveGeometry& g, double v, const WheelLimits& lim) noexcept {
+  const double a = g.half_track_m, head = g.wheel_radius_m * lim.max_rad_s - std::abs(v);
+  if (!(head > 0)) return 1e3 * a;
+  return std::max(2 * a, 3 * a * std::abs(v) / head);
+}
+
+namespace {
+
+struct LegContext {
+  const DriveGeometry& g;
+  const SolverOptions& opt;  // as given
+  SolverOptions opt0;        // k = 0 only
+  double cruise;             // m/s at intermediate Dubins poses
+  double radius;             // Dubins turn radius
+};
+
+double leg_length(const TwoSpiral& t) noexcept {
+  return t.first.length_m() + t.second.length_m();
+}
+
+/// One direct two-spiral leg of (near) nominal duration; nullopt when there is none.
+std::optional<TwoSpiral> direct_leg(const LegContext& c, const Pose& p, const WheelSpeeds& w,
+                                    const Pose& q, const WheelSpeeds& wq, bool thorough,
+                                    Reason& why) {
+  const DriveGeometry& g = c.g;
+  const double chord = std::hypot(q.x_m - p.x_m, q.y_m - p.y_m);
+  const double ang = std::atan2(q.y_m - p.y_m, q.x_m - p.x_m);
+  const double dev =
+      std::abs(wrap_angle_rad(p.theta_rad - ang)) + std::abs(wrap_angle_rad(q.theta_rad - ang));
+  // Nominal duration: the chord lengthened by the heading deviations from it, over the mean
+  // of the end speeds (at least a quarter of the top speed).
+  const double vmean =
+      std::max(0.25 * g.wheel_radius_m * c.opt.limits.max_rad_s,
+               g.wheel_radius_m *
+                   (std::abs(w.left_rad_s + w.right_rad_s) + std::abs(wq.left_rad_s + wq.right_rad_s)) /
+                   4);
+  const double t_nom = std::max(c.opt.min_time_s, chord * (1 + 0.25 * dev) / vmean);
+  static constexpr double kQuick[] = {1.0, 1.25, 0.85};
+  static constexpr double kThorough[] = {1.6, 2.2, 3.0};
+  auto attempt = [&](std::span<const double> stretch, const SolverOptions& o) -> std::optional<TwoSpiral> {
+    for (double k : stretch) {
+      const double T = t_nom * k;
+      if (T > o.max_time_s) break;
+      const Solutions<TwoSpiral> sol = solve_two_spiral_in_time(g, p, w, q, wq, T, o);
+      if (sol.ok()) {  // the shortest of the candidates (no detours)
+        std::size_t best = 0;
+        for (std::size_t j = 1; j < sol.count; ++j)
+          if (leg_length(sol.items[j]) < leg_length(sol.items[best])) best = j;
+        return sol.items[best];
+      }
+      why = sol.reason;
+    }
+    return std::nullopt;
+  };
+  if (auto s = attempt(kQuick, c.opt0)) return s;
+  if (!thorough) return std::nullopt;
+  if (c.opt.extra_turns > 0)
+    if (auto s = attempt(kQuick, c.opt)) return s;
+  if (auto s = attempt(kThorough, c.opt)) return s;
+  static constexpr double kRatios[] = {0.5, 0.3, 0.7};
+  const Solutions<TwoSpiral> sol = solve_two_spiral(g, p, w, q, wq, c.opt, kRatios);
+  if (sol.ok()) return sol.best();
+  why = sol.reason;
+  return std::nullopt;
+}
+
+/// Plans p (w) -> q (wq) into `out` (direct, or through Dubins poses). Returns the reason.
+Reason plan_leg(const LegContext& c, const Pose& p, const WheelSpeeds& w, const Pose& q,
+                const WheelSpeeds& wq, int depth, std::vector<Segment>& out) {
+  Reason why = Reason::no_solution_in_window;
+  const DubinsPath dub = dubins_csc(p, q, c.radius);
+  const double chord = std::hypot(q.x_m - p.x_m, q.y_m - p.y_m);
+  const std::optional<TwoSpiral> direct = direct_leg(c, p, w, q, wq, false, why);
+  const double budget = 1.25 * dub.length_m() + 0.05 * c.radius;
+  if (direct && (leg_length(*direct) <= budget || depth > 0)) {
+    out.push_back(direct->first);
+    out.push_back(direct->second);
+    return Reason::ok;
+  }
+  for (double rf : {1.0, 1.5, 0.7, 2.2}) {
+    if (depth > 0 || !(chord > 0)) break;
+    // Dubins route between the ends; a leg that starts or ends at rest gets a straight piece
+    // there (from or to rest, a spiral pair cannot straighten out: at zero speed and zero
+    // rotation the curvature of the spiral next to it is constant).
+    const double rw = c.g.wheel_radius_m, R = c.radius * rf;
+    const bool rest0 = std::abs(rw * (w.left_rad_s + w.right_rad_s) / 2) < 0.05 * c.cruise;
+    const bool rest1 = std::abs(rw * (wq.left_rad_s + wq.right_rad_s) / 2) < 0.05 * c.cruise;
+    const double sl = 0.5 * R;
+    const Pose p1 = rest0 ? Pose{p.x_m + sl * std::cos(p.theta_rad),
+                                 p.y_m + sl * std::sin(p.theta_rad), p.theta_rad}
+                          : p;
+    const Pose q1 = rest1 ? Pose{q.x_m - sl * std::cos(q.theta_rad),
+                                 q.y_m - sl * std::sin(q.theta_rad), q.theta_rad}
+                          : q;
+    const double max_straight = 0.8 * c.opt.max_time_s * c.cruise;
+    std::vector<Pose> raw;
+    if (rest0) raw.push_back(p1);
+    for (const Pose& v : dubins_waypoints(p1, q1, dubins_csc(p1, q1, R), std::numbers::pi / 2,
+                                          max_straight))
+      raw.push_back(v);
+    if (rest1) raw.push_back(q);
+    // Merge poses closer than 0.3 R: the later one replaces the earlier, except that the
+    // straight piece out of rest is kept (and the goal always stays).
+    std::vector<Pose> via;
+    bool sticky = false;
+    for (std::size_t i = 0; i < raw.size(); ++i) {
+      const bool goal = i + 1 == raw.size();
+      const Pose& prev = via.empty() ? p : via.back();
+      const bool near = std::hypot(raw[i].x_m - prev.x_m, raw[i].y_m - prev.y_m) < 1e-3 * R;
+      if (near && !via.empty() && !sticky) {
+        via.back() = raw[i];
+      } else if (!near || goal) {
+        via.push_back(raw[i]);
+        sticky = rest0 && i == 0;
+      }
+    }
+    if (via.size() >= 2) {
+      std::vector<Segment> sub;
+      const double wc = c.cruise / c.g.wheel_radius_m;
+      Pose a = p;
+      WheelSpeeds wa = w;
+      Reason r = Reason::ok;
+      for (std::size_t i = 0; i < via.size() && r == Reason::ok; ++i) {
+        const WheelSpeeds wb = i + 1 == via.size() ? wq : WheelSpeeds{wc, wc};
+        r = plan_leg(c, a, wa, via[i], wb, depth + 1, sub);
+        a = sub.empty() ? a : sub.back().end_pose();
+        wa = wb;
+      }
+      if (r == Reason::ok) {
+        double len = 0;
+        for (const Segment& s : sub) len += s.length_m();
+        if (!direct || len < leg_length(*direct)) {
+          out.insert(out.end(), sub.begin(), sub.end());
+          return Reason::ok;
+        }
+      } else {
+        why = r;
+      }
+    }
+  }
+  if (direct) {
+    out.push_back(direct->first);
+    out.push_back(direct->second);
+    return Reason::ok;
+  }
+  if (depth == 0) {  // last resort: the thorough direct search
+    if (const auto s = direct_leg(c, p, w, q, wq, true, why)) {
+      out.push_back(s->first);
+      out.push_back(s->second);
+      return Reason::ok;
+    }
+  }
+  return why;
+}
+
+}  // namespace
+
+namespace {
+PathPlan plan_states(const DriveGeometry& g, const Pose& start, const WheelSpeeds& w_start,
+                     std::span<const Waypoint> points, const SolverOptions& opt,
+                     double cruise_m_s) {
   g.validate();
   opt.validate();
   validate_pose(start, "start");
@@ -520,44 +763,42 @@ PathPlan plan_through_states(const DriveGeometry& g, const Pose& start, const Wh
   PathPlan plan;
   Pose p = start;
   WheelSpeeds w = w_start;
-  static constexpr double kRatios[] = {0.5, 0.3, 0.7};
-  static constexpr double kStretch[] = {1.0, 1.25, 0.85, 1.6, 2.2, 3.0};
+  std::vector<Segment> segs;
+  segs.reserve(2 * points.size());
+  std::size_t counted = 0;
+  double total = 0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     validate_pose(points[i].pose, "waypoint");
     check_speeds(points[i].wheels, "waypoint");
-    const Pose& q = points[i].pose;
-    // Nominal duration: path length (chord, lengthened by the heading deviations from it)
-    // over the mean of the start and end speeds.
-    const double chord = std::hypot(q.x_m - p.x_m, q.y_m - p.y_m);
-    const double ang = std::atan2(q.y_m - p.y_m, q.x_m - p.x_m);
-    const double dev =
-        std::abs(wrap_angle_rad(p.theta_rad - ang)) + std::abs(wrap_angle_rad(q.theta_rad - ang));
-    const double vmean =
-        std::max(0.25 * g.wheel_radius_m * opt.limits.max_rad_s,
-                 g.wheel_radius_m *
-                     (std::abs(w.left_rad_s + w.right_rad_s) +
-                      std::abs(points[i].wheels.left_rad_s + points[i].wheels.right_rad_s)) /
-                     4);
-    const double t_nom = std::max(opt.min_time_s, chord * (1 + 0.25 * dev) / vmean);
-    Solutions<TwoSpiral> sol;
-    for (double k : kStretch) {
-      const double T = t_nom * k;
-      if (T > opt.max_time_s) break;
-      sol = solve_two_spiral_in_time(g, p, w, q, points[i].wheels, T, opt);
-      if (sol.ok()) break;
-    }
-    if (!sol.ok()) sol = solve_two_spiral(g, p, w, q, points[i].wheels, opt, kRatios);
-    if (!sol.ok()) {
-      plan.reason = sol.reason;
+    const WheelSpeeds& wq = points[i].wheels;
+    const double vmax = g.wheel_radius_m * opt.limits.max_rad_s;
+    const double vends = g.wheel_radius_m *
+                         (std::abs(w.left_rad_s + w.right_rad_s) +
+                          std::abs(wq.left_rad_s + wq.right_rad_s)) / 4;
+    const double cruise = cruise_m_s > 0 ? cruise_m_s : std::clamp(vends, 0.25 * vmax, 0.5 * vmax);
+    SolverOptions o0 = opt;
+    o0.extra_turns = 0;
+    const LegContext c{g, opt, o0, cruise, default_turn_radius_m(g, cruise, opt.limits)};
+    const Reason r = plan_leg(c, p, w, points[i].pose, wq, 0, segs);
+    if (r != Reason::ok) {
+      plan.reason = r;
       plan.failed_leg = i;
+      plan.trajectory = Trajectory(std::move(segs));
       return plan;
     }
-    plan.trajectory.append(sol.best().first);
-    plan.trajectory.append(sol.best().second);
-    p = sol.best().second.end_pose();
-    w = points[i].wheels;
+    p = segs.back().end_pose();
+    w = wq;
+    for (; counted < segs.size(); ++counted) total += segs[counted].duration_s();
+    plan.waypoint_t_s.push_back(total);
   }
+  plan.trajectory = Trajectory(std::move(segs));
   return plan;
+}
+}  // namespace
+
+PathPlan plan_through_states(const DriveGeometry& g, const Pose& start, const WheelSpeeds& w_start,
+                             std::span<const Waypoint> points, const SolverOptions& opt) {
+  return plan_states(g, start, w_start, points, opt, 0.0);
 }
 
 PathPlan plan_through(const DriveGeometry& g, const Pose& start, const WheelSpeeds& w_start,
@@ -576,7 +817,7 @@ PathPlan plan_through(const DriveGeometry& g, const Pose& start, const WheelSpee
   pts.reserve(poses.size());
   for (std::size_t i = 0; i < poses.size(); ++i)
     pts.push_back({poses[i], i + 1 == poses.size() ? w_final : WheelSpeeds{wc, wc}});
-  return plan_through_states(g, start, w_start, pts, opt);
+  return plan_states(g, start, w_start, pts, opt, cruise_m_s);
 }
 
 }  // namespace argonaut::motion

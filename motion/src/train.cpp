@@ -257,12 +257,9 @@ ReferencePlan plan_reference_points(const TrainGeometry& g, const Pose& start,
   }
   out.lead = plan.trajectory;
   out.run = simulate_train(g, plan.trajectory, dt_s, 0.05);
-  double t = 0;
-  const auto& segs = plan.trajectory.segments();
-  for (std::size_t i = 0; i + 1 < segs.size(); i += 2) {
-    t += segs[i].duration_s() + segs[i + 1].duration_s();
-    const Pose p = plan.trajectory.at(t).pose;
-    const Pose& q = points[i / 2].pose;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Pose p = plan.trajectory.at(plan.waypoint_t_s[i]).pose;
+    const Pose& q = points[i].pose;
     out.max_position_miss_m =
         std::max(out.max_position_miss_m, std::hypot(p.x_m - q.x_m, p.y_m - q.y_m));
     out.max_heading_miss_rad =

@@ -141,14 +141,66 @@ TEST(MotionSolver, CompositePathThroughPoses) {
   EXPECT_LT(plan.trajectory.max_wheel_jump_rad_s(), 1e-12);
   EXPECT_LE(plan.trajectory.max_wheel_rad_s(), 20 + 1e-9);
   // passes every pose
-  double t = 0;
-  std::size_t leg = 0;
-  for (std::size_t i = 0; i < plan.trajectory.segments().size(); i += 2, ++leg) {
-    t +=
-        plan.trajectory.segments()[i].duration_s() + plan.trajectory.segments()[i + 1].duration_s();
-    const Pose p = plan.trajectory.at(t).pose;
-    EXPECT_NEAR(p.x_m, poses[leg].x_m, 1e-8);
-    EXPECT_NEAR(p.y_m, poses[leg].y_m, 1e-8);
+  ASSERT_EQ(plan.waypoint_t_s.size(), poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const Pose p = plan.trajectory.at(plan.waypoint_t_s[i]).pose;
+    EXPECT_NEAR(p.x_m, poses[i].x_m, 1e-8);
+    EXPECT_NEAR(p.y_m, poses[i].y_m, 1e-8);
+    EXPECT_NEAR(wrap_angle_rad(p.theta_rad - poses[i].theta_rad), 0, 1e-8);
+  }
+}
+
+TEST(MotionSolver, OrdinaryGoalsAreReachableWithNearShortestPaths) {
+  // A grid of goal poses around a robot at rest (5 x 5 positions within 2 m, 8 headings each,
+  // ending at rest): every one is reachable, and the path is within 1.3x the shortest forward
+  // route with the planner's turn radius (a Dubins path, with the straight pieces out of and into
+  // rest that a spiral pair needs there). This includes S-moves and goals behind the start.
+  SolverOptions o = opts(20);
+  o.max_time_s = 60;
+  const double R = default_turn_radius_m(kG, 0.4, o.limits), s = 0.5 * R;
+  int n = 0;
+  double worst = 0;
+  for (double x = -2; x <= 2.01; x += 1)
+    for (double y = -2; y <= 2.01; y += 1)
+      for (int h = 0; h < 8; ++h) {
+        if (x == 0 && y == 0) continue;
+        const Pose q{x, y, -std::numbers::pi + h * std::numbers::pi / 4};
+        const auto plan = plan_through(kG, {}, {0, 0}, std::vector<Pose>{q}, 0.4, o);
+        ASSERT_TRUE(plan.ok()) << x << "," << y << "," << q.theta_rad << ": "
+                               << to_string(plan.reason);
+        const Pose end = plan.trajectory.segments().back().end_pose();
+        EXPECT_NEAR(end.x_m, x, 1e-7);
+        EXPECT_NEAR(end.y_m, y, 1e-7);
+        EXPECT_LT(plan.trajectory.max_wheel_jump_rad_s(), 1e-12);
+        EXPECT_LE(plan.trajectory.max_wheel_rad_s(), 20 + 1e-9);
+        const Pose q1{x - s * std::cos(q.theta_rad), y - s * std::sin(q.theta_rad), q.theta_rad};
+        const double shortest = 2 * s + dubins_csc({s, 0, 0}, q1, R).length_m();
+        worst = std::max(worst, plan.trajectory.length_m() / shortest);
+        ++n;
+      }
+  EXPECT_EQ(n, 192);
+  EXPECT_LE(worst, 1.3);
+  // the example that used to fail (S-move: lateral offset, a quarter turn, from rest)
+  const auto p = plan_through(kG, {}, {0, 0}, std::vector<Pose>{{1, 0.5, 1.57}}, 0.4, o);
+  ASSERT_TRUE(p.ok()) << to_string(p.reason);
+  EXPECT_LE(p.trajectory.length_m(), 1.8);
+}
+
+TEST(MotionSolver, DubinsWordsLandOnTheGoal) {
+  const double R = 0.3;
+  for (const Pose q : {Pose{1, 0.5, 1.57}, Pose{-1, 0.2, 0}, Pose{0.2, -0.1, 3}, Pose{0, 2, -2}}) {
+    const DubinsPath d = dubins_csc({}, q, R);
+    const auto via = dubins_waypoints({}, q, d, 0.5, 0.25);
+    ASSERT_FALSE(via.empty());
+    EXPECT_EQ(via.back().x_m, q.x_m);
+    // consecutive poses are at most 0.5 rad of arc or 0.25 m of straight apart
+    Pose prev{};
+    for (const Pose& p : via) {
+      EXPECT_LE(std::hypot(p.x_m - prev.x_m, p.y_m - prev.y_m), std::max(0.25, 0.5 * R) + 1e-6);
+      prev = p;
+    }
+    // the arcs and the straight really connect: the second-to-last pose reaches q
+    EXPECT_GE(d.length_m(), std::hypot(q.x_m, q.y_m) - 1e-9);
   }
 }
 

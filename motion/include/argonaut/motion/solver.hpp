@@ -100,14 +100,41 @@ struct Point {
                                                   const SolverOptions& opt,
                                                   std::size_t samples = 200);
 
-/// A composite D2-smooth path through poses: two-spiral legs joined with continuous wheel speeds.
-/// At every intermediate pose the robot drives straight at cruise_m_s; it ends with w_final.
+/// A composite D2-smooth path through poses, wheel speeds continuous everywhere. Each leg is
+/// first tried as one two-spiral move; when that fails, or is much longer than the shortest
+/// forward route (a Dubins path with the turn radius below), the leg is re-planned through
+/// intermediate poses on that Dubins path (arc ends, arcs cut into <= 90 degree pieces, long
+/// straights cut so that each piece fits the time window), driving straight at cruise speed at
+/// each of them. So S-moves, goals beside or behind the start and long legs are reachable.
+/// At every given intermediate pose the robot drives straight at cruise_m_s; it ends with w_final.
 struct PathPlan {
   Trajectory trajectory;
   Reason reason = Reason::ok;
-  std::size_t failed_leg = 0;  ///< index of the leg that failed when reason != ok
+  std::size_t failed_leg = 0;        ///< index of the leg that failed when reason != ok
+  std::vector<double> waypoint_t_s;  ///< time at which each given pose is passed
   [[nodiscard]] bool ok() const noexcept { return reason == Reason::ok; }
 };
+
+/// Shortest forward path of bounded curvature 1/R between two poses among the CSC words
+/// (LSL, RSR, LSR, RSL): arc, straight, arc. Angles are >= 0 in the arc's own turn direction.
+struct DubinsPath {
+  bool left1 = true, left2 = true;
+  double arc1_rad = 0, straight_m = 0, arc2_rad = 0, radius_m = 0;
+  [[nodiscard]] double length_m() const noexcept {
+    return radius_m * (arc1_rad + arc2_rad) + straight_m;
+  }
+};
+[[nodiscard]] DubinsPath dubins_csc(const Pose& from, const Pose& to, double radius_m);
+/// Poses along a Dubins path (exclusive of `from`, inclusive of `to`): arc ends, arcs cut into
+/// pieces of at most max_arc_rad, straights into pieces of at most max_straight_m.
+[[nodiscard]] std::vector<Pose> dubins_waypoints(const Pose& from, const Pose& to,
+                                                 const DubinsPath& d, double max_arc_rad,
+                                                 double max_straight_m);
+/// Turn radius the composite planner uses for its Dubins fallback at cruise speed v:
+/// max(2a, 3 a v / (r w_max - v)) (a spiral pair peaks at about twice the mean curvature).
+[[nodiscard]] double default_turn_radius_m(const DriveGeometry& g, double v_m_s,
+                                           const WheelLimits& lim) noexcept;
+
 /// @throws std::invalid_argument for bad geometry/options, non-finite poses, cruise <= 0.
 [[nodiscard]] PathPlan plan_through(const DriveGeometry& g, const Pose& start,
                                     const WheelSpeeds& w_start, std::span<const Pose> poses,
