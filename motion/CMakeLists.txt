@@ -7,6 +7,7 @@ argonaut_module(motion SOURCES
   src/dynamics.cpp
   src/spiral.cpp
   src/solver.cpp
+  src/obstacles.cpp
   src/controller.cpp
   src/train.cpp
   src/seeking.cpp)

@@ -28,10 +28,33 @@ m::Pose parse_pose(const std::string& s) {
   return p;
 }
 
+// An obstacle polygon "x1,y1;x2,y2;..." (two points: a wall segment).
+m::Polygon parse_polygon(const std::string& s) {
+  m::Polygon poly;
+  std::istringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ';')) {
+    m::Point p;
+    char c = 0;
+    std::istringstream pin(item);
+    if (!(pin >> p.x_m >> c >> p.y_m) || c != ',' || !std::isfinite(p.x_m) ||
+        !std::isfinite(p.y_m))
+      throw std::invalid_argument("plan: an obstacle is x1,y1;x2,y2;... (metres), got '" + s +
+                                  "'");
+    poly.vertices.push_back(p);
+  }
+  if (poly.vertices.size() < 2)
+    throw std::invalid_argument("plan: an obstacle needs at least 2 points (2 = a wall), got '" +
+                                s + "'");
+  return poly;
+}
+
 struct Opts {
   std::string start = "0,0,0";
   std::vector<std::string> goals;
   double r = 0.05, a = 0.15, wmax = 20, cruise = 0.4;
+  std::vector<std::string> obstacles;
+  double clearance = 0.1;
   std::size_t train = 0;
   double hinge_c = 0.2, hinge_d = 0.2;
   std::string csv = "plan.csv", svg = "plan.svg";
@@ -47,13 +70,41 @@ int run(const Opts& o) {
   std::vector<m::Pose> goals;
   for (const auto& s : o.goals) goals.push_back(parse_pose(s));
   if (goals.empty()) throw std::invalid_argument("plan: give at least one --goal x,y,theta");
-  const m::PathPlan plan = m::plan_through(g, start, {0, 0}, goals, o.cruise, so);
-  if (!plan.ok()) {
-    std::fprintf(stderr, "plan: goal %zu is unreachable: %s\n", plan.failed_leg + 1,
-                 m::to_string(plan.reason));
-    return kInputError;
+  std::vector<m::Polygon> obstacles;
+  for (const auto& s : o.obstacles) obstacles.push_back(parse_polygon(s));
+  m::Trajectory tr;
+  if (obstacles.empty()) {
+    m::PathPlan plan = m::plan_through(g, start, {0, 0}, goals, o.cruise, so);
+    if (!plan.ok()) {
+      std::fprintf(stderr, "plan: goal %zu is unreachable: %s\n", plan.failed_leg + 1,
+                   m::to_string(plan.reason));
+      return kInputError;
+    }
+    tr = std::move(plan.trajectory);
+  } else {
+    // around the obstacles, goal by goal (driving on at cruise speed through intermediate goals)
+    m::ObstacleOptions oo;
+    oo.clearance_m = o.clearance;
+    oo.cruise_m_s = o.cruise;
+    oo.solver = so;
+    m::Pose p = start;
+    m::WheelSpeeds w{0, 0};
+    const double wc = o.cruise / o.r;
+    for (std::size_t i = 0; i < goals.size(); ++i) {
+      const m::WheelSpeeds wf = i + 1 == goals.size() ? m::WheelSpeeds{} : m::WheelSpeeds{wc, wc};
+      const m::ObstaclePlan op = m::plan_around(g, p, w, goals[i], obstacles, oo, wf);
+      if (!op.ok()) {
+        std::fprintf(stderr, "plan: no path to goal %zu: %s (%s)\n", i + 1, m::to_string(op.status),
+                     op.reason.c_str());
+        return kInputError;
+      }
+      for (const m::Segment& seg : op.trajectory.segments()) tr.append(seg);
+      std::printf("goal %zu: route with %zu corners, clearance kept %.3f m (required %.3f m)\n",
+                  i + 1, op.route.size() - 2, op.min_clearance_m, o.clearance);
+      p = tr.segments().back().end_pose();
+      w = wf;
+    }
   }
-  const m::Trajectory& tr = plan.trajectory;
   std::vector<std::vector<m::Pose>> carts;
   if (o.train > 0) {
     const m::TrainRun run = m::simulate_train({g, o.train, o.hinge_c, o.hinge_d}, tr, 0.005, 0.05);
@@ -84,6 +135,8 @@ int run(const Opts& o) {
     x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
   };
   for (const auto& s : st) grow(s.pose.x_m, s.pose.y_m);
+  for (const auto& poly : obstacles)
+    for (const auto& v : poly.vertices) grow(v.x_m, v.y_m);
   for (const auto& c : carts)
     for (const auto& p : c) grow(p.x_m, p.y_m);
   const double span = std::max({x1 - x0, y1 - y0, 1e-3}) * 1.1;
@@ -99,6 +152,13 @@ int run(const Opts& o) {
     for (const auto& p : reg) svg << px(p.x_m) << ',' << py(p.y_m) << ' ';
     svg << "'/>\n";
   }
+  for (const auto& poly : obstacles) {
+    svg << (poly.vertices.size() == 2 ? "<polyline fill='none' stroke='#555' stroke-width='3'"
+                                      : "<polygon fill='#bbb' stroke='#555'")
+        << " points='";
+    for (const auto& v : poly.vertices) svg << px(v.x_m) << ',' << py(v.y_m) << ' ';
+    svg << "'/>\n";
+  }
   for (std::size_t k = 1; k < o.train; ++k) {
     svg << "<polyline fill='none' stroke='#e90' stroke-width='1' points='";
     for (const auto& c : carts) svg << px(c[k].x_m) << ',' << py(c[k].y_m) << ' ';
@@ -110,7 +170,7 @@ int run(const Opts& o) {
   for (const auto& gp : goals)
     svg << "<circle cx='" << px(gp.x_m) << "' cy='" << py(gp.y_m) << "' r='4' fill='red'/>\n";
   svg << "<text x='20' y='495'>path (black), goals (red), reachable region of (8) (blue), carts "
-         "(orange)</text>\n";
+         "(orange), obstacles (grey)</text>\n";
   const double wm = std::max(1e-9, tr.max_wheel_rad_s()) * 1.1;
   auto tx = [&](double t) { return 520 + 460 * t / T; };
   auto wy = [&](double w) { return 250 - 230 * w / wm; };
@@ -138,10 +198,20 @@ const Registrar registrar{Command{
           "poses;\n"
           "write it to CSV and SVG (path, reachability region, wheel speeds), optionally with a\n"
           "robot train following it.\n\n"
+          "Legs that one spiral pair cannot do well (S-moves, goals beside or behind) go through\n"
+          "poses on the shortest forward (Dubins) route. With --obstacle polygons the path keeps\n"
+          "--clearance from every obstacle (route over inflated corners, then smoothed and\n"
+          "checked), or the command says why no path exists.\n\n"
           "Example: argonaut plan --start 0,0,0 --goal 1,0.4,0.8 --goal 2,1.2,0.4 --goal 3,1.2,0 "
-          "--train 4 --svg p.svg");
+          "--train 4 --svg p.svg\n"
+          "Example: argonaut plan --goal 3,0,0 --obstacle '1,-0.5;2,-0.5;2,0.5;1,0.5' "
+          "--clearance 0.2");
       sub->add_option("--start", opts->start, "start pose x,y,theta (m, m, rad)");
       sub->add_option("--goal", opts->goals, "goal pose x,y,theta (repeatable)")->required();
+      sub->add_option("--obstacle", opts->obstacles,
+                      "obstacle polygon x1,y1;x2,y2;... (m; two points = a wall; repeatable)");
+      sub->add_option("--clearance", opts->clearance,
+                      "distance kept from every obstacle (m; include the robot's half-width)");
       sub->add_option("--radius", opts->r, "wheel radius r (m)");
       sub->add_option("--half-track", opts->a, "half-track a (m)");
       sub->add_option("--wmax", opts->wmax, "wheel-speed limit (rad/s)");

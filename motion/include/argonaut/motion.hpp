@@ -4,6 +4,7 @@
 
 #include "argonaut/motion/controller.hpp"
 #include "argonaut/motion/dynamics.hpp"
+#include "argonaut/motion/obstacles.hpp"
 #include "argonaut/motion/seeking.hpp"
 #include "argonaut/motion/solver.hpp"
 #include "argonaut/motion/spiral.hpp"
