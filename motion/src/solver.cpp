@@ -174,8 +174,15 @@ Solutions<Segment> solve_equal_start(const DriveGeometry& g, const Pose& start,
       any_root = true;
       const WheelSpeeds w1{w11, w11 + c / T};
       if (over(w1, wmax)) return;
-      const Segment s(g, start, {w0, w0}, w1, T);
-      if (lands(s.end_pose(), target, scale)) push(out, s);
+      // End point (4) from the moments above: z = T [v0 m0 + (v1 - v0) m1] in the start frame
+      // (the same evaluation Segment's constructor would repeat); this checks the linear solve.
+      const double v1 = r * (w1.left_rad_s + w1.right_rad_s) / 2;
+      const cd z = cd(start.x_m, start.y_m) +
+                   std::conj(rot) * (T * (r * w0 * m.m0 + (v1 - r * w0) * m.m1));
+      const Pose end{z.real(), z.imag(), start.theta_rad + dth};
+      if (!std::isfinite(end.x_m) || !std::isfinite(end.y_m)) return;
+      const Segment s(Segment::KnownEnd{}, g, start, {w0, w0}, w1, T, end);
+      if (lands(end, target, scale)) push(out, s);
     };
     const double tmin = std::max(opt.min_time_s, min_time_for_turn(c, 0.0, wmax));
     if (tmin > opt.max_time_s) continue;
@@ -248,7 +255,13 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     const double hi = opt.max_time_s;
     if (lo > hi) continue;
     any_turn = true;
-    find_roots([&](double T) { return eval(T).g; }, lo, hi, 40,
+    // g(T) = cross(m1, zeta) - T v0 cross(m1, m0) with m0, m1 functions of B = r D0 T / (2a)
+    // only (A = 2 dtheta - 2 B). The integrand's phase depends on B through B (tau - tau^2), at
+    // most B / 4, so m0 and m1 vary on a scale of ~8 pi in B: a grid with |dB| <= 2 per step
+    // (phase <= 0.5 rad) brackets every root pair that is not a near-tangency.
+    const double dB = std::abs(r * d0 * (hi - lo) / (2 * a));
+    const int n_grid = std::clamp(6 + static_cast<int>(std::ceil(dB / 2)), 6, 64);
+    find_roots([&](double T) { return eval(T).g; }, lo, hi, n_grid,
                [&](double T) {
                  any_root = true;
                  const double w11 = eval(T).w11;

@@ -1,6 +1,7 @@
 // Generalized Cornu spiral (4) evaluated through generalized Fresnel moments (ERRATA "Numerical
 // note"), lines, arcs and trajectories.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -10,6 +11,20 @@
 namespace argonaut::motion {
 
 namespace detail {
+
+namespace {
+// kInv[k] = 1 / k (k >= 1), kWeight[j] = 2 / (2 j + 1)
+constexpr auto kInv = [] {
+  std::array<double, 66> t{};
+  for (std::size_t k = 1; k < t.size(); ++k) t[k] = 1.0 / static_cast<double>(k);
+  return t;
+}();
+constexpr auto kWeight = [] {
+  std::array<double, 33> t{};
+  for (std::size_t j = 0; j < t.size(); ++j) t[j] = 2.0 / static_cast<double>(2 * j + 1);
+  return t;
+}();
+}  // namespace
 
 Moments fresnel_moments(double A, double B, double u) noexcept {
   // Pieces of half-width delta with max|phi'| delta + |A| delta^2 / 2 <= R: the local phase
@@ -29,25 +44,27 @@ Moments fresnel_moments(double A, double B, double u) noexcept {
     const double beta = B + A * c;
     const double p = beta * delta, q = A * delta * delta / 2;
     // Taylor coefficients of exp(i (p s + q s^2)): (k+1) c_{k+1} = i (p c_k + 2 q c_{k-1}).
-    double pr = 1, pi = 0;    // c_k
+    // Odd c_{2j-1} go into I1 and even c_{2j} into I0, both with weight 2 / (2j + 1): the loop
+    // takes them in pairs, with tabulated reciprocals (no division, no branch).
+    double pr = 1, pi = 0;    // c_k (k even)
     double qr = 0, qi = 0;    // c_{k-1}
     double i0r = 2, i0i = 0;  // sum over even k of 2 c_k / (k + 1)
     double i1r = 0, i1i = 0;  // sum over odd k of 2 c_k / (k + 2)
-    for (int k = 0; k < 60; ++k) {
-      const double tr = p * pr + 2 * q * qr, ti = p * pi + 2 * q * qi;
-      const double inv = 1.0 / (k + 1);
-      const double nr = -ti * inv, ni = tr * inv;  // c_{k+1}
-      qr = pr, qi = pi;
-      pr = nr, pi = ni;
-      const int kk = k + 1;
-      if (kk % 2 == 0) {
-        const double w = 2.0 / (kk + 1);
-        i0r += w * pr, i0i += w * pi;
-      } else {
-        const double w = 2.0 / (kk + 2);
-        i1r += w * pr, i1i += w * pi;
-      }
-      if (std::abs(pr) + std::abs(pi) + std::abs(qr) + std::abs(qi) < 1e-19) break;
+    for (int t = 1; t < 32; ++t) {
+      // c_{2j-1} from c_{2j-2} (= p) and c_{2j-3} (= q)
+      const double inv1 = kInv[2 * t - 1];
+      const double ar = p * pr + 2 * q * qr, ai = p * pi + 2 * q * qi;
+      const double or_ = -ai * inv1, oi = ar * inv1;
+      // c_{2j} from c_{2j-1} and c_{2j-2}
+      const double inv2 = kInv[2 * t];
+      const double br = p * or_ + 2 * q * pr, bi = p * oi + 2 * q * pi;
+      const double er = -bi * inv2, ei = br * inv2;
+      const double w = kWeight[t];
+      i1r += w * or_, i1i += w * oi;
+      i0r += w * er, i0i += w * ei;
+      qr = or_, qi = oi;
+      pr = er, pi = ei;
+      if (std::abs(er) + std::abs(ei) + std::abs(or_) + std::abs(oi) < 1e-18) break;
     }
     const double ph = (B + A * c / 2) * c;
     const double er = std::cos(ph) * delta, ei = std::sin(ph) * delta;

@@ -47,6 +47,12 @@ class Segment {
   /// @throws std::invalid_argument for a bad geometry, non-finite pose or speeds, or T <= 0.
   Segment(const DriveGeometry& geometry, const Pose& start, const WheelSpeeds& w_start,
           const WheelSpeeds& w_end, double duration_s);
+  /// For solvers that have already evaluated the end point with the same moments (4) the
+  /// constructor would use: no validation, no second evaluation. RT-safe.
+  struct KnownEnd {};
+  Segment(KnownEnd, const DriveGeometry& geometry, const Pose& start, const WheelSpeeds& w_start,
+          const WheelSpeeds& w_end, double duration_s, const Pose& end) noexcept
+      : g_(geometry), start_(start), w0_(w_start), w1_(w_end), T_(duration_s), end_(end) {}
   /// Straight line of length_m (negative: reverse) at constant speed v_m_s (sign ignored).
   static Segment line(const DriveGeometry& g, const Pose& start, double length_m, double v_m_s);
   /// Circular arc of signed radius (left turn > 0) through angle_rad at speed |v_m_s|.
