@@ -61,7 +61,44 @@ void SoundSeeking::triangulate() noexcept {
   if (!ranged && baseline < c_.min_baseline_m) return;
   const double det = a11 * a22 - a12 * a12;
   if (ray_count_ < 1 || (!ranged && cmax - cmin < c_.min_spread_rad) || !(det > 1e-12)) return;
-  const Point p{(a22 * b1 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det};
+  Point p{(a22 * b1 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det};
+  // The pseudo-linear estimate above weights every ray's perpendicular miss equally, although a
+  // bearing error moves a far ray's line more: it is biased toward the robot. Refine it by
+  // Gauss-Newton on the bearing residuals themselves (maximum likelihood for Gaussian bearing
+  // noise): residual e_i = wrap(atan2(p - o_i) - angle_i), gradient n_i / rho_i, where rho_i is
+  // the distance of p from o_i. Range priors, when there are any, stay in metres (1/rho weight).
+  for (int it = 0; it < 8; ++it) {
+    double h11 = 0, h12 = 0, h22 = 0, g1 = 0, g2 = 0;
+    for (std::size_t i = 0; i < ray_count_; ++i) {
+      const Ray& r = rays_[i];
+      const double dx = p.x_m - r.ox, dy = p.y_m - r.oy;
+      const double rho2 = std::max(dx * dx + dy * dy, 1e-4);
+      const double e = wrap_angle_rad(std::atan2(dy, dx) - r.angle);
+      const double jx = -dy / rho2, jy = dx / rho2;  // d(bearing)/dp
+      h11 += r.weight * jx * jx, h12 += r.weight * jx * jy, h22 += r.weight * jy * jy;
+      g1 += r.weight * jx * e, g2 += r.weight * jy * e;
+      if (r.range > 0) {  // range residual in units of the range (level ranging is relative)
+        const double rho = std::sqrt(rho2);
+        const double er = (rho - r.range) / r.range;
+        const double kx = dx / (rho * r.range), ky = dy / (rho * r.range);
+        const double w = r.weight * 0.25;
+        h11 += w * kx * kx, h12 += w * kx * ky, h22 += w * ky * ky;
+        g1 += w * kx * er, g2 += w * ky * er;
+      }
+    }
+    const double dh = h11 * h22 - h12 * h12;
+    if (!(dh > 0)) break;
+    const double sx = -(h22 * g1 - h12 * g2) / dh, sy = -(h11 * g2 - h12 * g1) / dh;
+    // damp steps longer than half the distance to the nearest ray origin
+    double near = 1e300;
+    for (std::size_t i = 0; i < ray_count_; ++i)
+      near = std::min(near, std::hypot(p.x_m - rays_[i].ox, p.y_m - rays_[i].oy));
+    const double len = std::hypot(sx, sy), lim = 0.5 * near;
+    const double f = len > lim ? lim / len : 1.0;
+    p.x_m += f * sx, p.y_m += f * sy;
+    if (len * f < 1e-6) break;
+  }
+  if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) return;
   // must lie ahead of the latest ray
   const Ray& last = rays_[(ray_next_ + kRays - 1) % kRays];
   if ((p.x_m - last.ox) * std::cos(last.angle) + (p.y_m - last.oy) * std::sin(last.angle) <= 0)
@@ -85,28 +122,20 @@ void SoundSeeking::replan(const Pose& pose, double now_s) noexcept {
     SolverOptions opt;
     opt.limits.max_rad_s = 0.8 * c_.limits.max_rad_s;
     opt.extra_turns = 0;
-    const double r = c_.geometry.wheel_radius_m;
     // keep the current motion: start from the last command (continuous wheel speeds)
     WheelSpeeds w0 = last_cmd_;
     limit_preserving_curvature(w0, opt.limits.max_rad_s);
-    const double travel = std::max(dist - c_.stop_distance_m, 0.05);
-    const double t_nom = 1.6 * travel / c_.cruise_m_s + 1.0;
-    Solutions<TwoSpiral> sol;
-    for (double k : {1.0, 1.4, 2.0, 3.0}) {
-      sol = solve_two_spiral_in_time(c_.geometry, pose, w0, goal, {0, 0}, t_nom * k, opt);
-      if (sol.ok()) break;
-    }
-    (void)r;
-    static constexpr double kRatios[] = {0.5, 0.3, 0.7, 0.85};
-    if (!sol.ok()) sol = solve_two_spiral(c_.geometry, pose, w0, goal, {0, 0}, opt, kRatios);
-    if (!sol.ok()) {
+    // One leg to the stand-off pose, ending at rest: a spiral pair, or (when none fits, e.g.
+    // the source is beside or behind) a chain through poses on the shortest forward route.
+    const Waypoint wp[] = {{goal, {0, 0}}};
+    opt.max_time_s = 60;
+    const PathPlan plan = plan_through_states(c_.geometry, pose, w0, wp, opt);
+    if (!plan.ok()) {
       ++counters_.plan_failures;
       phase_ = SeekPhase::bearing_only;
       return;
     }
-    plan_ = Trajectory{};
-    plan_.append(sol.best().first);
-    plan_.append(sol.best().second);
+    plan_ = plan.trajectory;
     plan_t0_s_ = now_s;
     planned_for_ = estimate_;
     ctl_.reset();
@@ -189,6 +218,11 @@ WheelCommand SoundSeeking::step(const Pose& pose, double now_s) noexcept {
       return c;
     }
     case SeekPhase::bearing_only: {
+      if (estimate_ && std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m) <=
+                           c_.stop_distance_m * 1.05) {
+        phase_ = SeekPhase::arrived;  // close enough already (e.g. after a failed plan)
+        return step(pose, now_s);
+      }
       if (estimate_ && !planned_for_) replan(pose, now_s);
       // Turn toward the last world bearing at reduced speed: the motion itself builds the
       // baseline that triangulation needs.

@@ -3,6 +3,8 @@
 // solver and evaluation speed (one core), controller and robot-train figures.
 // Run: build/release/tests/bench/bench_motion
 #include <chrono>
+#include <cstring>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -15,21 +17,32 @@
 using namespace argonaut::motion;
 using Clock = std::chrono::steady_clock;
 
+// Thread CPU time per call: the machine is shared (2 cores, several builds), so wall-clock
+// figures include time spent descheduled; CPU time is what one core spends on the call.
+double cpu_now_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+}
+double g_wall_us = 0;  // wall-clock of the last time_us, for reference
 template <typename F>
 double time_us(F&& f, int reps) {
   for (int i = 0; i < reps / 10 + 1; ++i) f(i);
-  const auto t0 = Clock::now();
+  const auto w0 = Clock::now();
+  const double t0 = cpu_now_us();
   for (int i = 0; i < reps; ++i) f(i);
-  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / reps;
+  g_wall_us = std::chrono::duration<double, std::micro>(Clock::now() - w0).count() / reps;
+  return (cpu_now_us() - t0) / reps;
 }
 static volatile double sink;
 
-int main() {
+int main(int argc, char** argv) {
+  const bool speed_only = argc > 1 && std::strcmp(argv[1], "speed") == 0;
   // 1. accuracy sweep
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> ur(0.02, 0.2), ua(0.05, 0.5), uw(-50, 50), uT(0.01, 20);
   double worst_pos = 0, worst_th = 0;
-  for (int i = 0; i < 2000; ++i) {
+  for (int i = 0; i < (speed_only ? 0 : 2000); ++i) {
     const DriveGeometry g{ur(rng), ua(rng)};
     WheelSpeeds w0{uw(rng), uw(rng)}, w1{uw(rng), uw(rng)};
     if (i % 4 == 1) {  // tiny and zero F-: |F-| from 0 and 1e-9 upward
@@ -102,11 +115,71 @@ int main() {
         sink = plan_through(g, {0, 0, 1e-12 * i}, {0, 0}, poses, 0.4, oc).trajectory.duration_s();
       },
       500);
+  const double t_comp_wall = g_wall_us;
   std::printf(
-      "speed: fresnel moments %.3f us; spiral end point (Segment) %.3f us; "
-      "equal-start solve (8) %.3f us; general single-spiral solve %.2f us (k=0), %.2f us "
-      "(k in -1..1); two-spiral solve %.2f us; composite 10 poses %.1f us\n",
-      t_eval, t_seg, t_eq, t_gen, t_gen_turns, t_two, t_comp);
+      "speed (thread CPU time per call): fresnel moments %.3f us; spiral end point (Segment) "
+      "%.3f us; equal-start solve (8) %.3f us; general single-spiral solve %.2f us (k=0), %.2f us "
+      "(k in -1..1); two-spiral solve %.2f us; composite 10 poses %.1f us (wall-clock %.1f us)\n",
+      t_eval, t_seg, t_eq, t_gen, t_gen_turns, t_two, t_comp, t_comp_wall);
+
+  // 2b. composite quality: a grid of goals around a robot at rest
+  {
+    SolverOptions og;
+    og.max_time_s = 60;
+    const double R = default_turn_radius_m(g, 0.4, og.limits), sl = 0.5 * R;
+    int n = 0, fails = 0;
+    double worst = 0, sum = 0, t_total = 0;
+    for (double x = -2; x <= 2.01; x += 0.5)
+      for (double y = -2; y <= 2.01; y += 0.5)
+        for (int h = 0; h < 8; ++h) {
+          if (std::hypot(x, y) < 0.3) continue;
+          const Pose q{x, y, -std::numbers::pi + h * std::numbers::pi / 4};
+          ++n;
+          const double c0 = cpu_now_us();
+          const auto p = plan_through(g, {}, {0, 0}, std::vector<Pose>{q}, 0.4, og);
+          t_total += cpu_now_us() - c0;
+          if (!p.ok()) {
+            ++fails;
+            continue;
+          }
+          const Pose q1{x - sl * std::cos(q.theta_rad), y - sl * std::sin(q.theta_rad),
+                        q.theta_rad};
+          const double ratio =
+              p.trajectory.length_m() / (2 * sl + dubins_csc({sl, 0, 0}, q1, R).length_m());
+          worst = std::max(worst, ratio);
+          sum += ratio;
+        }
+    const auto ex = plan_through(g, {}, {0, 0}, std::vector<Pose>{{1, 0.5, 1.57}}, 0.4, og);
+    const auto help = plan_through(g, {}, {0, 0},
+                                   std::vector<Pose>{{1, 0.4, 0.8}, {2, 1.2, 0.4}, {3, 1.2, 0}},
+                                   0.4, og);
+    std::printf(
+        "composite quality: %d goals (x, y in -2..2 step 0.5, 8 headings, from and to rest): "
+        "%d unreachable; path length / shortest forward route (Dubins, R = %.2f m): mean %.3f, "
+        "worst %.3f; %.0f us per plan; (1, 0.5, 1.57): %s %.2f m; help example: %.2f m\n",
+        n, fails, R, sum / std::max(1, n - fails), worst, t_total / n, ex.ok() ? "ok" : "FAILED",
+        ex.trajectory.length_m(), help.trajectory.length_m());
+  }
+
+  // 2c. obstacles
+  {
+    const std::vector<Polygon> box{Polygon{{{1.0, -0.5}, {2.0, -0.5}, {2.0, 0.5}, {1.0, 0.5}}}};
+    ObstacleOptions oo;
+    oo.clearance_m = 0.2;
+    oo.solver.max_time_s = 60;
+    ObstaclePlan op;
+    const double t_obs = time_us(
+        [&](int i) { op = plan_around(g, {0, 1e-12 * i, 0}, {0, 0}, {3, 0, 0}, box, oo); }, 50);
+    const std::vector<Polygon> room{Polygon{{{2, -1}, {4, -1}}}, Polygon{{{4, -1}, {4, 1}}},
+                                    Polygon{{{4, 1}, {2, 1}}}, Polygon{{{2, 1}, {2, -1}}}};
+    const ObstaclePlan walled = plan_around(g, {}, {0, 0}, {3, 0, 0}, room, oo);
+    std::printf(
+        "obstacles: 1 m box across the way, clearance 0.2 m: %s, %.2f m path, clearance kept "
+        "%.4f m (fine sampling %.4f m), %.0f us CPU; goal walled in: %s\n",
+        op.ok() ? "ok" : to_string(op.status), op.trajectory.length_m(), op.min_clearance_m,
+        min_clearance_m(op.trajectory, box, 0.001), t_obs, to_string(walled.status));
+  }
+  if (speed_only) return 0;
 
   // 3. controller
   const auto plan = plan_through(g, {}, {0, 0}, poses, 0.4, oc);
@@ -176,26 +249,47 @@ int main() {
                                  a.poses.back()[i].y_m - b.poses.back()[i].y_m));
     std::printf("train state, 10 carts over %.1f m: RK4 5 ms vs 1.25 ms differ by %.2e m\n",
                 lp.trajectory.length_m(), d);
+    // 90-degree turn, then a long straight; deviation of each cart from the lead's path as a
+    // function of the distance that cart itself has travelled since it left the turn (crossed
+    // y = 1, the end of the lead's quarter turn at (2, 1)).
     for (std::size_t n : {4u, 10u}) {
       const double bb = 0.2;
       TrainGeometry tt{g, n, bb, bb};
       const double wc = 0.3 / g.wheel_radius_m;
+      SolverOptions ol = o;
+      ol.max_time_s = 60;
+      const double train_len = static_cast<double>(n) * 2 * bb;
       const std::vector<Pose> ps{{1.0, 0, 0},
                                  {2.0, 1.0, std::numbers::pi / 2},
-                                 {2.0, 1.0 + 40 * bb, std::numbers::pi / 2}};
-      const auto p2 = plan_through(g, {}, {wc, wc}, ps, 0.3, o, {wc, wc});
-      const TrainRun tr = simulate_train(tt, p2.trajectory, 0.005, 0.05);
-      // tail deviation as a function of travel after the turn (lead y beyond 1.0)
-      std::printf("90-degree turn, %zu carts, c=d=b=0.2: tail max %.3e b;", n,
-                  tr.max_offtrack_m.back() / bb);
-      for (double after : {5.0, 10.0, 20.0, 30.0}) {
+                                 {2.0, 1.0 + 42 * bb + train_len, std::numbers::pi / 2}};
+      const auto p2 = plan_through(g, {}, {wc, wc}, ps, 0.3, ol, {wc, wc});
+      if (!p2.ok()) {
+        std::printf("90-degree turn, %zu carts: plan FAILED (%s)\n", n, to_string(p2.reason));
+        continue;
+      }
+      const TrainRun tr = simulate_train(tt, p2.trajectory, 0.005, 0.02);
+      std::printf("90-degree turn, %zu carts, c=d=b=0.2 (lead path %.1f m): deviation / b\n", n,
+                  p2.trajectory.length_m());
+      std::printf("  cart   max      at 0 b    5 b      10 b     20 b     30 b     40 b after leaving the turn\n");
+      for (std::size_t i = 1; i < n; ++i) {
+        std::printf("  %2zu  %.2e", i + 1, tr.max_offtrack_m[i] / bb);
+        std::size_t k0 = tr.t_s.size();
         for (std::size_t k = 0; k < tr.t_s.size(); ++k)
-          if (tr.poses[k][0].y_m >= 1.0 + after * bb) {
-            std::printf(" %.0f b after: %.2e b;", after, tr.offtrack_m[k].back() / bb);
+          if (tr.poses[k][i].y_m >= 1.0) {
+            k0 = k;
             break;
           }
+        for (double after : {0.0, 5.0, 10.0, 20.0, 30.0, 40.0}) {
+          bool found = false;
+          for (std::size_t k = k0; k < tr.t_s.size() && !found; ++k)
+            if (tr.poses[k][i].y_m >= 1.0 + after * bb) {
+              std::printf(" %.2e", tr.offtrack_m[k][i] / bb);
+              found = true;
+            }
+          if (!found) std::printf("    -    ");
+        }
+        std::printf("\n");
       }
-      std::printf("\n");
     }
   }
   return 0;

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -17,7 +18,8 @@ struct SeekRun {
   double max_wheel;
 };
 
-SeekRun run_seek(bool inject_bad, std::optional<double> level_db = std::nullopt) {
+SeekRun run_seek(bool inject_bad, std::optional<double> level_db = std::nullopt,
+                 unsigned seed = 5) {
   SeekingConfig cfg;
   cfg.geometry = {0.05, 0.15};
   cfg.limits = {20};
@@ -25,7 +27,7 @@ SeekRun run_seek(bool inject_bad, std::optional<double> level_db = std::nullopt)
   SoundSeeking seek(cfg);
   const Point src{3.0, 2.0};
   Pose truth{};
-  std::mt19937 rng(5);
+  std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0, 0.02);
   const double dt = cfg.control_period_s;
   SeekRun out{};
@@ -71,7 +73,7 @@ TEST(MotionSeeking, DrivesToTheSourceAndStopsAtStandOff) {
   const SeekRun r = run_seek(false);
   EXPECT_TRUE(r.stopped);
   const double d = std::hypot(3.0 - r.final_pose.x_m, 2.0 - r.final_pose.y_m);
-  EXPECT_NEAR(d, 0.5, 0.3);
+  EXPECT_NEAR(d, 0.5, 0.2);
   EXPECT_GT(r.counters.replans, 0u);
   EXPECT_LE(r.max_wheel, 20.0);
 }
@@ -83,13 +85,35 @@ TEST(MotionSeeking, RejectsStaleWeakAndContradictoryBearings) {
   EXPECT_GT(r.counters.low_confidence, 0u);
   EXPECT_GT(r.counters.contradictory, 0u);
   const double d = std::hypot(3.0 - r.final_pose.x_m, 2.0 - r.final_pose.y_m);
-  EXPECT_NEAR(d, 0.5, 0.3);
+  EXPECT_NEAR(d, 0.5, 0.2);
+}
+
+TEST(MotionSeeking, StandOffAccuracyOverNoiseSeeds) {
+  // 0.02 rad bearing noise, 12 noise seeds: bearing-only triangulation (Gauss-Newton on
+  // the bearing residuals) stops within 0.25 m of the set distance, 0.12 m RMS; with the
+  // source level known (ranging) within 3 cm. (The old pseudo-linear estimate: 0.16 m RMS.)
+  double se = 0, worst = 0, worst_ranged = 0;
+  const int n = 12;
+  for (int s = 1; s <= n; ++s) {
+    const SeekRun r = run_seek(false, std::nullopt, static_cast<unsigned>(s));
+    EXPECT_TRUE(r.stopped) << "seed " << s;
+    const double e = std::hypot(3.0 - r.final_pose.x_m, 2.0 - r.final_pose.y_m) - 0.5;
+    se += e * e;
+    worst = std::max(worst, std::abs(e));
+    const SeekRun q = run_seek(false, 0.0, static_cast<unsigned>(s));
+    EXPECT_TRUE(q.stopped) << "seed " << s;
+    worst_ranged = std::max(
+        worst_ranged, std::abs(std::hypot(3.0 - q.final_pose.x_m, 2.0 - q.final_pose.y_m) - 0.5));
+  }
+  EXPECT_LE(std::sqrt(se / n), 0.12);
+  EXPECT_LE(worst, 0.25);
+  EXPECT_LE(worst_ranged, 0.03);
 }
 
 TEST(MotionSeeking, RangesFromLevelWhenSourceLevelKnown) {
   const SeekRun r = run_seek(false, 0.0);
   EXPECT_TRUE(r.stopped);
-  EXPECT_NEAR(std::hypot(3.0 - r.final_pose.x_m, 2.0 - r.final_pose.y_m), 0.5, 0.15);
+  EXPECT_NEAR(std::hypot(3.0 - r.final_pose.x_m, 2.0 - r.final_pose.y_m), 0.5, 0.03);
 }
 
 TEST(MotionSeeking, BadConfigThrows) {
