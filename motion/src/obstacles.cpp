@@ -212,10 +212,28 @@ ObstaclePlan plan_around(const DriveGeometry& g, const Pose& start, const WheelS
   const double vtop = 0.9 * r * opt.solver.limits.max_rad_s;
   double best_clear = -1;
   bool any_route = false;
-  for (double margin : {0.1, 0.3, 0.6, 1.0, 1.6}) {
-    const std::vector<Point> route = shortest_route(obstacles, s, t, c * (1 + margin),
-                                                    opt.ring_points);
-    if (route.empty()) continue;
+  // Variant 1 routes between points a little ahead of the start and behind the goal (along
+  // their headings), so the legs out of the start and into the goal are straight: without them
+  // the fallback for an awkward end heading is a Dubins loop that may swing into an obstacle.
+  const double lead = std::max(2 * c, default_turn_radius_m(g, opt.cruise_m_s, opt.solver.limits));
+  for (double margin : {0.1, 0.3, 0.6, 1.0, 1.6})
+    for (int variant = 0; variant < 2; ++variant) {
+    const double rho = c * (1 + margin);
+    Point s1 = s, t1 = t;
+    if (variant % 2 == 1) {
+      const Point a1{s.x_m + lead * std::cos(start.theta_rad), s.y_m + lead * std::sin(start.theta_rad)};
+      const Point b1{t.x_m - lead * std::cos(goal.theta_rad), t.y_m - lead * std::sin(goal.theta_rad)};
+      if (dist_all(obstacles, a1) >= rho && seg_dist_all(obstacles, s, a1, c) >= c) s1 = a1;
+      if (dist_all(obstacles, b1) >= rho && seg_dist_all(obstacles, b1, t, c) >= c) t1 = b1;
+      if (s1.x_m == s.x_m && s1.y_m == s.y_m && t1.x_m == t.x_m && t1.y_m == t.y_m) continue;
+    }
+    const std::vector<Point> core = shortest_route(obstacles, s1, t1, rho, opt.ring_points);
+    if (core.empty()) continue;
+    std::vector<Point> route;
+    route.reserve(core.size() + 2);
+    if (s1.x_m != s.x_m || s1.y_m != s.y_m) route.push_back(s);
+    for (const Point& q : core) route.push_back(q);
+    if (t1.x_m != t.x_m || t1.y_m != t.y_m) route.push_back(t);
     any_route = true;
     // Drop collinear corners, then replace each corner V by two poses on its legs at the same
     // distance e before and after V (heading along the leg): the spiral pair between them is a

@@ -63,7 +63,8 @@ int main(int argc, char** argv) {
     worst_th =
         std::max(worst_th, std::abs(s.end_pose().theta_rad - static_cast<double>(ref.theta)));
   }
-  std::printf(
+  if (!speed_only)
+    std::printf(
       "spiral end point: worst position error / max(1, length) = %.2e m, heading %.2e rad "
       "(2000 random spirals, r 0.02-0.2, a 0.05-0.5, |w| <= 50, T <= 20 s, |F-| 0..1e3)\n",
       worst_pos, worst_th);
@@ -178,6 +179,33 @@ int main(int argc, char** argv) {
         "%.4f m (fine sampling %.4f m), %.0f us CPU; goal walled in: %s\n",
         op.ok() ? "ok" : to_string(op.status), op.trajectory.length_m(), op.min_clearance_m,
         min_clearance_m(op.trajectory, box, 0.001), t_obs, to_string(walled.status));
+  }
+  {  // 100 random scenes: three boxes (0.2-0.8 m) between (0,0,0) and (5,0,0), clearance 0.15 m
+    std::mt19937 rs(3);
+    std::uniform_real_distribution<double> ux(0.8, 4.2), uy(-1.5, 1.5), us(0.2, 0.8);
+    int count[5] = {0, 0, 0, 0, 0};
+    double worst = 1e9, t_max = 0, t_sum = 0;
+    for (int k = 0; k < 100; ++k) {
+      std::vector<Polygon> obs;
+      for (int j = 0; j < 3; ++j) {
+        const double x = ux(rs), y = uy(rs), w = us(rs), h = us(rs);
+        obs.push_back({{{x, y}, {x + w, y}, {x + w, y + h}, {x, y + h}}});
+      }
+      ObstacleOptions oo;
+      oo.clearance_m = 0.15;
+      oo.solver.max_time_s = 60;
+      const double c0 = cpu_now_us();
+      const ObstaclePlan p = plan_around(g, {0, 0, 0}, {0, 0}, {5, 0, 0}, obs, oo);
+      const double dt = cpu_now_us() - c0;
+      t_max = std::max(t_max, dt), t_sum += dt;
+      ++count[static_cast<int>(p.status)];
+      if (p.ok()) worst = std::min(worst, min_clearance_m(p.trajectory, obs, 0.001));
+    }
+    std::printf(
+        "obstacles, 100 random scenes (3 boxes, clearance 0.15 m): ok %d, no_route %d, "
+        "no_smooth_path %d, blocked %d; worst clearance of the ok ones %.4f m (1 mm sampling); "
+        "CPU mean %.1f ms, max %.1f ms\n",
+        count[0], count[3], count[4], count[1] + count[2], worst, t_sum / 100e3, t_max / 1e3);
   }
   if (speed_only) return 0;
 
