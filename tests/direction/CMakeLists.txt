@@ -8,3 +8,13 @@ if(TARGET argonaut_audio AND NOT ARGONAUT_DIRECTION_NO_ROOM_TESTS)
     argonaut_test(direction_room_test SOURCES room_test.cpp LIBS argonaut::direction)
   endif()
 endif()
+# End to end through the CLI: `argonaut listen --array` on a simulated room recording of a
+# phoneme message (integration: it runs the program, and not under ASan).
+if(TARGET argonaut AND TARGET argonaut::phonemes AND TARGET argonaut_audio)
+  find_package(nlohmann_json CONFIG REQUIRED)
+  argonaut_test(direction_listen_test SOURCES listen_test.cpp
+                LIBS argonaut::direction argonaut::phonemes nlohmann_json::nlohmann_json
+                LABELS integration)
+  target_compile_definitions(direction_listen_test PRIVATE ARGONAUT_EXE="$<TARGET_FILE:argonaut>")
+  add_dependencies(direction_listen_test argonaut)
+endif()
