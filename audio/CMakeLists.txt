@@ -13,6 +13,7 @@ argonaut_module(audio SOURCES
   src/room.cpp
   src/interferers.cpp
   src/simulate.cpp
+  src/diffuse.cpp
   src/live.cpp
 )
 target_link_libraries(argonaut_audio PRIVATE PkgConfig::SNDFILE PkgConfig::SOXR PkgConfig::FFTW3F

@@ -185,7 +185,7 @@ int main(int argc, char** argv) {
           std::mt19937_64 rng(seed);
           const auto sig = signal_of(s, seed);
           const Scene sc = make_scene(ac.geo, rt60s[ri], sig, rng, seed);
-          const auto noise = test::diffuse_noise(sc.mics, sc.clean.frames(), kRate, seed + 5);
+          const auto noise = audio::diffuse_noise(sc.mics, sc.clean.frames(), kRate, seed + 5);
           for (std::size_t si = 0; si < 3; ++si) {
             const auto buf = with_noise(sc, noise, snrs[si]);
             View v(buf);
@@ -274,7 +274,7 @@ int main(int argc, char** argv) {
       sc.clean = b;
       sc.mics = mics;
       sc.power = audio::active_power(b.channel[0], kRate);
-      const auto noisy = with_noise(sc, test::diffuse_noise(mics, b.frames(), kRate, seed + 3), 10);
+      const auto noisy = with_noise(sc, audio::diffuse_noise(mics, b.frames(), kRate, seed + 3), 10);
       View v(noisy);
       const auto doas = est->locate(v.v, 0, noisy.frames());
       for (double truth : {a1, a2}) {
@@ -312,7 +312,7 @@ int main(int argc, char** argv) {
     sc.clean = buf;
     sc.mics = mics;
     sc.power = audio::active_power(buf.channel[0], kRate);
-    buf = with_noise(sc, test::diffuse_noise(mics, buf.frames(), kRate, 78), 20);
+    buf = with_noise(sc, audio::diffuse_noise(mics, buf.frames(), kRate, 78), 20);
     auto est = make_estimator(estimator, ac.geo);
     Tracker tracker(ac.geo);
     struct Sink final : DoaSink {

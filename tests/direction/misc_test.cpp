@@ -222,7 +222,7 @@ TEST(BadInput, ClippedChannelsNeverConfidentlyWrong) {
 
 TEST(BadInput, DiffuseNoiseAloneIsNotConfident) {
   const auto geo = ArrayGeometry::circle(8, 0.1);
-  const auto noise = test::diffuse_noise(geo.mics(), 48000, kRate, 15);
+  const auto noise = audio::diffuse_noise(geo.mics(), 48000, kRate, 15);
   SrpPhat est(geo);
   std::vector<const float*> p;
   CountSink sink;

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <numbers>
+#include <vector>
 
 #include "argonaut/audio/channel_sim.hpp"
 #include "argonaut/direction.hpp"
@@ -48,7 +50,7 @@ audio::Buffer render(const ArrayGeometry& geo, double az, double r, double rt60,
   for (const auto& ch : out.channel)
     for (float v : ch) p += static_cast<double>(v) * v;
   p /= static_cast<double>(out.channels() * out.frames());
-  const auto noise = test::diffuse_noise(place(geo, centre), out.frames(), kRate, seed + 99);
+  const auto noise = audio::diffuse_noise(place(geo, centre), out.frames(), kRate, seed + 99);
   const auto g = static_cast<float>(std::sqrt(p / std::pow(10.0, snr_db / 10)));
   for (std::size_t c = 0; c < out.channels(); ++c)
     for (std::size_t i = 0; i < out.frames(); ++i) out.channel[c][i] += g * noise.channel[c][i];
@@ -59,19 +61,20 @@ TEST(Room, EachEstimatorWithinBounds) {
   const auto geo = ArrayGeometry::square(0.15);
   const char* names[] = {"SRP-PHAT", "GCC-PHAT", "NormMUSIC"};
   const double bound_deg[] = {5, 10, 5};
-  for (std::size_t k = 0; k < 3; ++k) {
-    auto est = make_estimator(names[k], geo);
-    int good = 0, total = 0;
-    for (int trial = 0; trial < 6; ++trial) {
-      const double az = deg_to_rad(-170 + 57.0 * trial);
-      const auto buf = render(geo, az, 1.5, 0.3, 10, 100 + static_cast<std::uint64_t>(trial));
-      std::vector<const float*> p;
-      const auto doas = est->locate(view_of(buf, p), 0, buf.frames());
-      ++total;
-      good += !doas.empty() && err_deg(doas[0].azimuth_rad, az) < bound_deg[k];
+  std::vector<std::unique_ptr<Estimator>> est;
+  for (const char* name : names) est.push_back(make_estimator(name, geo));
+  int good[3] = {}, total = 0;
+  for (int trial = 0; trial < 6; ++trial) {  // each room rendered once, for every estimator
+    const double az = deg_to_rad(-170 + 57.0 * trial);
+    const auto buf = render(geo, az, 1.5, 0.3, 10, 100 + static_cast<std::uint64_t>(trial));
+    std::vector<const float*> p;
+    ++total;
+    for (std::size_t k = 0; k < 3; ++k) {
+      const auto doas = est[k]->locate(view_of(buf, p), 0, buf.frames());
+      good[k] += !doas.empty() && err_deg(doas[0].azimuth_rad, az) < bound_deg[k];
     }
-    EXPECT_GE(good, total - 1) << names[k];
   }
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_GE(good[k], total - 1) << names[k];
 }
 
 TEST(Room, PairMirrorAllowed) {
@@ -137,6 +140,42 @@ TEST(Room, MovingSourceTrackedWithOneIdentity) {
   EXPECT_LT(std::sqrt(sink.sq / sink.n), 5.0);
   EXPECT_LE(tracker.tracks_started(), 2u);
   EXPECT_LT(sink.first_t, 0.1 + 2.0 / 343.2 + 1024 / kRate);
+}
+
+}  // namespace
+}  // namespace argonaut::direction
+
+namespace argonaut::direction {
+namespace {
+
+// audio::diffuse_noise: unit variance, and the zero-lag correlation between two microphones d
+// apart is the mean over the band of the diffuse coherence sinc(2 pi f d / c).
+TEST(Room, DiffuseNoiseHasTheDiffuseCoherence) {
+  const std::vector<Vec3> mics{{0, 0, 0}, {0.02, 0, 0}, {0, 0.02, 0}, {0, 0, 1.0}};
+  const std::size_t frames = 1 << 16;
+  const auto n = audio::diffuse_noise(mics, frames, kRate, 5);
+  ASSERT_EQ(n.channels(), mics.size());
+  ASSERT_EQ(n.frames(), frames);
+  auto corr = [&](std::size_t a, std::size_t b) {
+    double s = 0;
+    for (std::size_t i = 0; i < frames; ++i) s += static_cast<double>(n.channel[a][i]) * n.channel[b][i];
+    return s / static_cast<double>(frames);
+  };
+  for (std::size_t c = 0; c < mics.size(); ++c) EXPECT_NEAR(corr(c, c), 1.0, 0.03) << c;
+  double expected = 0;  // mean of sinc over 0..fs/2 for d = 2 cm
+  const int steps = 4000;
+  for (int k = 1; k < steps; ++k) {
+    const double x = 2 * std::numbers::pi * (kRate / 2) * k / steps * 0.02 / 343.0;
+    expected += std::sin(x) / x / steps;
+  }
+  EXPECT_NEAR(corr(0, 1), expected, 0.03);
+  EXPECT_NEAR(corr(0, 2), expected, 0.03);
+  EXPECT_NEAR(corr(0, 3), 0.0, 0.03);  // 1 m apart: incoherent but for the lowest bins
+  EXPECT_LT(corr(1, 2), expected);  // 2.8 cm apart: less coherent
+  EXPECT_GT(corr(1, 2), 0.0);
+  const auto again = audio::diffuse_noise(mics, frames, kRate, 5);
+  EXPECT_EQ(again.channel[2], n.channel[2]);  // seeded
+  EXPECT_THROW((void)audio::diffuse_noise({}, 10, kRate, 1), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,6 +1,5 @@
 // Test and benchmark signals for direction: analytic plane and spherical waves with exact
-// fractional delays, tone sequences, and a spherically diffuse noise field (audio's simulator
-// adds spatially white noise only; this fills the gap until it has one).
+// fractional delays and tone sequences. Diffuse noise comes from audio (audio::diffuse_noise).
 #pragma once
 
 #include <cmath>
@@ -41,6 +40,36 @@ inline float delayed_sample(const std::vector<float>& x, double t, int half = 32
   return static_cast<float>(acc);
 }
 
+/// out[n] = x(n - delay) for every n, the same kernel as delayed_sample() computed once (the
+/// fractional part of a constant delay is the same for every sample): 64 multiply-adds per
+/// sample instead of 64 sinc and window evaluations.
+inline void delay_into(const std::vector<float>& x, double delay, std::vector<float>& out,
+                       float gain = 1.0f, int half = 32) {
+  const double fl = std::floor(-delay);
+  const double f = -delay - fl;  // t = n - delay = (n + fl) + f
+  const auto shift = static_cast<long>(fl);
+  std::vector<double> w(static_cast<std::size_t>(2 * half));
+  for (int j = -half; j < half; ++j) {  // k = i0 - j, u = t - k = f + j
+    const double u = f + j;
+    const double sinc =
+        std::abs(u) < 1e-12 ? 1.0 : std::sin(std::numbers::pi * u) / (std::numbers::pi * u);
+    const double win = 0.42 + 0.5 * std::cos(std::numbers::pi * u / half) +
+                       0.08 * std::cos(2 * std::numbers::pi * u / half);
+    w[static_cast<std::size_t>(j + half)] = sinc * win;
+  }
+  const auto nx = static_cast<long>(x.size());
+  for (std::size_t n = 0; n < out.size(); ++n) {
+    const long i0 = static_cast<long>(n) + shift;
+    double acc = 0;
+    for (int j = -half; j < half; ++j) {
+      const long k = i0 - j;
+      if (k < 0 || k >= nx) continue;
+      acc += static_cast<double>(x[static_cast<std::size_t>(k)]) * w[static_cast<std::size_t>(j + half)];
+    }
+    out[n] = static_cast<float>(acc) * gain;
+  }
+}
+
 /// Every microphone of `geo` hears `source` as a plane wave from azimuth `az` (array frame),
 /// delays relative to the array origin, plus `lead` samples of silence in front.
 inline audio::Buffer plane_wave(const ArrayGeometry& geo, const std::vector<float>& source,
@@ -52,8 +81,7 @@ inline audio::Buffer plane_wave(const ArrayGeometry& geo, const std::vector<floa
   for (std::size_t m = 0; m < geo.size(); ++m) {
     const Vec3& p = geo.mics()[m];
     const double delay = -(p.x * ux + p.y * uy + p.z * uz) / c * rate + static_cast<double>(lead);
-    for (std::size_t n = 0; n < b.frames(); ++n)
-      b.channel[m][n] = delayed_sample(source, static_cast<double>(n) - delay);
+    delay_into(source, delay, b.channel[m]);
   }
   return b;
 }
@@ -67,9 +95,7 @@ inline audio::Buffer spherical_wave(const ArrayGeometry& geo, const std::vector<
     const double r = std::sqrt((pos.x - p.x) * (pos.x - p.x) + (pos.y - p.y) * (pos.y - p.y) +
                                (pos.z - p.z) * (pos.z - p.z));
     const double delay = r / c * rate;
-    for (std::size_t n = 0; n < b.frames(); ++n)
-      b.channel[m][n] =
-          delayed_sample(source, static_cast<double>(n) - delay) / static_cast<float>(r);
+    delay_into(source, delay, b.channel[m], 1.0f / static_cast<float>(r));
   }
   return b;
 }
@@ -100,77 +126,6 @@ inline std::vector<float> tone_sequence(std::size_t count, double fragment_s, do
     }
   }
   return x;
-}
-
-/// In-place iterative radix-2 FFT (n a power of two); inverse without the 1/n.
-inline void fft(std::vector<std::complex<double>>& a, bool inverse) {
-  const std::size_t n = a.size();
-  for (std::size_t i = 1, j = 0; i < n; ++i) {
-    std::size_t bit = n >> 1;
-    for (; j & bit; bit >>= 1) j ^= bit;
-    j ^= bit;
-    if (i < j) std::swap(a[i], a[j]);
-  }
-  for (std::size_t len = 2; len <= n; len <<= 1) {
-    const double ang = 2 * std::numbers::pi / static_cast<double>(len) * (inverse ? 1 : -1);
-    const std::complex<double> wl(std::cos(ang), std::sin(ang));
-    for (std::size_t i = 0; i < n; i += len) {
-      std::complex<double> w(1);
-      for (std::size_t k = 0; k < len / 2; ++k) {
-        const auto u = a[i + k], v = a[i + k + len / 2] * w;
-        a[i + k] = u + v;
-        a[i + k + len / 2] = u - v;
-        w *= wl;
-      }
-    }
-  }
-}
-
-/// Spherically isotropic diffuse noise at the microphones of `mics` (any frame, metres): per
-/// frequency bin, independent Gaussian spectra coloured by the Cholesky factor of the diffuse
-/// coherence sinc(w d_ij / c). Unit variance per channel, white spectrum.
-inline audio::Buffer diffuse_noise(std::span<const Vec3> mics, std::size_t frames, double rate,
-                                   std::uint64_t seed, double c = 343.2) {
-  const std::size_t m_n = mics.size();
-  std::size_t n = 1;
-  while (n < frames) n <<= 1;
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> g(0.0, 1.0);
-  std::vector<std::vector<std::complex<double>>> spec(m_n, std::vector<std::complex<double>>(n));
-  std::vector<double> gam(m_n * m_n), l(m_n * m_n);
-  for (std::size_t k = 1; k < n / 2; ++k) {
-    const double w = 2 * std::numbers::pi * static_cast<double>(k) * rate / static_cast<double>(n);
-    for (std::size_t i = 0; i < m_n; ++i)
-      for (std::size_t j = 0; j < m_n; ++j) {
-        const double dx = mics[i].x - mics[j].x, dy = mics[i].y - mics[j].y,
-                     dz = mics[i].z - mics[j].z;
-        const double x = w * std::sqrt(dx * dx + dy * dy + dz * dz) / c;
-        gam[i * m_n + j] = (x < 1e-9 ? 1.0 : std::sin(x) / x) + (i == j ? 1e-6 : 0.0);
-      }
-    std::fill(l.begin(), l.end(), 0.0);
-    for (std::size_t i = 0; i < m_n; ++i)
-      for (std::size_t j = 0; j <= i; ++j) {
-        double s = gam[i * m_n + j];
-        for (std::size_t q = 0; q < j; ++q) s -= l[i * m_n + q] * l[j * m_n + q];
-        l[i * m_n + j] = i == j ? std::sqrt(std::max(s, 1e-12)) : s / l[j * m_n + j];
-      }
-    std::complex<double> z[kMaxMics];
-    for (std::size_t i = 0; i < m_n; ++i) z[i] = {g(rng), g(rng)};
-    for (std::size_t i = 0; i < m_n; ++i) {
-      std::complex<double> v{};
-      for (std::size_t j = 0; j <= i; ++j) v += l[i * m_n + j] * z[j];
-      spec[i][k] = v;
-      spec[i][n - k] = std::conj(v);
-    }
-  }
-  audio::Buffer out(m_n, frames, rate);
-  const double scale = 1.0 / std::sqrt(static_cast<double>(n));  // unit variance
-  for (std::size_t i = 0; i < m_n; ++i) {
-    fft(spec[i], true);
-    for (std::size_t t = 0; t < frames; ++t)
-      out.channel[i][t] = static_cast<float>(spec[i][t].real() * scale / std::sqrt(2.0));
-  }
-  return out;
 }
 
 /// Runs an estimator in streaming mode over a buffer in blocks, collecting every Estimate's

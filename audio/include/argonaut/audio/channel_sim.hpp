@@ -53,6 +53,16 @@ void quantise(Buffer& buffer, int bits);
 /// Mixes `b` into `a` starting at sample `offset` (a grows as needed), b scaled by `gain`.
 void mix_into(Buffer& a, const Buffer& b, std::size_t offset, double gain = 1.0);
 
+/// A spherically isotropic (diffuse) noise field at microphones `mics_m` (metres, any frame):
+/// per frequency bin, independent complex Gaussian spectra coloured by the Cholesky factor of
+/// the diffuse-field coherence sinc(2 pi f d_ij / c) between microphones d_ij apart, so the
+/// field is what a room's ambient noise looks like to an array (coherent at low frequencies,
+/// incoherent above c / 2d). White spectrum, unit variance per channel, zero mean; seeded.
+/// @throws std::invalid_argument for no microphones, a non-positive rate or speed of sound.
+[[nodiscard]] Buffer diffuse_noise(std::span<const Vec3> mics_m, std::size_t frames,
+                                   double sample_rate_hz, std::uint64_t seed,
+                                   double speed_of_sound_m_s = 343.0);
+
 // ---------------------------------------------------------------------------------------------
 // Interferers
 // ---------------------------------------------------------------------------------------------
