@@ -18,3 +18,10 @@ endif()
 target_link_libraries(argonaut_direction
   PUBLIC argonaut::direction_events
   PRIVATE Eigen3::Eigen PkgConfig::FFTW3F nlohmann_json::nlohmann_json)
+# UBSan flags Eigen's SSE complex<float> broadcast (pset1<Packet2cf> is _mm_load_sd through a
+# double*, inside SelfAdjointEigenSolver): the intrinsic has no alignment requirement, so this is
+# a false positive of the alignment check in GCC's header. Only the alignment check is turned
+# off, only for the one file that uses Eigen; every other UBSan check stays on.
+if(ARGONAUT_SANITIZE OR CMAKE_CXX_FLAGS MATCHES "undefined")
+  set_source_files_properties(src/music.cpp PROPERTIES COMPILE_OPTIONS "-fno-sanitize=alignment")
+endif()

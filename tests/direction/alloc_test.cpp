@@ -14,26 +14,27 @@ std::atomic<std::size_t> g_allocs{0};
 std::atomic<bool> g_counting{false};
 }  // namespace
 
+// The array forms are left to the library: by default they call these scalar ones. GCC (at -O2
+// with sanitizers) inlines malloc into operator new and then warns that delete's free() does
+// not match "new": it does, both ends are these replacements.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 void* operator new(std::size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
-void* operator new[](std::size_t n) {
-  return operator new(n);
-}
 void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
   std::free(p);
 }
 void operator delete(void* p, std::size_t) noexcept {
   std::free(p);
 }
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 namespace argonaut::direction {
 namespace {
