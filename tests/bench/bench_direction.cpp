@@ -1,6 +1,6 @@
 // bench-main: direction audio
 // Direction-finding accuracy sweep (issue 3): rooms from audio's ShoeboxRoom, spherically
-// diffuse noise (tests/direction/synth.hpp; audio has no public diffuse-noise field yet),
+// diffuse noise (audio::diffuse_noise),
 // sources at random azimuths 1-4 m away, 48 kHz, 1.3 s of white-noise bursts, speech
 // (espeak-ng through audio::speech_babble) and tone sequences; RT60 0 / 0.3 / 0.6 s; SNR
 // 20 / 10 / 0 dB against the received signal's active power; arrays: a 20 cm pair, a 15 cm
