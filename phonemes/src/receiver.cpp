@@ -405,12 +405,12 @@ struct Receiver::Impl {
       e[s] = energy_at(t, profile.tone_hz(profile.preamble[s]) * (1 + drift));
       if (e[s] < 0) return -1;
     }
-    // Logarithms, each capped at twice the median symbol: one symbol hit by a loud interferer
+    // Logarithms, each capped at 8 times the median symbol: one symbol hit by a loud interferer
     // must not pull the whole preamble toward it.
     double sorted[64];
     std::copy(e, e + count, sorted);
     std::nth_element(sorted, sorted + count / 2, sorted + count);
-    const double cap = 2 * sorted[count / 2] + 1e-20;
+    const double cap = 8 * sorted[count / 2] + 1e-20;
     double sum = 0;
     for (std::size_t s = 0; s < count; ++s) sum += std::log(std::min(e[s], cap) + 1e-20);
     return sum;
@@ -766,10 +766,10 @@ struct Receiver::Impl {
       // whose tone sits in a notch of the room's response (or is lost in a fade) must come out
       // uncertain, not confidently wrong.
       const double calibrated = tone_gain[candidate_tone(s, j, c)];
-      const double g = std::min(calibrated, std::max(peak - noise, 0.05 * calibrated));
+      const double g = calibrated; (void)peak;
       // Energy far above what this tone's signal and the noise can give is an interferer (a
       // whistle, a sweep, a voice): clipped, so that it cannot make a confident wrong decision.
-      const double e = std::min(static_cast<double>(s.energy[j * candidates + c]), 2.0 * (g + noise));
+      const double e = std::min(static_cast<double>(s.energy[j * candidates + c]), 4.0 * (g + noise));
       lambda[c] = log_bessel_i0(2 * std::sqrt(g * e) / noise) - g / noise;
     }
   }

@@ -12,7 +12,7 @@ int main() {
   message.text = "consumer";
   const audio::Buffer sound = phonemes::synthesize(profile, message, 16000.0);
   const auto heard = phonemes::decode_buffer(profile, sound);
-  if (heard.size() != 1 || !heard[0].crc_ok || heard[0].text != "consumer") {
+  if (heard.size() != 1 || !heard[0].ok || heard[0].text() != "consumer") {
     std::fprintf(stderr, "consumer: round trip failed\n");
     return 1;
   }
