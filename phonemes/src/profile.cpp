@@ -59,15 +59,15 @@ Profile default_profile() {
   p.name = "default";
   p.mode = Mode::coded;
   p.internal_rate_hz = 16000;
-  p.symbol_samples = 240;  // 15 ms, 66.7 Hz spacing
-  p.base_tone = 10;        // 667 Hz .. 4867 Hz: fits 11.025 kHz input
+  p.symbol_samples = 184;  // 11.5 ms, 87.0 Hz spacing
+  p.base_tone = 8;         // 696 Hz .. 6.17 kHz: needs 14 kHz input
   p.tone_count = 64;
-  p.tones_per_symbol = 8;  // 8 sub-bands of 8 tones; a sub-band recurs every 120 ms
+  p.tones_per_symbol = 8;  // 8 sub-bands of 8 tones; a sub-band recurs every 92 ms
   p.hop_step = 3;
   p.preamble = {3, 41, 17, 59, 28, 8, 50, 35, 12, 62};
-  p.inner_code = InnerCode::conv_r23_k7;
+  p.inner_code = InnerCode::conv_r12_k7;  // rate 1/2: rooms cost whole symbols
   p.rs_parity_bytes = 2;
-  p.max_payload_bytes = 64;
+  p.max_payload_bytes = 48;  // longer texts go in several frames (argonaut say splits them)
   return p;
 }
 

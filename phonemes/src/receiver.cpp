@@ -194,7 +194,7 @@ struct Receiver::Impl {
       // 16-bit precision is ample for tones 20 dB and more above the noise; where the band sits
       // well inside the passband the low recipe's shorter filters keep the state small (see
       // docs/PHONEMES.md, memory).
-      const bool roomy = profile.band_high_hz() * (1 + kMaxDrift) < 0.35 * std::min(rate, internal_rate_hz);
+      const bool roomy = profile.band_high_hz() * (1 + kMaxDrift) < 0.40 * std::min(rate, internal_rate_hz);
       resampler = std::make_unique<audio::Resampler>(
           rate, internal_rate_hz, roomy ? audio::ResampleQuality::low : audio::ResampleQuality::medium);
       chunk_in.resize(kInputChunk);

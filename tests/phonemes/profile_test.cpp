@@ -33,8 +33,8 @@ TEST(Profile, DefaultCarries70BitsPerSecondAndRobust20) {
   EXPECT_GE(128.0 / airtime_s(profile_by_name("robust"), 16), 20.0);
 }
 
-TEST(Profile, DefaultFits11kAndRobustFits8k) {
-  EXPECT_LE(profile_by_name("default").min_sample_rate_hz(), 11025.0);
+TEST(Profile, DefaultFits16kAndRobustFits8k) {
+  EXPECT_LE(profile_by_name("default").min_sample_rate_hz(), 16000.0);
   EXPECT_LE(profile_by_name("robust").min_sample_rate_hz(), 8000.0);
   EXPECT_LE(profile_by_name("letters").min_sample_rate_hz(), 8000.0);
 }

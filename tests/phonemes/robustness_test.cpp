@@ -74,7 +74,7 @@ TEST(Robustness, CorruptedSymbolsAreNeverAcceptedAsAnotherMessage) {
   for (int trial = 0; trial < 60; ++trial) {
     Message m{5, 6, "integrity " + std::to_string(trial), 0};
     auto symbols = channel_symbols(p, m);
-    const std::size_t flips = 2 + static_cast<std::size_t>(trial % 30);
+    const std::size_t flips = 2 + 3 * static_cast<std::size_t>(trial % 30);
     for (std::size_t k = 0; k < flips; ++k) {
       const std::size_t j = p.preamble.size() + rng() % (symbols.size() - p.preamble.size());
       symbols[j] = static_cast<std::uint16_t>(rng() % p.tone_count);

@@ -84,7 +84,8 @@ TEST(RoundTrip, SameMessagesForAnyBlockSize) {
 TEST(RoundTrip, EveryPayloadLengthAndAllByteValues) {
   const Profile p = profile_by_name("default");
   std::mt19937 rng(11);
-  for (std::size_t length : {0u, 1u, 2u, 15u, 16u, 33u, 64u}) {
+  for (std::size_t length : {std::size_t{0}, std::size_t{1}, std::size_t{2}, std::size_t{15}, std::size_t{16},
+                             std::size_t{33}, p.max_payload_bytes}) {
     Message m{9, 255, std::string(length, '\0'), 0};
     for (auto& c : m.text) c = static_cast<char>(rng());
     const auto frames = decode_buffer(p, with_silence(synthesize(p, m, 16000), 0.2, 0.2));
@@ -118,6 +119,7 @@ TEST(Synthesis, IsDeterministicClickFreeAndWithinFullScale) {
   }
   EXPECT_LE(peak, p.amplitude + 1e-6f);
   // The steepest step is that of the highest tone's sine: 2 pi f / fs * amplitude.
-  EXPECT_LE(max_step, 2 * 3.1416f * 4900.0f / 48000.0f * p.amplitude * 1.05f);
+  const auto top_hz = static_cast<float>(p.tone_hz(p.tone_count - 1));
+  EXPECT_LE(max_step, 2 * 3.1416f * top_hz / 48000.0f * p.amplitude * 1.05f);
   EXPECT_NEAR(a.duration_s(), airtime_s(p, 5), 1.0 / 48000);
 }
