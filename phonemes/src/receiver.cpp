@@ -114,6 +114,7 @@ struct Receiver::Impl {
   std::vector<float> raw_row, contrast_row;  // one frame's band powers and their contrast
   [[nodiscard]] float median_scratch_row(std::size_t b) const noexcept { return raw_row[b]; }
   std::vector<double> drift_grid;
+  std::vector<double> drift_scores;  // the current frame's score per drift hypothesis
   struct Candidate {
     bool active = false;
     double score = 0;
@@ -239,6 +240,7 @@ struct Receiver::Impl {
     const double step = 0.5 * 0.25 * profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count - 1) * 2;
     const int half = static_cast<int>(std::ceil(kMaxDrift / step));
     for (int k = -half; k <= half; ++k) drift_grid.push_back(k * step);
+    drift_scores.assign(drift_grid.size(), 0.0);
 
     slots.resize(options.decode_slots);
     for (auto& s : slots) {
@@ -357,9 +359,11 @@ struct Receiver::Impl {
     if (median <= 0) return;
     const std::int64_t oldest = std::max<std::int64_t>(0, frames_done - static_cast<std::int64_t>(spectra_frames) + 1);
 
-    double best = 0, best_drift = 0;
-    for (double d : drift_grid) {
-      double score = 0, tie_break = 0;
+    double best = 0;
+    std::size_t best_index = 0;
+    for (std::size_t i = 0; i < drift_grid.size(); ++i) {
+      const double d = drift_grid[i];
+      double score = 0;
       for (std::size_t s = 0; s < preamble_count; ++s) {
         const double back = static_cast<double>(preamble_count - 1 - s) * frames_per_symbol / (1 + d);
         const auto f = static_cast<std::int64_t>(std::llround(static_cast<double>(frames_done) - back));
@@ -375,16 +379,20 @@ struct Receiver::Impl {
         const float frac = static_cast<float>(bin - std::floor(bin));
         const float cell = r[b0] * (1 - frac) + r[b0 + 1] * frac;
         score += std::min(kCellCap, cell);
-        tie_break += std::log(std::clamp(cell, 1e-3f, 1e4f));
       }
-      // Saturated cells tie; the uncapped log sum picks the drift that lands on the bins (logs,
-      // so that one cell under a loud interferer cannot decide it).
-      score = score / static_cast<double>(preamble_count) + 1e-9 * tie_break;
+      score /= static_cast<double>(preamble_count);
+      drift_scores[i] = score;
       if (score > best) {
         best = score;
-        best_drift = d;
+        best_index = i;
       }
     }
+    // With a strong signal the capped cells saturate over a range of drifts: take the middle of
+    // the plateau around the best, not its first point (nor the point a loud interferer lifts).
+    std::size_t lo = best_index, hi = best_index;
+    while (lo > 0 && drift_scores[lo - 1] >= best - 1e-3) --lo;
+    while (hi + 1 < drift_grid.size() && drift_scores[hi + 1] >= best - 1e-3) ++hi;
+    const double best_drift = 0.5 * (drift_grid[lo] + drift_grid[hi]);
     if (best >= options.detection_threshold && (!candidate.active || best > candidate.score)) {
       candidate = {true, best, frames_done, best_drift};
     }
