@@ -452,6 +452,20 @@ struct Receiver::Impl {
     }
     // Coarse-to-fine search of the start and the drift on the preamble itself.
     double best = -1e300, best_t = t0_coarse, best_d = c.drift;
+    // Stage 0: the whole drift range at the detector's time, so that a detector misled by an
+    // interferer (a sweep crossing the preamble's cells) cannot confine the search.
+    for (double d : drift_grid) {
+      for (int i = -2; i <= 2; ++i) {
+        const double t = t0_coarse + i * nn / 8;
+        const double e = preamble_energy(t, d, d);
+        if (e != -1 && e > best) {
+          best = e;
+          best_t = t;
+          best_d = d;
+        }
+      }
+    }
+    const double time_drift = best_d;
     const double step_coarse = profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count - 1) * 0.25;
     // The detector places the start within half a hop (n/4) and the drift within half a grid
     // step; stage 1 covers that, stage 2 refines by 4.
@@ -462,7 +476,7 @@ struct Receiver::Impl {
       for (int i = -4; i <= 4; ++i) {
         for (int k = -4; k <= 4; ++k) {
           const double t = t_c + i * t_step, d = d_c + k * d_step;
-          const double e = preamble_energy(t, d, c.drift);
+          const double e = preamble_energy(t, d, time_drift);
           if (e != -1 && e > best) {
             best = e;
             best_t = t;
