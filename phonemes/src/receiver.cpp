@@ -39,6 +39,8 @@ constexpr std::size_t kInputChunk = 1024;
 // data symbol, an interferer) cannot make a preamble on its own.
 constexpr float kCellCap = 10.0f;
 constexpr double kMinPreambleQuality = 3.0;
+// Tone energies above this many times (signal + noise) are clipped in the likelihoods.
+constexpr double kEnergyClip = 1.5;
 
 // ln I0(x), the non-coherent detector's log-likelihood kernel.
 double log_bessel_i0(double x) noexcept {
@@ -791,7 +793,7 @@ struct Receiver::Impl {
       const double g = calibrated; (void)peak;
       // Energy far above what this tone's signal and the noise can give is an interferer (a
       // whistle, a sweep, a voice): clipped, so that it cannot make a confident wrong decision.
-      const double e = std::min(static_cast<double>(s.energy[j * candidates + c]), 4.0 * (g + noise));
+      const double e = std::min(static_cast<double>(s.energy[j * candidates + c]), kEnergyClip * (g + noise));
       lambda[c] = log_bessel_i0(2 * std::sqrt(g * e) / noise) - g / noise;
     }
   }
