@@ -102,7 +102,10 @@ int run_condition(const Condition& c) {
       const double ps = audio::active_power(e.signal.channel[0], 48000);
       const double pi = audio::active_power(i.signal.channel[0], 48000);
       i.gain = std::sqrt(ps / pi * std::pow(10.0, -c.sir_db / 10));
-      i.position_m = {e.position_m.x + 0.5, e.position_m.y - 0.3, e.position_m.z};
+      // As far from the microphone as the sender (the mirror image through the microphone), so
+      // that the SIR at the microphone is the SIR as emitted.
+      const auto& mic = cfg.mics[0];
+      i.position_m = {2 * mic.x - e.position_m.x, 2 * mic.y - e.position_m.y, e.position_m.z};
       // The interferer starts first and outlasts the message.
       i.start_s = 0;
       emitters[0].start_s = 0.7;
