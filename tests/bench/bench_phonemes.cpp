@@ -52,6 +52,7 @@ struct Condition {
   std::optional<double> clip_db;
   enum class Interferer { none, babble, sweep } interferer = Interferer::none;
   double sir_db = 0;
+  bool one_metre = false;  ///< source 1 m from the microphone (rooms)
 };
 
 // Runs g_trials random 16-character messages through the condition; returns messages recovered.
@@ -86,6 +87,12 @@ int run_condition(const Condition& c) {
                      dz = e.position_m.z - cfg.mics[0].z;
         const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
         if (d >= 1 && d <= 4) break;
+      }
+      if (c.one_metre) {
+        // The microphone 1 m from the source in a random horizontal direction, inside the room.
+        e.position_m = {room.size_m.x / 2, room.size_m.y / 2, 1.2};
+        const double a = 2 * 3.14159265358979 * static_cast<double>(rng() % 10000) / 10000.0;
+        cfg.mics = {{e.position_m.x + std::cos(a), e.position_m.y + std::sin(a), 1.2}};
       }
     } else {
       e.position_m = {1, 1, 1};
@@ -186,6 +193,22 @@ void section_room() {
   r.rt60_s = 0.6;
   r.snr_db = -20;
   row(r);
+  for (std::optional<double> snr : {std::optional<double>{}, std::optional<double>{-10.0}}) {
+    Condition q{"RT60 1.0 s, no direct path, " + (snr ? fmt("SNR %.0f dB", *snr) : std::string("no noise")), "robust"};
+    q.rt60_s = 1.0;
+    q.direct_path = false;
+    q.snr_db = snr;
+    row(q);
+  }
+  // One metre from the microphone: the direct sound at its 1 m level, so the threshold compares
+  // with plain noise without the distance loss.
+  for (double snr : {-10.0, -12.0, -14.0}) {
+    Condition m{"RT60 0.6 s, direct path, 1 m, " + fmt("SNR %.0f dB", snr)};
+    m.rt60_s = 0.6;
+    m.snr_db = snr;
+    m.one_metre = true;
+    row(m);
+  }
 }
 
 void section_drift() {
