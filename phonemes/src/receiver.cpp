@@ -380,7 +380,16 @@ struct Receiver::Impl {
         // Interpolated between bins, so the score peaks at the right drift.
         const float frac = static_cast<float>(bin - std::floor(bin));
         const float cell = r[b0] * (1 - frac) + r[b0 + 1] * frac;
-        score += std::min(kCellCap, cell);
+        // Half of the same tone one symbol earlier is taken off: before its symbol a preamble
+        // tone is not there yet, while a late alignment (a tone ringing on in a room with no
+        // direct path) finds it there.
+        const std::int64_t before = f - static_cast<std::int64_t>(std::llround(frames_per_symbol));
+        float earlier = 0;
+        if (before >= oldest) {
+          const float* q = &spectra[(static_cast<std::size_t>(before) & (spectra_frames - 1)) * bins];
+          earlier = q[b0] * (1 - frac) + q[b0 + 1] * frac;
+        }
+        score += std::min(kCellCap, cell) - 0.5f * std::min(kCellCap, earlier);
       }
       score /= static_cast<double>(preamble_count);
       drift_scores[i] = score;

@@ -23,7 +23,7 @@ struct ReceiverOptions {
   std::size_t decode_slots = 2;   ///< frames that can be in reception at once (>= 1)
   /// Detection threshold on the preamble score (mean normalised tone power); higher is
   /// stricter. The default keeps false detections to about one per minute of noise.
-  double detection_threshold = 3.4;
+  double detection_threshold = 2.8;
   bool report_damaged = true;     ///< also hand out frames whose checks failed (ok == false)
 };
 
