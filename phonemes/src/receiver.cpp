@@ -113,10 +113,18 @@ struct Receiver::Impl {
   std::size_t spectra_frames = 0;
   std::int64_t frames_done = 0;  // STFT frames computed; frame f starts at sample f * hop
   std::vector<float> median_scratch;
-  std::vector<float> raw_row, contrast_row;  // one frame's band powers and their contrast
-  [[nodiscard]] float median_scratch_row(std::size_t b) const noexcept { return raw_row[b]; }
+  std::vector<float> raw_row;   // one frame's band powers
+  std::vector<double> prefix;   // their prefix sums
   std::vector<double> drift_grid;
   std::vector<double> drift_scores;  // the current frame's score per drift hypothesis
+  struct Cell {
+    std::int64_t frames_back = 0;
+    std::size_t bin = 0;
+    float frac = 0;
+    bool valid = false;
+  };
+  std::vector<Cell> cells;  // [drift][preamble symbol]
+  std::int64_t frames_per_symbol_int = 2;
   struct Candidate {
     bool active = false;
     double score = 0;
@@ -214,7 +222,14 @@ struct Receiver::Impl {
     window_scratch.resize(n + n / 2 + 8);
 
     hop = n / 2;
+    // At least twice the window, rounded up to a size of small primes (FFTW is fastest there).
     nfft = 2 * n;
+    auto smooth = [](std::size_t v) {
+      for (std::size_t prime : {2u, 3u, 5u})
+        while (v % prime == 0) v /= prime;
+      return v == 1;
+    };
+    while (!smooth(nfft)) ++nfft;
     fft_in = fftwf_alloc_real(nfft);
     fft_out = fftwf_alloc_complex(nfft / 2 + 1);
     plan = fftwf_plan_dft_r2c_1d(static_cast<int>(nfft), fft_in, fft_out, FFTW_ESTIMATE);
@@ -236,13 +251,30 @@ struct Receiver::Impl {
     spectra.assign(spectra_frames * bins, 0.0f);
     median_scratch.resize(bins);
     raw_row.resize(bins);
-    contrast_row.resize(bins);
+    prefix.resize(bins + 1);
     // Drift hypotheses: the highest tone moves by at most a quarter of a tone spacing between
     // neighbours.
     const double step = 0.5 * 0.25 * profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count - 1) * 2;
     const int half = static_cast<int>(std::ceil(kMaxDrift / step));
     for (int k = -half; k <= half; ++k) drift_grid.push_back(k * step);
     drift_scores.assign(drift_grid.size(), 0.0);
+    // The detector's cells for every drift hypothesis: frame offset back from the newest frame,
+    // bin and interpolation fraction of each preamble symbol.
+    const double frames_per_symbol = static_cast<double>(n) / static_cast<double>(hop);
+    frames_per_symbol_int = static_cast<std::int64_t>(std::llround(frames_per_symbol));
+    cells.resize(drift_grid.size() * preamble_count);
+    for (std::size_t i = 0; i < drift_grid.size(); ++i) {
+      for (std::size_t s = 0; s < preamble_count; ++s) {
+        Cell& c = cells[i * preamble_count + s];
+        const double d = drift_grid[i];
+        c.frames_back = static_cast<std::int64_t>(
+            std::llround(static_cast<double>(preamble_count - 1 - s) * frames_per_symbol / (1 + d)));
+        const double bin = profile.tone_hz(profile.preamble[s]) * (1 + d) / bin_hz - static_cast<double>(bin_lo);
+        c.bin = static_cast<std::size_t>(std::max(0.0, std::floor(bin)));
+        c.frac = static_cast<float>(bin - std::floor(bin));
+        c.valid = bin >= 0 && c.bin + 1 < bins;
+      }
+    }
 
     slots.resize(options.decode_slots);
     for (auto& s : slots) {
@@ -343,47 +375,41 @@ struct Receiver::Impl {
     // away on both sides, i.e. 1.5 to 3 tone spacings): a cell counts only where a tone stands
     // out locally, so a loud interferer elsewhere in the band, babble or a ringing neighbour
     // tone does not swamp or fake the preamble.
+    // prefix[k] = sum of raw_row[0..k): a neighbourhood sum in four operations.
+    prefix[0] = 0;
+    for (std::size_t b = 0; b < bins; ++b) prefix[b + 1] = prefix[b] + raw_row[b];
     for (std::size_t b = 0; b < bins; ++b) {
-      double local = 0;
-      int used = 0;
-      for (int k = 3; k <= 6; ++k) {
-        if (b >= static_cast<std::size_t>(k)) { local += median_scratch_row(b - static_cast<std::size_t>(k)); ++used; }
-        if (b + static_cast<std::size_t>(k) < bins) { local += median_scratch_row(b + static_cast<std::size_t>(k)); ++used; }
-      }
-      const double reference = std::max(static_cast<double>(median), used ? local / used : 0.0);
-      contrast_row[b] = static_cast<float>(row[b] / reference);
+      const std::size_t l0 = b >= 6 ? b - 6 : 0, l1 = b >= 2 ? b - 2 : 0;  // [b-6, b-3]
+      const std::size_t r0 = std::min(bins, b + 3), r1 = std::min(bins, b + 7);  // [b+3, b+6]
+      const auto used = static_cast<double>((l1 - l0) + (r1 - r0));
+      const double local = (prefix[l1] - prefix[l0]) + (prefix[r1] - prefix[r0]);
+      const double reference = std::max(static_cast<double>(median), used > 0 ? local / used : 0.0);
+      row[b] = static_cast<float>(raw_row[b] / reference);
     }
-    std::copy(contrast_row.begin(), contrast_row.end(), row);
 
-    const auto frames_per_symbol = static_cast<double>(n) / static_cast<double>(hop);
-    const double span = static_cast<double>(preamble_count - 1) * frames_per_symbol * (1 + kMaxDrift);
-    (void)span;
-    if (median <= 0) return;
     const std::int64_t oldest = std::max<std::int64_t>(0, frames_done - static_cast<std::int64_t>(spectra_frames) + 1);
 
     double best = 0;
     std::size_t best_index = 0;
     for (std::size_t i = 0; i < drift_grid.size(); ++i) {
-      const double d = drift_grid[i];
       double score = 0;
       for (std::size_t s = 0; s < preamble_count; ++s) {
-        const double back = static_cast<double>(preamble_count - 1 - s) * frames_per_symbol / (1 + d);
-        const auto f = static_cast<std::int64_t>(std::llround(static_cast<double>(frames_done) - back));
+        const Cell& cell_at = cells[i * preamble_count + s];
+        const std::int64_t f = frames_done - cell_at.frames_back;
         if (f < oldest) {
           score = -1e9;
           break;
         }
+        if (!cell_at.valid) continue;
         const float* r = &spectra[(static_cast<std::size_t>(f) & (spectra_frames - 1)) * bins];
-        const double bin = profile.tone_hz(profile.preamble[s]) * (1 + d) / bin_hz - static_cast<double>(bin_lo);
-        const auto b0 = static_cast<std::size_t>(std::floor(bin));
-        if (b0 + 1 >= bins) continue;
         // Interpolated between bins, so the score peaks at the right drift.
-        const float frac = static_cast<float>(bin - std::floor(bin));
+        const std::size_t b0 = cell_at.bin;
+        const float frac = cell_at.frac;
         const float cell = r[b0] * (1 - frac) + r[b0 + 1] * frac;
         // Half of the same tone one symbol earlier is taken off: before its symbol a preamble
         // tone is not there yet, while a late alignment (a tone ringing on in a room with no
         // direct path) finds it there.
-        const std::int64_t before = f - static_cast<std::int64_t>(std::llround(frames_per_symbol));
+        const std::int64_t before = f - frames_per_symbol_int;
         float earlier = 0;
         if (before >= oldest) {
           const float* q = &spectra[(static_cast<std::size_t>(before) & (spectra_frames - 1)) * bins];
