@@ -222,14 +222,9 @@ struct Receiver::Impl {
     window_scratch.resize(n + n / 2 + 8);
 
     hop = n / 2;
-    // At least twice the window, rounded up to a size of small primes (FFTW is fastest there).
-    nfft = 2 * n;
-    auto smooth = [](std::size_t v) {
-      for (std::size_t prime : {2u, 3u, 5u})
-        while (v % prime == 0) v /= prime;
-      return v == 1;
-    };
-    while (!smooth(nfft)) ++nfft;
+    // At least twice the window, rounded up to a power of two (FFTW's fastest codelets).
+    nfft = 1;
+    while (nfft < 2 * n) nfft <<= 1;
     fft_in = fftwf_alloc_real(nfft);
     fft_out = fftwf_alloc_complex(nfft / 2 + 1);
     plan = fftwf_plan_dft_r2c_1d(static_cast<int>(nfft), fft_in, fft_out, FFTW_ESTIMATE);
@@ -476,6 +471,10 @@ struct Receiver::Impl {
       if (std::abs(t0_coarse - s.t0) < 2 * nn) return;
       const double end = s.t0 + static_cast<double>(s.total) * nn / (1 + s.drift) + nn;
       if (s.header_done && t0_coarse > s.t0 && t0_coarse < end) return;
+      // Inside a frame's header, past its preamble: its own data looking like a preamble. (A
+      // real preamble there, after a false detection, waits for the false header to fail.)
+      const double preamble_span = static_cast<double>(preamble_count + 2) * nn;
+      if (t0_coarse > s.t0 + preamble_span && t0_coarse < end) return;
     }
     Slot* slot = nullptr;
     for (auto& s : slots)
