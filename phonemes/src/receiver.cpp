@@ -115,6 +115,7 @@ struct Receiver::Impl {
   std::vector<float> median_scratch;
   std::vector<float> raw_row;   // one frame's band powers
   std::vector<double> prefix;   // their prefix sums
+  std::size_t neighbour_near = 3, neighbour_far = 6;  // bins: 1.5 and 3 tone spacings
   std::vector<double> drift_grid;
   std::vector<double> drift_scores;  // the current frame's score per drift hypothesis
   struct Cell {
@@ -234,6 +235,8 @@ struct Receiver::Impl {
       hann[i] = static_cast<float>(0.5 - 0.5 * std::cos(2 * std::numbers::pi * (static_cast<double>(i) + 0.5) /
                                                         static_cast<double>(n)));
     bin_hz = internal_rate_hz / static_cast<double>(nfft);
+    neighbour_near = static_cast<std::size_t>(std::lround(1.5 * profile.tone_spacing_hz() / bin_hz));
+    neighbour_far = std::max(neighbour_near + 1, static_cast<std::size_t>(std::lround(3.0 * profile.tone_spacing_hz() / bin_hz)));
     const double lo = profile.band_low_hz() * (1 - kMaxDrift - 0.005);
     const double hi = profile.band_high_hz() * (1 + kMaxDrift + 0.005);
     bin_lo = static_cast<std::size_t>(std::max(1.0, std::floor(lo / bin_hz) - 2));
@@ -366,16 +369,17 @@ struct Receiver::Impl {
     const float peak = *std::max_element(median_scratch.begin(), median_scratch.end());
     const float median = std::max(median_scratch[bins / 2], peak * 1e-3f);
     if (median <= 0) return;
-    // Each bin against the larger of the frame's floor and its own neighbourhood (3 to 6 bins
-    // away on both sides, i.e. 1.5 to 3 tone spacings): a cell counts only where a tone stands
+    // Each bin against the larger of the frame's floor and its own neighbourhood (1.5 to 3 tone
+    // spacings away on both sides): a cell counts only where a tone stands
     // out locally, so a loud interferer elsewhere in the band, babble or a ringing neighbour
     // tone does not swamp or fake the preamble.
     // prefix[k] = sum of raw_row[0..k): a neighbourhood sum in four operations.
     prefix[0] = 0;
     for (std::size_t b = 0; b < bins; ++b) prefix[b + 1] = prefix[b] + raw_row[b];
+    const std::size_t near = neighbour_near, far = neighbour_far;
     for (std::size_t b = 0; b < bins; ++b) {
-      const std::size_t l0 = b >= 6 ? b - 6 : 0, l1 = b >= 2 ? b - 2 : 0;  // [b-6, b-3]
-      const std::size_t r0 = std::min(bins, b + 3), r1 = std::min(bins, b + 7);  // [b+3, b+6]
+      const std::size_t l0 = b >= far ? b - far : 0, l1 = b + 1 >= near ? b + 1 - near : 0;  // [b-far, b-near]
+      const std::size_t r0 = std::min(bins, b + near), r1 = std::min(bins, b + far + 1);  // [b+near, b+far]
       const auto used = static_cast<double>((l1 - l0) + (r1 - r0));
       const double local = (prefix[l1] - prefix[l0]) + (prefix[r1] - prefix[r0]);
       const double reference = std::max(static_cast<double>(median), used > 0 ? local / used : 0.0);
