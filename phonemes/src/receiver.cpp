@@ -91,6 +91,7 @@ struct Receiver::Impl {
 
   // ---- input ---------------------------------------------------------------------------------
   std::unique_ptr<audio::Resampler> resampler;
+  std::size_t resampler_bytes = 0;
   std::vector<float> chunk_in, chunk_out;
   bool have_origin = false;
   std::int64_t input_origin = 0;  // input frame index of internal sample 0
@@ -210,7 +211,10 @@ struct Receiver::Impl {
       resampler = std::make_unique<audio::Resampler>(
           rate, internal_rate_hz, roomy ? audio::ResampleQuality::low : audio::ResampleQuality::medium);
       chunk_in.resize(kInputChunk);
-      chunk_out.resize(resampler->max_output(kInputChunk) + 64);
+      // Twice one chunk's share: what does not fit waits in the resampler's own FIFO and comes
+      // out with the next chunk.
+      chunk_out.resize(2 * static_cast<std::size_t>(std::ceil(static_cast<double>(kInputChunk) * internal_rate_hz / rate)) + 64);
+      resampler_bytes = roomy ? 80 * 1024 : 104 * 1024;
     } else {
       chunk_in.resize(kInputChunk);
     }
@@ -1193,8 +1197,11 @@ struct Receiver::Impl {
 
   void flush(FrameSink& sink) noexcept {
     if (resampler) {
-      const std::size_t produced = resampler->flush(std::span<float>(chunk_out.data(), chunk_out.size()));
-      push_internal(chunk_out.data(), produced, sink);
+      for (int round = 0; round < 64; ++round) {
+        const std::size_t produced = resampler->flush(std::span<float>(chunk_out.data(), chunk_out.size()));
+        if (produced == 0) break;
+        push_internal(chunk_out.data(), produced, sink);
+      }
     }
     // Silence until every frame in reception has all its symbols (bounded by the longest frame).
     std::fill(chunk_in.begin(), chunk_in.end(), 0.0f);
@@ -1232,7 +1239,7 @@ struct Receiver::Impl {
              hard.size() * sizeof(std::uint16_t) + reencoded.capacity() * sizeof(std::uint16_t);
     if (viterbi) bytes += viterbi->heap_bytes();
     if (rs) bytes += 2048;
-    if (resampler) bytes += 64 * 1024;  // libsoxr and its FIFO, measured with mallinfo2 (bench_phonemes)
+    bytes += resampler_bytes;  // libsoxr's state and the resampler's FIFO, measured with mallinfo2
     bytes += 16 * 1024;                 // FFTW plan
     return bytes;
   }
