@@ -825,14 +825,8 @@ struct Receiver::Impl {
   // per-tone signal energy and the larger of the local and the frame noise estimate).
   void likelihoods(const Slot& s, std::size_t j, double floor) noexcept {
     const double noise = std::max(floor, static_cast<double>(s.noise[j]));
-    double peak = 0;
-    for (std::size_t c = 0; c < candidates; ++c) peak = std::max(peak, static_cast<double>(s.energy[j * candidates + c]));
     for (std::size_t c = 0; c < candidates; ++c) {
-      // The calibrated gain, but no more than this symbol's own strongest tone shows: a symbol
-      // whose tone sits in a notch of the room's response (or is lost in a fade) must come out
-      // uncertain, not confidently wrong.
-      const double calibrated = tone_gain[candidate_tone(s, j, c)];
-      const double g = calibrated; (void)peak;
+      const double g = tone_gain[candidate_tone(s, j, c)];
       // Energy far above what this tone's signal and the noise can give is an interferer (a
       // whistle, a sweep, a voice): clipped, so that it cannot make a confident wrong decision.
       const double e = std::min(static_cast<double>(s.energy[j * candidates + c]), kEnergyClip * (g + noise));
