@@ -134,6 +134,8 @@ WorldResult run_world(const WorldConfig& cfg,
   if (cfg.ranging) sc.source_level_db = level_1m_db;
   auto seeker = std::make_unique<motion::SoundSeeking>(sc);
   int restarts = 0;
+  int quiet_bearings_while_stopped = 0;
+  unsigned replans_before_restart = 0;  // re-plans of the seekers replaced by restarts  // bearings heard after stopping that gave no restart
   const double dt = sc.control_period_s;
   const auto hop = static_cast<std::size_t>(std::lround(dt * fs));
 
@@ -198,8 +200,11 @@ WorldResult run_world(const WorldConfig& cfg,
         ++restarts;
         log(format("t=%.2f s motion: A still calls, about %.1f m away by its level: seeking again",
                    now, range));
+        replans_before_restart += seeker->counters().replans;
         seeker = std::make_unique<motion::SoundSeeking>(sc);
         replans_seen = 0;
+      } else {
+        ++quiet_bearings_while_stopped;
       }
     }
     (void)seeker->update(*ev, at, now);
@@ -259,10 +264,14 @@ WorldResult run_world(const WorldConfig& cfg,
   const double a = sc.geometry.half_track_m;
   bool stopped = false;
   double stopped_at = 0;
+  bool timed_out = false;
 
   for (long k = 0;; ++k) {
     now = static_cast<double>(k) * static_cast<double>(hop) / fs;
-    if (now > cfg.max_time_s) break;
+    if (now > cfg.max_time_s) {
+      timed_out = true;
+      break;
+    }
     if (now >= next_call && (cfg.max_calls == 0 || res.calls < cfg.max_calls)) {
       ++res.calls;
       said_at.push_back(now);
@@ -331,6 +340,7 @@ WorldResult run_world(const WorldConfig& cfg,
     if (cmd.stop && !stopped) {
       stopped = true;
       stopped_at = now;
+      quiet_bearings_while_stopped = 0;
       log(format("t=%.2f s B stops %.2f m from A (stop distance %.2f m); listening for A", now,
                  dist_to_a(truth), cfg.stop_distance_m));
     } else if (!cmd.stop && stopped) {
@@ -356,13 +366,23 @@ WorldResult run_world(const WorldConfig& cfg,
     truth_hist.push_back({now + dt, truth});
   }
   if (!cfg.fast) hearing.flush();
+  // The time limit fell inside the confirmation wait: B has stopped and A's calls heard since
+  // gave no reason to move again. Judge on the true pose, as above.
+  if (timed_out && stopped && quiet_bearings_while_stopped > 0) {
+    res.arrived = dist_to_a(truth) <= cfg.stop_distance_m + cfg.arrival_tolerance_m;
+    res.time_s = stopped_at;
+    log(format(res.arrived ? "t=%.2f s time limit: B stopped at t=%.2f s, %.2f m from A, and A's "
+                             "calls since gave no reason to move: arrived"
+                           : "t=%.2f s time limit: B stopped at t=%.2f s, %.2f m from A: not there",
+               now, stopped_at, dist_to_a(truth)));
+  }
   if (!res.arrived) res.time_s = now;
   res.final_distance_m = dist_to_a(truth);
   if (auto e = seeker->source_estimate()) {
     res.estimate_x_m = e->x_m;
     res.estimate_y_m = e->y_m;
   }
-  res.replans = seeker->counters().replans;
+  res.replans = replans_before_restart + seeker->counters().replans;
   const auto& sc_c = seeker->counters();
   res.rejected_bearings = sc_c.stale + sc_c.low_confidence + sc_c.contradictory;
   if (!cfg.keep_audio || cfg.fast) res.heard = audio::Buffer();
