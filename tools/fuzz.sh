@@ -10,8 +10,9 @@ cmake --build --preset fuzz -j "$(nproc)"
 shopt -s nullglob
 targets=(build/fuzz/tests/fuzz/fuzz_*)
 [ ${#targets[@]} -gt 0 ] || { echo "fuzz: no targets built"; exit 1; }
+ran=0
 for t in "${targets[@]}"; do
-  [ -x "$t" ] || continue
+  [ -f "$t" ] && [ -x "$t" ] || continue
   name=$(basename "$t")
   corpus=build/fuzz/corpus/$name
   mkdir -p "$corpus"
@@ -19,4 +20,7 @@ for t in "${targets[@]}"; do
   echo "fuzz: $name for ${seconds}s"
   "$t" -max_total_time="$seconds" -rss_limit_mb=2048 -print_final_stats=1 "$corpus" \
        $( [ -d "$seeds" ] && echo "$seeds" ) 2>&1 | tail -n 12
+  ran=$((ran + 1))
 done
+[ "$ran" -gt 0 ] || { echo "fuzz: no runnable targets"; exit 1; }
+echo "fuzz: $ran target(s) ran ${seconds}s each without a finding"
