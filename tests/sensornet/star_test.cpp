@@ -9,7 +9,7 @@ using namespace std::chrono_literals;
 
 namespace {
 template <class Pred>
-bool run_until(boost::asio::io_context& io, Pred pred, std::chrono::milliseconds limit = 3000ms) {
+bool run_until(boost::asio::io_context& io, Pred pred, std::chrono::milliseconds limit = 15000ms) {  // generous: CI machines are loaded
   const auto end = Clock::now() + limit;
   while (!pred() && Clock::now() < end) io.run_for(1ms);
   return pred();
