@@ -1066,28 +1066,14 @@ struct Receiver::Impl {
 
   // Re-encodes the decoded header and payload and counts channel symbols decided wrongly.
   std::uint32_t count_corrected(const Slot& s, std::size_t payload_first) noexcept {
-    std::uint32_t wrong = 0;
-    auto compare = [&](std::span<const std::uint8_t> bytes, std::size_t first, std::size_t symbols) {
-      reencoded_bits.clear();
-      detail::conv_encode(profile.inner_code, bytes, reencoded_bits);
-      const unsigned b = profile.bits_per_symbol();
-      const std::size_t nbits = symbols * b;
-      reencoded_bits.resize(nbits, 0);
-      const std::size_t step = detail::interleave_step(nbits);
-      std::uint8_t* channel = soft_deinterleaved.data();  // scratch: bits in channel order
-      for (std::size_t j = 0; j < nbits; ++j) channel[(j * step) % nbits] = reencoded_bits[j];
-      for (std::size_t q = 0; q < symbols; ++q) {
-        unsigned v = 0;
-        for (unsigned k = 0; k < b; ++k) v = (v << 1) | channel[q * b + k];
-        if (detail::gray_inverse(v) != hard[first + q]) ++wrong;
-      }
-    };
     const std::size_t block = s.length + detail::kCrcBytes + profile.rs_parity_bytes;
-    std::array<std::uint8_t, 256> payload{};
-    std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(block), payload.begin());
-    compare(std::span<const std::uint8_t>(s.header.data(), detail::kHeaderBytes), preamble_count,
-            s.shape.header);
-    compare(std::span<const std::uint8_t>(payload.data(), block), payload_first, s.shape.payload);
+    reencode(std::span<const std::uint8_t>(s.header.data(), detail::kHeaderBytes), s.shape.header,
+             sent_tones.data() + preamble_count);
+    reencode(std::span<const std::uint8_t>(bits_out.data(), block), s.shape.payload,
+             sent_tones.data() + payload_first);
+    std::uint32_t wrong = 0;
+    for (std::size_t j = preamble_count; j < payload_first + s.shape.payload; ++j)
+      wrong += sent_tones[j] != hard[j];
     return wrong;
   }
 
