@@ -10,11 +10,16 @@ std::vector<std::string> utf8_code_points(std::string_view text) {
   while (i < text.size()) {
     const auto lead = static_cast<unsigned char>(text[i]);
     std::size_t n = 0;
-    if (lead < 0x80) n = 1;
-    else if ((lead >> 5) == 0x6) n = 2;
-    else if ((lead >> 4) == 0xe) n = 3;
-    else if ((lead >> 3) == 0x1e) n = 4;
-    else throw std::invalid_argument("malformed UTF-8 at byte " + std::to_string(i));
+    if (lead < 0x80)
+      n = 1;
+    else if ((lead >> 5) == 0x6)
+      n = 2;
+    else if ((lead >> 4) == 0xe)
+      n = 3;
+    else if ((lead >> 3) == 0x1e)
+      n = 4;
+    else
+      throw std::invalid_argument("malformed UTF-8 at byte " + std::to_string(i));
     if (i + n > text.size())
       throw std::invalid_argument("truncated UTF-8 at byte " + std::to_string(i));
     for (std::size_t k = 1; k < n; ++k)
@@ -62,12 +67,13 @@ Alphabet builtin_alphabet(std::string_view name) {
                             "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789 "
                             ".,!?:;'\"-()/+=*@#&%");
   if (name == "russian")
-    return from_code_points("russian",
-                            "АБВГДЕЁЖЗИЙКЛМНОПРСТУФХЦЧШЩЪЫЬЭЮЯ0123456789 ");
+    return from_code_points("russian", "АБВГДЕЁЖЗИЙКЛМНОПРСТУФХЦЧШЩЪЫЬЭЮЯ0123456789 ");
   throw std::invalid_argument("unknown alphabet '" + std::string(name) +
                               "' (known: binary, hex, latin, russian, or a file path)");
 }
 
-std::vector<std::string> builtin_alphabet_names() { return {"binary", "hex", "latin", "russian"}; }
+std::vector<std::string> builtin_alphabet_names() {
+  return {"binary", "hex", "latin", "russian"};
+}
 
 }  // namespace argonaut::phonemes

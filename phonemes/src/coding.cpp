@@ -11,28 +11,39 @@ extern "C" {
 namespace argonaut::phonemes::detail {
 
 namespace {
-int parity_of(unsigned x) noexcept { return __builtin_parity(x); }
+int parity_of(unsigned x) noexcept {
+  return __builtin_parity(x);
+}
 // Generator polynomials, in the convention libfec's decoders use by default.
 constexpr unsigned kV27[2] = {V27POLYA, V27POLYB};
 constexpr unsigned kV39[3] = {V39POLYA, V39POLYB, V39POLYC};
 constexpr unsigned kV29[2] = {V29POLYA, V29POLYB};
-bool is_k9(InnerCode code) { return code == InnerCode::conv_r13_k9 || code == InnerCode::conv_r12_k9; }
+bool is_k9(InnerCode code) {
+  return code == InnerCode::conv_r13_k9 || code == InnerCode::conv_r12_k9;
+}
 }  // namespace
 
-unsigned tail_bits(InnerCode code) noexcept { return is_k9(code) ? 8 : 6; }
+unsigned tail_bits(InnerCode code) noexcept {
+  return is_k9(code) ? 8 : 6;
+}
 
 std::size_t coded_bits(InnerCode code, std::size_t info_bytes) noexcept {
   const std::size_t n = info_bytes * 8 + tail_bits(code);
   switch (code) {
-    case InnerCode::conv_r12_k7: return 2 * n;
-    case InnerCode::conv_r23_k7: return n + (n + 1) / 2;  // pattern 11 10: 3 bits per 2 inputs
-    case InnerCode::conv_r13_k9: return 3 * n;
-    case InnerCode::conv_r12_k9: return 2 * n;
+    case InnerCode::conv_r12_k7:
+      return 2 * n;
+    case InnerCode::conv_r23_k7:
+      return n + (n + 1) / 2;  // pattern 11 10: 3 bits per 2 inputs
+    case InnerCode::conv_r13_k9:
+      return 3 * n;
+    case InnerCode::conv_r12_k9:
+      return 2 * n;
   }
   return 0;
 }
 
-void conv_encode(InnerCode code, std::span<const std::uint8_t> bytes, std::vector<std::uint8_t>& out) {
+void conv_encode(InnerCode code, std::span<const std::uint8_t> bytes,
+                 std::vector<std::uint8_t>& out) {
   const std::size_t n = bytes.size() * 8 + tail_bits(code);
   unsigned state = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -61,9 +72,12 @@ ViterbiDecoder::ViterbiDecoder(InnerCode code, std::size_t max_info_bytes)
 }
 
 ViterbiDecoder::~ViterbiDecoder() {
-  if (code_ == InnerCode::conv_r13_k9) delete_viterbi39(decoder_);
-  else if (code_ == InnerCode::conv_r12_k9) delete_viterbi29(decoder_);
-  else delete_viterbi27(decoder_);
+  if (code_ == InnerCode::conv_r13_k9)
+    delete_viterbi39(decoder_);
+  else if (code_ == InnerCode::conv_r12_k9)
+    delete_viterbi29(decoder_);
+  else
+    delete_viterbi27(decoder_);
 }
 
 std::size_t ViterbiDecoder::heap_bytes() const noexcept {
@@ -114,7 +128,8 @@ ReedSolomon::~ReedSolomon() {
   if (rs_) free_rs_char(rs_);
 }
 
-void ReedSolomon::encode(std::span<const std::uint8_t> data, std::span<std::uint8_t> parity) noexcept {
+void ReedSolomon::encode(std::span<const std::uint8_t> data,
+                         std::span<std::uint8_t> parity) noexcept {
   if (parity_ == 0) return;
   const std::size_t k = 255 - parity_;
   std::fill(block_, block_ + 255, 0);

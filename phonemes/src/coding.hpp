@@ -16,7 +16,8 @@ namespace argonaut::phonemes::detail {
 /// Channel bits for `info_bytes` bytes, tail included, after puncturing.
 [[nodiscard]] std::size_t coded_bits(InnerCode code, std::size_t info_bytes) noexcept;
 /// Encodes bytes (MSB first) and appends 0/1 channel bits to `out`.
-void conv_encode(InnerCode code, std::span<const std::uint8_t> bytes, std::vector<std::uint8_t>& out);
+void conv_encode(InnerCode code, std::span<const std::uint8_t> bytes,
+                 std::vector<std::uint8_t>& out);
 
 /// A preallocated soft-decision Viterbi decoder for blocks up to max_info_bytes.
 class ViterbiDecoder {
@@ -64,7 +65,9 @@ class ReedSolomon {
 [[nodiscard]] std::size_t interleave_step(std::size_t n) noexcept;
 
 /// Gray code: tone t within a sub-band carries bits t ^ (t >> 1).
-[[nodiscard]] inline unsigned gray(unsigned t) noexcept { return t ^ (t >> 1); }
+[[nodiscard]] inline unsigned gray(unsigned t) noexcept {
+  return t ^ (t >> 1);
+}
 [[nodiscard]] inline unsigned gray_inverse(unsigned g) noexcept {
   unsigned t = 0;
   for (; g; g >>= 1) t ^= g;

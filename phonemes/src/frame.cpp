@@ -73,7 +73,8 @@ void append_digits(std::span<const std::uint8_t> bytes, unsigned digit_bits, std
 
 // CRC-24 over the header's four bytes and each letter index as two big-endian bytes, computed
 // in place (the receiver calls it in its real-time path).
-std::uint32_t letters_crc(std::span<const std::uint8_t> header4, std::span<const std::size_t> letters) {
+std::uint32_t letters_crc(std::span<const std::uint8_t> header4,
+                          std::span<const std::size_t> letters) {
   std::uint32_t crc = 0xB704CEu;
   auto feed = [&crc](std::uint8_t b) {
     crc ^= static_cast<std::uint32_t>(b) << 16;

@@ -36,10 +36,12 @@ void Profile::validate() const {
   if (mode == Mode::coded) {
     if (tones_per_symbol < 2 || (tones_per_symbol & (tones_per_symbol - 1)) != 0)
       fail("tones_per_symbol must be a power of 2 >= 2");
-    if (tone_count % tones_per_symbol != 0) fail("tone_count must be a multiple of tones_per_symbol");
+    if (tone_count % tones_per_symbol != 0)
+      fail("tone_count must be a multiple of tones_per_symbol");
     if (subbands() > 1 && std::gcd(hop_step, subbands()) != 1)
       fail("hop_step must be coprime with the number of sub-bands");
-    if (rs_parity_bytes > 32 || rs_parity_bytes % 2 != 0) fail("rs_parity_bytes must be even, <= 32");
+    if (rs_parity_bytes > 32 || rs_parity_bytes % 2 != 0)
+      fail("rs_parity_bytes must be even, <= 32");
     if (max_payload_bytes < 1 || max_payload_bytes > 255 - rs_parity_bytes - 3)
       fail("max_payload_bytes out of range");
   } else {
@@ -123,7 +125,9 @@ Profile on_channel(Profile p, std::size_t channel) {
 
 }  // namespace
 
-std::vector<std::string> profile_names() { return {"default", "robust", "letters"}; }
+std::vector<std::string> profile_names() {
+  return {"default", "robust", "letters"};
+}
 
 Profile profile_by_name(std::string_view full_name) {
   std::string_view name = full_name;
@@ -136,21 +140,26 @@ Profile profile_by_name(std::string_view full_name) {
   if (auto at = name.find('@'); at != std::string_view::npos) {
     const std::string digits(name.substr(at + 1));
     if (digits.size() != 1 || digits[0] < '0' || digits[0] > '3')
-      throw std::invalid_argument("profile channel must be @0..@3, got '" + std::string(full_name) + "'");
+      throw std::invalid_argument("profile channel must be @0..@3, got '" + std::string(full_name) +
+                                  "'");
     channel = static_cast<std::size_t>(digits[0] - '0');
     name = name.substr(0, at);
   }
   Profile p;
-  if (name == "default") p = default_profile();
-  else if (name == "robust") p = robust_profile();
-  else if (name == "letters") p = letters_profile();
+  if (name == "default")
+    p = default_profile();
+  else if (name == "robust")
+    p = robust_profile();
+  else if (name == "letters")
+    p = letters_profile();
   else
     throw std::invalid_argument("unknown profile '" + std::string(full_name) +
                                 "' (known: default, robust, letters; add @1..@3 for another band, "
                                 "letters:<alphabet or file> for another alphabet)");
   if (!alphabet.empty()) {
     if (p.mode != Mode::letters)
-      throw std::invalid_argument("only letters profiles take an alphabet: '" + std::string(full_name) + "'");
+      throw std::invalid_argument("only letters profiles take an alphabet: '" +
+                                  std::string(full_name) + "'");
     p.alphabet = alphabet;
     p.name += ":" + alphabet;
   }
@@ -176,7 +185,7 @@ std::size_t largest_prime_at_most(std::size_t n) {
 // phonemes differ in all F fragments (distance F); up to q^2 letters they differ in at least
 // F - 1. Position p adds its own shift so that the same digit lands on different tones.
 std::vector<std::vector<std::uint16_t>> design_phonemes(std::size_t letters, std::size_t fragments,
-                                                       std::size_t tone_count) {
+                                                        std::size_t tone_count) {
   const std::size_t q = largest_prime_at_most(tone_count);
   static constexpr std::size_t kMultiplier[] = {1, 3, 7, 11, 13, 17, 19, 23};
   static constexpr std::size_t kShift[] = {0, 11, 23, 5, 17, 29, 2, 14};
@@ -244,7 +253,8 @@ PhonemeSet parse_phoneme_set(std::string_view text, const Profile& profile, std:
     if (!tones.empty()) {
       if (fragments == 0) fragments = tones.size();
       if (tones.size() != fragments || fragments > 8)
-        throw std::invalid_argument(where() + "every phoneme needs the same number (<= 8) of tones");
+        throw std::invalid_argument(where() +
+                                    "every phoneme needs the same number (<= 8) of tones");
       any_tones = true;
     } else {
       all_tones = false;
@@ -259,8 +269,8 @@ PhonemeSet parse_phoneme_set(std::string_view text, const Profile& profile, std:
   if (any_tones && !all_tones)
     throw std::invalid_argument(std::string(name) + ": give tones for every letter or for none");
   if (!any_tones) {
-    set.phonemes = design_phonemes(set.alphabet.size(), profile.fragments_per_phoneme,
-                                   profile.tone_count);
+    set.phonemes =
+        design_phonemes(set.alphabet.size(), profile.fragments_per_phoneme, profile.tone_count);
   } else {
     for (std::size_t i = 0; i < set.phonemes.size(); ++i)
       for (std::size_t j = 0; j < i; ++j)
@@ -284,8 +294,9 @@ PhonemeSet phoneme_set(const Profile& profile) {
   }
   std::ifstream file(profile.alphabet, std::ios::binary);
   if (!file)
-    throw std::invalid_argument("alphabet '" + profile.alphabet +
-                                "' is neither built in (binary, hex, latin, russian) nor a readable file");
+    throw std::invalid_argument(
+        "alphabet '" + profile.alphabet +
+        "' is neither built in (binary, hex, latin, russian) nor a readable file");
   std::stringstream content;
   content << file.rdbuf();
   return parse_phoneme_set(content.str(), profile, profile.alphabet);

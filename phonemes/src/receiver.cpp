@@ -11,10 +11,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <optional>
 #include <stdexcept>
-#include <cstdio>
 // Build with -DARGONAUT_PHONEMES_TRACE to see the receiver's decisions on standard error.
 #ifdef ARGONAUT_PHONEMES_TRACE
 #define TRACE(...) std::fprintf(stderr, __VA_ARGS__)
@@ -32,8 +32,8 @@ namespace argonaut::phonemes {
 
 namespace {
 
-constexpr int kOffsets = 5;            // timing offsets per symbol: -2..2 eighths of a symbol
-constexpr double kMaxDrift = 0.025;    // clock drift / Doppler searched: +-2.5 %
+constexpr int kOffsets = 5;          // timing offsets per symbol: -2..2 eighths of a symbol
+constexpr double kMaxDrift = 0.025;  // clock drift / Doppler searched: +-2.5 %
 constexpr std::size_t kInputChunk = 1024;
 // A single cell of the preamble score counts at most this much, so that one strong tone (a
 // data symbol, an interferer) cannot make a preamble on its own.
@@ -47,14 +47,21 @@ double log_bessel_i0(double x) noexcept {
   x = std::abs(x);
   if (x < 3.75) {
     const double t = (x / 3.75) * (x / 3.75);
-    return std::log(1.0 + t * (3.5156229 + t * (3.0899424 + t * (1.2067492 +
-                    t * (0.2659732 + t * (0.0360768 + t * 0.0045813))))));
+    return std::log(
+        1.0 + t * (3.5156229 +
+                   t * (3.0899424 +
+                        t * (1.2067492 + t * (0.2659732 + t * (0.0360768 + t * 0.0045813))))));
   }
   const double t = 3.75 / x;
   return x - 0.5 * std::log(x) +
-         std::log(0.39894228 + t * (0.01328592 + t * (0.00225319 + t * (-0.00157565 +
-                  t * (0.00916281 + t * (-0.02057706 + t * (0.02635537 +
-                  t * (-0.01647633 + t * 0.00392377))))))));
+         std::log(
+             0.39894228 +
+             t * (0.01328592 +
+                  t * (0.00225319 +
+                       t * (-0.00157565 +
+                            t * (0.00916281 +
+                                 t * (-0.02057706 +
+                                      t * (0.02635537 + t * (-0.01647633 + t * 0.00392377))))))));
 }
 
 double log_sum_exp(double a, double b) noexcept {
@@ -99,7 +106,7 @@ struct Receiver::Impl {
   // ---- history ring at the internal rate ----------------------------------------------------
   std::vector<float> ring;
   std::size_t ring_write = 0;  // == written % ring.size()
-  std::int64_t written = 0;  // internal samples written so far
+  std::int64_t written = 0;    // internal samples written so far
   std::vector<float> window_scratch;
 
   // ---- STFT detector -------------------------------------------------------------------------
@@ -114,8 +121,8 @@ struct Receiver::Impl {
   std::size_t spectra_frames = 0;
   std::int64_t frames_done = 0;  // STFT frames computed; frame f starts at sample f * hop
   std::vector<float> median_scratch;
-  std::vector<float> raw_row;   // one frame's band powers
-  std::vector<double> prefix;   // their prefix sums
+  std::vector<float> raw_row;                         // one frame's band powers
+  std::vector<double> prefix;                         // their prefix sums
   std::size_t neighbour_near = 3, neighbour_far = 6;  // bins: 1.5 and 3 tone spacings
   std::vector<double> drift_grid;
   std::vector<double> drift_scores;  // the current frame's score per drift hypothesis
@@ -137,8 +144,8 @@ struct Receiver::Impl {
   // ---- decoding slots ------------------------------------------------------------------------
   struct Slot {
     bool active = false;
-    double t0 = 0;       // internal sample of the start of the preamble
-    double drift = 0;    // sender clock relative to ours
+    double t0 = 0;     // internal sample of the start of the preamble
+    double drift = 0;  // sender clock relative to ours
     double score = 0;
     std::size_t symbols_done = 0;  // channel symbols (preamble included) with energies
     std::size_t total = 0;         // channel symbols in the frame; header end until known
@@ -149,20 +156,20 @@ struct Receiver::Impl {
     // [symbol][offset][candidate] sqrt energies, 16-bit relative to the symbol's largest
     std::vector<std::uint16_t> amplitude;
     std::vector<float> amplitude_scale;  // [symbol]
-    std::vector<float> energy;     // [symbol][candidate] at the fitted timing
-    std::vector<float> noise;      // [symbol] local noise estimate
+    std::vector<float> energy;           // [symbol][candidate] at the fitted timing
+    std::vector<float> noise;            // [symbol] local noise estimate
     // Preamble and header symbols: energy of every candidate with the frequencies moved by
     // -/+ probe_drift (at the nominal timing), for a frequency-domain drift refinement.
-    std::vector<float> probe;      // [symbol][2][candidate]
+    std::vector<float> probe;  // [symbol][2][candidate]
   };
   std::vector<Slot> slots;
   std::size_t max_symbols = 0;
 
   // ---- decoding scratch ----------------------------------------------------------------------
-  std::vector<float> tone_gain;      // calibrated energy per grid tone
+  std::vector<float> tone_gain;  // calibrated energy per grid tone
   std::vector<float> noise_scratch;
-  std::vector<float> peak_curve;  // [symbol][offset]
-  std::vector<float> amplitude_scratch;  // [offset][candidate] of one symbol
+  std::vector<float> peak_curve;          // [symbol][offset]
+  std::vector<float> amplitude_scratch;   // [offset][candidate] of one symbol
   std::vector<std::uint8_t> decoded;      // the last pass's Viterbi output, before RS
   std::vector<std::uint16_t> sent_tones;  // [symbol] re-encoded tone within the sub-band
   std::vector<double> gain_sum;
@@ -180,8 +187,12 @@ struct Receiver::Impl {
   ReceiverCounters counters;
 
   Impl(const Profile& p, double rate, const ReceiverOptions& o)
-      : profile(p), options(o), input_rate_hz(rate), internal_rate_hz(p.internal_rate_hz),
-        n(p.symbol_samples), preamble_count(p.preamble.size()) {
+      : profile(p),
+        options(o),
+        input_rate_hz(rate),
+        internal_rate_hz(p.internal_rate_hz),
+        n(p.symbol_samples),
+        preamble_count(p.preamble.size()) {
     profile.validate();
     if (!(rate > 0)) throw std::invalid_argument("input sample rate must be > 0");
     if (rate < profile.min_sample_rate_hz())
@@ -207,21 +218,26 @@ struct Receiver::Impl {
       // 16-bit precision is ample for tones 20 dB and more above the noise; where the band sits
       // well inside the passband the low recipe's shorter filters keep the state small (see
       // docs/PHONEMES.md, memory).
-      const bool roomy = profile.band_high_hz() * (1 + kMaxDrift) < 0.40 * std::min(rate, internal_rate_hz);
+      const bool roomy =
+          profile.band_high_hz() * (1 + kMaxDrift) < 0.40 * std::min(rate, internal_rate_hz);
       resampler = std::make_unique<audio::Resampler>(
-          rate, internal_rate_hz, roomy ? audio::ResampleQuality::low : audio::ResampleQuality::medium);
+          rate, internal_rate_hz,
+          roomy ? audio::ResampleQuality::low : audio::ResampleQuality::medium);
       chunk_in.resize(kInputChunk);
       // Twice one chunk's share: what does not fit waits in the resampler's own FIFO and comes
       // out with the next chunk.
-      chunk_out.resize(2 * static_cast<std::size_t>(std::ceil(static_cast<double>(kInputChunk) * internal_rate_hz / rate)) + 64);
+      chunk_out.resize(2 * static_cast<std::size_t>(std::ceil(static_cast<double>(kInputChunk) *
+                                                              internal_rate_hz / rate)) +
+                       64);
       resampler_bytes = roomy ? 80 * 1024 : 104 * 1024;
     } else {
       chunk_in.resize(kInputChunk);
     }
 
     // History: the preamble, the detector's latency and a few symbols, with drift room.
-    const double need = (static_cast<double>(preamble_count) + 6.0) * static_cast<double>(n) * 1.05 +
-                        4.0 * static_cast<double>(n);
+    const double need =
+        (static_cast<double>(preamble_count) + 6.0) * static_cast<double>(n) * 1.05 +
+        4.0 * static_cast<double>(n);
     const std::size_t size = (static_cast<std::size_t>(need) / 256 + 1) * 256;
     ring.assign(size, 0.0f);
     window_scratch.resize(n + n / 2 + 8);
@@ -236,18 +252,23 @@ struct Receiver::Impl {
     std::fill(fft_in, fft_in + nfft, 0.0f);
     hann.resize(n);
     for (std::size_t i = 0; i < n; ++i)
-      hann[i] = static_cast<float>(0.5 - 0.5 * std::cos(2 * std::numbers::pi * (static_cast<double>(i) + 0.5) /
-                                                        static_cast<double>(n)));
+      hann[i] = static_cast<float>(
+          0.5 - 0.5 * std::cos(2 * std::numbers::pi * (static_cast<double>(i) + 0.5) /
+                               static_cast<double>(n)));
     bin_hz = internal_rate_hz / static_cast<double>(nfft);
-    neighbour_near = static_cast<std::size_t>(std::lround(1.5 * profile.tone_spacing_hz() / bin_hz));
-    neighbour_far = std::max(neighbour_near + 1, static_cast<std::size_t>(std::lround(3.0 * profile.tone_spacing_hz() / bin_hz)));
+    neighbour_near =
+        static_cast<std::size_t>(std::lround(1.5 * profile.tone_spacing_hz() / bin_hz));
+    neighbour_far =
+        std::max(neighbour_near + 1,
+                 static_cast<std::size_t>(std::lround(3.0 * profile.tone_spacing_hz() / bin_hz)));
     const double lo = profile.band_low_hz() * (1 - kMaxDrift - 0.005);
     const double hi = profile.band_high_hz() * (1 + kMaxDrift + 0.005);
     bin_lo = static_cast<std::size_t>(std::max(1.0, std::floor(lo / bin_hz) - 2));
     const auto bin_hi = std::min(nfft / 2, static_cast<std::size_t>(std::ceil(hi / bin_hz) + 2));
     bins = bin_hi - bin_lo + 1;
-    const double frames_needed =
-        static_cast<double>(preamble_count) * static_cast<double>(n) * 1.03 / static_cast<double>(hop) + 6;
+    const double frames_needed = static_cast<double>(preamble_count) * static_cast<double>(n) *
+                                     1.03 / static_cast<double>(hop) +
+                                 6;
     spectra_frames = 1;
     while (static_cast<double>(spectra_frames) < frames_needed) spectra_frames <<= 1;
     spectra.assign(spectra_frames * bins, 0.0f);
@@ -256,7 +277,8 @@ struct Receiver::Impl {
     prefix.resize(bins + 1);
     // Drift hypotheses: the highest tone moves by at most a quarter of a tone spacing between
     // neighbours.
-    const double step = 0.5 * 0.25 * profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count - 1) * 2;
+    const double step =
+        0.5 * 0.25 * profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count - 1) * 2;
     const int half = static_cast<int>(std::ceil(kMaxDrift / step));
     for (int k = -half; k <= half; ++k) drift_grid.push_back(k * step);
     drift_scores.assign(drift_grid.size(), 0.0);
@@ -269,9 +291,10 @@ struct Receiver::Impl {
       for (std::size_t s = 0; s < preamble_count; ++s) {
         Cell& c = cells[i * preamble_count + s];
         const double d = drift_grid[i];
-        c.frames_back = static_cast<std::int64_t>(
-            std::llround(static_cast<double>(preamble_count - 1 - s) * frames_per_symbol / (1 + d)));
-        const double bin = profile.tone_hz(profile.preamble[s]) * (1 + d) / bin_hz - static_cast<double>(bin_lo);
+        c.frames_back = static_cast<std::int64_t>(std::llround(
+            static_cast<double>(preamble_count - 1 - s) * frames_per_symbol / (1 + d)));
+        const double bin =
+            profile.tone_hz(profile.preamble[s]) * (1 + d) / bin_hz - static_cast<double>(bin_lo);
         c.bin = static_cast<std::size_t>(std::max(0.0, std::floor(bin)));
         c.frac = static_cast<float>(bin - std::floor(bin));
         c.valid = bin >= 0 && c.bin + 1 < bins;
@@ -317,7 +340,6 @@ struct Receiver::Impl {
     if (fft_out) fftwf_free(fft_out);
   }
 
-
   // Copies internal samples [start, start + len) from the ring; false if not (or no longer) there.
   bool fetch(std::int64_t start, std::size_t len, float* out) const noexcept {
     if (start < 0 || start + static_cast<std::int64_t>(len) > written ||
@@ -335,7 +357,8 @@ struct Receiver::Impl {
   double energy_at(double t, double frequency_hz) noexcept {
     const auto start = static_cast<std::int64_t>(std::llround(t));
     if (!fetch(start, n, window_scratch.data())) return -1;
-    return goertzel(window_scratch.data(), n, 2 * std::numbers::pi * frequency_hz / internal_rate_hz);
+    return goertzel(window_scratch.data(), n,
+                    2 * std::numbers::pi * frequency_hz / internal_rate_hz);
   }
 
   // ---------------------------------------------------------------------------------------------
@@ -366,7 +389,8 @@ struct Receiver::Impl {
       median_scratch[b] = row[b];
       raw_row[b] = row[b];
     }
-    std::nth_element(median_scratch.begin(), median_scratch.begin() + static_cast<std::ptrdiff_t>(bins / 2),
+    std::nth_element(median_scratch.begin(),
+                     median_scratch.begin() + static_cast<std::ptrdiff_t>(bins / 2),
                      median_scratch.end());
     // Noise floor: the band's median power, but no lower than 30 dB under the frame's peak (a
     // clean signal has no noise to speak of).
@@ -382,15 +406,18 @@ struct Receiver::Impl {
     for (std::size_t b = 0; b < bins; ++b) prefix[b + 1] = prefix[b] + raw_row[b];
     const std::size_t near = neighbour_near, far = neighbour_far;
     for (std::size_t b = 0; b < bins; ++b) {
-      const std::size_t l0 = b >= far ? b - far : 0, l1 = b + 1 >= near ? b + 1 - near : 0;  // [b-far, b-near]
-      const std::size_t r0 = std::min(bins, b + near), r1 = std::min(bins, b + far + 1);  // [b+near, b+far]
+      const std::size_t l0 = b >= far ? b - far : 0,
+                        l1 = b + 1 >= near ? b + 1 - near : 0;  // [b-far, b-near]
+      const std::size_t r0 = std::min(bins, b + near),
+                        r1 = std::min(bins, b + far + 1);  // [b+near, b+far]
       const auto used = static_cast<double>((l1 - l0) + (r1 - r0));
       const double local = (prefix[l1] - prefix[l0]) + (prefix[r1] - prefix[r0]);
       const double reference = std::max(static_cast<double>(median), used > 0 ? local / used : 0.0);
       row[b] = static_cast<float>(raw_row[b] / reference);
     }
 
-    const std::int64_t oldest = std::max<std::int64_t>(0, frames_done - static_cast<std::int64_t>(spectra_frames) + 1);
+    const std::int64_t oldest =
+        std::max<std::int64_t>(0, frames_done - static_cast<std::int64_t>(spectra_frames) + 1);
 
     double best = 0;
     std::size_t best_index = 0;
@@ -415,7 +442,8 @@ struct Receiver::Impl {
         const std::int64_t before = f - frames_per_symbol_int;
         float earlier = 0;
         if (before >= oldest) {
-          const float* q = &spectra[(static_cast<std::size_t>(before) & (spectra_frames - 1)) * bins];
+          const float* q =
+              &spectra[(static_cast<std::size_t>(before) & (spectra_frames - 1)) * bins];
           earlier = q[b0] * (1 - frac) + q[b0 + 1] * frac;
         }
         score += std::min(kCellCap, cell) - 0.5f * std::min(kCellCap, earlier);
@@ -466,7 +494,8 @@ struct Receiver::Impl {
 
   void start_slot(const Candidate& c) noexcept {
     ++counters.detections;
-    TRACE("detect frame %lld score %.2f drift %.4f\n", static_cast<long long>(c.frame), c.score, c.drift);
+    TRACE("detect frame %lld score %.2f drift %.4f\n", static_cast<long long>(c.frame), c.score,
+          c.drift);
     const double nn = static_cast<double>(n);
     const double t_last = static_cast<double>(c.frame) * static_cast<double>(hop);
     const double t0_coarse = t_last - static_cast<double>(preamble_count - 1) * nn / (1 + c.drift);
@@ -510,7 +539,8 @@ struct Receiver::Impl {
       }
     }
     const double time_drift = best_d;
-    const double step_coarse = profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count - 1) * 0.25;
+    const double step_coarse =
+        profile.tone_spacing_hz() / profile.tone_hz(profile.tone_count - 1) * 0.25;
     // The detector places the start within half a hop (n/4) and the drift within half a grid
     // step; stage 1 covers that, stage 2 refines by 4.
     for (int stage = 0; stage < 2; ++stage) {
@@ -535,8 +565,20 @@ struct Receiver::Impl {
       ++counters.rejected_detections;
       return;
     }
-    *slot = Slot{true, best_t, best_d, quality, 0, 0, false, 0, {}, {}, std::move(slot->amplitude),
-                 std::move(slot->amplitude_scale), std::move(slot->energy), std::move(slot->noise),
+    *slot = Slot{true,
+                 best_t,
+                 best_d,
+                 quality,
+                 0,
+                 0,
+                 false,
+                 0,
+                 {},
+                 {},
+                 std::move(slot->amplitude),
+                 std::move(slot->amplitude_scale),
+                 std::move(slot->energy),
+                 std::move(slot->noise),
                  std::move(slot->probe)};
     slot->shape.preamble = preamble_count;
     slot->shape.header = header_symbols();
@@ -576,8 +618,9 @@ struct Receiver::Impl {
   }
 
   [[nodiscard]] double symbol_start(const Slot& s, std::size_t j) const noexcept {
-    return s.t0 + static_cast<double>(detail::symbol_start_samples(profile, s.shape, fragments, j)) /
-                      (1 + s.drift);
+    return s.t0 +
+           static_cast<double>(detail::symbol_start_samples(profile, s.shape, fragments, j)) /
+               (1 + s.drift);
   }
 
   // Tones compared for channel symbol j: the preamble's own tone, a coded symbol's sub-band,
@@ -607,8 +650,10 @@ struct Receiver::Impl {
         measure_symbol(s, j, t);
         ++s.symbols_done;
         if (s.symbols_done == s.total) {
-          if (!s.header_done) finish_header(s);
-          else finish_frame(s, sink);
+          if (!s.header_done)
+            finish_header(s);
+          else
+            finish_frame(s, sink);
         }
       }
     }
@@ -624,7 +669,8 @@ struct Receiver::Impl {
       fetch(first, n, window_scratch.data());
       for (std::size_t c = 0; c < count; ++c) {
         const double f = profile.tone_hz(candidate_tone(s, j, c)) * (1 + s.drift);
-        const double e = goertzel(window_scratch.data(), n, 2 * std::numbers::pi * f / internal_rate_hz);
+        const double e =
+            goertzel(window_scratch.data(), n, 2 * std::numbers::pi * f / internal_rate_hz);
         const auto amp = static_cast<float>(std::sqrt(std::max(0.0, e)));
         a[static_cast<std::size_t>(o) * candidates + c] = amp;
         largest = std::max(largest, amp);
@@ -648,14 +694,18 @@ struct Receiver::Impl {
     s.amplitude_scale[j] = scale;
     std::uint16_t* q = &s.amplitude[j * kOffsets * candidates];
     for (std::size_t k = 0; k < static_cast<std::size_t>(kOffsets) * candidates; ++k)
-      q[k] = scale > 0 ? static_cast<std::uint16_t>(std::lround(std::min(65535.0f, a[k] / scale))) : 0;
+      q[k] =
+          scale > 0 ? static_cast<std::uint16_t>(std::lround(std::min(65535.0f, a[k] / scale))) : 0;
   }
-  [[nodiscard]] float stored_amplitude(const Slot& s, std::size_t j, int o, std::size_t c) const noexcept {
-    return s.amplitude_scale[j] * s.amplitude[(j * kOffsets + static_cast<std::size_t>(o)) * candidates + c];
+  [[nodiscard]] float stored_amplitude(const Slot& s, std::size_t j, int o,
+                                       std::size_t c) const noexcept {
+    return s.amplitude_scale[j] *
+           s.amplitude[(j * kOffsets + static_cast<std::size_t>(o)) * candidates + c];
   }
 
   // Interpolated amplitude of candidate c of symbol j at timing offset delta (samples).
-  [[nodiscard]] double amplitude_at(const Slot& s, std::size_t j, std::size_t c, double delta) const noexcept {
+  [[nodiscard]] double amplitude_at(const Slot& s, std::size_t j, std::size_t c,
+                                    double delta) const noexcept {
     const double step = static_cast<double>(n) / 8;
     double u = delta / step + 2;
     u = std::clamp(u, 0.0, static_cast<double>(kOffsets - 1));
@@ -665,7 +715,8 @@ struct Receiver::Impl {
   }
 
   [[nodiscard]] double peak_amplitude_at(std::size_t j, double delta) const noexcept {
-    double u = std::clamp(delta / (static_cast<double>(n) / 8) + 2, 0.0, static_cast<double>(kOffsets - 1));
+    double u = std::clamp(delta / (static_cast<double>(n) / 8) + 2, 0.0,
+                          static_cast<double>(kOffsets - 1));
     const auto k = std::min(static_cast<int>(u), kOffsets - 2);
     const double frac = u - k;
     const float* m = &peak_curve[j * kOffsets];
@@ -686,7 +737,8 @@ struct Receiver::Impl {
     for (std::size_t j = first; j < count; ++j) {
       for (int o = 0; o < kOffsets; ++o) {
         float m = 0;
-        for (std::size_t c = 0; c < candidate_count(j); ++c) m = std::max(m, stored_amplitude(s, j, o, c));
+        for (std::size_t c = 0; c < candidate_count(j); ++c)
+          m = std::max(m, stored_amplitude(s, j, o, c));
         peak_curve[j * kOffsets + static_cast<std::size_t>(o)] = m;
       }
     }
@@ -761,7 +813,8 @@ struct Receiver::Impl {
     const std::size_t mid = (first + count - 1) / 2;
     const auto mid_samples =
         static_cast<double>(detail::symbol_start_samples(profile, s.shape, fragments, mid));
-    const double t_mid = s.t0 + mid_samples / (1 + s.drift) + fit.offset + fit.slope * static_cast<double>(mid);
+    const double t_mid =
+        s.t0 + mid_samples / (1 + s.drift) + fit.offset + fit.slope * static_cast<double>(mid);
     s.drift = new_drift;
     s.t0 = t_mid - mid_samples / (1 + new_drift);
   }
@@ -775,7 +828,8 @@ struct Receiver::Impl {
       std::size_t m = 0;
       for (std::size_t j = preamble_count; j < count; ++j) noise_scratch[m++] = s.noise[j];
       if (m > 0) {
-        std::nth_element(noise_scratch.begin(), noise_scratch.begin() + static_cast<std::ptrdiff_t>(m / 2),
+        std::nth_element(noise_scratch.begin(),
+                         noise_scratch.begin() + static_cast<std::ptrdiff_t>(m / 2),
                          noise_scratch.begin() + static_cast<std::ptrdiff_t>(m));
         floor = noise_scratch[m / 2];
       }
@@ -787,13 +841,23 @@ struct Receiver::Impl {
       for (std::size_t p = 0; p < preamble_count; ++p) {
         const auto tone = static_cast<double>(profile.preamble[p]);
         const double g = std::max(0.0, static_cast<double>(s.energy[p * candidates]) - floor);
-        if (tone <= static_cast<double>(k) && (below_f < 0 || tone > below_f)) { below_f = tone; below_g = g; }
-        if (tone >= static_cast<double>(k) && (above_f < 0 || tone < above_f)) { above_f = tone; above_g = g; }
+        if (tone <= static_cast<double>(k) && (below_f < 0 || tone > below_f)) {
+          below_f = tone;
+          below_g = g;
+        }
+        if (tone >= static_cast<double>(k) && (above_f < 0 || tone < above_f)) {
+          above_f = tone;
+          above_g = g;
+        }
       }
       double g;
-      if (below_f < 0) g = above_g;
-      else if (above_f < 0 || above_f == below_f) g = below_g;
-      else g = below_g + (above_g - below_g) * (static_cast<double>(k) - below_f) / (above_f - below_f);
+      if (below_f < 0)
+        g = above_g;
+      else if (above_f < 0 || above_f == below_f)
+        g = below_g;
+      else
+        g = below_g +
+            (above_g - below_g) * (static_cast<double>(k) - below_f) / (above_f - below_f);
       tone_gain[k] = static_cast<float>(std::max(g, 0.05 * floor));
     }
     // The preamble gives few, noisy samples of the response; the data symbols give many of the
@@ -804,7 +868,8 @@ struct Receiver::Impl {
     std::size_t used = 0;
     for (std::size_t j = preamble_count; j < count; ++j) {
       double peak = 0;
-      for (std::size_t c = 0; c < candidates; ++c) peak = std::max(peak, static_cast<double>(s.energy[j * candidates + c]));
+      for (std::size_t c = 0; c < candidates; ++c)
+        peak = std::max(peak, static_cast<double>(s.energy[j * candidates + c]));
       es += peak;
       ++used;
     }
@@ -829,13 +894,15 @@ struct Receiver::Impl {
       const double g = tone_gain[candidate_tone(s, j, c)];
       // Energy far above what this tone's signal and the noise can give is an interferer (a
       // whistle, a sweep, a voice): clipped, so that it cannot make a confident wrong decision.
-      const double e = std::min(static_cast<double>(s.energy[j * candidates + c]), kEnergyClip * (g + noise));
+      const double e =
+          std::min(static_cast<double>(s.energy[j * candidates + c]), kEnergyClip * (g + noise));
       lambda[c] = log_bessel_i0(2 * std::sqrt(g * e) / noise) - g / noise;
     }
   }
 
   // Soft bits of coded symbols [first, first + count) into `soft` (channel order).
-  std::size_t soft_bits(const Slot& s, std::size_t first, std::size_t count, double floor) noexcept {
+  std::size_t soft_bits(const Slot& s, std::size_t first, std::size_t count,
+                        double floor) noexcept {
     const unsigned b = profile.bits_per_symbol();
     std::size_t k = 0;
     for (std::size_t j = first; j < first + count; ++j) {
@@ -848,8 +915,10 @@ struct Receiver::Impl {
         double one = -1e300, zero = -1e300;
         const unsigned mask = 1u << (b - 1 - bit);
         for (std::size_t c = 0; c < candidates; ++c) {
-          if (detail::gray(static_cast<unsigned>(c)) & mask) one = log_sum_exp(one, lambda[c]);
-          else zero = log_sum_exp(zero, lambda[c]);
+          if (detail::gray(static_cast<unsigned>(c)) & mask)
+            one = log_sum_exp(one, lambda[c]);
+          else
+            zero = log_sum_exp(zero, lambda[c]);
         }
         const double llr = std::clamp(one - zero, -40.0, 40.0);
         soft[k++] = static_cast<std::uint8_t>(std::clamp(128.0 + llr * 12.0, 0.0, 255.0));
@@ -865,8 +934,8 @@ struct Receiver::Impl {
     const std::size_t step = detail::interleave_step(nbits);
     for (std::size_t j = 0; j < nbits; ++j) soft_deinterleaved[j] = soft[(j * step) % nbits];
     const std::size_t used = detail::coded_bits(profile.inner_code, info_bytes);
-    return viterbi->decode(std::span<const std::uint8_t>(soft_deinterleaved.data(), used), info_bytes,
-                           std::span<std::uint8_t>(bits_out.data(), info_bytes));
+    return viterbi->decode(std::span<const std::uint8_t>(soft_deinterleaved.data(), used),
+                           info_bytes, std::span<std::uint8_t>(bits_out.data(), info_bytes));
   }
 
   // Moves the energies of symbols [0, count) to a relative drift correction within the probes'
@@ -880,7 +949,8 @@ struct Receiver::Impl {
       for (std::size_t c = 0; c < cc; ++c) {
         const double a0 = stored_amplitude(s, j, 2, c);
         const double e0 = a0 * a0;
-        const double em = s.probe[(j * 2) * candidates + c], ep = s.probe[(j * 2 + 1) * candidates + c];
+        const double em = s.probe[(j * 2) * candidates + c],
+                     ep = s.probe[(j * 2 + 1) * candidates + c];
         const double e = std::max(0.0, e0 + 0.5 * x * (ep - em) + 0.5 * x * x * (ep - 2 * e0 + em));
         float& stored = s.energy[j * candidates + c];
         stored = e0 > 0 ? static_cast<float>(stored * (e / e0)) : static_cast<float>(e);
@@ -902,16 +972,19 @@ struct Receiver::Impl {
     bool ok = false;
     if (profile.mode == Mode::coded) {
       ok = decode_block(s, preamble_count, s.shape.header, detail::kHeaderBytes, floor);
-      if (ok) std::copy(bits_out.begin(), bits_out.begin() + detail::kHeaderBytes, s.header.begin());
+      if (ok)
+        std::copy(bits_out.begin(), bits_out.begin() + detail::kHeaderBytes, s.header.begin());
     } else {
       ok = true;
-      letter_digits(s, preamble_count, s.shape.header, floor, s.header.data(), detail::kHeaderBytes);
+      letter_digits(s, preamble_count, s.shape.header, floor, s.header.data(),
+                    detail::kHeaderBytes);
     }
     const std::uint8_t check = crc8(std::span<const std::uint8_t>(s.header.data(), 4));
     ok = ok && check == s.header[4] && (s.header[0] >> 4) == kFrameVersion;
     const std::size_t length = s.header[3];
     ok = ok && length <= profile.max_payload_bytes;
-    TRACE("header %02x %02x %02x %02x %02x ok=%d\n", s.header[0], s.header[1], s.header[2], s.header[3], s.header[4], ok);
+    TRACE("header %02x %02x %02x %02x %02x ok=%d\n", s.header[0], s.header[1], s.header[2],
+          s.header[3], s.header[4], ok);
     if (!ok) {
       ++counters.header_failures;
       s.active = false;
@@ -942,7 +1015,8 @@ struct Receiver::Impl {
     shape.preamble = preamble_count;
     shape.header = header_symbols();
     if (profile.mode == Mode::coded)
-      shape.payload = detail::coded_symbols(profile, length + detail::kCrcBytes + profile.rs_parity_bytes);
+      shape.payload =
+          detail::coded_symbols(profile, length + detail::kCrcBytes + profile.rs_parity_bytes);
     else
       shape.payload = length * fragments + detail::digits_for_bits(profile, 24);
     return shape;
@@ -993,7 +1067,8 @@ struct Receiver::Impl {
       for (int pass = 0; pass < 3 && !ok; ++pass) {
         if (pass > 0 && !learn_tone_gains(s, payload_first, block)) break;
         if (!decode_block(s, payload_first, s.shape.payload, block, floor)) break;
-        std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(block), decoded.begin());
+        std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(block),
+                  decoded.begin());
         const int fixed = rs->decode(std::span<std::uint8_t>(bits_out.data(), block));
         f.length = s.length;
         for (std::size_t i = 0; i < s.length; ++i) f.payload[i] = static_cast<char>(bits_out[i]);
@@ -1002,10 +1077,12 @@ struct Receiver::Impl {
         // CRC-24 over the header's first four bytes and the payload.
         std::uint8_t checked[4 + Frame::kMaxPayload];
         std::copy(s.header.begin(), s.header.begin() + 4, checked);
-        std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(s.length), checked + 4);
+        std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(s.length),
+                  checked + 4);
         const std::uint32_t crc = crc24(std::span<const std::uint8_t>(checked, 4 + s.length));
         const std::uint32_t sent = (std::uint32_t{bits_out[s.length]} << 16) |
-                                   (std::uint32_t{bits_out[s.length + 1]} << 8) | bits_out[s.length + 2];
+                                   (std::uint32_t{bits_out[s.length + 1]} << 8) |
+                                   bits_out[s.length + 2];
         ok = crc == sent;
       }
       if (ok) f.corrected_symbols = count_corrected(s, payload_first);
@@ -1014,13 +1091,16 @@ struct Receiver::Impl {
     }
     f.ok = ok;
     fill_stats(s, f, floor);
-    if (ok) ++counters.frames_ok;
-    else ++counters.frames_damaged;
+    if (ok)
+      ++counters.frames_ok;
+    else
+      ++counters.frames_damaged;
     if (ok || options.report_damaged) sink.on_frame(f);
   }
 
   // Re-encodes `bytes` into the tones (within their sub-band) of `symbols` coded symbols.
-  void reencode(std::span<const std::uint8_t> bytes, std::size_t symbols, std::uint16_t* tones) noexcept {
+  void reencode(std::span<const std::uint8_t> bytes, std::size_t symbols,
+                std::uint16_t* tones) noexcept {
     reencoded_bits.clear();
     detail::conv_encode(profile.inner_code, bytes, reencoded_bits);
     const unsigned b = profile.bits_per_symbol();
@@ -1055,9 +1135,11 @@ struct Receiver::Impl {
     bool any = false;
     for (std::size_t k = 0; k < profile.tone_count; ++k) {
       if (gain_count[k] == 0) continue;
-      const double measured = std::max(gain_sum[k] / gain_count[k], 0.02 * static_cast<double>(tone_gain[k]));
+      const double measured =
+          std::max(gain_sum[k] / gain_count[k], 0.02 * static_cast<double>(tone_gain[k]));
       // One or two samples per tone: blend with the calibrated gain by sample count.
-      const double w = static_cast<double>(gain_count[k]) / (static_cast<double>(gain_count[k]) + 1.0);
+      const double w =
+          static_cast<double>(gain_count[k]) / (static_cast<double>(gain_count[k]) + 1.0);
       tone_gain[k] = static_cast<float>(w * measured + (1 - w) * tone_gain[k]);
       any = true;
     }
@@ -1088,12 +1170,12 @@ struct Receiver::Impl {
       std::size_t best_letter = 0;
       for (std::size_t q = 0; q < fragments; ++q) {
         likelihoods(s, first + l * fragments + q, floor);
-        for (std::size_t c = 0; c < candidates; ++c)
-          s_lambda_[q * candidates + c] = lambda[c];
+        for (std::size_t c = 0; c < candidates; ++c) s_lambda_[q * candidates + c] = lambda[c];
       }
       for (std::size_t a = 0; a < set.phonemes.size(); ++a) {
         double score = 0;
-        for (std::size_t q = 0; q < fragments; ++q) score += s_lambda_[q * candidates + set.phonemes[a][q]];
+        for (std::size_t q = 0; q < fragments; ++q)
+          score += s_lambda_[q * candidates + set.phonemes[a][q]];
         if (score > best) {
           best = score;
           best_letter = a;
@@ -1101,16 +1183,20 @@ struct Receiver::Impl {
       }
       indices[l] = best_letter;
       const std::string& letter = set.alphabet.letters[best_letter];
-      if (text + letter.size() > Frame::kMaxPayload) fits = false;
+      if (text + letter.size() > Frame::kMaxPayload)
+        fits = false;
       else {
-        std::copy(letter.begin(), letter.end(), f.payload.begin() + static_cast<std::ptrdiff_t>(text));
+        std::copy(letter.begin(), letter.end(),
+                  f.payload.begin() + static_cast<std::ptrdiff_t>(text));
         text += letter.size();
       }
     }
     f.length = text;
     std::uint8_t crc_bytes[3];
-    letter_digits(s, first + letters * fragments, detail::digits_for_bits(profile, 24), floor, crc_bytes, 3);
-    const std::uint32_t sent = (std::uint32_t{crc_bytes[0]} << 16) | (std::uint32_t{crc_bytes[1]} << 8) | crc_bytes[2];
+    letter_digits(s, first + letters * fragments, detail::digits_for_bits(profile, 24), floor,
+                  crc_bytes, 3);
+    const std::uint32_t sent =
+        (std::uint32_t{crc_bytes[0]} << 16) | (std::uint32_t{crc_bytes[1]} << 8) | crc_bytes[2];
     const std::uint32_t crc = detail::letters_crc(std::span<const std::uint8_t>(s.header.data(), 4),
                                                   std::span<const std::size_t>(indices, letters));
     return fits && crc == sent;
@@ -1143,7 +1229,8 @@ struct Receiver::Impl {
   // ---------------------------------------------------------------------------------------------
   void process(const audio::BlockView& block, FrameSink& sink) noexcept {
     if (block.frames == 0) return;
-    if (std::abs(block.sample_rate_hz - input_rate_hz) > 1e-6 || options.channel >= block.channels()) {
+    if (std::abs(block.sample_rate_hz - input_rate_hz) > 1e-6 ||
+        options.channel >= block.channels()) {
       counters.samples += block.frames;
       return;
     }
@@ -1164,8 +1251,9 @@ struct Receiver::Impl {
         chunk_in[i] = v;
       }
       if (resampler) {
-        const std::size_t produced = resampler->process(std::span<const float>(chunk_in.data(), count),
-                                                        std::span<float>(chunk_out.data(), chunk_out.size()));
+        const std::size_t produced =
+            resampler->process(std::span<const float>(chunk_in.data(), count),
+                               std::span<float>(chunk_out.data(), chunk_out.size()));
         push_internal(chunk_out.data(), produced, sink);
       } else {
         push_internal(chunk_in.data(), count, sink);
@@ -1178,7 +1266,8 @@ struct Receiver::Impl {
   void flush(FrameSink& sink) noexcept {
     if (resampler) {
       for (int round = 0; round < 64; ++round) {
-        const std::size_t produced = resampler->flush(std::span<float>(chunk_out.data(), chunk_out.size()));
+        const std::size_t produced =
+            resampler->flush(std::span<float>(chunk_out.data(), chunk_out.size()));
         if (produced == 0) break;
         push_internal(chunk_out.data(), produced, sink);
       }
@@ -1206,21 +1295,24 @@ struct Receiver::Impl {
 
   [[nodiscard]] std::size_t heap_bytes() const noexcept {
     std::size_t bytes = sizeof(Impl);
-    bytes += (ring.size() + window_scratch.size() + hann.size() + spectra.size() + median_scratch.size() +
-              chunk_in.size() + chunk_out.size() + tone_gain.size() + noise_scratch.size() +
-              peak_curve.size()) * sizeof(float);
+    bytes += (ring.size() + window_scratch.size() + hann.size() + spectra.size() +
+              median_scratch.size() + chunk_in.size() + chunk_out.size() + tone_gain.size() +
+              noise_scratch.size() + peak_curve.size()) *
+             sizeof(float);
     bytes += nfft * sizeof(float) + (nfft / 2 + 1) * sizeof(fftwf_complex);
-    bytes += drift_grid.size() * sizeof(double) + lambda.size() * sizeof(double) + s_lambda_.size() * sizeof(double);
+    bytes += drift_grid.size() * sizeof(double) + lambda.size() * sizeof(double) +
+             s_lambda_.size() * sizeof(double);
     for (const auto& s : slots)
       bytes += s.amplitude.size() * sizeof(std::uint16_t) +
-               (s.amplitude_scale.size() + s.energy.size() + s.noise.size()) * sizeof(float) + sizeof(Slot);
+               (s.amplitude_scale.size() + s.energy.size() + s.noise.size()) * sizeof(float) +
+               sizeof(Slot);
     bytes += amplitude_scratch.size() * sizeof(float);
     bytes += soft.size() + soft_deinterleaved.size() + bits_out.size() + reencoded_bits.capacity() +
              hard.size() * sizeof(std::uint16_t) + reencoded.capacity() * sizeof(std::uint16_t);
     if (viterbi) bytes += viterbi->heap_bytes();
     if (rs) bytes += 2048;
     bytes += resampler_bytes;  // libsoxr's state and the resampler's FIFO, measured with mallinfo2
-    bytes += 16 * 1024;                 // FFTW plan
+    bytes += 16 * 1024;        // FFTW plan
     return bytes;
   }
 };
@@ -1230,12 +1322,24 @@ Receiver::Receiver(const Profile& profile, double input_rate_hz, const ReceiverO
   impl_->s_lambda_.resize(8 * impl_->candidates);
 }
 Receiver::~Receiver() = default;
-void Receiver::process(const audio::BlockView& block, FrameSink& sink) noexcept { impl_->process(block, sink); }
-void Receiver::flush(FrameSink& sink) noexcept { impl_->flush(sink); }
-void Receiver::reset() noexcept { impl_->reset(); }
-const ReceiverCounters& Receiver::counters() const noexcept { return impl_->counters; }
-const Profile& Receiver::profile() const noexcept { return impl_->profile; }
-std::size_t Receiver::heap_size_bytes() const noexcept { return impl_->heap_bytes(); }
+void Receiver::process(const audio::BlockView& block, FrameSink& sink) noexcept {
+  impl_->process(block, sink);
+}
+void Receiver::flush(FrameSink& sink) noexcept {
+  impl_->flush(sink);
+}
+void Receiver::reset() noexcept {
+  impl_->reset();
+}
+const ReceiverCounters& Receiver::counters() const noexcept {
+  return impl_->counters;
+}
+const Profile& Receiver::profile() const noexcept {
+  return impl_->profile;
+}
+std::size_t Receiver::heap_size_bytes() const noexcept {
+  return impl_->heap_bytes();
+}
 
 std::vector<Frame> decode_buffer(const Profile& profile, const audio::Buffer& sound,
                                  const ReceiverOptions& options, std::size_t block) {

@@ -28,11 +28,12 @@ audio::Buffer render(const Profile& p, std::span<const std::uint16_t> symbols,
   const double symbol_s = p.symbol_duration_s();
   const double ramp_s = p.ramp_s;
   for (std::size_t j = 0; j < symbols.size(); ++j) {
-    const double t0 =
-        static_cast<double>(detail::symbol_start_samples(p, shape, fragments, j)) / p.internal_rate_hz;
+    const double t0 = static_cast<double>(detail::symbol_start_samples(p, shape, fragments, j)) /
+                      p.internal_rate_hz;
     const double w = 2 * std::numbers::pi * p.tone_hz(symbols[j]);
     const auto first = static_cast<std::size_t>(std::ceil(t0 * rate_hz));
-    const auto end = std::min(total, static_cast<std::size_t>(std::ceil((t0 + symbol_s) * rate_hz)));
+    const auto end =
+        std::min(total, static_cast<std::size_t>(std::ceil((t0 + symbol_s) * rate_hz)));
     for (std::size_t n = first; n < end; ++n) {
       const double t = static_cast<double>(n) / rate_hz;
       const double u = t - t0;

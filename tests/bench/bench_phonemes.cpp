@@ -122,7 +122,8 @@ int run_condition(const Condition& c) {
     bool got = false;
     for (const auto& f : decode_buffer(p, heard)) {
       if (!f.ok) continue;
-      if (f.text() == m.text && f.from == m.from && f.to == m.to) got = true;
+      if (f.text() == m.text && f.from == m.from && f.to == m.to)
+        got = true;
       else {
         ++g_wrong;
         std::printf("!! WRONG MESSAGE ACCEPTED in %s: '%.*s'\n", c.name.c_str(),
@@ -138,7 +139,8 @@ void row(const Condition& c) {
   const auto t0 = std::chrono::steady_clock::now();
   const int ok = run_condition(c);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("| %-44s | %-9s | %2d/%-2d | %5.1f s |\n", c.name.c_str(), c.profile.c_str(), ok, g_trials, s);
+  std::printf("| %-44s | %-9s | %2d/%-2d | %5.1f s |\n", c.name.c_str(), c.profile.c_str(), ok,
+              g_trials, s);
   std::fflush(stdout);
 }
 
@@ -173,17 +175,19 @@ void section_noise() {
 
 void section_room() {
   header("Rooms (random shoebox 4-8 x 3-7 x 2.5-3.5 m, source 1-4 m from the microphone)");
-  for (std::optional<double> snr : {std::optional<double>{}, std::optional<double>{0.0},
-                                    std::optional<double>{-8.0}, std::optional<double>{-12.0},
-                                    std::optional<double>{-14.0}}) {
-    Condition c{"RT60 0.6 s, direct path, " + (snr ? fmt("SNR %.0f dB", *snr) : std::string("no noise"))};
+  for (std::optional<double> snr :
+       {std::optional<double>{}, std::optional<double>{0.0}, std::optional<double>{-8.0},
+        std::optional<double>{-12.0}, std::optional<double>{-14.0}}) {
+    Condition c{"RT60 0.6 s, direct path, " +
+                (snr ? fmt("SNR %.0f dB", *snr) : std::string("no noise"))};
     c.rt60_s = 0.6;
     c.snr_db = snr;
     row(c);
   }
-  for (std::optional<double> snr : {std::optional<double>{}, std::optional<double>{0.0},
-                                    std::optional<double>{-6.0}}) {
-    Condition c{"RT60 1.0 s, no direct path, " + (snr ? fmt("SNR %.0f dB", *snr) : std::string("no noise"))};
+  for (std::optional<double> snr :
+       {std::optional<double>{}, std::optional<double>{0.0}, std::optional<double>{-6.0}}) {
+    Condition c{"RT60 1.0 s, no direct path, " +
+                (snr ? fmt("SNR %.0f dB", *snr) : std::string("no noise"))};
     c.rt60_s = 1.0;
     c.direct_path = false;
     c.snr_db = snr;
@@ -194,7 +198,9 @@ void section_room() {
   r.snr_db = -20;
   row(r);
   for (std::optional<double> snr : {std::optional<double>{}, std::optional<double>{-10.0}}) {
-    Condition q{"RT60 1.0 s, no direct path, " + (snr ? fmt("SNR %.0f dB", *snr) : std::string("no noise")), "robust"};
+    Condition q{
+        "RT60 1.0 s, no direct path, " + (snr ? fmt("SNR %.0f dB", *snr) : std::string("no noise")),
+        "robust"};
     q.rt60_s = 1.0;
     q.direct_path = false;
     q.snr_db = snr;
@@ -272,12 +278,15 @@ void section_two() {
     for (const auto& f : decode_buffer(b, heard)) got_b |= f.ok && f.text() == mb.text;
     both += got_a && got_b;
   }
-  std::printf("| both decoded, RT60 0.4 s, SNR -5 dB | default + default@1 | %d/%d | |\n", both, g_trials);
+  std::printf("| both decoded, RT60 0.4 s, SNR -5 dB | default + default@1 | %d/%d | |\n", both,
+              g_trials);
 }
 
 void section_false() {
   header("False messages: one hour each of noise, speech babble and music-like tones");
-  std::printf("| input | profile | detections | header passes | frames accepted |\n|---|---|---|---|---|\n");
+  std::printf(
+      "| input | profile | detections | header passes | frames accepted "
+      "|\n|---|---|---|---|---|\n");
   const double rate = 16000;
   for (const std::string kind : {"white noise", "speech babble", "music tones"}) {
     for (const std::string name : {"default", "robust", "letters"}) {
@@ -304,10 +313,11 @@ void section_false() {
       }
       rx.flush(sink);
       const auto& k = rx.counters();
-      std::printf("| %s | %s | %llu | %llu | %ld |\n", kind.c_str(), name.c_str(),
-                  static_cast<unsigned long long>(k.detections - k.rejected_detections),
-                  static_cast<unsigned long long>(k.detections - k.rejected_detections - k.header_failures),
-                  sink.ok);
+      std::printf(
+          "| %s | %s | %llu | %llu | %ld |\n", kind.c_str(), name.c_str(),
+          static_cast<unsigned long long>(k.detections - k.rejected_detections),
+          static_cast<unsigned long long>(k.detections - k.rejected_detections - k.header_failures),
+          sink.ok);
       g_wrong += sink.ok;
       std::fflush(stdout);
     }
@@ -335,14 +345,16 @@ void section_speed() {
       while (const auto* v = cut.next(block)) rx.process(*v, sink);
       rx.flush(sink);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      std::printf("| %s | %zu | %.0f%s |\n", name.c_str(), block, 10.0 / s, sink.ok == 1 ? "" : " (message lost!)");
+      std::printf("| %s | %zu | %.0f%s |\n", name.c_str(), block, 10.0 / s,
+                  sink.ok == 1 ? "" : " (message lost!)");
     }
   }
 }
 
 void section_memory() {
   header("Memory: the receiver's own state");
-  std::printf("| profile | input rate | heap_size_bytes() | measured (mallinfo2) |\n|---|---|---|---|\n");
+  std::printf(
+      "| profile | input rate | heap_size_bytes() | measured (mallinfo2) |\n|---|---|---|---|\n");
   // FFTW's planner and libsoxr keep process-wide tables after their first use: build one
   // receiver first so that the figures are the receiver's own.
   { Receiver warm_up(profile_by_name("default"), 48000); }
@@ -352,7 +364,8 @@ void section_memory() {
       auto rx = std::make_unique<Receiver>(profile_by_name(name), rate);
       const auto after = mallinfo2();
       std::printf("| %s | %.0f | %zu | %zu |\n", name.c_str(), rate, rx->heap_size_bytes(),
-                  static_cast<std::size_t>(after.uordblks + after.hblkhd - before.uordblks - before.hblkhd));
+                  static_cast<std::size_t>(after.uordblks + after.hblkhd - before.uordblks -
+                                           before.hblkhd));
     }
   }
 }
@@ -362,8 +375,10 @@ void section_memory() {
 int main(int argc, char** argv) {
   std::set<std::string> sections;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--trials") && i + 1 < argc) g_trials = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) g_seed = std::strtoull(argv[++i], nullptr, 10);
+    if (!std::strcmp(argv[i], "--trials") && i + 1 < argc)
+      g_trials = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc)
+      g_seed = std::strtoull(argv[++i], nullptr, 10);
     else if (!std::strcmp(argv[i], "--section") && i + 1 < argc) {
       std::string list = argv[++i];
       std::size_t start = 0;
@@ -374,7 +389,9 @@ int main(int argc, char** argv) {
         start = comma + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: bench_phonemes [--trials N] [--seed S] [--section noise,room,drift,interference,two,false,speed,memory]\n");
+      std::fprintf(stderr,
+                   "usage: bench_phonemes [--trials N] [--seed S] [--section "
+                   "noise,room,drift,interference,two,false,speed,memory]\n");
       return 2;
     }
   }

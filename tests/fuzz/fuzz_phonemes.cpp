@@ -43,7 +43,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     rx.flush(sink);
   } else {
     try {
-      (void)parse_phoneme_set(std::string_view(reinterpret_cast<const char*>(data), size), letters, "fuzz");
+      (void)parse_phoneme_set(std::string_view(reinterpret_cast<const char*>(data), size), letters,
+                              "fuzz");
     } catch (const std::invalid_argument&) {
     }
   }

@@ -55,20 +55,22 @@ TEST(Channel, WhiteNoise) {
 }
 
 TEST(Channel, ReverberantRoomWithDirectPath) {
-  EXPECT_GE(trials_ok("default", 6, 2, [](auto& c, auto&) {
-              c.room = audio::RoomConfig{};
-              c.room->rt60_s = 0.6;
-              c.snr_db = 0;
-            }),
+  EXPECT_GE(trials_ok("default", 6, 2,
+                      [](auto& c, auto&) {
+                        c.room = audio::RoomConfig{};
+                        c.room->rt60_s = 0.6;
+                        c.snr_db = 0;
+                      }),
             5);
 }
 
 TEST(Channel, ClockDriftBothWays) {
   for (double drift : {-0.02, 0.02}) {
-    EXPECT_GE(trials_ok("default", 4, 3, [drift](auto& c, auto& e) {
-                c.snr_db = -8;
-                e.clock_drift = drift;
-              }),
+    EXPECT_GE(trials_ok("default", 4, 3,
+                        [drift](auto& c, auto& e) {
+                          c.snr_db = -8;
+                          e.clock_drift = drift;
+                        }),
               4)
         << drift;
   }
@@ -93,8 +95,11 @@ TEST(Channel, ClippingAndTwoSendersOnSeparateBands) {
   auto accepted = [](const std::vector<Frame>& frames) {
     std::vector<std::string> texts;
     for (const auto& f : frames) {
-      if (f.ok) texts.emplace_back(f.text());
-      else std::printf("damaged frame at %.3f s, header from %u to %u, length %zu\n", f.start_s(), f.from, f.to, f.length);
+      if (f.ok)
+        texts.emplace_back(f.text());
+      else
+        std::printf("damaged frame at %.3f s, header from %u to %u, length %zu\n", f.start_s(),
+                    f.from, f.to, f.length);
     }
     return texts;
   };

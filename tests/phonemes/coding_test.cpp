@@ -11,7 +11,8 @@ using namespace argonaut::phonemes::detail;
 
 TEST(Crc, KnownCheckValues) {
   const std::string check = "123456789";
-  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(check.data()), check.size());
+  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(check.data()),
+                                            check.size());
   EXPECT_EQ(crc24(bytes), 0x21CF02u);  // CRC-24/OPENPGP check value
   EXPECT_EQ(crc8(bytes), 0xF4u);       // CRC-8 (poly 0x07) check value
 }
@@ -32,7 +33,8 @@ TEST_P(ConvCodes, CleanRoundTripAndErrorCorrection) {
   ASSERT_TRUE(decoder.decode(soft, data.size(), out));
   EXPECT_EQ(out, data);
   // A few spread hard errors are corrected.
-  for (std::size_t i = 10; i < soft.size(); i += 60) soft[i] = static_cast<std::uint8_t>(255 - soft[i]);
+  for (std::size_t i = 10; i < soft.size(); i += 60)
+    soft[i] = static_cast<std::uint8_t>(255 - soft[i]);
   ASSERT_TRUE(decoder.decode(soft, data.size(), out));
   EXPECT_EQ(out, data);
   // Wrong sizes are refused, not overrun.
@@ -40,14 +42,15 @@ TEST_P(ConvCodes, CleanRoundTripAndErrorCorrection) {
 }
 
 INSTANTIATE_TEST_SUITE_P(All, ConvCodes,
-                         ::testing::Values(InnerCode::conv_r12_k7, InnerCode::conv_r23_k7, InnerCode::conv_r13_k9,
-                                           InnerCode::conv_r12_k9));
+                         ::testing::Values(InnerCode::conv_r12_k7, InnerCode::conv_r23_k7,
+                                           InnerCode::conv_r13_k9, InnerCode::conv_r12_k9));
 
 TEST(ReedSolomon, CorrectsUpToHalfTheParityAndRefusesMore) {
   ReedSolomon rs(4);
   std::vector<std::uint8_t> word(24);
   for (std::size_t i = 0; i < 20; ++i) word[i] = static_cast<std::uint8_t>(i * 13 + 1);
-  rs.encode(std::span<const std::uint8_t>(word.data(), 20), std::span<std::uint8_t>(word.data() + 20, 4));
+  rs.encode(std::span<const std::uint8_t>(word.data(), 20),
+            std::span<std::uint8_t>(word.data() + 20, 4));
   auto damaged = word;
   damaged[3] ^= 0x55;
   damaged[17] ^= 0x01;

@@ -53,7 +53,8 @@ TEST(Profile, InvalidParametersNameTheProblem) {
   }
 }
 
-static std::size_t distance(const std::vector<std::uint16_t>& a, const std::vector<std::uint16_t>& b) {
+static std::size_t distance(const std::vector<std::uint16_t>& a,
+                            const std::vector<std::uint16_t>& b) {
   std::size_t d = 0;
   for (std::size_t i = 0; i < a.size(); ++i) d += a[i] != b[i];
   return d;
@@ -64,18 +65,21 @@ TEST(PhonemeSet, DesignedSetsHaveDistance) {
     const Profile p = profile_by_name("letters:" + alphabet);
     const PhonemeSet set = phoneme_set(p);
     ASSERT_EQ(set.phonemes.size(), set.alphabet.size());
-    const std::size_t want = set.alphabet.size() <= 31 ? p.fragments_per_phoneme : p.fragments_per_phoneme - 1;
+    const std::size_t want =
+        set.alphabet.size() <= 31 ? p.fragments_per_phoneme : p.fragments_per_phoneme - 1;
     for (std::size_t i = 0; i < set.phonemes.size(); ++i) {
       for (auto t : set.phonemes[i]) EXPECT_LT(t, p.tone_count);
       for (std::size_t j = 0; j < i; ++j)
-        EXPECT_GE(distance(set.phonemes[i], set.phonemes[j]), want) << alphabet << " " << i << " " << j;
+        EXPECT_GE(distance(set.phonemes[i], set.phonemes[j]), want)
+            << alphabet << " " << i << " " << j;
     }
   }
 }
 
 TEST(PhonemeSet, ParsesFilesAndReportsLineNumbers) {
   const Profile p = profile_by_name("letters");
-  const PhonemeSet set = parse_phoneme_set("# robots\nA 1 2 3\nB 4 5 6\n<space> 7 8 9\n", p, "x.txt");
+  const PhonemeSet set =
+      parse_phoneme_set("# robots\nA 1 2 3\nB 4 5 6\n<space> 7 8 9\n", p, "x.txt");
   ASSERT_EQ(set.alphabet.size(), 3u);
   EXPECT_EQ(set.alphabet.letters[2], " ");
   EXPECT_EQ(set.phonemes[1], (std::vector<std::uint16_t>{4, 5, 6}));

@@ -15,7 +15,8 @@ audio::Buffer with_silence(const audio::Buffer& sound, double lead_s, double tai
   audio::Buffer out(1, 0, sound.sample_rate_hz);
   out.channel[0].assign(static_cast<std::size_t>(lead_s * sound.sample_rate_hz), 0.0f);
   out.channel[0].insert(out.channel[0].end(), sound.channel[0].begin(), sound.channel[0].end());
-  out.channel[0].resize(out.channel[0].size() + static_cast<std::size_t>(tail_s * sound.sample_rate_hz), 0.0f);
+  out.channel[0].resize(
+      out.channel[0].size() + static_cast<std::size_t>(tail_s * sound.sample_rate_hz), 0.0f);
   return out;
 }
 
@@ -67,7 +68,8 @@ TEST(RoundTrip, SameMessagesForAnyBlockSize) {
   Message a{1, 2, "first message", 0}, b{2, 1, "second one, later", 0};
   audio::Buffer sound = with_silence(synthesize(p, a, 44100), 0.1, 0.4);
   const audio::Buffer second = synthesize(p, b, 44100);
-  sound.channel[0].insert(sound.channel[0].end(), second.channel[0].begin(), second.channel[0].end());
+  sound.channel[0].insert(sound.channel[0].end(), second.channel[0].begin(),
+                          second.channel[0].end());
   sound.channel[0].resize(sound.channel[0].size() + 4410, 0.0f);
   std::vector<std::int64_t> reference;
   for (std::size_t block : {1u, 7u, 160u, 1000u, 4096u}) {
@@ -84,8 +86,8 @@ TEST(RoundTrip, SameMessagesForAnyBlockSize) {
 TEST(RoundTrip, EveryPayloadLengthAndAllByteValues) {
   const Profile p = profile_by_name("default");
   std::mt19937 rng(11);
-  for (std::size_t length : {std::size_t{0}, std::size_t{1}, std::size_t{2}, std::size_t{15}, std::size_t{16},
-                             std::size_t{33}, p.max_payload_bytes}) {
+  for (std::size_t length : {std::size_t{0}, std::size_t{1}, std::size_t{2}, std::size_t{15},
+                             std::size_t{16}, std::size_t{33}, p.max_payload_bytes}) {
     Message m{9, 255, std::string(length, '\0'), 0};
     for (auto& c : m.text) c = static_cast<char>(rng());
     const auto frames = decode_buffer(p, with_silence(synthesize(p, m, 16000), 0.2, 0.2));

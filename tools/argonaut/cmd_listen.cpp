@@ -71,7 +71,8 @@ class Printer final : public phonemes::FrameSink {
   void finish() {
     for (auto& [key, text] : pending_)
       if (!text.empty())
-        std::fprintf(stderr, "argonaut listen: %s: message from %u ends without its last frame: %s\n",
+        std::fprintf(stderr,
+                     "argonaut listen: %s: message from %u ends without its last frame: %s\n",
                      file_.c_str(), key.second, text.c_str());
   }
 
@@ -106,7 +107,8 @@ int run_listen(const ListenOptions& o) {
     std::size_t start = 0;
     while (start <= list.size()) {
       const auto comma = list.find(',', start);
-      const std::string name = list.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+      const std::string name =
+          list.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
       profiles.push_back(resolve_profile(name, o.alphabet));
       if (comma == std::string::npos) break;
       start = comma + 1;
@@ -127,38 +129,39 @@ int run_listen(const ListenOptions& o) {
   return code;
 }
 
-const Registrar registrar{Command{"listen", 20, [](CLI::App& app, int& exit_code) {
-  auto options = std::make_shared<ListenOptions>();
-  auto* cmd = app.add_subcommand("listen", "Listen: decode tonal messages in WAV/FLAC files");
-  cmd->footer(
-      "Prints one line per message: the text, or with --json one JSON object per line\n"
-      "(text, from, to, start_s, end_s, snr_db, corrected_symbols, profile). Damaged frames\n"
-      "are reported on standard error (and as \"ok\": false objects with --json).\n"
-      "Exit status: 0 when every input was read, 1 when an input cannot be read as audio,\n"
-      "2 on a usage error.\n"
-      "Examples:\n"
-      "  argonaut listen hello.wav\n"
-      "  argonaut listen --json --profile default,default@1 room.wav   (two bands at once)\n"
-      "  argonaut say --out - hi | argonaut listen -");
-  cmd->add_option("--profile,-p", options->profiles,
-                  "Profile(s) to listen for; several as a comma list or repeated option");
-  cmd->add_option("--alphabet,-a", options->alphabet, "Letter mode with this alphabet");
-  cmd->add_flag("--json", options->json, "One JSON object per line");
-  add_listen_extras(*cmd, options->extras);
-  cmd->add_option("files", options->files, "Input files (- for standard input)")->required();
-  cmd->callback([options, &exit_code] {
-    try {
-      if (options->extras.prepare) options->extras.prepare();
-      exit_code = run_listen(*options);
-    } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "argonaut listen: %s\n", e.what());
-      exit_code = kUsageError;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "argonaut listen: %s\n", e.what());
-      exit_code = kInputError;
-    }
-  });
-}}};
+const Registrar registrar{Command{
+    "listen", 20, [](CLI::App& app, int& exit_code) {
+      auto options = std::make_shared<ListenOptions>();
+      auto* cmd = app.add_subcommand("listen", "Listen: decode tonal messages in WAV/FLAC files");
+      cmd->footer(
+          "Prints one line per message: the text, or with --json one JSON object per line\n"
+          "(text, from, to, start_s, end_s, snr_db, corrected_symbols, profile). Damaged frames\n"
+          "are reported on standard error (and as \"ok\": false objects with --json).\n"
+          "Exit status: 0 when every input was read, 1 when an input cannot be read as audio,\n"
+          "2 on a usage error.\n"
+          "Examples:\n"
+          "  argonaut listen hello.wav\n"
+          "  argonaut listen --json --profile default,default@1 room.wav   (two bands at once)\n"
+          "  argonaut say --out - hi | argonaut listen -");
+      cmd->add_option("--profile,-p", options->profiles,
+                      "Profile(s) to listen for; several as a comma list or repeated option");
+      cmd->add_option("--alphabet,-a", options->alphabet, "Letter mode with this alphabet");
+      cmd->add_flag("--json", options->json, "One JSON object per line");
+      add_listen_extras(*cmd, options->extras);
+      cmd->add_option("files", options->files, "Input files (- for standard input)")->required();
+      cmd->callback([options, &exit_code] {
+        try {
+          if (options->extras.prepare) options->extras.prepare();
+          exit_code = run_listen(*options);
+        } catch (const std::invalid_argument& e) {
+          std::fprintf(stderr, "argonaut listen: %s\n", e.what());
+          exit_code = kUsageError;
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "argonaut listen: %s\n", e.what());
+          exit_code = kInputError;
+        }
+      });
+    }}};
 
 }  // namespace
 }  // namespace argonaut::tools

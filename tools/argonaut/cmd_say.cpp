@@ -39,10 +39,14 @@ int run_say(const SayOptions& o) {
     y.insert(y.end(), sound.channel[0].begin(), sound.channel[0].end());
   }
   audio::SampleFormat format = audio::SampleFormat::pcm_16;
-  if (o.format == "pcm8") format = audio::SampleFormat::pcm_8;
-  else if (o.format == "pcm24") format = audio::SampleFormat::pcm_24;
-  else if (o.format == "pcm32") format = audio::SampleFormat::pcm_32;
-  else if (o.format == "float") format = audio::SampleFormat::float_32;
+  if (o.format == "pcm8")
+    format = audio::SampleFormat::pcm_8;
+  else if (o.format == "pcm24")
+    format = audio::SampleFormat::pcm_24;
+  else if (o.format == "pcm32")
+    format = audio::SampleFormat::pcm_32;
+  else if (o.format == "float")
+    format = audio::SampleFormat::float_32;
   audio::write_file(o.out, all, format);
   if (o.out != "-")
     std::fprintf(stderr, "argonaut say: %zu frame(s), %.2f s at %.0f Hz, profile %s -> %s\n",
@@ -50,38 +54,47 @@ int run_say(const SayOptions& o) {
   return kOk;
 }
 
-const Registrar registrar{Command{"say", 10, [](CLI::App& app, int& exit_code) {
-  auto options = std::make_shared<SayOptions>();
-  auto* cmd = app.add_subcommand("say", "Say a message: text to tonal phonemes, as a WAV file");
-  cmd->footer(
-      "Examples:\n"
-      "  argonaut say --out hello.wav \"hello robot\"\n"
-      "  argonaut say --profile robust --from 3 --to 7 --rate 16000 --out call.wav \"come here\"\n"
-      "  argonaut say --alphabet russian --out privet.wav \"ПРИВЕТ\"     (letter mode)\n"
-      "  argonaut say --out - \"hi\" | aplay\n"
-      "Text longer than one frame carries is split into several frames (flag 'more follows').");
-  cmd->add_option("--profile,-p", options->profile, "Profile: default, robust, letters[:ALPHABET], with @1..@3 for another band");
-  cmd->add_option("--alphabet,-a", options->alphabet, "Letter mode with this alphabet: binary, hex, latin, russian or a phoneme-set file");
-  cmd->add_option("--from", options->from, "Sender address 0..255")->check(CLI::Range(0, 255));
-  cmd->add_option("--to", options->to, "Receiver address 0..255 (255: everyone)")->check(CLI::Range(0, 255));
-  cmd->add_option("--rate", options->rate_hz, "Output sample rate in Hz")->check(CLI::Range(8000.0, 384000.0));
-  cmd->add_option("--format", options->format, "pcm8, pcm16, pcm24, pcm32 or float")
-      ->check(CLI::IsMember({"pcm8", "pcm16", "pcm24", "pcm32", "float"}));
-  cmd->add_option("--gap", options->gap_s, "Silence between frames of a long text, seconds");
-  cmd->add_option("--out,-o", options->out, "Output file (.wav or .flac), - for WAV on standard output")->required();
-  cmd->add_option("text", options->text, "The message (UTF-8)")->required();
-  cmd->callback([options, &exit_code] {
-    try {
-      exit_code = run_say(*options);
-    } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "argonaut say: %s\n", e.what());
-      exit_code = kUsageError;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "argonaut say: %s\n", e.what());
-      exit_code = kInputError;
-    }
-  });
-}}};
+const Registrar registrar{Command{
+    "say", 10, [](CLI::App& app, int& exit_code) {
+      auto options = std::make_shared<SayOptions>();
+      auto* cmd = app.add_subcommand("say", "Say a message: text to tonal phonemes, as a WAV file");
+      cmd->footer(
+          "Examples:\n"
+          "  argonaut say --out hello.wav \"hello robot\"\n"
+          "  argonaut say --profile robust --from 3 --to 7 --rate 16000 --out call.wav \"come "
+          "here\"\n"
+          "  argonaut say --alphabet russian --out privet.wav \"ПРИВЕТ\"     (letter mode)\n"
+          "  argonaut say --out - \"hi\" | aplay\n"
+          "Text longer than one frame carries is split into several frames (flag 'more follows').");
+      cmd->add_option("--profile,-p", options->profile,
+                      "Profile: default, robust, letters[:ALPHABET], with @1..@3 for another band");
+      cmd->add_option(
+          "--alphabet,-a", options->alphabet,
+          "Letter mode with this alphabet: binary, hex, latin, russian or a phoneme-set file");
+      cmd->add_option("--from", options->from, "Sender address 0..255")->check(CLI::Range(0, 255));
+      cmd->add_option("--to", options->to, "Receiver address 0..255 (255: everyone)")
+          ->check(CLI::Range(0, 255));
+      cmd->add_option("--rate", options->rate_hz, "Output sample rate in Hz")
+          ->check(CLI::Range(8000.0, 384000.0));
+      cmd->add_option("--format", options->format, "pcm8, pcm16, pcm24, pcm32 or float")
+          ->check(CLI::IsMember({"pcm8", "pcm16", "pcm24", "pcm32", "float"}));
+      cmd->add_option("--gap", options->gap_s, "Silence between frames of a long text, seconds");
+      cmd->add_option("--out,-o", options->out,
+                      "Output file (.wav or .flac), - for WAV on standard output")
+          ->required();
+      cmd->add_option("text", options->text, "The message (UTF-8)")->required();
+      cmd->callback([options, &exit_code] {
+        try {
+          exit_code = run_say(*options);
+        } catch (const std::invalid_argument& e) {
+          std::fprintf(stderr, "argonaut say: %s\n", e.what());
+          exit_code = kUsageError;
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "argonaut say: %s\n", e.what());
+          exit_code = kInputError;
+        }
+      });
+    }}};
 
 }  // namespace
 }  // namespace argonaut::tools

@@ -15,9 +15,9 @@
 namespace argonaut::tools {
 
 struct ListenExtras {
-  std::function<void()> prepare;                                   ///< after parsing
-  std::function<void(audio::FileReader&)> begin_file;               ///< each input
-  std::function<void(const audio::BlockView&)> on_block;           ///< every block read
+  std::function<void()> prepare;                                          ///< after parsing
+  std::function<void(audio::FileReader&)> begin_file;                     ///< each input
+  std::function<void(const audio::BlockView&)> on_block;                  ///< every block read
   std::function<void(const phonemes::Frame&, nlohmann::json&)> annotate;  ///< each frame (JSON)
   bool annotate_text = false;
 };

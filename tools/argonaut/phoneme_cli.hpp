@@ -24,7 +24,8 @@ inline phonemes::Profile resolve_profile(const std::string& profile, const std::
 }
 
 /// Splits text into pieces that each fit one frame, never inside a UTF-8 code point.
-inline std::vector<std::string> split_message(const phonemes::Profile& profile, const std::string& text) {
+inline std::vector<std::string> split_message(const phonemes::Profile& profile,
+                                              const std::string& text) {
   std::vector<std::string> pieces;
   const auto points = phonemes::utf8_code_points(text);
   std::string current;

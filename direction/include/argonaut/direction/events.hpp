@@ -10,8 +10,8 @@ namespace argonaut::direction {
 
 /// One bearing of one tracked source.
 struct BearingEvent {
-  std::int64_t first_frame = 0;  ///< sample index of the first frame the estimate used
-  double sample_rate_hz = 0;     ///< of the stream first_frame counts in
+  std::int64_t first_frame = 0;               ///< sample index of the first frame the estimate used
+  double sample_rate_hz = 0;                  ///< of the stream first_frame counts in
   std::chrono::steady_clock::time_point t{};  ///< device time, when the source had one
   bool has_t = false;
   float azimuth_array_rad = 0;  ///< in array frame A, counter-clockwise from +x_A, (-pi, pi]
@@ -34,7 +34,7 @@ struct Cue {
   std::int64_t first_frame = 0;  ///< in the same stream's sample clock as the audio blocks
   std::int64_t end_frame = 0;    ///< one past the last frame
   double sample_rate_hz = 0;
-  double band_low_hz = 0;   ///< the band the message occupies
+  double band_low_hz = 0;  ///< the band the message occupies
   double band_high_hz = 0;
   std::size_t tone_count = 0;
   float tones_hz[kMaxTones] = {};  ///< the tones actually received (after offset correction)

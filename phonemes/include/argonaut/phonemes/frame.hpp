@@ -28,16 +28,16 @@ struct Message {
 struct Frame {
   static constexpr std::size_t kMaxPayload = 255;
 
-  bool ok = false;          ///< header and payload verified (CRC-24): the text is exactly right
-  bool header_ok = false;   ///< the header's own check passed (from/to/length are valid)
+  bool ok = false;         ///< header and payload verified (CRC-24): the text is exactly right
+  bool header_ok = false;  ///< the header's own check passed (from/to/length are valid)
   std::uint8_t from = 0, to = 0, flags = 0;
   std::uint8_t version = 0;
-  std::size_t length = 0;   ///< payload bytes (coded) or letters (letter mode)
+  std::size_t length = 0;  ///< payload bytes (coded) or letters (letter mode)
   std::array<char, kMaxPayload> payload{};
-  std::uint32_t corrected_symbols = 0;  ///< channel symbols whose hard decision was wrong
-  std::uint32_t rs_corrected_bytes = 0; ///< bytes repaired by the Reed-Solomon decoder
-  float snr_db = 0;      ///< estimated signal over white noise in 0..fs/2 of the input
-  float drift = 0;       ///< sender clock relative to receiver (or Doppler), e.g. 0.01 = +1 %
+  std::uint32_t corrected_symbols = 0;   ///< channel symbols whose hard decision was wrong
+  std::uint32_t rs_corrected_bytes = 0;  ///< bytes repaired by the Reed-Solomon decoder
+  float snr_db = 0;  ///< estimated signal over white noise in 0..fs/2 of the input
+  float drift = 0;   ///< sender clock relative to receiver (or Doppler), e.g. 0.01 = +1 %
   std::int64_t first_frame = 0;  ///< input sample index of the first sample of the preamble
   std::int64_t end_frame = 0;    ///< one past the last sample of the frame
   double sample_rate_hz = 0;     ///< of the input stream

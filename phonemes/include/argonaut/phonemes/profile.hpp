@@ -27,7 +27,7 @@ enum class InnerCode : std::uint8_t {
 
 /// A fragment of the paper (section 6): one tone with amplitude, frequency and duration.
 struct Fragment {
-  float amplitude = 1;      ///< relative, (0, 1]
+  float amplitude = 1;  ///< relative, (0, 1]
   double frequency_hz = 0;
   double duration_s = 0;
 };
@@ -60,8 +60,8 @@ struct Profile {
   std::size_t guard_samples = 0;  ///< silence after each phoneme
   std::string alphabet = "latin";
   // synthesis
-  double ramp_s = 0.0015;   ///< raised-cosine ramp at each end of a fragment (no clicks)
-  float amplitude = 0.7f;   ///< peak amplitude of the waveform, full scale 1
+  double ramp_s = 0.0015;  ///< raised-cosine ramp at each end of a fragment (no clicks)
+  float amplitude = 0.7f;  ///< peak amplitude of the waveform, full scale 1
 
   [[nodiscard]] double tone_spacing_hz() const noexcept {
     return internal_rate_hz / static_cast<double>(symbol_samples);

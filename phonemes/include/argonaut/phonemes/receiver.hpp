@@ -19,25 +19,25 @@ class FrameSink {
 };
 
 struct ReceiverOptions {
-  std::size_t channel = 0;        ///< which channel of a multichannel block to listen to
-  std::size_t decode_slots = 2;   ///< frames that can be in reception at once (>= 1)
+  std::size_t channel = 0;       ///< which channel of a multichannel block to listen to
+  std::size_t decode_slots = 2;  ///< frames that can be in reception at once (>= 1)
   /// Detection threshold on the preamble score (mean normalised tone power); higher is
   /// stricter. The default keeps false detections to about one per minute of noise.
   double detection_threshold = 2.8;
-  bool report_damaged = true;     ///< also hand out frames whose checks failed (ok == false)
+  bool report_damaged = true;  ///< also hand out frames whose checks failed (ok == false)
 };
 
 /// Anomalies and events, counted, never decremented (libcanard's err struct).
 struct ReceiverCounters {
-  std::uint64_t samples = 0;          ///< input samples consumed
-  std::uint64_t nan_samples = 0;      ///< non-finite input samples (replaced by 0)
-  std::uint64_t detections = 0;       ///< preamble candidates from the detector
+  std::uint64_t samples = 0;              ///< input samples consumed
+  std::uint64_t nan_samples = 0;          ///< non-finite input samples (replaced by 0)
+  std::uint64_t detections = 0;           ///< preamble candidates from the detector
   std::uint64_t rejected_detections = 0;  ///< candidates the preamble check turned down
-  std::uint64_t header_failures = 0;  ///< detections whose header check failed
+  std::uint64_t header_failures = 0;      ///< detections whose header check failed
   std::uint64_t frames_ok = 0;
-  std::uint64_t frames_damaged = 0;   ///< header ok, payload check failed
-  std::uint64_t slots_busy = 0;       ///< detections dropped because every slot was busy
-  std::uint64_t overruns = 0;         ///< a frame's samples left the history before use
+  std::uint64_t frames_damaged = 0;  ///< header ok, payload check failed
+  std::uint64_t slots_busy = 0;      ///< detections dropped because every slot was busy
+  std::uint64_t overruns = 0;        ///< a frame's samples left the history before use
 };
 
 /// Streaming receiver for one profile. All memory is allocated in the constructor
