@@ -205,8 +205,13 @@ Buffer read_all(SndFile& s) {
   Buffer out;
   out.sample_rate_hz = s.info.samplerate;
   out.channel.assign(channels, {});
-  if (s.info.frames > 0 && s.info.frames < (sf_count_t{1} << 31)) {
-    for (auto& c : out.channel) c.reserve(static_cast<std::size_t>(s.info.frames));
+  // The header's frame count is a claim, not a fact (a 100-byte garbage FLAC can claim 2^30
+  // frames): reserve at most 16 MiB of samples up front and let the vectors grow past that
+  // only as real samples arrive.
+  if (s.info.frames > 0 && channels > 0) {
+    const std::size_t cap = (std::size_t{1} << 22) / channels;
+    const std::size_t want = std::min(static_cast<std::size_t>(std::min<sf_count_t>(s.info.frames, sf_count_t{1} << 31)), cap);
+    for (auto& c : out.channel) c.reserve(want);
   }
   constexpr std::size_t kChunk = 8192;
   std::vector<float> inter(kChunk * channels);

@@ -36,7 +36,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       symbols.push_back(static_cast<std::uint16_t>(data[i] % p.tone_count));
     audio::Buffer sound = synthesize_symbols(p, symbols, 16000);
     sound.channel[0].resize(sound.channel[0].size() + 1600, 0.0f);
-    Receiver rx(p, 16000);
+    // One receiver per mode for the whole run (reset between inputs): construction is the
+    // slow part, and a long-lived receiver is what robots run.
+    static Receiver coded_rx(coded, 16000), letters_rx(letters, 16000);
+    Receiver& rx = mode == 0 ? coded_rx : letters_rx;
+    rx.reset();
     Sink sink;
     audio::BlockCutter cut(sound);
     while (const auto* v = cut.next(1024)) rx.process(*v, sink);
