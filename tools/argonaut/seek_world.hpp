@@ -24,7 +24,7 @@ struct WorldConfig {
   double snr_db = 30;  ///< white noise against A's call as emitted (at 1 m), as audio defines it
   std::uint64_t seed = 1;
   double caller_x_m = 1.5, caller_y_m = 4.5;  ///< robot A (its speaker)
-  motion::Pose start{3.0, 3.5, 1.2};          ///< robot B (axle midpoint, heading)
+  motion::Pose start{5.5, 2.0, 1.2};          ///< robot B (axle midpoint, heading): 4.7 m from A
   double speaker_height_m = 1.0, mic_height_m = 1.0;
   double array_side_m = 0.15;  ///< B's square 4-mic array, centred on B
   double rate_hz = 48000;
