@@ -995,9 +995,12 @@ struct Receiver::Impl {
     anchor_timing(s, fit, 0, count, (1 + s.drift) * (1 + drift_fix) - 1);
     // Two slots on one transmission (a detection on its preamble and one on an echo or a
     // neighbouring alignment): keep the better-aligned one.
+    // Overlapping frames on one band are one transmission heard twice (an echo locked on as
+    // well): one band carries one frame at a time.
     for (auto& other : slots) {
       if (&other == &s || !other.active || !other.header_done) continue;
-      if (std::abs(other.t0 - s.t0) > 4 * static_cast<double>(n)) continue;
+      const double span = static_cast<double>(std::min(other.total, s.total)) * static_cast<double>(n);
+      if (std::abs(other.t0 - s.t0) > span) continue;
       if (other.score >= s.score) {
         s.active = false;
         return;
