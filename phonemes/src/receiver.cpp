@@ -999,7 +999,8 @@ struct Receiver::Impl {
     // well): one band carries one frame at a time.
     for (auto& other : slots) {
       if (&other == &s || !other.active || !other.header_done) continue;
-      const double span = static_cast<double>(std::min(other.total, s.total)) * static_cast<double>(n);
+      const double span =
+          static_cast<double>(std::min(other.total, s.total)) * static_cast<double>(n);
       if (std::abs(other.t0 - s.t0) > span) continue;
       if (other.score >= s.score) {
         s.active = false;
