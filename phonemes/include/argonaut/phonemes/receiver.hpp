@@ -22,7 +22,8 @@ struct ReceiverOptions {
   std::size_t channel = 0;       ///< which channel of a multichannel block to listen to
   std::size_t decode_slots = 2;  ///< frames that can be in reception at once (>= 1)
   /// Detection threshold on the preamble score (mean normalised tone power); higher is
-  /// stricter. The default keeps false detections to about one per minute of noise.
+  /// stricter. With the default the detector fires about 10 times an hour in white noise and
+  /// 100 times an hour in speech babble; the preamble check and the header reject those.
   double detection_threshold = 2.8;
   bool report_damaged = true;  ///< also hand out frames whose checks failed (ok == false)
 };
