@@ -8,6 +8,9 @@ function(argonaut_test name)
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main ${ARG_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
   argonaut_warnings(${name})
+  # Allocation-counting tests replace the global operator new/delete; GCC 12 then reports
+  # -Wmismatched-new-delete on gtest's own `new TestClass` (a false positive, seen at -O1).
+  target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-mismatched-new-delete>)
   # Every test is a unit test (also run under ASan in CI) unless it says "integration".
   if("integration" IN_LIST ARG_LABELS)
     set(labels ${ARG_LABELS})
