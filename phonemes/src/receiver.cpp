@@ -1220,7 +1220,8 @@ struct Receiver::Impl {
     const double es = k ? signal / static_cast<double>(k) : 0;
     // SNR against white noise over 0..fs_in/2: 2 Es fs_int / (n N0 fs_in).
     const double snr = 2 * es * internal_rate_hz / (static_cast<double>(n) * floor * input_rate_hz);
-    f.snr_db = static_cast<float>(10 * std::log10(std::max(snr, 1e-12)));
+    // Bounded: a frame cut short by the end of a stream (flushed on silence) has no noise floor.
+    f.snr_db = static_cast<float>(std::clamp(10 * std::log10(std::max(snr, 1e-12)), -99.0, 99.0));
     const double to_input = input_rate_hz / internal_rate_hz;
     f.sample_rate_hz = input_rate_hz;
     f.first_frame = input_origin + static_cast<std::int64_t>(std::llround(s.t0 * to_input));
