@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <numeric>
 #include <optional>
 #include <stdexcept>
 // Build with -DARGONAUT_PHONEMES_TRACE to see the receiver's decisions on standard error.
@@ -232,6 +233,15 @@ struct Receiver::Impl {
   std::vector<std::uint8_t> bits_out;
   std::vector<std::uint16_t> hard;
   std::vector<double> lambda;
+  std::vector<double> tail_scratch;  // [candidate] predicted reverberant energy
+  std::vector<double> posterior;     // [symbol % posterior_symbols][candidate]
+  std::size_t posterior_symbols = 1;
+  std::size_t hop_period = 0;          // symbols between visits to one sub-band (coded)
+  std::size_t known_until = 0;         // sent_tones[preamble_count, known_until) are known
+  std::array<double, 2> tail_power{};  // mean tail energy one and two hop cycles back
+  bool use_tails = false;              // the likelihoods model the tails (second round)
+  double leak_ratio = 0;               // energy on each neighbour of the sent tone, over its own
+  std::vector<double> noise_of, energy_of;  // [candidate] likelihood scratch
   std::unique_ptr<detail::ViterbiDecoder> viterbi;
   std::unique_ptr<detail::ReedSolomon> rs;
   std::vector<std::uint8_t> reencoded_bits;
@@ -373,6 +383,15 @@ struct Receiver::Impl {
     bank_coef.assign(candidates, 0.0);
     bank_energy.assign(candidates, 0.0);
     lambda.resize(candidates);
+    tail_scratch.resize(candidates);
+    noise_of.resize(candidates);
+    energy_of.resize(candidates);
+    if (profile.mode == Mode::coded) {
+      const std::size_t h = profile.subbands();
+      hop_period = h / std::gcd(h, profile.hop_step % h == 0 ? h : profile.hop_step % h);
+      posterior_symbols = 2 * hop_period + 1;
+      posterior.assign(posterior_symbols * candidates, 0.0);
+    }
     hard.resize(max_symbols);
     if (profile.mode == Mode::coded) {
       const std::size_t max_info = std::max<std::size_t>(
@@ -967,17 +986,145 @@ struct Receiver::Impl {
     return floor;
   }
 
-  // Log-likelihoods of the candidates of symbol j (non-coherent detection with calibrated
-  // per-tone signal energy and the larger of the local and the frame noise estimate).
+  // ---- reverberant tails (coded mode) ---------------------------------------------------------
+  // In a room with RT60 1 s a tone decays only ~5.5 dB over the default hop's cycle of eight
+  // symbols (92 ms), while a new tone builds up over several symbols: without a direct path
+  // the tail of the tone sent one cycle earlier on the same sub-band is the commonest wrong
+  // winner (about half of the symbol errors). Its energy is the room's late field, about the
+  // same for every tone and unrelated to what that tone's own symbol measured, so it enters the
+  // likelihoods as extra noise of mean tail_power[0] (one cycle back) and tail_power[1] (two
+  // cycles back) on the candidate that was sent then: known tones (preamble, a checked header,
+  // a previous pass's re-encoded decisions) or the earlier symbol's posterior.
+
+  // The tone (within its sub-band) decided for symbol v, or -1 if none is known.
+  [[nodiscard]] int decided_tone(const Slot& s, std::size_t v) const noexcept {
+    if (v < known_until) return sent_tones[v];
+    std::size_t best = 0;
+    for (std::size_t c = 1; c < candidates; ++c)
+      if (s.energy[v * candidates + c] > s.energy[v * candidates + best]) best = c;
+    return static_cast<int>(best);
+  }
+
+  // Mean tail energies one and two hop cycles back over symbols [first, count), from the
+  // symbols' decided tones (known ones where there are, the strongest tone elsewhere): the
+  // energy at the tone decided one cycle earlier over the symbol's other candidates.
+  void estimate_tails(const Slot& s, std::size_t first, std::size_t count) noexcept {
+    tail_power = {0, 0};
+    leak_ratio = 0;
+    if (profile.mode != Mode::coded || hop_period == 0) return;
+    double sum[2] = {0, 0};
+    double used[2] = {0, 0};
+    double leak_sum = 0, leak_main = 0;
+    for (std::size_t j = std::max(first, preamble_count); j < count; ++j) {
+      const bool back1 = j >= preamble_count + hop_period,
+                 back2 = j >= preamble_count + 2 * hop_period;
+      const int dj = decided_tone(s, j), d1 = back1 ? decided_tone(s, j - hop_period) : -1;
+      const int d2 = back2 ? decided_tone(s, j - 2 * hop_period) : -1;
+      double base = 0, others = 0;
+      for (std::size_t c = 0; c < candidates; ++c) {
+        const int ci = static_cast<int>(c);
+        if (std::abs(ci - dj) <= 1 || ci == d1 || ci == d2) continue;
+        base += s.energy[j * candidates + c];
+        others += 1;
+      }
+      if (others < 1) continue;
+      base /= others;
+      const float* e = &s.energy[j * candidates];
+      // Leakage onto the decided tone's neighbours that are not a tail's tone.
+      for (const int c : {dj - 1, dj + 1}) {
+        if (c < 0 || c >= static_cast<int>(candidates) || c == d1 || c == d2) continue;
+        leak_sum += e[c] - base;
+        leak_main += e[dj] - base;
+      }
+      if (!back1) continue;
+      if (d1 != dj) {
+        sum[0] += e[d1] - base;
+        used[0] += 1;
+      }
+      if (d2 >= 0 && d2 != dj && d2 != d1) {
+        sum[1] += e[d2] - base;
+        used[1] += 1;
+      }
+    }
+    if (leak_main > 0) leak_ratio = std::clamp(leak_sum / leak_main, 0.0, 0.5);
+    if (used[0] < 8) return;
+    tail_power[0] = std::max(0.0, sum[0] / used[0]);
+    if (used[1] >= 8) tail_power[1] = std::clamp(sum[1] / used[1], 0.0, tail_power[0]);
+  }
+
+  // Predicted tail energy on each candidate of symbol j (see above) into tail[].
+  void predicted_tails(std::size_t j, double* tail) const noexcept {
+    std::fill(tail, tail + candidates, 0.0);
+    if (!use_tails || profile.mode != Mode::coded || !(tail_power[0] > 0) || j < preamble_count)
+      return;
+    const std::size_t band = detail::subband_of(profile, j - preamble_count);
+    const std::size_t lo = band * profile.tones_per_symbol;
+    for (std::size_t k = 1; k <= 2; ++k) {
+      if (j < preamble_count + k * hop_period) break;
+      const std::size_t v = j - k * hop_period;
+      const double w = tail_power[k - 1];
+      if (v < known_until) {
+        tail[sent_tones[v]] += w;
+      } else {
+        const double* post = &posterior[(v % posterior_symbols) * candidates];
+        for (std::size_t c = 0; c < candidates; ++c) tail[c] += w * post[c];
+      }
+    }
+    // The preamble's last symbols, whose tones are known, on this sub-band.
+    const double decay = tail_power[1] > 0 ? tail_power[1] / tail_power[0] : 0.0;
+    for (std::size_t p = preamble_count; p-- > 0;) {
+      const std::size_t distance = j - p;
+      if (distance > 2 * hop_period) break;
+      const std::size_t tone = profile.preamble[p];
+      if (tone < lo || tone >= lo + profile.tones_per_symbol) continue;
+      // tail_power[0] is the tail one cycle back; per symbol it decays by decay^(1/period).
+      const double cycles = static_cast<double>(distance) / static_cast<double>(hop_period);
+      tail[tone - lo] +=
+          tail_power[0] * std::min(2.0, std::pow(std::clamp(decay, 0.05, 0.9), cycles - 1));
+    }
+  }
+
+  // Log-likelihoods of the candidates of symbol j: non-coherent detection with calibrated
+  // per-tone signal energy g; noise: the larger of the local and the frame noise estimate,
+  // with each candidate's predicted reverberant tail as noise of its own; and under "tone k
+  // was sent", its neighbours k -/+ 1 carry leak_ratio g_k more (a tone that builds up within
+  // the window through a room's reflections is not orthogonal to its neighbours).
   void likelihoods(const Slot& s, std::size_t j, double floor) noexcept {
-    const double noise = std::max(floor, static_cast<double>(s.noise[j]));
+    const double local = std::max(floor, static_cast<double>(s.noise[j]));
+    double* tail = tail_scratch.data();
+    predicted_tails(j, tail);
+    double tail_mean = 0, gain_mean = 0;
+    for (std::size_t c = 0; c < candidates; ++c) {
+      tail_mean += tail[c];
+      gain_mean += tone_gain[candidate_tone(s, j, c)];
+    }
+    tail_mean /= static_cast<double>(candidates);
+    gain_mean /= static_cast<double>(candidates);
+    // The local estimate (the mean of the weaker candidates) already holds the average tail
+    // and leakage: take them out once, put each candidate's own back.
+    const double leak_mean =
+        candidates > 1 ? 2 * leak_ratio * gain_mean / static_cast<double>(candidates - 1) : 0.0;
+    const double base = std::max(local - tail_mean - leak_mean, 0.25 * local);
+    double* noise = noise_of.data();
+    double* energy = energy_of.data();
     for (std::size_t c = 0; c < candidates; ++c) {
       const double g = tone_gain[candidate_tone(s, j, c)];
+      noise[c] = base + tail[c];
       // Energy far above what this tone's signal and the noise can give is an interferer (a
       // whistle, a sweep, a voice): clipped, so that it cannot make a confident wrong decision.
-      const double e =
-          std::min(static_cast<double>(s.energy[j * candidates + c]), kEnergyClip * (g + noise));
-      lambda[c] = log_bessel_i0(2 * std::sqrt(g * e) / noise) - g / noise;
+      energy[c] =
+          std::min(static_cast<double>(s.energy[j * candidates + c]), kEnergyClip * (g + noise[c]));
+      lambda[c] = log_bessel_i0(2 * std::sqrt(g * energy[c]) / noise[c]) - g / noise[c];
+    }
+    if (!(leak_ratio > 0) || profile.mode != Mode::coded) return;
+    for (std::size_t k = 0; k < candidates; ++k) {
+      const double leak = leak_ratio * tone_gain[candidate_tone(s, j, k)];
+      for (const std::size_t c : {k - 1, k + 1}) {
+        if (c >= candidates) continue;  // k - 1 wrapped: no neighbour below
+        // ln p0(E; N + leak) - ln p0(E; N), p0 = exponential energy of mean N
+        const double with = noise[c] + leak;
+        lambda[k] += std::log(noise[c] / with) + energy[c] * (1 / noise[c] - 1 / with);
+      }
     }
   }
 
@@ -992,6 +1139,14 @@ struct Receiver::Impl {
       for (std::size_t c = 1; c < candidates; ++c)
         if (lambda[c] > lambda[argmax]) argmax = c;
       hard[j] = static_cast<std::uint16_t>(argmax);
+      // This symbol's posterior over its candidates, for the tails it leaves on later ones.
+      double* post = &posterior[(j % posterior_symbols) * candidates];
+      double total = 0;
+      for (std::size_t c = 0; c < candidates; ++c) {
+        post[c] = std::exp(std::max(lambda[c] - lambda[argmax], -50.0));
+        total += post[c];
+      }
+      for (std::size_t c = 0; c < candidates; ++c) post[c] /= total;
       for (unsigned bit = 0; bit < b; ++bit) {
         double one = -1e300, zero = -1e300;
         const unsigned mask = 1u << (b - 1 - bit);
@@ -1050,20 +1205,29 @@ struct Receiver::Impl {
     const double drift_fix = refine_drift(s, count);
     shift_energies(s, count, drift_fix);
     const double floor = calibrate(s, count);
+    known_until = preamble_count;
+    estimate_tails(s, preamble_count, count);
     bool ok = false;
-    if (profile.mode == Mode::coded) {
-      ok = decode_block(s, preamble_count, s.shape.header, detail::kHeaderBytes, floor);
-      if (ok)
-        std::copy(bits_out.begin(), bits_out.begin() + detail::kHeaderBytes, s.header.begin());
-    } else {
-      ok = true;
-      letter_digits(s, preamble_count, s.shape.header, floor, s.header.data(),
-                    detail::kHeaderBytes);
+    // First as if the room had no memory; if that fails, with the reverberant tails modelled
+    // (as in finish_frame).
+    for (int round = 0; round < 2 && !ok; ++round) {
+      use_tails = round == 1;
+      if (use_tails && !(tail_power[0] > 0)) break;
+      if (profile.mode == Mode::coded) {
+        ok = decode_block(s, preamble_count, s.shape.header, detail::kHeaderBytes, floor);
+        if (ok)
+          std::copy(bits_out.begin(), bits_out.begin() + detail::kHeaderBytes, s.header.begin());
+      } else {
+        ok = true;
+        letter_digits(s, preamble_count, s.shape.header, floor, s.header.data(),
+                      detail::kHeaderBytes);
+      }
+      const std::uint8_t check = crc8(std::span<const std::uint8_t>(s.header.data(), 4));
+      ok = ok && check == s.header[4] && (s.header[0] >> 4) == kFrameVersion &&
+           s.header[3] <= profile.max_payload_bytes;
     }
-    const std::uint8_t check = crc8(std::span<const std::uint8_t>(s.header.data(), 4));
-    ok = ok && check == s.header[4] && (s.header[0] >> 4) == kFrameVersion;
+    use_tails = false;
     const std::size_t length = s.header[3];
-    ok = ok && length <= profile.max_payload_bytes;
     TRACE("header %02x %02x %02x %02x %02x ok=%d\n", s.header[0], s.header[1], s.header[2],
           s.header[3], s.header[4], ok);
     if (!ok) {
@@ -1126,12 +1290,48 @@ struct Receiver::Impl {
     }
   }
 
+  // Up to three passes over the payload: when a pass fails its checks, its decisions,
+  // re-encoded, tell which tone was sent in each symbol, so every tone's gain in this room (and
+  // the tails' and leakage's strength) is measured from the frame itself (the preamble samples
+  // only a few tones); the next pass uses them. True when RS and the CRC-24 pass.
+  bool decode_payload(const Slot& s, std::size_t payload_first, std::size_t block, double floor,
+                      Frame& f) noexcept {
+    known_until = payload_first;
+    estimate_tails(s, preamble_count, s.total);
+    for (int pass = 0; pass < 3; ++pass) {
+      if (pass > 0) {
+        if (!learn_tone_gains(s, payload_first, block)) return false;
+        known_until = s.total;
+        estimate_tails(s, preamble_count, s.total);
+      }
+      if (!decode_block(s, payload_first, s.shape.payload, block, floor)) return false;
+      std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(block),
+                decoded.begin());
+      const int fixed = rs->decode(std::span<std::uint8_t>(bits_out.data(), block));
+      f.length = s.length;
+      for (std::size_t i = 0; i < s.length; ++i) f.payload[i] = static_cast<char>(bits_out[i]);
+      if (fixed < 0) continue;
+      f.rs_corrected_bytes = static_cast<std::uint32_t>(fixed);
+      // CRC-24 over the header's first four bytes and the payload.
+      std::uint8_t checked[4 + Frame::kMaxPayload];
+      std::copy(s.header.begin(), s.header.begin() + 4, checked);
+      std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(s.length),
+                checked + 4);
+      const std::uint32_t crc = crc24(std::span<const std::uint8_t>(checked, 4 + s.length));
+      const std::uint32_t sent = (std::uint32_t{bits_out[s.length]} << 16) |
+                                 (std::uint32_t{bits_out[s.length + 1]} << 8) |
+                                 bits_out[s.length + 2];
+      if (crc == sent) return true;
+    }
+    return false;
+  }
+
   void finish_frame(Slot& s, FrameSink& sink) noexcept {
     s.active = false;
     const std::size_t count = s.total;
     const std::size_t payload_start = preamble_count + s.shape.header;
     const TimingFit fit = fit_timing(s, payload_start, count);
-    const double floor = calibrate(s, count);
+    double floor = calibrate(s, count);
     anchor_timing(s, fit, payload_start, count, s.drift);
     Frame& f = frame;
     f = Frame{};
@@ -1146,29 +1346,18 @@ struct Receiver::Impl {
     bool ok = false;
     if (profile.mode == Mode::coded) {
       const std::size_t block = s.length + detail::kCrcBytes + profile.rs_parity_bytes;
-      // Up to three passes: when a pass fails its checks, its decisions, re-encoded, tell which
-      // tone was sent in each symbol, so every tone's gain in this room is measured from the
-      // frame itself (the preamble samples only a few tones); the next pass uses those gains.
-      for (int pass = 0; pass < 3 && !ok; ++pass) {
-        if (pass > 0 && !learn_tone_gains(s, payload_first, block)) break;
-        if (!decode_block(s, payload_first, s.shape.payload, block, floor)) break;
-        std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(block),
-                  decoded.begin());
-        const int fixed = rs->decode(std::span<std::uint8_t>(bits_out.data(), block));
-        f.length = s.length;
-        for (std::size_t i = 0; i < s.length; ++i) f.payload[i] = static_cast<char>(bits_out[i]);
-        if (fixed < 0) continue;
-        f.rs_corrected_bytes = static_cast<std::uint32_t>(fixed);
-        // CRC-24 over the header's first four bytes and the payload.
-        std::uint8_t checked[4 + Frame::kMaxPayload];
-        std::copy(s.header.begin(), s.header.begin() + 4, checked);
-        std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(s.length),
-                  checked + 4);
-        const std::uint32_t crc = crc24(std::span<const std::uint8_t>(checked, 4 + s.length));
-        const std::uint32_t sent = (std::uint32_t{bits_out[s.length]} << 16) |
-                                   (std::uint32_t{bits_out[s.length + 1]} << 8) |
-                                   bits_out[s.length + 2];
-        ok = crc == sent;
+      // The checked header's tones are known: they place the first payload symbols' tails.
+      reencode(std::span<const std::uint8_t>(s.header.data(), detail::kHeaderBytes), s.shape.header,
+               sent_tones.data() + preamble_count);
+      // First as if the room had no memory; if that fails, again from fresh gains with the
+      // reverberant tails modelled (in rooms where tails are weak against the signal, modelling
+      // them costs more than it gains, so it is the second round, not the only one).
+      ok = decode_payload(s, payload_first, block, floor, f);
+      if (!ok && tail_power[0] > 0) {
+        use_tails = true;
+        floor = calibrate(s, count);
+        ok = decode_payload(s, payload_first, block, floor, f);
+        use_tails = false;
       }
       if (ok) f.corrected_symbols = count_corrected(s, payload_first);
     } else {
@@ -1393,7 +1582,9 @@ struct Receiver::Impl {
                (s.amplitude_scale.size() + s.energy.size() + s.noise.size()) * sizeof(float) +
                sizeof(Slot);
     bytes += amplitude_scratch.size() * sizeof(float) +
-             (bank_coef.size() + bank_energy.size()) * sizeof(double);
+             (bank_coef.size() + bank_energy.size() + tail_scratch.size() + posterior.size() +
+              noise_of.size() + energy_of.size()) *
+                 sizeof(double);
     bytes += soft.size() + soft_deinterleaved.size() + bits_out.size() + reencoded_bits.capacity() +
              hard.size() * sizeof(std::uint16_t) + reencoded.capacity() * sizeof(std::uint16_t);
     if (viterbi) bytes += viterbi->heap_bytes();
