@@ -42,6 +42,14 @@ constexpr float kCellCap = 10.0f;
 constexpr double kMinPreambleQuality = 3.0;
 // Tone energies above this many times (signal + noise) are clipped in the likelihoods.
 constexpr double kEnergyClip = 1.5;
+// The share of a tone's calibrated energy that the second decoding round (the reverberant
+// one) takes as known. Gains come from two or three symbols per tone, or from a preamble that
+// samples a few tones, and a room without a direct path makes each tone's gain Rayleigh:
+// there, treating half of it as known and the rest as Rayleigh spread decodes better
+// (bench_phonemes, RT60 1.0 s without a direct path: 25 -> 29 of 40 (default), 38 -> 40
+// (robust)). The first round takes the gains as exact: a spread model gives up too much
+// against a loud in-band interferer (tone sweep at SIR -15 dB: 19 -> 9 of 20).
+constexpr double kReverberantKnownGainShare = 0.5;
 
 // ln I0(x), the non-coherent detector's log-likelihood kernel.
 double log_bessel_i0(double x) noexcept {
@@ -239,8 +247,10 @@ struct Receiver::Impl {
   std::size_t hop_period = 0;          // symbols between visits to one sub-band (coded)
   std::size_t known_until = 0;         // sent_tones[preamble_count, known_until) are known
   std::array<double, 2> tail_power{};  // mean tail energy one and two hop cycles back
-  bool use_tails = false;              // the likelihoods model the tails (second round)
-  double leak_ratio = 0;               // energy on each neighbour of the sent tone, over its own
+  // The second decoding round's room model: tails, neighbour leakage, gains in part unknown.
+  bool reverberant = false;
+  double known_gain_share = 1;  // of the calibrated gains (kReverberantKnownGainShare)
+  double leak_ratio = 0;        // energy on each neighbour of the sent tone, over its own
   std::vector<double> noise_of, energy_of;  // [candidate] likelihood scratch
   std::unique_ptr<detail::ViterbiDecoder> viterbi;
   std::unique_ptr<detail::ReedSolomon> rs;
@@ -1055,7 +1065,7 @@ struct Receiver::Impl {
   // Predicted tail energy on each candidate of symbol j (see above) into tail[].
   void predicted_tails(std::size_t j, double* tail) const noexcept {
     std::fill(tail, tail + candidates, 0.0);
-    if (!use_tails || profile.mode != Mode::coded || !(tail_power[0] > 0) || j < preamble_count)
+    if (!reverberant || profile.mode != Mode::coded || !(tail_power[0] > 0) || j < preamble_count)
       return;
     const std::size_t band = detail::subband_of(profile, j - preamble_count);
     const std::size_t lo = band * profile.tones_per_symbol;
@@ -1102,8 +1112,9 @@ struct Receiver::Impl {
     gain_mean /= static_cast<double>(candidates);
     // The local estimate (the mean of the weaker candidates) already holds the average tail
     // and leakage: take them out once, put each candidate's own back.
-    const double leak_mean =
-        candidates > 1 ? 2 * leak_ratio * gain_mean / static_cast<double>(candidates - 1) : 0.0;
+    const double leak_mean = reverberant && candidates > 1
+                                 ? 2 * leak_ratio * gain_mean / static_cast<double>(candidates - 1)
+                                 : 0.0;
     const double base = std::max(local - tail_mean - leak_mean, 0.25 * local);
     double* noise = noise_of.data();
     double* energy = energy_of.data();
@@ -1114,9 +1125,15 @@ struct Receiver::Impl {
       // whistle, a sweep, a voice): clipped, so that it cannot make a confident wrong decision.
       energy[c] =
           std::min(static_cast<double>(s.energy[j * candidates + c]), kEnergyClip * (g + noise[c]));
-      lambda[c] = log_bessel_i0(2 * std::sqrt(g * energy[c]) / noise[c]) - g / noise[c];
+      // The gain is known only in part (known_gain_share): the rest of the tone's energy is
+      // taken as Rayleigh-distributed, i.e. as noise on this candidate under "c was sent".
+      // ln [p(E | c sent) / p(E | noise)], E non-central chi-square with 2 degrees of freedom.
+      const double specular = known_gain_share * g;
+      const double spread = noise[c] + (1 - known_gain_share) * g;
+      lambda[c] = log_bessel_i0(2 * std::sqrt(specular * energy[c]) / spread) - specular / spread -
+                  std::log(spread / noise[c]) - energy[c] / spread + energy[c] / noise[c];
     }
-    if (!(leak_ratio > 0) || profile.mode != Mode::coded) return;
+    if (!reverberant || !(leak_ratio > 0) || profile.mode != Mode::coded) return;
     for (std::size_t k = 0; k < candidates; ++k) {
       const double leak = leak_ratio * tone_gain[candidate_tone(s, j, k)];
       for (const std::size_t c : {k - 1, k + 1}) {
@@ -1211,8 +1228,9 @@ struct Receiver::Impl {
     // First as if the room had no memory; if that fails, with the reverberant tails modelled
     // (as in finish_frame).
     for (int round = 0; round < 2 && !ok; ++round) {
-      use_tails = round == 1;
-      if (use_tails && !(tail_power[0] > 0)) break;
+      reverberant = round == 1;
+      known_gain_share = reverberant ? kReverberantKnownGainShare : 1.0;
+      if (reverberant && !(tail_power[0] > 0 || leak_ratio > 0)) break;
       if (profile.mode == Mode::coded) {
         ok = decode_block(s, preamble_count, s.shape.header, detail::kHeaderBytes, floor);
         if (ok)
@@ -1226,7 +1244,8 @@ struct Receiver::Impl {
       ok = ok && check == s.header[4] && (s.header[0] >> 4) == kFrameVersion &&
            s.header[3] <= profile.max_payload_bytes;
     }
-    use_tails = false;
+    reverberant = false;
+    known_gain_share = 1;
     const std::size_t length = s.header[3];
     TRACE("header %02x %02x %02x %02x %02x ok=%d\n", s.header[0], s.header[1], s.header[2],
           s.header[3], s.header[4], ok);
@@ -1353,11 +1372,13 @@ struct Receiver::Impl {
       // reverberant tails modelled (in rooms where tails are weak against the signal, modelling
       // them costs more than it gains, so it is the second round, not the only one).
       ok = decode_payload(s, payload_first, block, floor, f);
-      if (!ok && tail_power[0] > 0) {
-        use_tails = true;
+      if (!ok && (tail_power[0] > 0 || leak_ratio > 0)) {
+        reverberant = true;
+        known_gain_share = kReverberantKnownGainShare;
         floor = calibrate(s, count);
         ok = decode_payload(s, payload_first, block, floor, f);
-        use_tails = false;
+        reverberant = false;
+        known_gain_share = 1;
       }
       if (ok) f.corrected_symbols = count_corrected(s, payload_first);
     } else {
