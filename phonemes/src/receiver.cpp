@@ -1225,17 +1225,35 @@ struct Receiver::Impl {
     known_until = preamble_count;
     estimate_tails(s, preamble_count, count);
     bool ok = false;
-    // First as if the room had no memory; if that fails, with the reverberant tails modelled
-    // (as in finish_frame).
-    for (int round = 0; round < 2 && !ok; ++round) {
-      reverberant = round == 1;
+    // First as if the room had no memory; if that fails, with the room modelled (as in
+    // finish_frame). Each round has a second pass on gains learnt from its first pass's
+    // decisions, re-encoded.
+    const std::size_t header_end = preamble_count + s.shape.header;
+    bool decided = false;  // bits_out holds a decoded (unchecked) header
+    for (int attempt = 0; attempt < 4 && !ok; ++attempt) {
+      const bool second_pass = attempt % 2 == 1;
+      reverberant = attempt >= 2;
       known_gain_share = reverberant ? kReverberantKnownGainShare : 1.0;
-      if (reverberant && !(tail_power[0] > 0 || leak_ratio > 0)) break;
+      if (reverberant && !second_pass) {
+        if (!(tail_power[0] > 0 || leak_ratio > 0)) break;
+        calibrate(s, count);  // fresh gains
+        known_until = preamble_count;
+        estimate_tails(s, preamble_count, count);
+      }
       if (profile.mode == Mode::coded) {
-        ok = decode_block(s, preamble_count, s.shape.header, detail::kHeaderBytes, floor);
+        if (second_pass) {
+          if (!decided) continue;
+          reencode(std::span<const std::uint8_t>(bits_out.data(), detail::kHeaderBytes),
+                   s.shape.header, sent_tones.data() + preamble_count);
+          if (!learn_tone_gains_from_sent(s, header_end)) continue;
+          known_until = header_end;
+          estimate_tails(s, preamble_count, count);
+        }
+        ok = decided = decode_block(s, preamble_count, s.shape.header, detail::kHeaderBytes, floor);
         if (ok)
           std::copy(bits_out.begin(), bits_out.begin() + detail::kHeaderBytes, s.header.begin());
       } else {
+        if (second_pass || reverberant) break;
         ok = true;
         letter_digits(s, preamble_count, s.shape.header, floor, s.header.data(),
                       detail::kHeaderBytes);
@@ -1419,9 +1437,14 @@ struct Receiver::Impl {
              sent_tones.data() + preamble_count);
     reencode(std::span<const std::uint8_t>(decoded.data(), block), s.shape.payload,
              sent_tones.data() + payload_first);
+    return learn_tone_gains_from_sent(s, s.total);
+  }
+
+  // The same from sent_tones[preamble_count, end) as they stand.
+  bool learn_tone_gains_from_sent(const Slot& s, std::size_t end) noexcept {
     std::fill(gain_sum.begin(), gain_sum.end(), 0.0);
     std::fill(gain_count.begin(), gain_count.end(), 0u);
-    for (std::size_t j = preamble_count; j < s.total; ++j) {
+    for (std::size_t j = preamble_count; j < end; ++j) {
       const std::size_t c = sent_tones[j];
       const std::size_t tone = candidate_tone(s, j, c);
       gain_sum[tone] += s.energy[j * candidates + c] - s.noise[j];
