@@ -1272,6 +1272,7 @@ struct Receiver::Impl {
       s.active = false;
       return;
     }
+    ++counters.headers_ok;
     // The preamble and header together pin the timing better than the preamble alone: the
     // payload's symbols are measured on the refined model.
     anchor_timing(s, fit, 0, count, (1 + s.drift) * (1 + drift_fix) - 1);

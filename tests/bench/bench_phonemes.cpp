@@ -285,8 +285,8 @@ void section_two() {
 void section_false() {
   header("False messages: one hour each of noise, speech babble and music-like tones");
   std::printf(
-      "| input | profile | detections | header passes | frames accepted "
-      "|\n|---|---|---|---|---|\n");
+      "| input | profile | detector firings | headers decoded | header passes | frames accepted "
+      "|\n|---|---|---|---|---|---|\n");
   const double rate = 16000;
   for (const std::string kind : {"white noise", "speech babble", "music tones"}) {
     for (const std::string name : {"default", "robust", "letters"}) {
@@ -313,11 +313,10 @@ void section_false() {
       }
       rx.flush(sink);
       const auto& k = rx.counters();
-      std::printf(
-          "| %s | %s | %llu | %llu | %ld |\n", kind.c_str(), name.c_str(),
-          static_cast<unsigned long long>(k.detections - k.rejected_detections),
-          static_cast<unsigned long long>(k.detections - k.rejected_detections - k.header_failures),
-          sink.ok);
+      std::printf("| %s | %s | %llu | %llu | %llu | %ld |\n", kind.c_str(), name.c_str(),
+                  static_cast<unsigned long long>(k.detections),
+                  static_cast<unsigned long long>(k.headers_ok + k.header_failures),
+                  static_cast<unsigned long long>(k.headers_ok), sink.ok);
       g_wrong += sink.ok;
       std::fflush(stdout);
     }

@@ -35,6 +35,7 @@ struct ReceiverCounters {
   std::uint64_t detections = 0;           ///< preamble candidates from the detector
   std::uint64_t rejected_detections = 0;  ///< candidates the preamble check turned down
   std::uint64_t header_failures = 0;      ///< detections whose header check failed
+  std::uint64_t headers_ok = 0;           ///< detections whose header check passed
   std::uint64_t frames_ok = 0;
   std::uint64_t frames_damaged = 0;  ///< header ok, payload check failed
   std::uint64_t slots_busy = 0;      ///< detections dropped because every slot was busy
