@@ -46,9 +46,9 @@ constexpr double kEnergyClip = 1.5;
 // one) takes as known. Gains come from two or three symbols per tone, or from a preamble that
 // samples a few tones, and a room without a direct path makes each tone's gain Rayleigh:
 // there, treating half of it as known and the rest as Rayleigh spread decodes better
-// (bench_phonemes, RT60 1.0 s without a direct path: 25 -> 29 of 40 (default), 38 -> 40
-// (robust)). The first round takes the gains as exact: a spread model gives up too much
-// against a loud in-band interferer (tone sweep at SIR -15 dB: 19 -> 9 of 20).
+// (bench_phonemes' room condition, 40 trials, RT60 1.0 s without a direct path: 25 -> 29 of 40
+// (default), 38 -> 40 (robust)). The first round takes the gains as exact: a spread model gives up
+// too much against a loud in-band interferer (tone sweep at SIR -15 dB: 19 -> 9 of 20).
 constexpr double kReverberantKnownGainShare = 0.5;
 
 // ln I0(x), the non-coherent detector's log-likelihood kernel.
