@@ -10,6 +10,7 @@
 
 #include "../sensornet/fault_run.hpp"
 #include "../sensornet/socat.hpp"
+#include "../sensornet/unplug_rig.hpp"
 
 using namespace argonaut::sensornet;
 using namespace std::chrono_literals;
@@ -190,46 +191,20 @@ void unplug(int rounds) {
   }
   std::vector<double> detect, resume;
   for (int r = 0; r < rounds; ++r) {
-    boost::asio::io_context io;
-    Socat socat("/tmp/sensornet_bench_" + std::to_string(::getpid()));
-    if (!socat.start()) continue;
-    SerialConfig ca, cb;
-    ca.path = socat.a();
-    cb.path = socat.b();
-    StreamLink la(io, "a", ca), lb(io, "b", cb);
-    Clock::time_point down_at{}, delivered_at{};
-    std::uint64_t got = 0;
-    la.on_state([&](LinkState s) {
-      if (s == LinkState::down && down_at == Clock::time_point{}) down_at = Clock::now();
-    });
-    lb.on_frame([&](std::span<const std::byte>) {
-      ++got;
-      delivered_at = Clock::now();
-    });
-    la.start();
-    lb.start();
-    FrameHeader h;
-    std::array<std::byte, kMaxFrameBytes> f{};
-    const std::size_t n = encode_frame(h, {}, f);
-    auto pump = [&](Clock::duration d) {
-      const auto end = Clock::now() + d;
-      while (Clock::now() < end) {
-        (void)la.push({f.data(), n});
-        io.run_for(1ms);
-      }
-    };
-    pump(50ms);
+    sensornet_test::UnplugRig rig("/tmp/sensornet_bench_" + std::to_string(::getpid()));
+    if (!rig.start()) continue;
+    rig.pump(50ms);
     const auto killed = Clock::now();
-    socat.kill();
-    while (down_at == Clock::time_point{} && Clock::now() - killed < 1s) io.run_for(1ms);
-    if (down_at == Clock::time_point{}) continue;
-    detect.push_back(us(down_at - killed) / 1000.0);
-    pump(30ms);
-    if (!socat.start()) continue;
+    rig.socat.kill();
+    while (rig.down_at == Clock::time_point{} && Clock::now() - killed < 1s) rig.io.run_for(1ms);
+    if (rig.down_at == Clock::time_point{}) continue;
+    detect.push_back(us(rig.down_at - killed) / 1000.0);
+    rig.pump(30ms);
+    if (!rig.socat.start()) continue;
     const auto back = Clock::now();
-    const std::uint64_t before = got;
-    while (got == before && Clock::now() - back < 2s) pump(1ms);
-    if (got > before) resume.push_back(us(delivered_at - back) / 1000.0);
+    const std::uint64_t before = rig.got;
+    while (rig.got == before && Clock::now() - back < 2s) rig.pump(1ms);
+    if (rig.got > before) resume.push_back(us(rig.delivered_at - back) / 1000.0);
   }
   auto show = [](const char* what, std::vector<double> v, double target) {
     if (v.empty()) return std::printf("  %s: not measured\n", what), void();

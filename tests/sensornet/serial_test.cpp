@@ -12,17 +12,19 @@
 
 #include "fault_run.hpp"
 #include "socat.hpp"
+#include "unplug_rig.hpp"
 
 using namespace argonaut::sensornet;
 using namespace std::chrono_literals;
+using sensornet_test::have_socat;
 using sensornet_test::issue_faults;
 using sensornet_test::run_fault_trial;
-using sensornet_test::have_socat;
 using sensornet_test::Socat;
 
 namespace {
 template <class Pred>
-bool run_until(boost::asio::io_context& io, Pred pred, std::chrono::milliseconds limit = 15000ms) {  // generous: CI machines are loaded
+bool run_until(boost::asio::io_context& io, Pred pred,
+               std::chrono::milliseconds limit = 15000ms) {  // generous: CI machines are loaded
   const auto end = Clock::now() + limit;
   while (!pred() && Clock::now() < end) io.run_for(1ms);
   return pred();
@@ -136,53 +138,29 @@ TEST(StreamLink, FaultInjectionSmallNoSilentLossNoCorruptionNoDuplicates) {
 
 TEST(StreamLink, ReconnectsWhenSocatDiesAndReturns) {
   if (!have_socat()) GTEST_SKIP() << "socat not installed";
-  boost::asio::io_context io;
-  Socat socat("/tmp/sensornet_test_" + std::to_string(::getpid()));
-  ASSERT_TRUE(socat.start());
-  SerialConfig ca, cb;
-  ca.path = socat.a();
-  cb.path = socat.b();
-  StreamLink la(io, "a", ca), lb(io, "b", cb);
-  Clock::time_point down_at{}, delivered_at{};
-  std::uint64_t got = 0;
-  la.on_state([&](LinkState s) {
-    if (s == LinkState::down && down_at == Clock::time_point{}) down_at = Clock::now();
-  });
-  lb.on_frame([&](std::span<const std::byte>) {
-    ++got;
-    delivered_at = Clock::now();
-  });
-  la.start();
-  lb.start();
-  FrameHeader h;
-  std::array<std::byte, kMaxFrameBytes> f{};
-  const std::size_t n = encode_frame(h, {}, f);
-  auto pump = [&](std::chrono::milliseconds d) {
-    const auto end = Clock::now() + d;
-    while (Clock::now() < end) {
-      (void)la.push({f.data(), n});
-      io.run_for(1ms);
-    }
-  };
-  pump(50ms);
-  ASSERT_GT(got, 10u);
+  sensornet_test::UnplugRig rig("/tmp/sensornet_test_" + std::to_string(::getpid()));
+  ASSERT_TRUE(rig.start());
+  auto& io = rig.io;
+  auto& la = *rig.a;
+  rig.pump(50ms);
+  ASSERT_GT(rig.got, 10u);
   const auto killed = Clock::now();
-  socat.kill();
+  rig.socat.kill();
   ASSERT_TRUE(run_until(
-      io, [&] { return down_at != Clock::time_point{}; }, 1000ms));
-  const auto detect = down_at - killed;
+      io, [&] { return rig.down_at != Clock::time_point{}; }, 1000ms));
+  const auto detect = rig.down_at - killed;
   EXPECT_LT(detect, 10ms) << "unplug detection took "
                           << std::chrono::duration_cast<std::chrono::microseconds>(detect).count()
                           << " us";
   EXPECT_EQ(la.state(), LinkState::down);
-  pump(30ms);
-  ASSERT_TRUE(socat.start());
+  rig.pump(30ms);
+  ASSERT_TRUE(rig.socat.start());
   const auto back = Clock::now();
-  const std::uint64_t before = got;
+  const std::uint64_t before = rig.got;
   const auto end = Clock::now() + 2000ms;
-  while (got == before && Clock::now() < end) pump(1ms);
-  ASSERT_GT(got, before);
-  const auto resume = delivered_at - back;
+  while (rig.got == before && Clock::now() < end) rig.pump(1ms);
+  ASSERT_GT(rig.got, before);
+  const auto resume = rig.delivered_at - back;
   EXPECT_LT(resume, 100ms) << "resume took "
                            << std::chrono::duration_cast<std::chrono::microseconds>(resume).count()
                            << " us";
