@@ -95,6 +95,30 @@ std::string describe(const DeviceInfo& d) {
   return "device \"" + d.name + "\" (#" + std::to_string(d.index) + ")";
 }
 
+// Opens a stream on one side of the device (input or output) with `callback`; `who` names the
+// caller in the error.
+PaStream* open_stream(const DeviceInfo& device, const LiveConfig& config, bool input,
+                      PaStreamCallback* callback, void* user, const char* who) {
+  const PaStreamParameters p = params_for(device, config, input);
+  PaStream* stream = nullptr;
+  const PaError e =
+      Pa_OpenStream(&stream, input ? &p : nullptr, input ? nullptr : &p, config.sample_rate_hz,
+                    config.frames_per_buffer ? static_cast<unsigned long>(config.frames_per_buffer)
+                                             : paFramesPerBufferUnspecified,
+                    paNoFlag, callback, user);
+  if (e != paNoError)
+    throw DeviceError(std::string(who) + ": cannot open " + describe(device) + " with " +
+                      std::to_string(config.channels) + " channels at " +
+                      std::to_string(config.sample_rate_hz) + " Hz: " + Pa_GetErrorText(e));
+  return stream;
+}
+
+void close_stream(PaStream* stream) {
+  if (!stream) return;
+  Pa_AbortStream(stream);
+  Pa_CloseStream(stream);
+}
+
 // The latest (frame index, ADC time) pair the callback saw, published through a seqlock.
 struct TimeAnchor {
   std::atomic<std::uint32_t> seq{0};
@@ -208,23 +232,11 @@ LiveInput::LiveInput(const LiveConfig& config) {
   const auto dev = find_now(config.device, true);
   if (!dev) throw DeviceError("LiveInput: no input device matches \"" + config.device + "\"");
   impl_ = std::make_unique<Impl>(config, *dev);
-  const PaStreamParameters in = params_for(*dev, config, true);
-  const PaError e =
-      Pa_OpenStream(&impl_->stream, &in, nullptr, config.sample_rate_hz,
-                    config.frames_per_buffer ? static_cast<unsigned long>(config.frames_per_buffer)
-                                             : paFramesPerBufferUnspecified,
-                    paNoFlag, &Impl::callback, impl_.get());
-  if (e != paNoError)
-    throw DeviceError("LiveInput: cannot open " + describe(*dev) + " with " +
-                      std::to_string(config.channels) + " channels at " +
-                      std::to_string(config.sample_rate_hz) + " Hz: " + Pa_GetErrorText(e));
+  impl_->stream = open_stream(*dev, config, true, &Impl::callback, impl_.get(), "LiveInput");
 }
 
 LiveInput::~LiveInput() {
-  if (impl_ && impl_->stream) {
-    Pa_AbortStream(impl_->stream);
-    Pa_CloseStream(impl_->stream);
-  }
+  if (impl_) close_stream(impl_->stream);
 }
 
 void LiveInput::start() {
@@ -335,23 +347,11 @@ LiveOutput::LiveOutput(const LiveConfig& config) {
   const auto dev = find_now(config.device, false);
   if (!dev) throw DeviceError("LiveOutput: no output device matches \"" + config.device + "\"");
   impl_ = std::make_unique<Impl>(config, *dev);
-  const PaStreamParameters out = params_for(*dev, config, false);
-  const PaError e =
-      Pa_OpenStream(&impl_->stream, nullptr, &out, config.sample_rate_hz,
-                    config.frames_per_buffer ? static_cast<unsigned long>(config.frames_per_buffer)
-                                             : paFramesPerBufferUnspecified,
-                    paNoFlag, &Impl::callback, impl_.get());
-  if (e != paNoError)
-    throw DeviceError("LiveOutput: cannot open " + describe(*dev) + " with " +
-                      std::to_string(config.channels) + " channels at " +
-                      std::to_string(config.sample_rate_hz) + " Hz: " + Pa_GetErrorText(e));
+  impl_->stream = open_stream(*dev, config, false, &Impl::callback, impl_.get(), "LiveOutput");
 }
 
 LiveOutput::~LiveOutput() {
-  if (impl_ && impl_->stream) {
-    Pa_AbortStream(impl_->stream);
-    Pa_CloseStream(impl_->stream);
-  }
+  if (impl_) close_stream(impl_->stream);
 }
 
 void LiveOutput::play(const Buffer& buffer) {
