@@ -37,7 +37,7 @@ struct LineSim::Port {
 
 LineSim::LineSim(boost::asio::io_context& io, const std::vector<int>& fds,
                  const FaultConfig& faults)
-    : io_(io), faults_(faults), rng_(faults.seed) {
+    : faults_(faults), rng_(faults.seed) {
   for (int fd : fds) ports_.push_back(std::make_unique<Port>(io, fd));
 }
 

@@ -20,7 +20,7 @@ std::uint32_t age_us(Clock::time_point now, Clock::time_point t) {
 }  // namespace
 
 Node::Node(boost::asio::io_context& io, const NodeConfig& config)
-    : io_(io), config_(config), timer_(io), pending_(config.max_pending), sources_(kMaxSources) {
+    : config_(config), timer_(io), pending_(config.max_pending), sources_(kMaxSources) {
   if (config.address.is_broadcast())
     throw std::invalid_argument("Node: address must not be broadcast (*)");
   if (config.max_pending == 0) throw std::invalid_argument("Node: max_pending must be >= 1");

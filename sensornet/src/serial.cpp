@@ -178,7 +178,6 @@ void PacedWriter::do_write() noexcept {
 
 StreamLink::StreamLink(boost::asio::io_context& io, std::string name, const SerialConfig& config)
     : Link(std::move(name)),
-      io_(io),
       config_(config),
       sd_(io),
       reconnect_timer_(io),
@@ -193,7 +192,6 @@ StreamLink::StreamLink(boost::asio::io_context& io, std::string name, const Seri
 StreamLink::StreamLink(boost::asio::io_context& io, std::string name, int fd,
                        const SerialConfig& config)
     : Link(std::move(name)),
-      io_(io),
       config_(config),
       sd_(io),
       reconnect_timer_(io),

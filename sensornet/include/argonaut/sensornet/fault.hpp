@@ -58,7 +58,6 @@ class LineSim {
   void read(std::size_t i);
   void emit(std::size_t from, const std::byte* data, std::size_t n);
   void write(std::size_t to);
-  boost::asio::io_context& io_;
   FaultConfig faults_;
   std::mt19937_64 rng_;
   std::vector<std::unique_ptr<Port>> ports_;

@@ -157,7 +157,6 @@ class Node {
   void schedule_tick();
   void fail(Pending& p, FailReason reason);
 
-  boost::asio::io_context& io_;
   NodeConfig config_;
   boost::asio::steady_timer timer_;
   std::vector<Link*> links_;

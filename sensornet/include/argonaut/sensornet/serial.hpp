@@ -103,7 +103,6 @@ class StreamLink final : public Link {
   void on_bytes(std::size_t n);
   void schedule_reconnect();
 
-  boost::asio::io_context& io_;
   SerialConfig config_;
   boost::asio::posix::stream_descriptor sd_;
   boost::asio::steady_timer reconnect_timer_;
