@@ -42,6 +42,19 @@ std::size_t coded_bits(InnerCode code, std::size_t info_bytes) noexcept {
   return 0;
 }
 
+std::size_t coded_position(InnerCode code, std::size_t info_bit) noexcept {
+  switch (code) {
+    case InnerCode::conv_r12_k7:
+    case InnerCode::conv_r12_k9:
+      return 2 * info_bit;
+    case InnerCode::conv_r23_k7:
+      return info_bit + (info_bit + 1) / 2;  // 2 bits on even inputs, 1 on odd ones
+    case InnerCode::conv_r13_k9:
+      return 3 * info_bit;
+  }
+  return 0;
+}
+
 void conv_encode(InnerCode code, std::span<const std::uint8_t> bytes,
                  std::vector<std::uint8_t>& out) {
   const std::size_t n = bytes.size() * 8 + tail_bits(code);

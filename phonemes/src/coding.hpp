@@ -15,6 +15,9 @@ namespace argonaut::phonemes::detail {
 [[nodiscard]] unsigned tail_bits(InnerCode code) noexcept;
 /// Channel bits for `info_bytes` bytes, tail included, after puncturing.
 [[nodiscard]] std::size_t coded_bits(InnerCode code, std::size_t info_bytes) noexcept;
+/// Coded bits the encoder emits before input bit `info_bit` (so input bit i's own outputs
+/// start there, and it drives the outputs up to coded_position(i + K)).
+[[nodiscard]] std::size_t coded_position(InnerCode code, std::size_t info_bit) noexcept;
 /// Encodes bytes (MSB first) and appends 0/1 channel bits to `out`.
 void conv_encode(InnerCode code, std::span<const std::uint8_t> bytes,
                  std::vector<std::uint8_t>& out);

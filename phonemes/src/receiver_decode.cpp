@@ -322,7 +322,10 @@ bool Receiver::Impl::decode_payload(const Slot& s, std::size_t payload_first, st
     if (!decode_block(s, payload_first, s.shape.payload, block, floor)) return false;
     std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(block),
               decoded.begin());
-    const int fixed = rs->decode(std::span<std::uint8_t>(bits_out.data(), block));
+    int fixed = rs->decode(std::span<std::uint8_t>(bits_out.data(), block));
+    // Erasures only on a round's last pass: each erasure decoding leaves the CRC-24 alone to
+    // reject a wrong word, so they are rationed (docs/PHONEMES.md, false-accept arithmetic).
+    if (fixed < 0 && pass == 2) fixed = rs_decode_with_erasures(block);
     f.length = s.length;
     for (std::size_t i = 0; i < s.length; ++i) f.payload[i] = static_cast<char>(bits_out[i]);
     if (fixed < 0) continue;
@@ -339,6 +342,46 @@ bool Receiver::Impl::decode_payload(const Slot& s, std::size_t payload_first, st
     if (crc == sent) return true;
   }
   return false;
+}
+
+// Reed-Solomon with erasures where the Viterbi output is least sure, after errors-only
+// decoding failed. A byte's suspicion is the soft weight of the coded bits it drives (its own
+// bits' outputs and the next K - 1 bits') that disagree with its re-encoding. The two most
+// suspect bytes are erased: with two parity bytes that corrects two wrong bytes if they are
+// the ones (errors-only corrects one). The CRC-24 then decides alone (RS with two erasures
+// accepts any word), which the false-accept arithmetic counts (docs/PHONEMES.md).
+int Receiver::Impl::rs_decode_with_erasures(std::size_t block) noexcept {
+  if (profile.rs_parity_bytes < 2) return -1;
+  const InnerCode code = profile.inner_code;
+  reencoded_bits.clear();
+  detail::conv_encode(code, std::span<const std::uint8_t>(decoded.data(), block), reencoded_bits);
+  const std::size_t used = std::min(detail::coded_bits(code, block), reencoded_bits.size());
+  const std::size_t memory = detail::tail_bits(code);  // K - 1
+  double worst[2] = {0, 0};
+  int at[2] = {-1, -1};
+  for (std::size_t byte = 0; byte < block; ++byte) {
+    const std::size_t lo = detail::coded_position(code, 8 * byte);
+    const std::size_t hi = std::min(used, detail::coded_position(code, 8 * byte + 8 + memory));
+    double suspicion = 0;
+    for (std::size_t c = lo; c < hi; ++c) {
+      const int soft_bit = soft_deinterleaved[c];
+      if ((soft_bit >= 128) != (reencoded_bits[c] != 0)) suspicion += std::abs(soft_bit - 128);
+    }
+    if (suspicion > worst[0]) {
+      worst[1] = worst[0];
+      at[1] = at[0];
+      worst[0] = suspicion;
+      at[0] = static_cast<int>(byte);
+    } else if (suspicion > worst[1]) {
+      worst[1] = suspicion;
+      at[1] = static_cast<int>(byte);
+    }
+  }
+  if (at[1] < 0) return -1;
+  std::copy(decoded.begin(), decoded.begin() + static_cast<std::ptrdiff_t>(block),
+            bits_out.begin());
+  const int erasures[2] = {at[0], at[1]};
+  return rs->decode(std::span<std::uint8_t>(bits_out.data(), block), erasures);
 }
 
 void Receiver::Impl::finish_frame(Slot& s, FrameSink& sink) noexcept {

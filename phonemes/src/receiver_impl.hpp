@@ -305,6 +305,8 @@ struct Receiver::Impl {
   bool decode_payload(const Slot& s, std::size_t payload_first, std::size_t block, double floor,
                       Frame& f) noexcept;
 
+  int rs_decode_with_erasures(std::size_t block) noexcept;
+
   void finish_frame(Slot& s, FrameSink& sink) noexcept;
 
   void reencode(std::span<const std::uint8_t> bytes, std::size_t symbols,
