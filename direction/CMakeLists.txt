@@ -25,3 +25,8 @@ target_link_libraries(argonaut_direction
 if(ARGONAUT_SANITIZE OR CMAKE_CXX_FLAGS MATCHES "undefined")
   set_source_files_properties(src/music.cpp PROPERTIES COMPILE_OPTIONS "-fno-sanitize=alignment")
 endif()
+# The per-bin weights of PairCorrelator::compute() take square roots, divisions and min/max on
+# every hop. Without errno and floating-point traps (no direction code reads either; results are
+# the same) GCC vectorises that loop instead of branching per bin.
+set_source_files_properties(src/pairs.cpp PROPERTIES COMPILE_OPTIONS
+                            "-fno-math-errno;-fno-trapping-math")

@@ -76,6 +76,8 @@ FrontEnd::FrontEnd(const ArrayGeometry& geo, const EstimatorConfig& cfg)
     throw std::invalid_argument("band [" + num(cfg.band_low_hz) + ", " + num(cfg.band_high_hz) +
                                 "] Hz must satisfy 0 < low < high <= sample_rate / 2");
   if (!(cfg.integration_s > 0)) throw std::invalid_argument("integration_s must be > 0");
+  if (!(cfg.onset_decay_s >= 0))
+    throw std::invalid_argument("onset_decay_s " + num(cfg.onset_decay_s) + " must be >= 0");
   if (cfg.grid_points < 36 || cfg.grid_points > 7200)
     throw std::invalid_argument("grid_points " + std::to_string(cfg.grid_points) +
                                 " is outside [36, 7200]");
@@ -101,6 +103,17 @@ FrontEnd::FrontEnd(const ArrayGeometry& geo, const EstimatorConfig& cfg)
     cov->r.assign(mics * (mics + 1) / 2 * bins, {});
     cov->weight.assign(bins, 1.0f);
   }
+  // Compare each frame with the one a frame length earlier, so the two do not overlap (much)
+  // and the earlier one's sound has had time to decay.
+  onset_lag_ = std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::lround(static_cast<double>(n) / static_cast<double>(hop))));
+  if (cfg.onset_decay_s > 0) {
+    const double lag_s = static_cast<double>(onset_lag_ * hop) / cfg.sample_rate_hz;
+    onset_decay_ = static_cast<float>(std::pow(10.0, -6.0 * lag_s / cfg.onset_decay_s));
+  }
+  for (Covariance* cov : {&stream_cov, &shot_cov}) cov->history.assign(onset_lag_ * bins, 0.0f);
+  power_.assign(bins, 0.0f);
+  onset_weight_.assign(bins, 1.0f);
   spectrum.assign(cfg.grid_points, 0.0f);
   buf.assign(mics * n, 0.0f);
   buf_ptrs.resize(mics);
@@ -150,18 +163,43 @@ FrameInfo FrontEnd::transform(std::span<const float* const> channels, std::size_
     }
     power += p;
   }
+  // Power summed over the microphones, smoothed over 5 bins (a Hann main lobe), so that one
+  // bin's random fluctuation is not taken for an onset.
+  float* raw = onset_weight_.data();  // scratch until accumulate() sets the weights
+  for (std::size_t b = 0; b < bins; ++b) {
+    float p = 0;
+    for (std::size_t c = 0; c < mics; ++c) p += std::norm(x_[c * bins + b]);
+    raw[b] = p;
+  }
+  for (std::size_t b = 0; b < bins; ++b) {
+    const std::size_t lo = b >= 2 ? b - 2 : 0, hi = std::min(bins, b + 3);
+    float p = 0;
+    for (std::size_t k = lo; k < hi; ++k) p += raw[k];
+    power_[b] = p / static_cast<float>(hi - lo);
+  }
+  if (onset_decay_ <= 0) std::fill(onset_weight_.begin(), onset_weight_.end(), 1.0f);
   const double ms = power * level_scale_ / static_cast<double>(mics);
   info.level_db = ms > 1e-30 ? static_cast<float>(10.0 * std::log10(ms)) : -300.0f;
   return info;
 }
 
 void FrontEnd::accumulate(Covariance& cov, float alpha) noexcept {
+  float* w = onset_weight_.data();
+  float* old = cov.history.data() + cov.history_slot * bins;  // one frame length ago
+  if (onset_decay_ > 0) {
+    for (std::size_t b = 0; b < bins; ++b) {
+      const float p = power_[b];
+      w[b] = p > 1e-30f ? std::max(0.0f, 1.0f - onset_decay_ * old[b] / p) : 0.0f;
+    }
+  }
+  std::copy(power_.begin(), power_.end(), old);
+  cov.history_slot = (cov.history_slot + 1) % onset_lag_;
   for (std::size_t i = 0; i < mics; ++i) {
     const std::complex<float>* xi = x_.data() + i * bins;
     for (std::size_t j = i; j < mics; ++j) {
       const std::complex<float>* xj = x_.data() + j * bins;
       std::complex<float>* r = cov.r.data() + cov.pair_offset(i, j);
-      for (std::size_t b = 0; b < bins; ++b) r[b] = alpha * r[b] + xi[b] * std::conj(xj[b]);
+      for (std::size_t b = 0; b < bins; ++b) r[b] = alpha * r[b] + w[b] * xi[b] * std::conj(xj[b]);
     }
   }
   cov.any_frame = true;
@@ -187,6 +225,8 @@ void FrontEnd::mark_live(Covariance& cov) noexcept {
 
 void FrontEnd::zero(Covariance& cov) noexcept {
   std::fill(cov.r.begin(), cov.r.end(), std::complex<float>{});
+  std::fill(cov.history.begin(), cov.history.end(), 0.0f);
+  cov.history_slot = 0;
   cov.any_frame = false;
   cov.level_db = -300;
   cov.penalty = 1;

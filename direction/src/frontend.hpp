@@ -84,6 +84,10 @@ struct Covariance {
   float level_db = -200;
   float penalty = 1;  ///< confidence factor (clipping)
   bool any_frame = false;
+  /// Onset weighting: the smoothed power of the last onset_lag frames, a ring of
+  /// [slot * bins + b], and the next slot to overwrite (the oldest).
+  std::vector<float> history;
+  std::size_t history_slot = 0;
 
   [[nodiscard]] std::size_t pair_offset(std::size_t i, std::size_t j) const noexcept {
     return upper_index(i, j) * bins;
@@ -113,7 +117,8 @@ class FrontEnd {
   /// (zero-padding the rest); fills X. Rejects non-finite input.
   FrameInfo transform(std::span<const float* const> channels, std::size_t offset,
                       std::size_t count) noexcept;
-  /// cov = alpha * cov + X X^H.
+  /// cov = alpha * cov + w X X^H, w per bin the onset weight against cov's history (1 when
+  /// the weighting is off); then records this frame's power in the history.
   void accumulate(Covariance& cov, float alpha) noexcept;
   /// Live microphones from the covariance's diagonal.
   void mark_live(Covariance& cov) noexcept;
@@ -144,6 +149,13 @@ class FrontEnd {
   std::vector<float> window_;
   double level_scale_ = 1;
   std::vector<std::complex<float>> x_;  // [c * bins + b]
+  // Onset weighting: power of the current frame summed over mics, smoothed over 5 bins; the
+  // history holds onset_lag_ frames (one frame length back); onset_decay_ is the energy factor
+  // a reverberant tail keeps over that time (0: weighting off).
+  std::vector<float> power_;
+  std::vector<float> onset_weight_;
+  std::size_t onset_lag_ = 1;
+  float onset_decay_ = 0;
 };
 
 /// Greedy peak picking on a circular grid with suppression: local maxima, highest first, each at

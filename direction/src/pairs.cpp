@@ -53,6 +53,18 @@ PairCorrelator::PairCorrelator(const ArrayGeometry& geo, const EstimatorConfig& 
       pairs_.push_back({i, j, d * cfg.sample_rate_hz / c});
       max_lag = std::max(max_lag, d * cfg.sample_rate_hz / c);
     }
+  diffuse_weighting_ = cfg.diffuse_weighting;
+  diffuse_coherence_.assign(pairs_.size() * bins_, 0.0f);
+  for (std::size_t p = 0; p < pairs_.size(); ++p)
+    for (std::size_t b = 0; b < bins_; ++b) {
+      // spherically diffuse field: sinc(k d), k the wavenumber, d the pair's distance
+      const double kd = 2.0 * 3.14159265358979323846 * static_cast<double>(bin_lo_ + b) *
+                        cfg.sample_rate_hz / static_cast<double>(n) *
+                        (pairs_[p].max_lag_samples / cfg.sample_rate_hz);
+      diffuse_coherence_[p * bins_ + b] = static_cast<float>(kd > 1e-9 ? std::sin(kd) / kd : 1.0);
+    }
+  inv_norm_.assign(pairs_.size(), 0.0f);
+  bin_weight_.assign(bins_, 0.0f);
   half_ = std::min<std::size_t>(static_cast<std::size_t>(std::ceil(max_lag)) + 4, n / 2 - 1);
   width_ = 2 * half_ + 1;
   live_.assign(pairs_.size(), false);
@@ -68,29 +80,54 @@ double PairCorrelator::compute(const Covariance& cov) noexcept {
   for (std::size_t b = 0; b < bins_; ++b) wsum += static_cast<double>(cov.weight[b]);
   live_count_ = 0;
   if (wsum <= 0) return 0;
-  const double norm = 2.0 * wsum;
-  inv_norm_ = static_cast<float>(1.0 / norm);
+  // Beyond a coherent-to-diffuse ratio of 20 dB a bin is as good as clean: the cap keeps a few
+  // near-perfect bins (whose estimated ratio is the least certain) from outweighing the rest.
+  constexpr float kMaxCdr = 100;
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const MicPair& mp = pairs_[p];
     live_[p] = cov.live[mp.i] && cov.live[mp.j];
     if (!live_[p]) continue;
-    ++live_count_;
     const std::complex<float>* r = cov.r.data() + cov.pair_offset(mp.i, mp.j);
+    const std::complex<float>* rii = cov.r.data() + cov.pair_offset(mp.i, mp.i);
+    const std::complex<float>* rjj = cov.r.data() + cov.pair_offset(mp.j, mp.j);
+    const float* gn = diffuse_coherence_.data() + p * bins_;
     std::complex<float>* g = phat_.data() + p * bins_;
-    for (std::size_t k = 0; k <= n_ / 2; ++k) spec_[k][0] = spec_[k][1] = 0.0f;
+    float* w = bin_weight_.data();
+    // Pass 1, the weights (branch-free, so the compiler can vectorise it).
+    const float diffuse = diffuse_weighting_ ? 1.0f : 0.0f;
     for (std::size_t b = 0; b < bins_; ++b) {
-      const float mag = std::abs(r[b]);
-      g[b] = mag > 1e-30f ? r[b] * (cov.weight[b] / mag) : std::complex<float>{};
+      const float rr = r[b].real(), ri = r[b].imag();
+      const float inv = 1.0f / std::sqrt(std::max(rii[b].real() * rjj[b].real(), 1e-30f));
+      const float cdr = std::min(kMaxCdr, coherent_to_diffuse(rr * inv, ri * inv, gn[b]));
+      const float ml = cdr * cdr / (1.0f + 2.0f * cdr);  // Knapp and Carter's, SNR = CDR
+      const float bin_weight = cov.weight[b];            // loaded unconditionally: no branch
+      const float wb = rr * rr + ri * ri > 1e-30f ? bin_weight : 0.0f;
+      w[b] = wb * (diffuse * ml + (1.0f - diffuse));
+    }
+    // Pass 2, PHAT times the weights (the c2r transform destroys its input: zero it each time).
+    for (std::size_t k = 0; k <= n_ / 2; ++k) spec_[k][0] = spec_[k][1] = 0.0f;
+    double pair_wsum = 0;
+    for (std::size_t b = 0; b < bins_; ++b) {
+      const float mag = std::sqrt(std::norm(r[b]));
+      pair_wsum += static_cast<double>(w[b]);
+      const float scale = w[b] / std::max(mag, 1e-30f);  // 0 where the weight is
+      g[b] = r[b] * scale;
       spec_[bin_lo_ + b][0] = g[b].real();
       spec_[bin_lo_ + b][1] = g[b].imag();
     }
+    if (!(pair_wsum > 0)) {
+      live_[p] = false;
+      continue;
+    }
+    ++live_count_;
+    inv_norm_[p] = static_cast<float>(1.0 / (2.0 * pair_wsum));
     plan_.execute();
     float* out = lags_.data() + p * width_ + half_;
     const long hw = static_cast<long>(half_);
     const long nn = static_cast<long>(n_);
     for (long l = -hw; l <= hw; ++l) out[l] = time_[static_cast<std::size_t>((l + nn) % nn)];
   }
-  return norm;
+  return live_count_ > 0 ? wsum : 0.0;
 }
 
 double PairCorrelator::exact(std::size_t p, double tau_s, const Covariance& cov) const noexcept {
@@ -107,7 +144,7 @@ double PairCorrelator::exact(std::size_t p, double tau_s, const Covariance& cov)
     acc += g[b].real() * ph.real() - g[b].imag() * ph.imag();
     ph *= step;
   }
-  return 2.0 * static_cast<double>(acc) * static_cast<double>(inv_norm_);
+  return 2.0 * static_cast<double>(acc) * static_cast<double>(inv_norm_[p]);
 }
 
 }  // namespace argonaut::direction::detail

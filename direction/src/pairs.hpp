@@ -2,6 +2,8 @@
 // the covariance with one inverse FFT per pair, shared by SRP-PHAT and GCC-PHAT.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <complex>
 #include <cstddef>
 #include <vector>
@@ -23,13 +25,32 @@ bool reported_side(double axis_rad, double azimuth_rad) noexcept;
   return wrap_pi(2.0 * axis_rad - az);
 }
 
+/// Coherent-to-diffuse power ratio (>= 0) of a pair from its measured complex coherence
+/// (re, im) and the diffuse field's real coherence n (Schwarz and Kellermann 2015, the
+/// estimate that needs no direction of arrival). Branch-free float arithmetic, so a loop over
+/// bins vectorises.
+[[nodiscard]] inline float coherent_to_diffuse(float re, float im, float n) noexcept {
+  // |coherence| -> 1 (a single frame, a clean plane wave) makes the denominator vanish: the
+  // bound keeps the ratio finite (thousands; callers cap it lower).
+  constexpr float kMaxCoherence2 = 0.9999f;
+  const float c2 = re * re + im * im;
+  const float shrink = std::sqrt(std::min(1.0f, kMaxCoherence2 / std::max(c2, 1e-30f)));
+  re *= shrink, im *= shrink;
+  const float m2 = std::min(c2, kMaxCoherence2);
+  // (n - re)^2 + (1 - n^2) im^2 is the paper's radicand rearranged: never negative.
+  const float root = std::sqrt((n - re) * (n - re) + (1.0f - n * n) * im * im);
+  return std::max(0.0f, (n * re - m2 - root) / (m2 - 1.0f));
+}
+
 class PairCorrelator {
  public:
   PairCorrelator(const ArrayGeometry& geometry, const EstimatorConfig& config, double c_m_s,
                  std::size_t fft_size, std::size_t bin_lo, std::size_t bins);
 
-  /// PHAT-normalises every live pair's cross-spectrum (times the bin weights) and inverse
-  /// transforms it. Returns the normaliser (2 * sum of weights) or 0 when no bin is used.
+  /// PHAT-normalises every live pair's cross-spectrum, times the bin weights and (with
+  /// EstimatorConfig::diffuse_weighting) the pair's ML weight from its coherent-to-diffuse
+  /// ratio, and inverse transforms it. A pair with no weight left is not live. Returns the
+  /// sum of the bin weights or 0 when no bin is used.
   double compute(const Covariance& cov) noexcept;
 
   [[nodiscard]] const std::vector<MicPair>& pairs() const noexcept { return pairs_; }
@@ -38,7 +59,7 @@ class PairCorrelator {
   /// Cross-correlation of pair p at fractional lag (samples), cubic-interpolated, normalised so
   /// a perfect plane wave gives 1. |lag| <= max_lag + 2.
   [[nodiscard]] float at(std::size_t p, float lag) const noexcept {
-    return cubic_at(lags_.data() + p * width_, lag + static_cast<float>(half_)) * inv_norm_;
+    return cubic_at(lags_.data() + p * width_, lag + static_cast<float>(half_)) * inv_norm_[p];
   }
   /// Exact (not interpolated) value at a delay in seconds, from the PHAT spectrum.
   [[nodiscard]] double exact(std::size_t p, double tau_s, const Covariance& cov) const noexcept;
@@ -54,7 +75,10 @@ class PairCorrelator {
   std::size_t live_count_ = 0;
   std::size_t n_, bin_lo_, bins_;
   std::size_t half_ = 0, width_ = 0;
-  float inv_norm_ = 0;
+  bool diffuse_weighting_ = true;
+  std::vector<float> inv_norm_;            // [p]: 1 / (2 * sum of pair p's weights)
+  std::vector<float> diffuse_coherence_;   // [p * bins + b]: sinc(w_b d_p / c)
+  std::vector<float> bin_weight_;          // [b]: the current pair's weights
   std::vector<std::complex<float>> phat_;  // [p * bins + b]
   std::vector<float> lags_;                // [p * width + half + l]
   FftwArray<fftwf_complex> spec_;

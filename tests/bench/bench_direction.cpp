@@ -7,6 +7,7 @@
 // square, an 8-mic circle of 10 cm radius. Prints the table in docs/DIRECTION.md, 0.3 s clips,
 // two sources, a moving source, and the confidence calibration.
 //   build/release/tests/bench/bench_direction [--trials N] [--estimator NAME] [--quick]
+//       [--onset-decay S] [--no-diffuse-weighting]   (EstimatorConfig's weightings, to compare)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -151,6 +152,7 @@ int main(int argc, char** argv) {
   int trials = 10;
   std::string estimator = "SRP-PHAT";
   bool quick = false;
+  EstimatorConfig base;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--trials") && i + 1 < argc)
       trials = std::atoi(argv[++i]);
@@ -158,6 +160,16 @@ int main(int argc, char** argv) {
       estimator = argv[++i];
     else if (!std::strcmp(argv[i], "--quick"))
       quick = true;
+    else if (!std::strcmp(argv[i], "--onset-decay") && i + 1 < argc)
+      base.onset_decay_s = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--no-diffuse-weighting"))
+      base.diffuse_weighting = false;
+    else if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
+      std::printf(
+          "bench_direction [--trials N] [--estimator NAME] [--quick] [--onset-decay S] "
+          "[--no-diffuse-weighting]\n");
+      return 0;
+    }
   }
   const std::vector<ArrayCase> arrays = {{"2 mics 20 cm", ArrayGeometry::pair(0.2)},
                                          {"4 mics sq 15 cm", ArrayGeometry::square(0.15)},
@@ -165,8 +177,10 @@ int main(int argc, char** argv) {
   const double rt60s[] = {0.0, 0.3, 0.6};
   const double snrs[] = {20, 10, 0};
   const char* signals[] = {"bursts", "speech", "tones"};
-  std::printf("# direction accuracy: estimator %s, %d trials per cell, whole 1.3 s clips\n",
-              estimator.c_str(), trials);
+  std::printf(
+      "# direction accuracy: estimator %s, %d trials per cell, whole 1.3 s clips, onset decay %g "
+      "s, diffuse weighting %s\n",
+      estimator.c_str(), trials, base.onset_decay_s, base.diffuse_weighting ? "on" : "off");
   std::printf(
       "| array | RT60 s | SNR dB | signal | n | within 5 deg | within 10 deg | median deg |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
@@ -175,7 +189,7 @@ int main(int argc, char** argv) {
   std::vector<double> sweep_ms;
   const auto t_start = std::chrono::steady_clock::now();
   for (const auto& ac : arrays) {
-    auto est = make_estimator(estimator, ac.geo);
+    auto est = make_estimator(estimator, ac.geo, base);
     Cell worst_cells[3][3][3];
     for (std::size_t ri = 0; ri < 3; ++ri) {
       for (int s = 0; s < 3; ++s) {
@@ -243,7 +257,7 @@ int main(int argc, char** argv) {
   // Two sources >= 30 degrees apart, white-noise bursts, RT60 0.3 s, SNR 10 dB.
   for (const auto& ac : arrays) {
     if (ac.geo.size() == 8) continue;
-    EstimatorConfig cfg;
+    EstimatorConfig cfg = base;
     cfg.max_sources = 2;
     auto est = make_estimator(estimator, ac.geo, cfg);
     int found = 0, total = 0;
@@ -274,7 +288,8 @@ int main(int argc, char** argv) {
       sc.clean = b;
       sc.mics = mics;
       sc.power = audio::active_power(b.channel[0], kRate);
-      const auto noisy = with_noise(sc, audio::diffuse_noise(mics, b.frames(), kRate, seed + 3), 10);
+      const auto noisy =
+          with_noise(sc, audio::diffuse_noise(mics, b.frames(), kRate, seed + 3), 10);
       View v(noisy);
       const auto doas = est->locate(v.v, 0, noisy.frames());
       for (double truth : {a1, a2}) {
@@ -313,7 +328,7 @@ int main(int argc, char** argv) {
     sc.mics = mics;
     sc.power = audio::active_power(buf.channel[0], kRate);
     buf = with_noise(sc, audio::diffuse_noise(mics, buf.frames(), kRate, 78), 20);
-    auto est = make_estimator(estimator, ac.geo);
+    auto est = make_estimator(estimator, ac.geo, base);
     Tracker tracker(ac.geo);
     struct Sink final : DoaSink {
       Tracker* tr;
@@ -352,7 +367,9 @@ int main(int argc, char** argv) {
   for (int b = 0; b < 10; ++b) {
     int n = 0, ok = 0;
     for (auto [c, k] : calib.conf_ok)
-      if (static_cast<double>(c) >= b / 10.0 && (static_cast<double>(c) < (b + 1) / 10.0 || (b == 9 && c <= 1.0f))) ++n, ok += k;
+      if (static_cast<double>(c) >= b / 10.0 &&
+          (static_cast<double>(c) < (b + 1) / 10.0 || (b == 9 && c <= 1.0f)))
+        ++n, ok += k;
     if (n)
       std::printf("| %.1f-%.1f | %d | %.2f |\n", b / 10.0, (b + 1) / 10.0, n,
                   static_cast<double>(ok) / n);

@@ -58,6 +58,22 @@ struct EstimatorConfig {
   /// A second (third...) peak is reported only when its height above the spectrum's mean is at
   /// least this fraction of the first peak's.
   double secondary_peak_ratio = 0.5;
+  /// Direct-path emphasis (the precedence effect): each frame's cross-spectra count, per bin,
+  /// with the share of its power that the decaying tail of the sound heard one frame length
+  /// earlier cannot explain, max(0, 1 - d P(t - frame) / P(t)) (P: power summed over the
+  /// microphones and smoothed over 5 bins; d: the energy decay over one frame length of a tail
+  /// falling 60 dB in onset_decay_s seconds). Onsets, where the direct sound leads its
+  /// reverberation, count fully; a steady sound counts 1 - d; a reverberant tail (and
+  /// stationary noise) counts little or nothing. 0 turns the weighting off (every frame counts
+  /// 1).
+  double onset_decay_s = 0.5;
+  /// SRP-PHAT and GCC-PHAT: each pair's bins are weighted by Knapp and Carter's maximum-
+  /// likelihood weight CDR^2 / (1 + 2 CDR), with the pair's coherent-to-diffuse power ratio
+  /// (CDR) estimated from its coherence against the spherically diffuse coherence
+  /// sinc(w d / c) (Schwarz and Kellermann 2015, their DOA-independent estimator), so bins
+  /// where diffuse noise or reverberation dominate (or where no signal is) count little.
+  /// false: plain PHAT (every bin counts 1).
+  bool diffuse_weighting = true;
   double min_confidence = 0.02;  ///< directions below this confidence are not reported
   double min_level_dbfs = -90;   ///< frames quieter than this in the band yield nothing
 };
