@@ -42,8 +42,8 @@ bool reported_side(double axis_rad, double az) noexcept {
 }
 
 PairCorrelator::PairCorrelator(const ArrayGeometry& geo, const EstimatorConfig& cfg, double c,
-                               std::size_t n, std::size_t bin_lo, std::size_t bins)
-    : n_(n), bin_lo_(bin_lo), bins_(bins), spec_(n / 2 + 1), time_(n) {
+                               std::size_t n, std::size_t bin_lo, std::size_t bins, bool with_psf)
+    : n_(n), bin_lo_(bin_lo), bins_(bins), with_psf_(with_psf), spec_(n / 2 + 1), time_(n) {
   double max_lag = 0;
   for (std::size_t i = 0; i < geo.size(); ++i)
     for (std::size_t j = i + 1; j < geo.size(); ++j) {
@@ -70,6 +70,12 @@ PairCorrelator::PairCorrelator(const ArrayGeometry& geo, const EstimatorConfig& 
   live_.assign(pairs_.size(), false);
   phat_.assign(pairs_.size() * bins_, {});
   lags_.assign(pairs_.size() * width_, 0.0f);
+  if (with_psf_) {
+    psf_half_ =
+        std::min<std::size_t>(static_cast<std::size_t>(std::ceil(2.0 * max_lag)) + 4, n / 2 - 1);
+    psf_width_ = 2 * psf_half_ + 1;
+    psf_.assign(pairs_.size() * psf_width_, 0.0f);
+  }
   std::lock_guard lock(fftw_planner_mutex());
   plan_.reset(fftwf_plan_dft_c2r_1d(static_cast<int>(n), spec_.data(), time_.data(),
                                     FFTW_ESTIMATE | FFTW_DESTROY_INPUT));
@@ -121,11 +127,20 @@ double PairCorrelator::compute(const Covariance& cov) noexcept {
     }
     ++live_count_;
     inv_norm_[p] = static_cast<float>(1.0 / (2.0 * pair_wsum));
+    const auto psf_scale = static_cast<float>(pair_wsum / wsum);  // so psf_at() is 1 at 0
     plan_.execute();
     float* out = lags_.data() + p * width_ + half_;
     const long hw = static_cast<long>(half_);
     const long nn = static_cast<long>(n_);
     for (long l = -hw; l <= hw; ++l) out[l] = time_[static_cast<std::size_t>((l + nn) % nn)];
+    if (with_psf_) {
+      for (std::size_t k = 0; k <= n_ / 2; ++k) spec_[k][0] = spec_[k][1] = 0.0f;
+      for (std::size_t b = 0; b < bins_; ++b) spec_[bin_lo_ + b][0] = cov.weight[b] * psf_scale;
+      plan_.execute();
+      float* ps = psf_.data() + p * psf_width_ + psf_half_;
+      const long ph = static_cast<long>(psf_half_);
+      for (long l = -ph; l <= ph; ++l) ps[l] = time_[static_cast<std::size_t>((l + nn) % nn)];
+    }
   }
   return live_count_ > 0 ? wsum : 0.0;
 }

@@ -44,8 +44,10 @@ bool reported_side(double axis_rad, double azimuth_rad) noexcept;
 
 class PairCorrelator {
  public:
+  /// with_psf: compute() also transforms the band's bin weights for each pair, for psf_at()
+  /// (one more inverse FFT per pair; what subtracting a found source's beam pattern needs).
   PairCorrelator(const ArrayGeometry& geometry, const EstimatorConfig& config, double c_m_s,
-                 std::size_t fft_size, std::size_t bin_lo, std::size_t bins);
+                 std::size_t fft_size, std::size_t bin_lo, std::size_t bins, bool with_psf = false);
 
   /// PHAT-normalises every live pair's cross-spectrum, times the bin weights and (with
   /// EstimatorConfig::diffuse_weighting) the pair's ML weight from its coherent-to-diffuse
@@ -68,6 +70,13 @@ class PairCorrelator {
     return lags_.data() + p * width_ + half_;
   }
   [[nodiscard]] int half_width() const noexcept { return static_cast<int>(half_) - 3; }
+  /// Point spread of pair p (with psf): what at() would read at lag offset `dlag` (samples) from
+  /// the true lag of a clean plane wave with the band's bins (Covariance::weight) weighted
+  /// evenly, 1 at 0. |dlag| <= 2 max_lag + 2.
+  [[nodiscard]] float psf_at(std::size_t p, float dlag) const noexcept {
+    return cubic_at(psf_.data() + p * psf_width_, dlag + static_cast<float>(psf_half_)) *
+           inv_norm_[p];
+  }
 
  private:
   std::vector<MicPair> pairs_;
@@ -81,6 +90,9 @@ class PairCorrelator {
   std::vector<float> bin_weight_;          // [b]: the current pair's weights
   std::vector<std::complex<float>> phat_;  // [p * bins + b]
   std::vector<float> lags_;                // [p * width + half + l]
+  bool with_psf_ = false;
+  std::size_t psf_half_ = 0, psf_width_ = 0;
+  std::vector<float> psf_;  // [p * psf_width + psf_half + l]
   FftwArray<fftwf_complex> spec_;
   FftwArray<float> time_;
   FftwPlan plan_;

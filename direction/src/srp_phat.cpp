@@ -1,6 +1,7 @@
 #include "argonaut/direction/srp_phat.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -12,7 +13,10 @@ namespace argonaut::direction {
 struct SrpPhat::Impl {
   Impl(const ArrayGeometry& geo, const EstimatorConfig& cfg, double c, std::size_t n,
        std::size_t bin_lo, std::size_t bins)
-      : geometry(geo), config(cfg), c_m_s(c), pairs(geo, cfg, c, n, bin_lo, bins) {
+      : geometry(geo),
+        config(cfg),
+        c_m_s(c),
+        pairs(geo, cfg, c, n, bin_lo, bins, /*with_psf=*/cfg.max_sources > 1) {
     const std::size_t g_n = cfg.grid_points;
     const std::size_t p_n = pairs.pairs().size();
     lag.resize(g_n * p_n);
@@ -24,7 +28,31 @@ struct SrpPhat::Impl {
       }
     }
     valid = std::make_unique<bool[]>(g_n);
+    search = std::make_unique<bool[]>(g_n);
+    residual.assign(g_n, 0.0f);
     peaks.resize(kMaxSources);
+  }
+
+  /// Lag (samples) of pair p for a source at azimuth az.
+  [[nodiscard]] float lag_of(std::size_t p, double az) const noexcept {
+    const auto& mp = pairs.pairs()[p];
+    return static_cast<float>(geometry.tdoa_s(mp.i, mp.j, az, c_m_s) * config.sample_rate_hz);
+  }
+  /// The steered response that a clean plane wave from `source_az` (lags source_lags) gives at
+  /// azimuth az under the current bin weights: the array's beam pattern, 1 at the source.
+  [[nodiscard]] double beam(double az, const float* source_lags) const noexcept {
+    double s = 0;
+    for (std::size_t p = 0; p < pairs.pairs().size(); ++p)
+      if (pairs.pair_live(p))
+        s += static_cast<double>(pairs.psf_at(p, lag_of(p, az) - source_lags[p]));
+    return s / static_cast<double>(pairs.live_pairs());
+  }
+  /// The steered response with the beam patterns of the first `k` found sources taken away.
+  [[nodiscard]] double residual_response(double az, std::size_t k) const noexcept {
+    double r = response(az);
+    for (std::size_t j = 0; j < k; ++j)
+      r -= static_cast<double>(found_height[j]) * beam(az, found_lags.data() + j * kMaxPairs);
+    return r;
   }
 
   /// Normalised steered response at any azimuth, from the interpolated pair correlations.
@@ -45,8 +73,12 @@ struct SrpPhat::Impl {
   double c_m_s;
   detail::PairCorrelator pairs;
   std::vector<float> lag;  // [g * pairs + p], samples
-  std::unique_ptr<bool[]> valid;
+  std::unique_ptr<bool[]> valid, search;
+  std::vector<float> residual;  // [g]: the map less the found sources' beam patterns
   std::vector<std::size_t> peaks;
+  static constexpr std::size_t kMaxPairs = kMaxMics * (kMaxMics - 1) / 2;
+  std::array<float, kMaxSources * kMaxPairs> found_lags{};  // [source * kMaxPairs + p]
+  std::array<float, kMaxSources> found_height{};
 };
 
 SrpPhat::SrpPhat(const ArrayGeometry& geometry, const EstimatorConfig& config)
@@ -81,15 +113,8 @@ std::size_t SrpPhat::estimate(const detail::Covariance& cov, std::span<Doa> out)
   const bool linear = detail::live_linear(m.geometry, cov, axis);
   for (std::size_t g = 0; g < g_n; ++g)
     m.valid[g] = !linear || detail::reported_side(axis, detail::grid_azimuth(g, g_n));
-  const std::size_t found = detail::pick_peaks(
-      s, std::span<const bool>(m.valid.get(), g_n), m.config,
-      std::span<std::size_t>(m.peaks.data(), std::min(out.size(), m.peaks.size())));
   const double step = 2.0 * std::numbers::pi / static_cast<double>(g_n);
-  for (std::size_t k = 0; k < found; ++k) {
-    double value = 0;
-    double az = detail::refine_parabolic(
-        detail::grid_azimuth(m.peaks[k], g_n), step, [&](double a) { return m.response(a); },
-        value);
+  auto finish_doa = [&](double az, double value) {
     if (linear && !detail::reported_side(axis, az)) az = detail::mirror_about(axis, az);
     Doa d;
     d.azimuth_rad = static_cast<float>(az);
@@ -97,7 +122,79 @@ std::size_t SrpPhat::estimate(const detail::Covariance& cov, std::span<Doa> out)
     d.mirrored = linear;
     d.confidence = detail::confidence_from_quality(detail::QualityKind::srp, d.quality,
                                                    cov.live_count, linear);
-    out[k] = d;
+    return d;
+  };
+  const std::size_t limit = std::min(out.size(), m.config.max_sources);
+  if (limit <= 1) {
+    const std::size_t found =
+        detail::pick_peaks(s, std::span<const bool>(m.valid.get(), g_n), m.config,
+                           std::span<std::size_t>(m.peaks.data(), 1));
+    if (found == 0 || limit == 0) return 0;
+    double value = 0;
+    const double az = detail::refine_parabolic(
+        detail::grid_azimuth(m.peaks[0], g_n), step, [&](double a) { return m.response(a); },
+        value);
+    out[0] = finish_doa(az, value);
+    return 1;
+  }
+  // Several sources: CLEAN (Hogbom). Each found source's beam pattern (the map a clean plane
+  // wave from it would give), scaled to its height, is taken away before the next peak is
+  // sought, so a weaker source is not hidden under the stronger one's main lobe and side
+  // lobes. The pattern has the band's bins weighted evenly, not by the data's weights: where
+  // two sources' phases agree a bin is more coherent, so the data's weights vary with
+  // frequency at the period of the two sources' delay difference and their transform has a
+  // lobe at the other source, which the subtraction would take away too. A further source
+  // needs a height above the residual's mean of at least secondary_peak_ratio times the first's
+  // above the map's mean.
+  std::copy(s.begin(), s.end(), m.residual.begin());
+  double first_height = 0;
+  std::size_t found = 0;
+  for (; found < limit; ++found) {
+    for (std::size_t g = 0; g < g_n; ++g) {
+      bool far = m.valid[g];
+      for (std::size_t j = 0; j < found && far; ++j)
+        far = angle_distance(detail::grid_azimuth(g, g_n), out[j].azimuth_rad) >=
+                  m.config.min_separation_rad &&
+              angle_distance(detail::grid_azimuth(g, g_n),
+                             linear ? detail::mirror_about(axis, out[j].azimuth_rad)
+                                    : out[j].azimuth_rad) >= m.config.min_separation_rad;
+      m.search[g] = far;
+    }
+    double mean = 0;
+    std::size_t count = 0;
+    for (std::size_t g = 0; g < g_n; ++g)
+      if (m.valid[g]) mean += static_cast<double>(m.residual[g]), ++count;
+    mean /= static_cast<double>(std::max<std::size_t>(count, 1));
+    std::size_t best = g_n;
+    for (std::size_t g = 0; g < g_n; ++g) {
+      if (!m.search[g] || (best < g_n && m.residual[g] <= m.residual[best])) continue;
+      const std::size_t l = (g + g_n - 1) % g_n, r = (g + 1) % g_n;
+      if ((m.valid[l] && m.residual[l] > m.residual[g]) ||
+          (m.valid[r] && m.residual[r] >= m.residual[g]))
+        continue;
+      best = g;
+    }
+    if (best == g_n) break;
+    const double height = static_cast<double>(m.residual[best]) - mean;
+    if (found == 0)
+      first_height = height;
+    else if (!(height > 0 && height >= m.config.secondary_peak_ratio * first_height))
+      break;
+    double value = 0;
+    const double az = detail::refine_parabolic(
+        detail::grid_azimuth(best, g_n), step,
+        [&](double a) { return m.residual_response(a, found); }, value);
+    float* lags = m.found_lags.data() + found * Impl::kMaxPairs;
+    for (std::size_t p = 0; p < p_n; ++p) lags[p] = m.lag_of(p, az);
+    m.found_height[found] = static_cast<float>(value);
+    for (std::size_t g = 0; g < g_n; ++g) {
+      const float* lg = m.lag.data() + g * p_n;
+      float b = 0;
+      for (std::size_t p = 0; p < p_n; ++p)
+        if (m.pairs.pair_live(p)) b += m.pairs.psf_at(p, lg[p] - lags[p]);
+      m.residual[g] -= static_cast<float>(value) * b * inv_pairs;
+    }
+    out[found] = finish_doa(az, value);
   }
   return found;
 }

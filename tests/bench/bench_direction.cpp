@@ -6,12 +6,14 @@
 // 20 / 10 / 0 dB against the received signal's active power; arrays: a 20 cm pair, a 15 cm
 // square, an 8-mic circle of 10 cm radius. Prints the table in docs/DIRECTION.md, 0.3 s clips,
 // two sources, a moving source, and the confidence calibration.
-//   build/release/tests/bench/bench_direction [--trials N] [--estimator NAME] [--quick]
-//       [--onset-decay S] [--no-diffuse-weighting]   (EstimatorConfig's weightings, to compare)
+//   build/release/tests/bench/bench_direction [--trials N] [--estimator NAME] [--quick] [--verbose]
+//       [--onset-decay S] [--no-diffuse-weighting] [--secondary-peak-ratio R]   (EstimatorConfig)
+//       [--room X,Y,Z] [--seed-offset N]              (other rooms and scenes)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <numbers>
 #include <random>
@@ -29,6 +31,10 @@ namespace {
 
 constexpr double kRate = 48000;
 constexpr double kClip = 1.3;
+// --room and --seed-offset: other rooms and other scenes than the documented sweep's, to check
+// that a change is not fitted to this room.
+Vec3 g_room{8, 6, 3};
+std::uint64_t g_seed_offset = 0;
 
 struct ArrayCase {
   const char* name;
@@ -78,9 +84,9 @@ std::vector<float> signal_of(int kind, std::uint64_t seed) {
 Scene make_scene(const ArrayGeometry& geo, double rt60, const std::vector<float>& sig,
                  std::mt19937_64& rng, std::uint64_t seed) {
   std::uniform_real_distribution<double> u(0, 1);
-  const Vec3 room{8, 6, 3};
+  const Vec3 room = g_room;
   for (;;) {
-    const Vec3 c{2.0 + 4.0 * u(rng), 1.5 + 3.0 * u(rng), 1.2};
+    const Vec3 c{room.x * (0.25 + 0.5 * u(rng)), room.y * (0.25 + 0.5 * u(rng)), 1.2};
     const double az = (2 * u(rng) - 1) * std::numbers::pi, r = 1 + 3 * u(rng);
     const Vec3 s{c.x + r * std::cos(az), c.y + r * std::sin(az), 1.0 + 0.6 * u(rng)};
     if (s.x < 0.5 || s.y < 0.5 || s.x > room.x - 0.5 || s.y > room.y - 0.5) continue;
@@ -151,7 +157,7 @@ struct Calib {
 int main(int argc, char** argv) {
   int trials = 10;
   std::string estimator = "SRP-PHAT";
-  bool quick = false;
+  bool quick = false, verbose = false;
   EstimatorConfig base;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--trials") && i + 1 < argc)
@@ -160,14 +166,23 @@ int main(int argc, char** argv) {
       estimator = argv[++i];
     else if (!std::strcmp(argv[i], "--quick"))
       quick = true;
+    else if (!std::strcmp(argv[i], "--verbose"))
+      verbose = true;  // each two-source scene: truths and directions found
     else if (!std::strcmp(argv[i], "--onset-decay") && i + 1 < argc)
       base.onset_decay_s = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-diffuse-weighting"))
       base.diffuse_weighting = false;
+    else if (!std::strcmp(argv[i], "--secondary-peak-ratio") && i + 1 < argc)
+      base.secondary_peak_ratio = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--room") && i + 1 < argc)
+      std::sscanf(argv[++i], "%lf,%lf,%lf", &g_room.x, &g_room.y, &g_room.z);
+    else if (!std::strcmp(argv[i], "--seed-offset") && i + 1 < argc)
+      g_seed_offset = std::strtoull(argv[++i], nullptr, 10);
     else if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
       std::printf(
-          "bench_direction [--trials N] [--estimator NAME] [--quick] [--onset-decay S] "
-          "[--no-diffuse-weighting]\n");
+          "bench_direction [--trials N] [--estimator NAME] [--quick] [--verbose] [--onset-decay S] "
+          "[--no-diffuse-weighting] [--secondary-peak-ratio R] [--room X,Y,Z (m, default "
+          "8,6,3)] [--seed-offset N]\n");
       return 0;
     }
   }
@@ -179,23 +194,28 @@ int main(int argc, char** argv) {
   const char* signals[] = {"bursts", "speech", "tones"};
   std::printf(
       "# direction accuracy: estimator %s, %d trials per cell, whole 1.3 s clips, onset decay %g "
-      "s, diffuse weighting %s\n",
-      estimator.c_str(), trials, base.onset_decay_s, base.diffuse_weighting ? "on" : "off");
+      "s, diffuse weighting %s, room %g x %g x %g m, seed offset %llu\n",
+      estimator.c_str(), trials, base.onset_decay_s, base.diffuse_weighting ? "on" : "off",
+      g_room.x, g_room.y, g_room.z, static_cast<unsigned long long>(g_seed_offset));
   std::printf(
       "| array | RT60 s | SNR dB | signal | n | within 5 deg | within 10 deg | median deg |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   Calib calib;
   Cell clip_all, clip_pair, tones_all;
+  int single_clips = 0, false_second = 0;
   std::vector<double> sweep_ms;
   const auto t_start = std::chrono::steady_clock::now();
   for (const auto& ac : arrays) {
     auto est = make_estimator(estimator, ac.geo, base);
+    EstimatorConfig two_cfg = base;
+    two_cfg.max_sources = 2;
+    auto est2 = make_estimator(estimator, ac.geo, two_cfg);
     Cell worst_cells[3][3][3];
     for (std::size_t ri = 0; ri < 3; ++ri) {
       for (int s = 0; s < 3; ++s) {
         for (int t = 0; t < trials; ++t) {
-          const std::uint64_t seed =
-              1000 * ri + 100 * static_cast<std::uint64_t>(s) + static_cast<std::uint64_t>(t) + 7;
+          const std::uint64_t seed = 1000 * ri + 100 * static_cast<std::uint64_t>(s) +
+                                     static_cast<std::uint64_t>(t) + 7 + g_seed_offset;
           std::mt19937_64 rng(seed);
           const auto sig = signal_of(s, seed);
           const Scene sc = make_scene(ac.geo, rt60s[ri], sig, rng, seed);
@@ -211,6 +231,17 @@ int main(int argc, char** argv) {
               calib.conf_ok.push_back({doas[0].confidence, e < 10});
             }
             if (s == 2) tones_all.add(e);
+            // With max_sources = 2 on a single source: a second direction is a false source
+            // unless it is the mirror image (linear array) or within 20 degrees.
+            {
+              const auto d2s = est2->locate(v.v, 0, buf.frames());
+              ++single_clips;
+              for (std::size_t k = 1; k < d2s.size(); ++k)
+                if (error_deg(ac.geo, d2s[k], sc.truth) > 20) {
+                  ++false_second;
+                  break;
+                }
+            }
             // 0.3 s clip from the direct sound's arrival.
             const std::size_t b0 = std::min(sc.onset, buf.frames() - 1);
             const std::size_t b1 =
@@ -251,6 +282,10 @@ int main(int argc, char** argv) {
               100.0 * clip_all.w10 / std::max(1, clip_all.n), clip_all.n,
               100.0 * clip_pair.w10 / std::max(1, clip_pair.n), clip_pair.n);
   std::printf(
+      "false second source (max_sources = 2 on one source, whole clips): %.0f %% of clips "
+      "(n=%d)\n",
+      100.0 * false_second / std::max(1, single_clips), single_clips);
+  std::printf(
       "tone sequences (whole clips, all arrays and conditions): %.0f %% within 10 deg (n=%d)\n",
       100.0 * tones_all.w10 / std::max(1, tones_all.n), tones_all.n);
 
@@ -262,15 +297,15 @@ int main(int argc, char** argv) {
     auto est = make_estimator(estimator, ac.geo, cfg);
     int found = 0, total = 0;
     for (int t = 0; t < trials * 2; ++t) {
-      const std::uint64_t seed = 50000 + static_cast<std::uint64_t>(t);
+      const std::uint64_t seed = 50000 + static_cast<std::uint64_t>(t) + g_seed_offset;
       std::mt19937_64 rng(seed);
       std::uniform_real_distribution<double> u(0, 1);
-      const Vec3 c{4, 3, 1.2};
+      const Vec3 c{g_room.x / 2, g_room.y / 2, 1.2};
       const double a1 = (2 * u(rng) - 1) * std::numbers::pi;
       const double sep = deg_to_rad(30 + 150 * u(rng));
       const double a2 = wrap_pi(a1 + (u(rng) < 0.5 ? sep : -sep));
       audio::RoomConfig rc;
-      rc.size_m = {8, 6, 3};
+      rc.size_m = g_room;
       rc.rt60_s = 0.3;
       rc.speed_of_sound_m_s = speed_of_sound_m_s(20);
       const audio::ShoeboxRoom room(rc);
@@ -298,6 +333,12 @@ int main(int argc, char** argv) {
         for (const Doa& d : doas) ok = ok || error_deg(ac.geo, d, truth) < 10;
         found += ok;
       }
+      if (verbose) {
+        std::printf("two %s truth %.0f %.0f r %.1f %.1f:", ac.name, rad_to_deg(a1), rad_to_deg(a2),
+                    r1, r2);
+        for (const Doa& d : doas) std::printf(" %.0f(q%.2f)", rad_to_deg(d.azimuth_rad), d.quality);
+        std::printf("\n");
+      }
     }
     std::printf(
         "two sources (>= 30 deg apart, RT60 0.3 s, SNR 10 dB), %s: %.0f %% of sources found within "
@@ -310,11 +351,11 @@ int main(int argc, char** argv) {
     if (ac.geo.size() == 2) continue;
     const double seconds = quick ? 6 : 30, r = 2.0;
     audio::RoomConfig rc;
-    rc.size_m = {8, 6, 3};
+    rc.size_m = g_room;
     rc.rt60_s = 0.3;
     rc.speed_of_sound_m_s = speed_of_sound_m_s(20);
     const audio::ShoeboxRoom room(rc);
-    const Vec3 c{4, 3, 1.2};
+    const Vec3 c{g_room.x / 2, g_room.y / 2, 1.2};
     std::vector<audio::Waypoint> path;
     for (int i = 0; i <= static_cast<int>(seconds * 10); ++i) {
       const double t = i / 10.0, az = deg_to_rad(45 * t);

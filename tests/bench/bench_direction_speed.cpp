@@ -23,7 +23,7 @@ direction::ArrayGeometry geometry(int mics) {
   return direction::ArrayGeometry::circle(static_cast<std::size_t>(mics), 0.1);
 }
 
-void run(benchmark::State& state, const char* name) {
+void run(benchmark::State& state, const char* name, bool weighted = true) {
   const int mics = static_cast<int>(state.range(0));
   const auto geo = geometry(mics);
   const double rate = 48000;
@@ -33,7 +33,9 @@ void run(benchmark::State& state, const char* name) {
   std::vector<std::vector<float>> ch(geo.size(), std::vector<float>(frames));
   for (auto& c : ch)
     for (float& v : c) v = g(rng);
-  auto est = direction::make_estimator(name, geo);
+  direction::EstimatorConfig cfg;
+  if (!weighted) cfg.onset_decay_s = 0, cfg.diffuse_weighting = false;
+  auto est = direction::make_estimator(name, geo, cfg);
   direction::Tracker tracker(geo);
   NullSink sink;
   std::vector<const float*> ptrs(geo.size());
@@ -54,6 +56,10 @@ void run(benchmark::State& state, const char* name) {
 void BM_SrpPhat(benchmark::State& s) {
   run(s, "SRP-PHAT");
 }
+// Without the onset and diffuse weightings: what they cost.
+void BM_SrpPhatUnweighted(benchmark::State& s) {
+  run(s, "SRP-PHAT", false);
+}
 void BM_GccPhat(benchmark::State& s) {
   run(s, "GCC-PHAT");
 }
@@ -64,6 +70,7 @@ void BM_Music(benchmark::State& s) {
   run(s, "MUSIC");
 }
 BENCHMARK(BM_SrpPhat)->Arg(2)->Arg(4)->Arg(8)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SrpPhatUnweighted)->Arg(2)->Arg(4)->Arg(8)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GccPhat)->Arg(2)->Arg(4)->Arg(8)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NormMusic)->Arg(2)->Arg(4)->Arg(8)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Music)->Arg(4)->Unit(benchmark::kMillisecond);

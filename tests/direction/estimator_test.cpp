@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "../../direction/src/pairs.hpp"  // white box: the coherent-to-diffuse estimate
 #include "argonaut/direction.hpp"
 #include "synth.hpp"
 
@@ -70,6 +71,25 @@ TEST(Geometry, JsonRoundTripAndErrors) {
   EXPECT_THROW((void)ArrayGeometry::from_json(R"({"mics": [[0, "a", 0], [1, 0, 0]]})"),
                std::invalid_argument);
   EXPECT_THROW((void)ArrayGeometry::from_json_file("/nonexistent/a.json"), std::invalid_argument);
+}
+
+// The coherent-to-diffuse ratio is recovered exactly from the model's coherence
+// (n + CDR e^{j phi}) / (1 + CDR) for any direction phase phi and diffuse coherence n, and a
+// purely diffuse field gives 0.
+TEST(GccPhat, CoherentToDiffuseRatioOfTheModel) {
+  for (const float n : {0.0f, 0.3f, 0.8f, 0.95f})
+    for (const float phi : {0.0f, 0.5f, 1.5f, 3.0f}) {
+      EXPECT_NEAR(detail::coherent_to_diffuse(n, 0.0f, n), 0.0f, 1e-3f) << n;
+      for (const float cdr : {0.1f, 1.0f, 10.0f, 50.0f}) {
+        const std::complex<float> x = (n + cdr * std::polar(1.0f, phi)) / (1.0f + cdr);
+        EXPECT_NEAR(detail::coherent_to_diffuse(x.real(), x.imag(), n), cdr, 0.02f * cdr + 1e-3f)
+            << "n " << n << " phi " << phi << " cdr " << cdr;
+      }
+    }
+  // Full coherence (one frame): finite and large.
+  const float one = detail::coherent_to_diffuse(1.0f, 0.0f, 0.2f);
+  EXPECT_TRUE(std::isfinite(one));
+  EXPECT_GT(one, 100.0f);
 }
 
 TEST(GccPhat, PairDelayMatchesAnalyticTdoa) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <memory>
 #include <numbers>
 #include <vector>
@@ -55,6 +57,127 @@ audio::Buffer render(const ArrayGeometry& geo, double az, double r, double rt60,
   for (std::size_t c = 0; c < out.channels(); ++c)
     for (std::size_t i = 0; i < out.frames(); ++i) out.channel[c][i] += g * noise.channel[c][i];
   return out;
+}
+
+/// Renders `source` from azimuth az at distance r in a room of the given size, with diffuse
+/// noise at snr_db against the received signal's active power (microphone 0).
+audio::Buffer render_signal(const ArrayGeometry& geo, const std::vector<float>& source, Vec3 size,
+                            Vec3 centre, double az, double r, double rt60, double snr_db,
+                            std::uint64_t seed) {
+  audio::RoomConfig rc;
+  rc.size_m = size;
+  rc.rt60_s = rt60;
+  rc.speed_of_sound_m_s = speed_of_sound_m_s(20);
+  rc.seed = seed;
+  const audio::ShoeboxRoom room(rc);
+  audio::Buffer src(1, source.size(), kRate);
+  src.channel[0] = source;
+  const Vec3 pos{centre.x + r * std::cos(az), centre.y + r * std::sin(az), 1.5};
+  audio::Buffer out = room.render(src, pos, place(geo, centre));
+  const double p = audio::active_power(out.channel[0], kRate);
+  const auto noise = audio::diffuse_noise(place(geo, centre), out.frames(), kRate, seed + 99);
+  const auto g = static_cast<float>(std::sqrt(p / std::pow(10.0, snr_db / 10)));
+  for (std::size_t c = 0; c < out.channels(); ++c)
+    for (std::size_t i = 0; i < out.frames(); ++i) out.channel[c][i] += g * noise.channel[c][i];
+  return out;
+}
+
+struct WeightingScores {
+  double sum_err_deg[4] = {};
+  int within5[4] = {};
+};
+
+/// Plain SRP-PHAT (both weightings off), onset weighting only, diffuse weighting only, both
+/// (the default) on the same rooms: a 4-mic square in a 6 x 5 x 2.7 m room, `trials` sources
+/// 1.2-1.9 m away at azimuths 45 degrees apart.
+WeightingScores score_weightings(const std::function<std::vector<float>(std::uint64_t)>& signal,
+                                 double rt60, double snr_db, int trials) {
+  const auto geo = ArrayGeometry::square(0.15);
+  EstimatorConfig plain, onset_only, diffuse_only, both;
+  plain.onset_decay_s = 0, plain.diffuse_weighting = false;
+  onset_only.diffuse_weighting = false;
+  diffuse_only.onset_decay_s = 0;
+  SrpPhat est[4] = {SrpPhat(geo, plain), SrpPhat(geo, onset_only), SrpPhat(geo, diffuse_only),
+                    SrpPhat(geo, both)};
+  WeightingScores sc;
+  for (int t = 0; t < trials; ++t) {
+    const double az = deg_to_rad(-165 + 45.0 * t);
+    const auto seed = 300 + static_cast<std::uint64_t>(t);
+    const auto buf = render_signal(geo, signal(seed), {6, 5, 2.7}, {2.8, 2.4, 1.2}, az,
+                                   1.2 + 0.1 * t, rt60, snr_db, seed);
+    std::vector<const float*> p;
+    for (int k = 0; k < 4; ++k) {
+      const auto doas = est[k].locate(view_of(buf, p), 0, buf.frames());
+      const double e = doas.empty() ? 180.0 : err_deg(doas[0].azimuth_rad, az);
+      sc.sum_err_deg[k] += e;
+      sc.within5[k] += e < 5 ? 1 : 0;
+    }
+  }
+  for (int k = 0; k < 4; ++k)
+    std::printf(
+        "weighting %d (plain, onset, diffuse, both): mean error %.2f deg, %d of %d within "
+        "5 deg\n",
+        k, sc.sum_err_deg[k] / trials, sc.within5[k], trials);
+  return sc;
+}
+
+// Direct-path (onset) weighting on the sound that suffers most from reverberation: a tone
+// sequence (each tone a steady sinusoid whose room response is a standing-wave pattern) at
+// RT60 0.5 s with diffuse noise at 10 dB. Each tone's onset carries the direct sound.
+TEST(Room, OnsetWeightingBeatsPlainPhatOnTonesInReverberation) {
+  const auto sc = score_weightings(
+      [](std::uint64_t seed) { return test::tone_sequence(16, 0.05, 800, 4000, kRate, seed); }, 0.5,
+      10, 8);
+  EXPECT_LT(sc.sum_err_deg[1], 0.5 * sc.sum_err_deg[0]);  // onset alone
+  EXPECT_GT(sc.within5[1], sc.within5[0]);
+  EXPECT_LT(sc.sum_err_deg[3], 0.5 * sc.sum_err_deg[0]);  // the default
+  EXPECT_GE(sc.within5[3], sc.within5[0]);
+}
+
+// Two white-noise sources 40-160 degrees apart (received levels within 3 dB) in an 8 x 6 x 3 m
+// room at RT60 0.3 s with diffuse noise at 10 dB, max_sources = 2: the default (onset and
+// diffuse weighting; beam-pattern subtraction between peaks, as for plain) finds every one, and
+// no fewer than plain SRP-PHAT.
+TEST(Room, TwoSourcesBothFound) {
+  const auto geo = ArrayGeometry::square(0.15);
+  EstimatorConfig plain, dflt;
+  plain.onset_decay_s = 0, plain.diffuse_weighting = false;
+  plain.max_sources = dflt.max_sources = 2;
+  SrpPhat est[2] = {SrpPhat(geo, plain), SrpPhat(geo, dflt)};
+  int found[2] = {}, total = 0;
+  const Vec3 centre{4, 3, 1.2};
+  for (int t = 0; t < 8; ++t) {
+    const auto seed = 400 + static_cast<std::uint64_t>(t);
+    const double a1 = deg_to_rad(-170 + 43.0 * t), a2 = a1 + deg_to_rad(40 + 17.0 * t);
+    const double r1 = 1.4 + 0.05 * t, r2 = 1.9 - 0.05 * t;  // levels within 3 dB
+    auto buf = render_signal(geo, test::white(static_cast<std::size_t>(0.6 * kRate), seed),
+                             {8, 6, 3}, centre, a1, r1, 0.3, 60, seed);
+    const auto b2 =
+        render_signal(geo, test::white(static_cast<std::size_t>(0.6 * kRate), seed + 50), {8, 6, 3},
+                      centre, a2, r2, 0.3, 60, seed + 50);
+    for (std::size_t c = 0; c < buf.channels(); ++c)
+      for (std::size_t i = 0; i < std::min(buf.frames(), b2.frames()); ++i)
+        buf.channel[c][i] += b2.channel[c][i];
+    const double p = audio::active_power(buf.channel[0], kRate);
+    const auto noise = audio::diffuse_noise(place(geo, centre), buf.frames(), kRate, seed + 7);
+    const auto g = static_cast<float>(std::sqrt(p / 10.0));
+    for (std::size_t c = 0; c < buf.channels(); ++c)
+      for (std::size_t i = 0; i < buf.frames(); ++i) buf.channel[c][i] += g * noise.channel[c][i];
+    std::vector<const float*> ptrs;
+    total += 2;
+    for (int k = 0; k < 2; ++k) {
+      const auto doas = est[k].locate(view_of(buf, ptrs), 0, buf.frames());
+      for (double truth : {a1, a2}) {
+        bool ok = false;
+        for (const Doa& d : doas) ok = ok || err_deg(d.azimuth_rad, truth) < 10;
+        found[k] += ok ? 1 : 0;
+      }
+    }
+  }
+  std::printf("two sources: plain %d, default %d of %d found within 10 deg\n", found[0], found[1],
+              total);
+  EXPECT_GE(found[1], found[0]);
+  EXPECT_EQ(found[1], total);
 }
 
 TEST(Room, EachEstimatorWithinBounds) {
@@ -158,7 +281,8 @@ TEST(Room, DiffuseNoiseHasTheDiffuseCoherence) {
   ASSERT_EQ(n.frames(), frames);
   auto corr = [&](std::size_t a, std::size_t b) {
     double s = 0;
-    for (std::size_t i = 0; i < frames; ++i) s += static_cast<double>(n.channel[a][i]) * n.channel[b][i];
+    for (std::size_t i = 0; i < frames; ++i)
+      s += static_cast<double>(n.channel[a][i]) * n.channel[b][i];
     return s / static_cast<double>(frames);
   };
   for (std::size_t c = 0; c < mics.size(); ++c) EXPECT_NEAR(corr(c, c), 1.0, 0.03) << c;
@@ -171,7 +295,7 @@ TEST(Room, DiffuseNoiseHasTheDiffuseCoherence) {
   EXPECT_NEAR(corr(0, 1), expected, 0.03);
   EXPECT_NEAR(corr(0, 2), expected, 0.03);
   EXPECT_NEAR(corr(0, 3), 0.0, 0.03);  // 1 m apart: incoherent but for the lowest bins
-  EXPECT_LT(corr(1, 2), expected);  // 2.8 cm apart: less coherent
+  EXPECT_LT(corr(1, 2), expected);     // 2.8 cm apart: less coherent
   EXPECT_GT(corr(1, 2), 0.0);
   const auto again = audio::diffuse_noise(mics, frames, kRate, 5);
   EXPECT_EQ(again.channel[2], n.channel[2]);  // seeded

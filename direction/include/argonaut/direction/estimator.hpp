@@ -66,7 +66,7 @@ struct EstimatorConfig {
   /// reverberation, count fully; a steady sound counts 1 - d; a reverberant tail (and
   /// stationary noise) counts little or nothing. 0 turns the weighting off (every frame counts
   /// 1).
-  double onset_decay_s = 0.5;
+  double onset_decay_s = 1.0;
   /// SRP-PHAT and GCC-PHAT: each pair's bins are weighted by Knapp and Carter's maximum-
   /// likelihood weight CDR^2 / (1 + 2 CDR), with the pair's coherent-to-diffuse power ratio
   /// (CDR) estimated from its coherence against the spherically diffuse coherence
