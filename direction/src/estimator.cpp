@@ -282,7 +282,9 @@ float confidence_from_quality(QualityKind kind, float q, std::size_t live_mics,
                               bool mirrored) noexcept {
   // Logistic maps fitted to the benchmark's (quality, error < 10 deg) pairs, see
   // docs/DIRECTION.md ("Confidence"). Parameters: midpoint q0 and slope k.
-  double q0 = 0.19, k = 12;  // bench_direction --trials 10, SRP-PHAT, n = 1620
+  // bench_direction --trials 10, SRP-PHAT with the onset and diffuse weightings, n = 1620 (the
+  // weighted quality runs higher than plain PHAT's, which had q0 = 0.19, k = 12)
+  double q0 = 0.27, k = 7;
   if (kind == QualityKind::music) q0 = 0.35, k = 12;
   (void)live_mics;
   (void)mirrored;
