@@ -285,7 +285,8 @@ float confidence_from_quality(QualityKind kind, float q, std::size_t live_mics,
   // bench_direction --trials 10, SRP-PHAT with the onset and diffuse weightings, n = 1620 (the
   // weighted quality runs higher than plain PHAT's, which had q0 = 0.19, k = 12)
   double q0 = 0.27, k = 7;
-  if (kind == QualityKind::music) q0 = 0.35, k = 12;
+  // bench_direction --trials 10 --estimator NormMUSIC (onset weighting), n = 1620
+  if (kind == QualityKind::music) q0 = 0.25, k = 9;
   (void)live_mics;
   (void)mirrored;
   const double z = k * (static_cast<double>(q) - q0);

@@ -157,7 +157,7 @@ struct Calib {
 int main(int argc, char** argv) {
   int trials = 10;
   std::string estimator = "SRP-PHAT";
-  bool quick = false, verbose = false;
+  bool quick = false, verbose = false, two_only = false;
   EstimatorConfig base;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--trials") && i + 1 < argc)
@@ -168,6 +168,8 @@ int main(int argc, char** argv) {
       quick = true;
     else if (!std::strcmp(argv[i], "--verbose"))
       verbose = true;  // each two-source scene: truths and directions found
+    else if (!std::strcmp(argv[i], "--two-sources-only"))
+      two_only = true;
     else if (!std::strcmp(argv[i], "--onset-decay") && i + 1 < argc)
       base.onset_decay_s = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-diffuse-weighting"))
@@ -180,7 +182,9 @@ int main(int argc, char** argv) {
       g_seed_offset = std::strtoull(argv[++i], nullptr, 10);
     else if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
       std::printf(
-          "bench_direction [--trials N] [--estimator NAME] [--quick] [--verbose] [--onset-decay S] "
+          "bench_direction [--trials N] [--estimator NAME] [--quick] [--verbose] "
+          "[--two-sources-only] "
+          "[--onset-decay S] "
           "[--no-diffuse-weighting] [--secondary-peak-ratio R] [--room X,Y,Z (m, default "
           "8,6,3)] [--seed-offset N]\n");
       return 0;
@@ -206,6 +210,7 @@ int main(int argc, char** argv) {
   std::vector<double> sweep_ms;
   const auto t_start = std::chrono::steady_clock::now();
   for (const auto& ac : arrays) {
+    if (two_only) break;
     auto est = make_estimator(estimator, ac.geo, base);
     EstimatorConfig two_cfg = base;
     two_cfg.max_sources = 2;
@@ -348,7 +353,7 @@ int main(int argc, char** argv) {
 
   // A moving source at 45 deg/s for 30 s (4 and 8 mics), RT60 0.3 s, SNR 20 dB, white noise.
   for (const auto& ac : arrays) {
-    if (ac.geo.size() == 2) continue;
+    if (ac.geo.size() == 2 || two_only) continue;
     const double seconds = quick ? 6 : 30, r = 2.0;
     audio::RoomConfig rc;
     rc.size_m = g_room;

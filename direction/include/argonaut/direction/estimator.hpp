@@ -56,7 +56,8 @@ struct EstimatorConfig {
   std::size_t signal_dimension = 0;
   double min_separation_rad = 20 * std::numbers::pi / 180;  ///< between two reported sources
   /// A second (third...) peak is reported only when its height above the spectrum's mean is at
-  /// least this fraction of the first peak's.
+  /// least this fraction of the first peak's (SRP-PHAT: its height in the residual left once
+  /// the stronger sources' beam patterns are subtracted, above the residual's mean).
   double secondary_peak_ratio = 0.5;
   /// Direct-path emphasis (the precedence effect): each frame's cross-spectra count, per bin,
   /// with the share of its power that the decaying tail of the sound heard one frame length
