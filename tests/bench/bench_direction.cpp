@@ -86,7 +86,7 @@ Scene make_scene(const ArrayGeometry& geo, double rt60, const std::vector<float>
   std::uniform_real_distribution<double> u(0, 1);
   const Vec3 room = g_room;
   for (;;) {
-    const Vec3 c{room.x * (0.25 + 0.5 * u(rng)), room.y * (0.25 + 0.5 * u(rng)), 1.2};
+    const Vec3 c{room.x / 4 + room.x / 2 * u(rng), room.y / 4 + room.y / 2 * u(rng), 1.2};
     const double az = (2 * u(rng) - 1) * std::numbers::pi, r = 1 + 3 * u(rng);
     const Vec3 s{c.x + r * std::cos(az), c.y + r * std::sin(az), 1.0 + 0.6 * u(rng)};
     if (s.x < 0.5 || s.y < 0.5 || s.x > room.x - 0.5 || s.y > room.y - 0.5) continue;
