@@ -105,13 +105,14 @@ FrontEnd::FrontEnd(const ArrayGeometry& geo, const EstimatorConfig& cfg)
   }
   // Compare each frame with the one a frame length earlier, so the two do not overlap (much)
   // and the earlier one's sound has had time to decay.
-  onset_lag_ = std::max<std::size_t>(
+  onset_lag_hops_ = std::max<std::size_t>(
       1, static_cast<std::size_t>(std::lround(static_cast<double>(n) / static_cast<double>(hop))));
   if (cfg.onset_decay_s > 0) {
-    const double lag_s = static_cast<double>(onset_lag_ * hop) / cfg.sample_rate_hz;
+    const double lag_s = static_cast<double>(onset_lag_hops_ * hop) / cfg.sample_rate_hz;
     onset_decay_ = static_cast<float>(std::pow(10.0, -6.0 * lag_s / cfg.onset_decay_s));
   }
-  for (Covariance* cov : {&stream_cov, &shot_cov}) cov->history.assign(onset_lag_ * bins, 0.0f);
+  for (Covariance* cov : {&stream_cov, &shot_cov})
+    cov->history.assign(onset_lag_hops_ * bins, 0.0f);
   power_.assign(bins, 0.0f);
   onset_weight_.assign(bins, 1.0f);
   spectrum.assign(cfg.grid_points, 0.0f);
@@ -193,7 +194,7 @@ void FrontEnd::accumulate(Covariance& cov, float alpha) noexcept {
     }
   }
   std::copy(power_.begin(), power_.end(), old);
-  cov.history_slot = (cov.history_slot + 1) % onset_lag_;
+  cov.history_slot = (cov.history_slot + 1) % onset_lag_hops_;
   for (std::size_t i = 0; i < mics; ++i) {
     const std::complex<float>* xi = x_.data() + i * bins;
     for (std::size_t j = i; j < mics; ++j) {

@@ -84,7 +84,7 @@ struct Covariance {
   float level_db = -200;
   float penalty = 1;  ///< confidence factor (clipping)
   bool any_frame = false;
-  /// Onset weighting: the smoothed power of the last onset_lag frames, a ring of
+  /// Onset weighting: the smoothed power of the last onset_lag_hops_ frames, a ring of
   /// [slot * bins + b], and the next slot to overwrite (the oldest).
   std::vector<float> history;
   std::size_t history_slot = 0;
@@ -150,11 +150,11 @@ class FrontEnd {
   double level_scale_ = 1;
   std::vector<std::complex<float>> x_;  // [c * bins + b]
   // Onset weighting: power of the current frame summed over mics, smoothed over 5 bins; the
-  // history holds onset_lag_ frames (one frame length back); onset_decay_ is the energy factor
-  // a reverberant tail keeps over that time (0: weighting off).
+  // history holds onset_lag_hops_ frames (about one frame length); onset_decay_ is the energy
+  // factor a reverberant tail keeps over that time (0: weighting off).
   std::vector<float> power_;
   std::vector<float> onset_weight_;
-  std::size_t onset_lag_ = 1;
+  std::size_t onset_lag_hops_ = 1;
   float onset_decay_ = 0;
 };
 
