@@ -3,12 +3,12 @@
 // the array is a clear error (exit 1); text mode stays the text alone.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <sys/wait.h>
 
 #include <nlohmann/json.hpp>
 
@@ -46,9 +46,8 @@ class Listen : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("argonaut_listen_test_" +
-            std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+           ("argonaut_listen_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   void TearDown() override {
@@ -78,8 +77,7 @@ class Listen : public ::testing::Test {
       cc.room = rc;
     }
     cc.mics.clear();
-    for (const Vec3& p : geo.mics())
-      cc.mics.push_back({centre.x + p.x, centre.y + p.y, centre.z + p.z});
+    for (const Vec3& p : geo.mics()) cc.mics.push_back({centre.x + p.x, centre.y + p.y, centre.z + p.z});
     cc.snr_db = 20;
     cc.seed = 11;
     const audio::Buffer b = audio::simulate(cc, std::span<const audio::Emitter>(&e, 1));
@@ -128,7 +126,7 @@ TEST_F(Listen, JsonHasTheSendersBearing) {
     // some placements, which is phonemes' limit, not direction's.
     record(az, 0.2, "hello robot");
     const CliRun r = run(std::string(ARGONAUT_EXE) + " listen --json --array " + array_ +
-                         " --bearing-frame array " + wav_);
+                      " --bearing-frame array " + wav_);
     ASSERT_EQ(r.status, 0) << r.out;
     const auto j = first_ok(r.out);
     EXPECT_EQ(j.at("text"), "hello robot") << r.out;
@@ -138,8 +136,7 @@ TEST_F(Listen, JsonHasTheSendersBearing) {
     EXPECT_EQ(j.at("bearing_frame"), "array");
     std::printf("azimuth %.1f: %s\n", az, j.dump().c_str());
     // Robot frame (the default): the mount's yaw of 90 degrees is added.
-    const CliRun rr =
-        run(std::string(ARGONAUT_EXE) + " listen --json --array " + array_ + " " + wav_);
+    const CliRun rr = run(std::string(ARGONAUT_EXE) + " listen --json --array " + array_ + " " + wav_);
     ASSERT_EQ(rr.status, 0) << rr.out;
     const auto jr = first_ok(rr.out);
     EXPECT_LE(std::abs(wrap_deg(jr.at("bearing_deg").get<double>() - az - 90)), 10.0) << rr.out;
@@ -163,7 +160,7 @@ TEST_F(Listen, ChannelCountMismatchIsAClearError) {
   EXPECT_NE(r.out.find("4 channel"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("2 microphones"), std::string::npos) << r.out;
   const CliRun bad = run(std::string(ARGONAUT_EXE) + " listen --json --array " +
-                         (dir_ / "missing.json").string() + " " + wav_);
+                      (dir_ / "missing.json").string() + " " + wav_);
   EXPECT_NE(bad.status, 0) << bad.out;
   EXPECT_NE(bad.out.find("missing.json"), std::string::npos) << bad.out;
 }
