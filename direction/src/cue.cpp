@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "frontend.hpp"
+
 namespace argonaut::direction {
 
 EstimatorConfig CueLocator::default_config(double sample_rate_hz) {
@@ -43,8 +45,16 @@ std::optional<BearingEvent> CueLocator::locate(const audio::BlockView& view, con
   if (tones > 0) band.tones_hz = std::span<const float>(cue.tones_hz, tones);
   const auto doas = estimator_->locate(view, static_cast<std::size_t>(b - v0),
                                        static_cast<std::size_t>(e - v0), band);
-  if (doas.empty()) return std::nullopt;
-  const Doa& d = doas.front();
+  if (doas.empty()) {
+    last_doa_ = {};
+    return std::nullopt;
+  }
+  last_doa_ = doas.front();
+  Doa& d = last_doa_;
+  // Narrowband SRP-PHAT has its own calibrated map: over a few hundred bins diffuse noise alone
+  // reaches q 0.3-0.5 (more with fewer microphones), so the broadband map overrates middling q.
+  if (tones > 0 && estimator_->name() == "SRP-PHAT")
+    d.confidence = detail::cue_confidence_from_quality(d.quality, estimator_->geometry().size());
   BearingEvent ev;
   ev.first_frame = cue.first_frame;
   ev.sample_rate_hz = view.sample_rate_hz;

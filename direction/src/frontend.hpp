@@ -172,6 +172,10 @@ std::size_t pick_peaks(std::span<const float> spectrum, std::span<const bool> va
 enum class QualityKind { srp, music };
 [[nodiscard]] float confidence_from_quality(QualityKind kind, float quality, std::size_t live_mics,
                                             bool mirrored) noexcept;
+/// The calibrated map for the narrowband cue path (SRP-PHAT over a message's span, only the bins
+/// within one bin of its tones; CueLocator): P(error < 10 deg) from the quality and the number
+/// of microphones. Fitted separately from the broadband map (docs/DIRECTION.md, "Confidence").
+[[nodiscard]] float cue_confidence_from_quality(float quality, std::size_t mics) noexcept;
 
 /// Catmull-Rom interpolation of f at fractional index x (1 <= x <= size - 3).
 [[nodiscard]] inline float cubic_at(const float* f, float x) noexcept {

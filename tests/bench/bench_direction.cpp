@@ -1,4 +1,4 @@
-// bench-main: direction audio
+// bench-main: direction audio phonemes
 // Direction-finding accuracy sweep (issue 3): rooms from audio's ShoeboxRoom, spherically
 // diffuse noise (audio::diffuse_noise),
 // sources at random azimuths 1-4 m away, 48 kHz, 1.3 s of white-noise bursts, speech
@@ -9,6 +9,9 @@
 //   build/release/tests/bench/bench_direction [--trials N] [--estimator NAME] [--quick] [--verbose]
 //       [--onset-decay S] [--no-diffuse-weighting] [--secondary-peak-ratio R]   (EstimatorConfig)
 //       [--room X,Y,Z] [--seed-offset N]              (other rooms and scenes)
+//   build/release/tests/bench/bench_direction --cue [--trials N]   (the cue path of listen --array:
+//       default-profile phoneme messages, CueLocator narrowband at the tones over the message's
+//       span; fits the cue confidence map on one seed set, reports calibration on another)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -23,6 +26,9 @@
 #include "../direction/synth.hpp"
 #include "argonaut/audio/channel_sim.hpp"
 #include "argonaut/direction.hpp"
+#include "argonaut/phonemes/profile.hpp"
+#include "argonaut/phonemes/receiver.hpp"
+#include "argonaut/phonemes/synth.hpp"
 
 using namespace argonaut;
 using namespace argonaut::direction;
@@ -152,12 +158,295 @@ struct Calib {
   std::vector<std::pair<float, int>> conf_ok;
 };
 
+struct CueSample {
+  std::size_t mics = 0;
+  std::size_t ri = 0, si = 0;
+  bool decoded = false, ok = false;  ///< the receiver reported a frame; its CRC passed
+  bool found = false;                ///< CueLocator gave a bearing
+  float q = 0, conf = 0, broadband_conf = 0;
+  double err = 180;
+};
+
+/// Maximum-likelihood logistic P(ok) = 1 / (1 + exp(-k (q - q0))) by grid search.
+void fit_logistic(const std::vector<CueSample>& xs, double& q0_out, double& k_out) {
+  double best_ll = -1e300;
+  for (double q0 = -0.2; q0 <= 1.0; q0 += 0.005)
+    for (double k = 1; k <= 80; k += 0.5) {
+      double ll = 0;
+      for (const auto& x : xs) {
+        if (!x.found) continue;
+        const double p = std::clamp(1 / (1 + std::exp(-k * (x.q - q0))), 1e-6, 1 - 1e-6);
+        ll += x.err < 10 ? std::log(p) : std::log(1 - p);
+      }
+      if (ll > best_ll) best_ll = ll, q0_out = q0, k_out = k;
+    }
+}
+
+/// The cue map's form: P(ok) = 1 / (1 + exp(-k s (q - q1 - q2 / s))), s = sqrt(mics - 1) (the
+/// independent pairs): with more microphones diffuse noise's peak q falls as 1 / s and its
+/// spread narrows as 1 / s. Maximum likelihood by grid search, coarse then fine.
+double cue_map(double q, std::size_t mics, double q1, double q2, double k) {
+  const double sq = std::sqrt(static_cast<double>(std::max<std::size_t>(mics, 2) - 1));
+  return 1 / (1 + std::exp(-k * sq * (q - q1 - q2 / sq)));
+}
+
+void fit_cue_map(const std::vector<CueSample>& xs, double& q1_out, double& q2_out, double& k_out) {
+  auto ll_of = [&](double q1, double q2, double k) {
+    double ll = 0;
+    for (const auto& x : xs) {
+      if (!x.found) continue;
+      const double p =
+          std::clamp(cue_map(static_cast<double>(x.q), x.mics, q1, q2, k), 1e-6, 1 - 1e-6);
+      ll += x.err < 10 ? std::log(p) : std::log(1 - p);
+    }
+    return ll;
+  };
+  double best = -1e300;
+  for (double q1 = -0.3; q1 <= 0.8; q1 += 0.02)
+    for (double q2 = 0; q2 <= 0.8; q2 += 0.02)
+      for (double k = 2; k <= 80; k += 2) {
+        const double ll = ll_of(q1, q2, k);
+        if (ll > best) best = ll, q1_out = q1, q2_out = q2, k_out = k;
+      }
+  const double c1 = q1_out, c2 = q2_out, ck = k_out;
+  for (double q1 = c1 - 0.02; q1 <= c1 + 0.02; q1 += 0.0025)
+    for (double q2 = c2 - 0.02; q2 <= c2 + 0.02; q2 += 0.0025)
+      for (double k = std::max(1.0, ck - 2); k <= ck + 2; k += 0.25) {
+        const double ll = ll_of(q1, q2, k);
+        if (ll > best) best = ll, q1_out = q1, q2_out = q2, k_out = k;
+      }
+}
+
+void print_calibration(const char* title, const std::vector<CueSample>& xs, float CueSample::*conf,
+                       bool frames_only) {
+  std::printf(
+      "\n%s\n| confidence | n | observed P(err < 10 deg) | median err deg |\n|---|---|---|---|\n",
+      title);
+  for (int b = 0; b < 10; ++b) {
+    Cell c;
+    for (const auto& x : xs) {
+      if (frames_only && !x.decoded) continue;  // no frame, no cue: listen gives no bearing
+      const double v = static_cast<double>(x.*conf);
+      if (v >= b / 10.0 && (v < (b + 1) / 10.0 || (b == 9 && v <= 1.0))) c.add(x.err);
+    }
+    if (c.n)
+      std::printf("| %.1f-%.1f | %d | %.2f | %.1f |\n", b / 10.0, (b + 1) / 10.0, c.n,
+                  static_cast<double>(c.w10) / c.n, c.median());
+  }
+}
+
+/// The cue path as listen --array uses it (tools/argonaut/listen_direction.cpp): a default-
+/// profile phoneme message rendered in the room, CueLocator over the message's span (the direct
+/// sound's arrival to its end) with the profile's tones x (1 + drift), drift 0 here.
+int run_cue(int trials) {
+  const phonemes::Profile profile = phonemes::profile_by_name("default");
+  const char* texts[] = {"B, come to me",  "hello robot", "stop",      "go left 2 m",
+                         "where are you?", "battery low", "follow me", "ok"};
+  const std::vector<ArrayCase> arrays = {{"2 mics 20 cm", ArrayGeometry::pair(0.2)},
+                                         {"4 mics sq 15 cm", ArrayGeometry::square(0.15)},
+                                         {"8 mics r 10 cm", ArrayGeometry::circle(8, 0.1)}};
+  const double rt60s[] = {0.0, 0.3, 0.6};
+  // 20 / 10 / 0 dB as the broadband sweep; -10 to -30 dB reach the receiver's limit and the
+  // bearings' (the tones stand far above broadband noise in their bins). Where the receiver
+  // reports no frame, the nominal cue (the call's direct-sound span, the profile's tones) stands
+  // in: the map is fitted on quality, whatever brought the cue.
+  const double snrs[] = {20, 10, 0, -10, -20, -30};
+  const auto t_start = std::chrono::steady_clock::now();
+  // Set 0 (seeds 7..) fits the map; set 1 (seeds + 1000000) is the out-of-sample check.
+  std::vector<CueSample> sets[2];
+  std::vector<CueSample> noise_only;
+  for (int set = 0; set < 2; ++set)
+    for (const auto& ac : arrays) {
+      CueLocator loc(ac.geo, CueLocator::default_config(kRate));
+      for (std::size_t ri = 0; ri < 3; ++ri)
+        for (int t = 0; t < trials; ++t) {
+          const std::uint64_t seed = 1000000 * static_cast<std::uint64_t>(set) + 1000 * ri +
+                                     static_cast<std::uint64_t>(t) + 7 + g_seed_offset;
+          std::mt19937_64 rng(seed);
+          phonemes::Message m;
+          m.from = 1;
+          m.to = 2;
+          m.text = texts[rng() % std::size(texts)];
+          const auto msg = phonemes::synthesize(profile, m, kRate);
+          // 0.2 s of silence before the call and 0.3 s after (the receiver hears it whole).
+          std::vector<float> padded(static_cast<std::size_t>(0.2 * kRate), 0.0f);
+          padded.insert(padded.end(), msg.channel[0].begin(), msg.channel[0].end());
+          padded.resize(padded.size() + static_cast<std::size_t>(0.3 * kRate), 0.0f);
+          const Scene sc = make_scene(ac.geo, rt60s[ri], padded, rng, seed);
+          const auto noise = audio::diffuse_noise(sc.mics, sc.clean.frames(), kRate, seed + 5);
+          // The nominal cue (the call's direct-sound span, the profile's tones), for noise alone.
+          Cue cue;
+          cue.first_frame =
+              static_cast<std::int64_t>(sc.onset + static_cast<std::size_t>(0.2 * kRate));
+          cue.end_frame =
+              std::min<std::int64_t>(static_cast<std::int64_t>(sc.clean.frames()),
+                                     cue.first_frame + static_cast<std::int64_t>(msg.frames()));
+          cue.sample_rate_hz = kRate;
+          cue.band_low_hz = profile.band_low_hz();
+          cue.band_high_hz = std::min(profile.band_high_hz(), 0.5 * kRate);
+          for (std::size_t k = 0; k < profile.tone_count && cue.tone_count < Cue::kMaxTones; ++k)
+            cue.tones_hz[cue.tone_count++] = static_cast<float>(profile.tone_hz(k));
+          for (std::size_t si = 0; si < std::size(snrs); ++si) {
+            const auto buf = with_noise(sc, noise, snrs[si]);
+            CueSample x;
+            x.mics = ac.geo.size();
+            x.ri = ri;
+            x.si = si;
+            // phonemes' receiver on channel 0, as listen runs it; the cue from its frame exactly
+            // as listen_direction.cpp builds it (span, band, tones x (1 + drift)).
+            const auto frames = phonemes::decode_buffer(profile, buf);
+            Cue cue_used = cue;
+            if (!frames.empty()) {
+              const phonemes::Frame& f = frames.front();
+              x.decoded = true;
+              x.ok = f.ok;
+              Cue fc;
+              fc.first_frame = f.first_frame;
+              fc.end_frame = f.end_frame;
+              fc.sample_rate_hz = f.sample_rate_hz > 0 ? f.sample_rate_hz : kRate;
+              fc.band_low_hz = f.band_low_hz;
+              fc.band_high_hz = std::min(f.band_high_hz, 0.5 * kRate);
+              const double scale = 1.0 + static_cast<double>(f.drift);
+              for (std::size_t k = 0; k < profile.tone_count && fc.tone_count < Cue::kMaxTones;
+                   ++k) {
+                const double hz = profile.tone_hz(k) * scale;
+                if (hz > 0 && hz < 0.5 * kRate)
+                  fc.tones_hz[fc.tone_count++] = static_cast<float>(hz);
+              }
+              cue_used = fc;
+            }
+            {
+              if (const auto ev = loc.locate(buf, cue_used)) {
+                const Doa& d = loc.last_doa();
+                x.found = true;
+                x.q = d.quality;
+                x.conf = ev->confidence;
+                x.broadband_conf = static_cast<float>(
+                    1 / (1 + std::exp(-7 * (static_cast<double>(d.quality) - 0.27))));
+                x.err = error_deg(ac.geo, d, sc.truth);
+              }
+            }
+            sets[set].push_back(x);
+          }
+          {  // diffuse noise alone over the nominal cue (a false detection): error against
+             // the scene's truth, so about 1 in 18 is "right" by chance
+            audio::Buffer scaled = noise;
+            const auto g = static_cast<float>(std::sqrt(sc.power / 10));
+            for (std::size_t c = 0; c < scaled.channels(); ++c)
+              for (std::size_t i = 0; i < scaled.frames(); ++i)
+                scaled.channel[c][i] = g * noise.channel[c][i];
+            CueSample x;
+            x.mics = ac.geo.size();
+            x.ri = ri;
+            x.si = std::size(snrs);
+            if (const auto ev = loc.locate(scaled, cue)) {
+              const Doa& d = loc.last_doa();
+              x.found = true;
+              x.q = d.quality;
+              x.conf = ev->confidence;
+              x.broadband_conf = static_cast<float>(
+                  1 / (1 + std::exp(-7 * (static_cast<double>(d.quality) - 0.27))));
+              x.err = error_deg(ac.geo, d, sc.truth);
+            }
+            sets[set].push_back(x);
+            if (set == 1) noise_only.push_back(x);
+          }
+        }
+      std::fflush(stdout);
+    }
+  std::printf(
+      "# cue path (listen --array): default profile, CueLocator SRP-PHAT narrowband at the 64 "
+      "tones (+-1 bin), frames 1024 / hop 256, %d scenes per array and RT60 in each of two seed "
+      "sets, room %g x %g x %g m\n",
+      trials, g_room.x, g_room.y, g_room.z);
+  std::printf(
+      "\naccuracy (both seed sets; within N deg counts the messages the receiver reported):\n"
+      "| array | RT60 s | SNR dB | scenes | frames reported | within 5 deg | within 10 deg | "
+      "median deg | median q |\n|---|---|---|---|---|---|---|---|---|\n");
+  for (std::size_t a = 0; a < 3; ++a)
+    for (std::size_t ri = 0; ri < 3; ++ri)
+      for (std::size_t si = 0; si < std::size(snrs); ++si) {
+        Cell c;
+        int scenes = 0;
+        std::vector<double> qs;
+        for (const auto& set : sets)
+          for (const auto& x : set)
+            if (x.mics == arrays[a].geo.size() && x.ri == ri && x.si == si) {
+              ++scenes;
+              if (!x.decoded) continue;
+              c.add(x.err);
+              if (x.found) qs.push_back(static_cast<double>(x.q));
+            }
+        std::sort(qs.begin(), qs.end());
+        const double q_med = qs.empty() ? NAN : qs[qs.size() / 2];
+        std::printf("| %s | %.1f | %.0f | %d | %d | %.0f %% | %.0f %% | %.1f | %.2f |\n",
+                    arrays[a].name, rt60s[ri], snrs[si], scenes, c.n,
+                    100.0 * c.w5 / std::max(1, c.n), 100.0 * c.w10 / std::max(1, c.n), c.median(),
+                    q_med);
+      }
+  double q0 = 0, k = 0;
+  fit_logistic(sets[0], q0, k);
+  std::printf("\nlogistic fit on set 0, all cues (n = %zu): q0 = %.3f, k = %.1f\n", sets[0].size(),
+              q0, k);
+  for (std::size_t mics : {2u, 4u, 8u}) {
+    std::vector<CueSample> sub;
+    for (const auto& x : sets[0])
+      if (x.mics == mics) sub.push_back(x);
+    double a = 0, b = 0;
+    fit_logistic(sub, a, b);
+    std::printf("  %zu mics alone: q0 = %.3f, k = %.1f (n = %zu)\n", mics, a, b, sub.size());
+  }
+  double q1 = 0, q2 = 0, k1 = 0;
+  fit_cue_map(sets[0], q1, q2, k1);
+  std::printf(
+      "cue map fit on set 0 (P = 1 / (1 + exp(-k s (q - q1 - q2 / s))), s = sqrt(mics - 1)): "
+      "q1 = %.4f, q2 = %.4f, k = %.2f; midpoints q0 = %.3f (2 mics), %.3f (4), %.3f (8)\n",
+      q1, q2, k1, q1 + q2, q1 + q2 / std::sqrt(3.0), q1 + q2 / std::sqrt(7.0));
+  std::vector<CueSample> refit = sets[1];
+  for (auto& x : refit)
+    x.conf =
+        x.found ? static_cast<float>(cue_map(static_cast<double>(x.q), x.mics, q1, q2, k1)) : 0.0f;
+  print_calibration("set 1 (out of sample), all cues, the set-0 cue-map fit applied to q:", refit,
+                    &CueSample::conf, false);
+  print_calibration(
+      "set 1 (out of sample), the library's cue map (CueLocator), all cues (messages at 20 to "
+      "-30 dB and diffuse noise alone):",
+      sets[1], &CueSample::conf, false);
+  print_calibration(
+      "set 1 (out of sample), the library's cue map, only cues from frames the receiver "
+      "reported (what listen --array sees):",
+      sets[1], &CueSample::conf, true);
+  for (std::size_t mics : {2u, 4u, 8u}) {
+    std::vector<CueSample> sub;
+    for (const auto& x : sets[1])
+      if (x.mics == mics) sub.push_back(x);
+    char title[96];
+    std::snprintf(title, sizeof title, "  set 1, %zu mics, all cues, the library's cue map:", mics);
+    print_calibration(title, sub, &CueSample::conf, false);
+  }
+  print_calibration("set 1, all cues, the broadband map (q0 = 0.27, k = 7) for comparison:",
+                    sets[1], &CueSample::broadband_conf, false);
+  Cell qn;
+  int high = 0, found = 0;
+  float qmax = 0, cmax = 0;
+  for (const auto& x : noise_only)
+    if (x.found)
+      ++found, high += x.conf > 0.5f, qmax = std::max(qmax, x.q), cmax = std::max(cmax, x.conf);
+  std::printf(
+      "\ndiffuse noise alone over the cue's span and tones (set 1, n = %zu): %d gave a bearing, %d "
+      "with confidence > 0.5, max q %.3f, max confidence %.3f\n",
+      noise_only.size(), found, high, static_cast<double>(qmax), static_cast<double>(cmax));
+  std::printf("cue sweep time %.0f s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int trials = 10;
   std::string estimator = "SRP-PHAT";
-  bool quick = false, verbose = false, two_only = false;
+  bool quick = false, verbose = false, two_only = false, cue = false;
   EstimatorConfig base;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--trials") && i + 1 < argc)
@@ -166,6 +455,8 @@ int main(int argc, char** argv) {
       estimator = argv[++i];
     else if (!std::strcmp(argv[i], "--quick"))
       quick = true;
+    else if (!std::strcmp(argv[i], "--cue"))
+      cue = true;
     else if (!std::strcmp(argv[i], "--verbose"))
       verbose = true;  // each two-source scene: truths and directions found
     else if (!std::strcmp(argv[i], "--two-sources-only"))
@@ -183,13 +474,14 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
       std::printf(
           "bench_direction [--trials N] [--estimator NAME] [--quick] [--verbose] "
-          "[--two-sources-only] "
+          "[--two-sources-only] [--cue] "
           "[--onset-decay S] "
           "[--no-diffuse-weighting] [--secondary-peak-ratio R] [--room X,Y,Z (m, default "
           "8,6,3)] [--seed-offset N]\n");
       return 0;
     }
   }
+  if (cue) return run_cue(trials);
   const std::vector<ArrayCase> arrays = {{"2 mics 20 cm", ArrayGeometry::pair(0.2)},
                                          {"4 mics sq 15 cm", ArrayGeometry::square(0.15)},
                                          {"8 mics r 10 cm", ArrayGeometry::circle(8, 0.1)}};

@@ -2,11 +2,13 @@
 // diffuse noise, asserted error bounds; a moving source through the tracker.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
 #include <memory>
 #include <numbers>
+#include <random>
 #include <vector>
 
 #include "argonaut/audio/channel_sim.hpp"
@@ -300,6 +302,62 @@ TEST(Room, DiffuseNoiseHasTheDiffuseCoherence) {
   const auto again = audio::diffuse_noise(mics, frames, kRate, 5);
   EXPECT_EQ(again.channel[2], n.channel[2]);  // seeded
   EXPECT_THROW((void)audio::diffuse_noise({}, 10, kRate, 1), std::invalid_argument);
+}
+
+// The cue path's own confidence map (docs/DIRECTION.md, "Confidence"): a message-like tone
+// sequence on the default phoneme profile's grid (66.7 Hz spacing, 667-4867 Hz, 15 ms
+// fragments), 4-mic square, RT60 0.2 s, 20 dB diffuse noise: CueLocator's bearing is right and
+// confident; diffuse noise alone over the same span and tones is not.
+TEST(Cue, ConfidenceHighOnACleanRoomCueAndLowOnDiffuseNoise) {
+  const auto geo = ArrayGeometry::square(0.15);
+  const Vec3 size{8, 6, 3}, centre{3.7, 2.9, 1.2};
+  CueLocator loc(geo, CueLocator::default_config(kRate));
+  int confident = 0, noise_confident = 0;
+  const double azimuths[] = {-150, -80, -20, 35, 100, 170};
+  for (std::size_t t = 0; t < std::size(azimuths); ++t) {
+    const std::uint64_t seed = 300 + t;
+    std::mt19937_64 rng(seed);
+    const auto frag = static_cast<std::size_t>(0.015 * kRate);
+    std::vector<float> sig(80 * frag, 0.0f);
+    for (std::size_t f = 0; f < 80; ++f) {
+      const double hz = (10.0 + static_cast<double>(rng() % 64)) * (16000.0 / 240);
+      for (std::size_t i = 0; i < frag; ++i) {
+        const double ramp =
+            std::min(1.0, static_cast<double>(std::min(i, frag - 1 - i)) / (0.0015 * kRate));
+        sig[f * frag + i] = static_cast<float>(
+            0.3 * ramp *
+            std::sin(2 * std::numbers::pi * hz * static_cast<double>(f * frag + i) / kRate));
+      }
+    }
+    const double az = deg_to_rad(azimuths[t]), r = 2.0;
+    const auto buf = render_signal(geo, sig, size, centre, az, r, 0.2, 20, seed);
+    Cue cue;
+    const double dist = std::hypot(r, 0.3);
+    cue.first_frame = static_cast<std::int64_t>(dist / speed_of_sound_m_s(20) * kRate);
+    cue.end_frame = cue.first_frame + static_cast<std::int64_t>(sig.size());
+    cue.sample_rate_hz = kRate;
+    cue.band_low_hz = 633;
+    cue.band_high_hz = 4900;
+    for (std::size_t k = 0; k < 64; ++k)
+      cue.tones_hz[cue.tone_count++] =
+          static_cast<float>((10.0 + static_cast<double>(k)) * 16000.0 / 240);
+    const auto b = loc.locate(buf, cue);
+    ASSERT_TRUE(b) << "azimuth " << azimuths[t];
+    EXPECT_LT(err_deg(b->azimuth_array_rad, az), 5.0) << "azimuth " << azimuths[t];
+    confident += b->confidence > 0.8f;
+    // Diffuse noise alone at the same level over the same span and tones.
+    const auto noise = audio::diffuse_noise(place(geo, centre), buf.frames(), kRate, seed + 7);
+    audio::Buffer n(geo.size(), buf.frames(), kRate);
+    for (std::size_t c = 0; c < geo.size(); ++c)
+      for (std::size_t i = 0; i < buf.frames(); ++i) n.channel[c][i] = 0.05f * noise.channel[c][i];
+    const auto nb = loc.locate(n, cue);
+    if (nb) {
+      EXPECT_LT(nb->confidence, 0.5f) << "noise alone, seed " << seed;
+      noise_confident += nb->confidence > 0.3f;
+    }
+  }
+  EXPECT_EQ(confident, static_cast<int>(std::size(azimuths)));
+  EXPECT_LE(noise_confident, 1);
 }
 
 }  // namespace

@@ -15,6 +15,9 @@
 // otherwise the band [band_low_hz, band_high_hz]. The estimator is SRP-PHAT unless another is
 // named. The result has track 0 (the tracker is not involved), first_frame = cue.first_frame,
 // mirrored = true for a linear array, and the mounting pose applied for azimuth_robot_rad.
+// Confidence: narrowband SRP-PHAT (cue.tone_count > 0, the default estimator) uses the cue path's
+// own calibrated map, fitted on phoneme messages (docs/DIRECTION.md, "Confidence"); other
+// estimators and band-only cues keep the broadband streaming map.
 #pragma once
 
 #include <memory>
@@ -48,10 +51,14 @@ class CueLocator {
   [[nodiscard]] std::optional<BearingEvent> locate(const audio::Buffer& buffer, const Cue& cue,
                                                    std::int64_t buffer_first_frame = 0);
   [[nodiscard]] const Estimator& estimator() const noexcept { return *estimator_; }
+  /// The direction behind the last locate() result (its raw quality; confidence as reported),
+  /// all zero when it found nothing.
+  [[nodiscard]] const Doa& last_doa() const noexcept { return last_doa_; }
 
  private:
   std::unique_ptr<Estimator> estimator_;
   MountPose mount_;
+  Doa last_doa_{};
 };
 
 /// One-shot convenience (allocates a CueLocator each call: use CueLocator for many cues).
