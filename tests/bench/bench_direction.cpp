@@ -379,10 +379,14 @@ int run_cue(int trials) {
             }
         std::sort(qs.begin(), qs.end());
         const double q_med = qs.empty() ? NAN : qs[qs.size() / 2];
+        if (c.n == 0) {
+          std::printf("| %s | %.1f | %.0f | %d | 0 | - | - | - | - |\n", arrays[a].name, rt60s[ri],
+                      snrs[si], scenes);
+          continue;
+        }
         std::printf("| %s | %.1f | %.0f | %d | %d | %.0f %% | %.0f %% | %.1f | %.2f |\n",
-                    arrays[a].name, rt60s[ri], snrs[si], scenes, c.n,
-                    100.0 * c.w5 / std::max(1, c.n), 100.0 * c.w10 / std::max(1, c.n), c.median(),
-                    q_med);
+                    arrays[a].name, rt60s[ri], snrs[si], scenes, c.n, 100.0 * c.w5 / c.n,
+                    100.0 * c.w10 / c.n, c.median(), q_med);
       }
   double q0 = 0, k = 0;
   fit_logistic(sets[0], q0, k);
