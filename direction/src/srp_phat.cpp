@@ -144,8 +144,12 @@ std::size_t SrpPhat::estimate(const detail::Covariance& cov, std::span<Doa> out)
   // two sources' phases agree a bin is more coherent, so the data's weights vary with
   // frequency at the period of the two sources' delay difference and their transform has a
   // lobe at the other source, which the subtraction would take away too. A further source
-  // needs a height above the residual's mean of at least secondary_peak_ratio times the first's
-  // above the map's mean.
+  // needs a height above the residual's mean of at least clean_peak_ratio times the first's
+  // above the map's mean and of at least clean_peak_z times the residual's spread away from
+  // the candidate (what reflections and diffuse noise leave; clean_strong_peak_z when the
+  // height is at least secondary_peak_ratio times the first's): a real source stands out of
+  // the residual, a reflection's peak is one of many bumps of its size. With clean_peak_z = 0
+  // the test is the ratio alone, with secondary_peak_ratio.
   std::copy(s.begin(), s.end(), m.residual.begin());
   double first_height = 0;
   std::size_t found = 0;
@@ -176,10 +180,32 @@ std::size_t SrpPhat::estimate(const detail::Covariance& cov, std::span<Doa> out)
     }
     if (best == g_n) break;
     const double height = static_cast<double>(m.residual[best]) - mean;
-    if (found == 0)
+    if (found == 0) {
       first_height = height;
-    else if (!(height > 0 && height >= m.config.secondary_peak_ratio * first_height))
+    } else if (m.config.clean_peak_z > 0) {
+      // The spread that reflections and diffuse noise leave in the residual: its RMS about the
+      // mean over the searchable grid (away from the found sources) outside the candidate's
+      // own lobe (min_separation around it).
+      const double cand = detail::grid_azimuth(best, g_n);
+      double var = 0;
+      std::size_t n_var = 0;
+      for (std::size_t g = 0; g < g_n; ++g) {
+        if (!m.search[g] ||
+            angle_distance(detail::grid_azimuth(g, g_n), cand) < m.config.min_separation_rad)
+          continue;
+        const double d = static_cast<double>(m.residual[g]) - mean;
+        var += d * d;
+        ++n_var;
+      }
+      const double spread = std::sqrt(var / static_cast<double>(std::max<std::size_t>(n_var, 1)));
+      const bool strong = height >= m.config.secondary_peak_ratio * first_height;
+      const double z = strong ? m.config.clean_strong_peak_z : m.config.clean_peak_z;
+      if (!(height > 0 && height >= m.config.clean_peak_ratio * first_height &&
+            (n_var == 0 || height >= z * spread)))
+        break;
+    } else if (!(height > 0 && height >= m.config.secondary_peak_ratio * first_height)) {
       break;
+    }
     double value = 0;
     const double az = detail::refine_parabolic(
         detail::grid_azimuth(best, g_n), step,

@@ -8,6 +8,7 @@
 // two sources, a moving source, and the confidence calibration.
 //   build/release/tests/bench/bench_direction [--trials N] [--estimator NAME] [--quick] [--verbose]
 //       [--onset-decay S] [--no-diffuse-weighting] [--secondary-peak-ratio R]   (EstimatorConfig)
+//       [--clean-peak-z Z] [--clean-strong-peak-z Z] [--clean-peak-ratio R]   (SRP-PHAT CLEAN)
 //       [--room X,Y,Z] [--seed-offset N]              (other rooms and scenes)
 //   build/release/tests/bench/bench_direction --cue [--trials N]   (the cue path of listen --array:
 //       default-profile phoneme messages, CueLocator narrowband at the tones over the message's
@@ -471,6 +472,12 @@ int main(int argc, char** argv) {
       base.diffuse_weighting = false;
     else if (!std::strcmp(argv[i], "--secondary-peak-ratio") && i + 1 < argc)
       base.secondary_peak_ratio = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--clean-peak-z") && i + 1 < argc)
+      base.clean_peak_z = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--clean-strong-peak-z") && i + 1 < argc)
+      base.clean_strong_peak_z = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--clean-peak-ratio") && i + 1 < argc)
+      base.clean_peak_ratio = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--room") && i + 1 < argc)
       std::sscanf(argv[++i], "%lf,%lf,%lf", &g_room.x, &g_room.y, &g_room.z);
     else if (!std::strcmp(argv[i], "--seed-offset") && i + 1 < argc)
@@ -480,7 +487,8 @@ int main(int argc, char** argv) {
           "bench_direction [--trials N] [--estimator NAME] [--quick] [--verbose] "
           "[--two-sources-only] [--cue] "
           "[--onset-decay S] "
-          "[--no-diffuse-weighting] [--secondary-peak-ratio R] [--room X,Y,Z (m, default "
+          "[--no-diffuse-weighting] [--secondary-peak-ratio R] [--clean-peak-z Z (0: ratio "
+          "test alone)] [--clean-strong-peak-z Z] [--clean-peak-ratio R] [--room X,Y,Z (m, default "
           "8,6,3)] [--seed-offset N]\n");
       return 0;
     }

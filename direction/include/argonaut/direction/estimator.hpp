@@ -59,6 +59,16 @@ struct EstimatorConfig {
   /// least this fraction of the first peak's (SRP-PHAT: its height in the residual left once
   /// the stronger sources' beam patterns are subtracted, above the residual's mean).
   double secondary_peak_ratio = 0.5;
+  /// SRP-PHAT with max_sources > 1 (CLEAN): a further source is reported only when its
+  /// residual height above the residual's mean is at least clean_peak_ratio times the first
+  /// peak's height and at least clean_peak_z times the residual's RMS spread about that mean
+  /// (over the grid away from the sources found and outside min_separation_rad of the
+  /// candidate: what reflections and diffuse noise leave), or clean_strong_peak_z times it
+  /// when the height is at least secondary_peak_ratio times the first's. 0 turns the spread
+  /// test off and the plain secondary_peak_ratio test applies instead.
+  double clean_peak_z = 3.0;
+  double clean_strong_peak_z = 2.0;  ///< see clean_peak_z
+  double clean_peak_ratio = 0.35;    ///< see clean_peak_z
   /// Direct-path emphasis (the precedence effect): each frame's cross-spectra count, per bin,
   /// with the share of its power that the decaying tail of the sound heard one frame length
   /// earlier cannot explain, max(0, 1 - d P(t - frame) / P(t)) (P: power summed over the
