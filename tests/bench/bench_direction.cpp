@@ -287,6 +287,19 @@ int run_cue(int trials) {
           cue.band_high_hz = std::min(profile.band_high_hz(), 0.5 * kRate);
           for (std::size_t k = 0; k < profile.tone_count && cue.tone_count < Cue::kMaxTones; ++k)
             cue.tones_hz[cue.tone_count++] = static_cast<float>(profile.tone_hz(k));
+          // The cue's bearing, raw quality and both confidence maps (the broadband one as
+          // docs/DIRECTION.md gives it: q0 0.27, k 7) into x.
+          const auto measure = [&](const audio::Buffer& sound, const Cue& c, CueSample& x) {
+            if (const auto ev = loc.locate(sound, c)) {
+              const Doa& d = loc.last_doa();
+              x.found = true;
+              x.q = d.quality;
+              x.conf = ev->confidence;
+              x.broadband_conf = static_cast<float>(
+                  1 / (1 + std::exp(-7 * (static_cast<double>(d.quality) - 0.27))));
+              x.err = error_deg(ac.geo, d, sc.truth);
+            }
+          };
           for (std::size_t si = 0; si < std::size(snrs); ++si) {
             const auto buf = with_noise(sc, noise, snrs[si]);
             CueSample x;
@@ -316,17 +329,7 @@ int run_cue(int trials) {
               }
               cue_used = fc;
             }
-            {
-              if (const auto ev = loc.locate(buf, cue_used)) {
-                const Doa& d = loc.last_doa();
-                x.found = true;
-                x.q = d.quality;
-                x.conf = ev->confidence;
-                x.broadband_conf = static_cast<float>(
-                    1 / (1 + std::exp(-7 * (static_cast<double>(d.quality) - 0.27))));
-                x.err = error_deg(ac.geo, d, sc.truth);
-              }
-            }
+            measure(buf, cue_used, x);
             sets[set].push_back(x);
           }
           {  // diffuse noise alone over the nominal cue (a false detection): error against
@@ -340,15 +343,7 @@ int run_cue(int trials) {
             x.mics = ac.geo.size();
             x.ri = ri;
             x.si = std::size(snrs);
-            if (const auto ev = loc.locate(scaled, cue)) {
-              const Doa& d = loc.last_doa();
-              x.found = true;
-              x.q = d.quality;
-              x.conf = ev->confidence;
-              x.broadband_conf = static_cast<float>(
-                  1 / (1 + std::exp(-7 * (static_cast<double>(d.quality) - 0.27))));
-              x.err = error_deg(ac.geo, d, sc.truth);
-            }
+            measure(scaled, cue, x);
             sets[set].push_back(x);
             if (set == 1) noise_only.push_back(x);
           }
