@@ -483,4 +483,152 @@ const BlockView* FileReader::read(std::size_t max_frames) {
   return &m.view;
 }
 
+// ---- FileWriter -------------------------------------------------------------------------------
+
+namespace {
+// Raw sample bytes to standard output (the WAV header went first, written by hand).
+sf_count_t stdout_write(const void* ptr, sf_count_t count, void* user) {
+  auto* written = static_cast<sf_count_t*>(user);
+  const auto* p = static_cast<const std::byte*>(ptr);
+  sf_count_t done = 0;
+  while (done < count) {
+    const ssize_t n = ::write(STDOUT_FILENO, p + done, static_cast<std::size_t>(count - done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return done;
+    done += n;
+  }
+  *written += done;
+  return done;
+}
+sf_count_t stdout_tell(void* user) { return *static_cast<sf_count_t*>(user); }
+sf_count_t stdout_len(void* user) { return *static_cast<sf_count_t*>(user); }
+sf_count_t stdout_seek(sf_count_t, int, void* user) { return *static_cast<sf_count_t*>(user); }
+sf_count_t stdout_read(void*, sf_count_t, void*) { return 0; }
+
+void put_le(std::vector<std::uint8_t>& out, std::uint32_t v, int bytes) {
+  for (int i = 0; i < bytes; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+}
+}  // namespace
+
+struct FileWriter::Impl {
+  std::string name;
+  SNDFILE* file = nullptr;
+  SampleFormat format = SampleFormat::pcm_16;
+  std::size_t channels = 0;
+  bool to_stdout = false;
+  std::size_t announced = 0;
+  std::size_t written = 0;
+  sf_count_t stdout_bytes = 0;
+  SF_VIRTUAL_IO vio{};
+  Buffer scratch;
+};
+
+FileWriter::FileWriter(const std::filesystem::path& path, std::size_t channels,
+                       double sample_rate_hz, SampleFormat format, std::size_t total_frames)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.name = path.string();
+  m.format = format;
+  m.channels = channels;
+  m.to_stdout = m.name == "-";
+  m.announced = total_frames;
+  if (channels == 0 || channels > 256) fail(m.name, "invalid channel count");
+  if (!(sample_rate_hz > 0) || sample_rate_hz > 1e7)
+    fail(m.name, "invalid sample rate " + std::to_string(sample_rate_hz));
+  m.scratch = Buffer(channels, 0, sample_rate_hz);
+  if (!m.to_stdout) {
+    const Container container =
+        lower(path.extension().string()) == ".flac" ? Container::flac : Container::wav;
+    SF_INFO info{};
+    info.samplerate = static_cast<int>(std::lround(sample_rate_hz));
+    info.channels = static_cast<int>(channels);
+    info.format = format_code(container, format, m.name);
+    if (!sf_format_check(&info)) fail(m.name, "unsupported format/channel combination");
+    m.file = sf_open(m.name.c_str(), SFM_WRITE, &info);
+    if (!m.file)
+      fail(m.name, std::string("cannot open for writing (") + sf_strerror(nullptr) + ")");
+    return;
+  }
+  // Standard output: a canonical WAV header with the announced length, then raw samples.
+  const int bits = bits_of(format);
+  const std::uint32_t bytes_per_sample = bits ? static_cast<std::uint32_t>(bits / 8) : 4u;
+  const std::uint64_t data_bytes = static_cast<std::uint64_t>(total_frames) * channels *
+                                   bytes_per_sample;
+  if (total_frames == 0) fail(m.name, "nothing to write (no frames announced)");
+  if (data_bytes > 0xFFFFFFFFull - 64) fail(m.name, "too long for a WAV header (4 GiB)");
+  const auto rate = static_cast<std::uint32_t>(std::lround(sample_rate_hz));
+  const auto block_align = static_cast<std::uint32_t>(channels * bytes_per_sample);
+  std::vector<std::uint8_t> h;
+  const auto tag = [&h](const char* t) { h.insert(h.end(), t, t + 4); };
+  tag("RIFF");
+  put_le(h, static_cast<std::uint32_t>(36 + data_bytes), 4);
+  tag("WAVE");
+  tag("fmt ");
+  put_le(h, 16, 4);
+  put_le(h, bits ? 1u : 3u, 2);  // WAVE_FORMAT_PCM or WAVE_FORMAT_IEEE_FLOAT
+  put_le(h, static_cast<std::uint32_t>(channels), 2);
+  put_le(h, rate, 4);
+  put_le(h, rate * block_align, 4);
+  put_le(h, block_align, 2);
+  put_le(h, bits ? static_cast<std::uint32_t>(bits) : 32u, 2);
+  tag("data");
+  put_le(h, static_cast<std::uint32_t>(data_bytes), 4);
+  sf_count_t header_bytes = 0;
+  if (stdout_write(h.data(), static_cast<sf_count_t>(h.size()), &header_bytes) !=
+      static_cast<sf_count_t>(h.size()))
+    fail(m.name, std::string("cannot write standard output: ") + std::strerror(errno));
+  SF_INFO info{};
+  info.samplerate = static_cast<int>(rate);
+  info.channels = static_cast<int>(channels);
+  int minor = SF_FORMAT_FLOAT;
+  switch (format) {
+    case SampleFormat::pcm_8: minor = SF_FORMAT_PCM_U8; break;
+    case SampleFormat::pcm_16: minor = SF_FORMAT_PCM_16; break;
+    case SampleFormat::pcm_24: minor = SF_FORMAT_PCM_24; break;
+    case SampleFormat::pcm_32: minor = SF_FORMAT_PCM_32; break;
+    case SampleFormat::float_32: minor = SF_FORMAT_FLOAT; break;
+  }
+  info.format = SF_FORMAT_RAW | minor | SF_ENDIAN_LITTLE;
+  m.vio.get_filelen = stdout_len;
+  m.vio.seek = stdout_seek;
+  m.vio.read = stdout_read;
+  m.vio.write = stdout_write;
+  m.vio.tell = stdout_tell;
+  m.file = sf_open_virtual(&m.vio, SFM_WRITE, &info, &m.stdout_bytes);
+  if (!m.file) fail(m.name, std::string("cannot encode (") + sf_strerror(nullptr) + ")");
+}
+
+FileWriter::~FileWriter() {
+  if (impl_ && impl_->file) sf_close(impl_->file);
+}
+
+void FileWriter::write(const BlockView& block) {
+  Impl& m = *impl_;
+  if (!m.file) fail(m.name, "write after close");
+  if (block.channels() != m.channels) fail(m.name, "block has another channel count");
+  if (m.to_stdout && m.written + block.frames > m.announced)
+    fail(m.name, "more frames than announced for standard output");
+  if (block.frames == 0) return;
+  Buffer& b = m.scratch;
+  for (std::size_t c = 0; c < m.channels; ++c) {
+    const float* x = block.channel[c];
+    b.channel[c].assign(x, x + block.frames);
+  }
+  write_samples(m.file, b, m.format, m.name);
+  m.written += block.frames;
+}
+
+void FileWriter::close() {
+  Impl& m = *impl_;
+  if (!m.file) return;
+  SNDFILE* f = m.file;
+  m.file = nullptr;
+  if (sf_close(f) != 0) fail(m.name, "cannot finish writing");
+  if (m.to_stdout && m.written != m.announced)
+    fail(m.name, "wrote " + std::to_string(m.written) + " frames of " +
+                     std::to_string(m.announced) + " announced");
+}
+
+std::size_t FileWriter::frames_written() const noexcept { return impl_->written; }
+
 }  // namespace argonaut::audio

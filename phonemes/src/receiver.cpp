@@ -38,7 +38,9 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
   } else {
     candidates = profile.tones_per_symbol;
   }
-  const FrameShape longest = frame_shape(profile, max_len);
+  tag = language_tag(profile);
+  // Coded mode counts a segment header in the length byte; letter mode adds digits for it.
+  const FrameShape longest = frame_shape(profile, max_len, profile.mode == Mode::letters);
   max_symbols = longest.total();
 
   if (std::abs(rate - internal_rate_hz) > 1e-9) {

@@ -235,8 +235,12 @@ void Receiver::Impl::finish_header(Slot& s) noexcept {
                     detail::kHeaderBytes);
     }
     const std::uint8_t check = crc8(std::span<const std::uint8_t>(s.header.data(), 4));
+    // Unknown flag bits belong to another version of the format: not ours to read. A coded
+    // segmented frame's payload holds at least its segment header.
+    const bool segmented = (s.header[0] & kFlagSegmented) != 0;
     ok = ok && check == s.header[4] && (s.header[0] >> 4) == kFrameVersion &&
-         s.header[3] <= profile.max_payload_bytes;
+         (s.header[0] & 0x0f & ~kFlagSegmented) == 0 && s.header[3] <= profile.max_payload_bytes &&
+         !(segmented && profile.mode == Mode::coded && s.header[3] < kSegmentHeaderBytes);
   }
   reverberant = false;
   known_gain_share = 1;
@@ -269,19 +273,23 @@ void Receiver::Impl::finish_header(Slot& s) noexcept {
   }
   s.header_done = true;
   s.length = length;
-  s.shape = frame_shape_for(length);
+  s.shape = frame_shape_for(length, (s.header[0] & kFlagSegmented) != 0);
   s.total = s.shape.total();
 }
 
-FrameShape Receiver::Impl::frame_shape_for(std::size_t length) const noexcept {
+// `length` is the header's length byte: coded mode counts the segment header in it, letter
+// mode sends the segment header as digits of its own after the header.
+FrameShape Receiver::Impl::frame_shape_for(std::size_t length, bool segmented) const noexcept {
   FrameShape shape;
   shape.preamble = preamble_count;
   shape.header = header_symbols();
-  if (profile.mode == Mode::coded)
+  if (profile.mode == Mode::coded) {
     shape.payload =
         detail::coded_symbols(profile, length + detail::kCrcBytes + profile.rs_parity_bytes);
-  else
+  } else {
+    shape.segment = segmented ? detail::digits_for_bits(profile, kSegmentHeaderBytes * 8) : 0;
     shape.payload = length * fragments + detail::digits_for_bits(profile, 24);
+  }
   return shape;
 }
 
@@ -330,12 +338,12 @@ bool Receiver::Impl::decode_payload(const Slot& s, std::size_t payload_first, st
     for (std::size_t i = 0; i < s.length; ++i) f.payload[i] = static_cast<char>(bits_out[i]);
     if (fixed < 0) continue;
     f.rs_corrected_bytes = static_cast<std::uint32_t>(fixed);
-    // CRC-24 over the header's first four bytes and the payload.
-    std::uint8_t checked[4 + Frame::kMaxPayload];
-    std::copy(s.header.begin(), s.header.begin() + 4, checked);
-    std::copy(bits_out.begin(), bits_out.begin() + static_cast<std::ptrdiff_t>(s.length),
-              checked + 4);
-    const std::uint32_t crc = crc24(std::span<const std::uint8_t>(checked, 4 + s.length));
+    // CRC-24 over the language tag, the header's first four bytes and the payload.
+    detail::Crc24 check;
+    check.feed_tag(tag);
+    check.feed(std::span<const std::uint8_t>(s.header.data(), 4));
+    check.feed(std::span<const std::uint8_t>(bits_out.data(), s.length));
+    const std::uint32_t crc = check.value();
     const std::uint32_t sent = (std::uint32_t{bits_out[s.length]} << 16) |
                                (std::uint32_t{bits_out[s.length + 1]} << 8) |
                                bits_out[s.length + 2];
@@ -387,6 +395,8 @@ int Receiver::Impl::rs_decode_with_erasures(std::size_t block) noexcept {
 void Receiver::Impl::finish_frame(Slot& s, FrameSink& sink) noexcept {
   s.active = false;
   const std::size_t count = s.total;
+  // Timing is fitted over everything after the header (segment digits included); letters
+  // start after the segment digits.
   const std::size_t payload_start = preamble_count + s.shape.header;
   const TimingFit fit = fit_timing(s, payload_start, count);
   double floor = calibrate(s, count);
@@ -400,7 +410,7 @@ void Receiver::Impl::finish_frame(Slot& s, FrameSink& sink) noexcept {
   f.to = s.header[2];
   f.profile = &profile;
   f.drift = static_cast<float>(s.drift);
-  const std::size_t payload_first = preamble_count + s.shape.header;
+  const std::size_t payload_first = payload_start + s.shape.segment;
   bool ok = false;
   if (profile.mode == Mode::coded) {
     const std::size_t block = s.length + detail::kCrcBytes + profile.rs_parity_bytes;
@@ -420,9 +430,22 @@ void Receiver::Impl::finish_frame(Slot& s, FrameSink& sink) noexcept {
       known_gain_share = 1;
     }
     if (ok) f.corrected_symbols = count_corrected(s, payload_first);
+    // The segment header leads the checked payload: take it out of the text.
+    if (ok && (f.flags & kFlagSegmented)) {
+      const auto segment = detail::parse_segment(std::span<const std::uint8_t>(
+          reinterpret_cast<const std::uint8_t*>(f.payload.data()), f.length));
+      ok = segment.has_value();
+      if (ok) {
+        f.segment = *segment;
+        std::copy(f.payload.begin() + kSegmentHeaderBytes,
+                  f.payload.begin() + static_cast<std::ptrdiff_t>(f.length), f.payload.begin());
+        f.length -= kSegmentHeaderBytes;
+      }
+    }
   } else {
     ok = decode_letters(s, payload_first, floor, f);
   }
+  if (!ok) f.segment = {};
   f.ok = ok;
   fill_stats(s, f, floor);
   if (ok)
@@ -502,6 +525,11 @@ std::uint32_t Receiver::Impl::count_corrected(const Slot& s, std::size_t payload
 bool Receiver::Impl::decode_letters(const Slot& s, std::size_t first, double floor,
                                     Frame& f) noexcept {
   const std::size_t letters = s.length;
+  // The segment header's digits sit between the header and the letters.
+  std::uint8_t segment[kSegmentHeaderBytes] = {};
+  if (s.shape.segment)
+    letter_digits(s, first - s.shape.segment, s.shape.segment, floor, segment,
+                  kSegmentHeaderBytes);
   std::size_t indices[Frame::kMaxPayload];
   std::size_t text = 0;
   bool fits = true;
@@ -538,9 +566,17 @@ bool Receiver::Impl::decode_letters(const Slot& s, std::size_t first, double flo
                 crc_bytes, 3);
   const std::uint32_t sent =
       (std::uint32_t{crc_bytes[0]} << 16) | (std::uint32_t{crc_bytes[1]} << 8) | crc_bytes[2];
-  const std::uint32_t crc = detail::letters_crc(std::span<const std::uint8_t>(s.header.data(), 4),
-                                                std::span<const std::size_t>(indices, letters));
-  return fits && crc == sent;
+  const std::uint32_t crc = detail::letters_crc(
+      tag, std::span<const std::uint8_t>(s.header.data(), 4),
+      std::span<const std::uint8_t>(segment, s.shape.segment ? kSegmentHeaderBytes : 0),
+      std::span<const std::size_t>(indices, letters));
+  if (!fits || crc != sent) return false;
+  if (s.shape.segment) {
+    const auto parsed = detail::parse_segment(segment);
+    if (!parsed) return false;
+    f.segment = *parsed;
+  }
+  return true;
 }
 
 void Receiver::Impl::fill_stats(const Slot& s, Frame& f, double floor) noexcept {

@@ -81,6 +81,7 @@ struct Receiver::Impl {
   std::size_t preamble_count;
   // letters mode
   PhonemeSet set;
+  std::uint32_t tag = 0;  ///< language_tag(profile), fed to every frame's CRC-24
   std::size_t fragments = 0;
   std::size_t candidates = 0;  // tones compared per symbol: M (coded) or the grid (letters)
 
@@ -297,7 +298,7 @@ struct Receiver::Impl {
 
   void finish_header(Slot& s) noexcept;
 
-  [[nodiscard]] FrameShape frame_shape_for(std::size_t length) const noexcept;
+  [[nodiscard]] FrameShape frame_shape_for(std::size_t length, bool segmented) const noexcept;
 
   void letter_digits(const Slot& s, std::size_t first, std::size_t count, double floor,
                      std::uint8_t* out, std::size_t out_bytes) noexcept;

@@ -35,15 +35,19 @@ std::size_t encode(const Frame& f, std::span<std::byte> out) noexcept {
   p[0] = kHeardWireMagic;
   p[1] = std::byte{kHeardWireVersion};
   p[2] = std::byte{static_cast<std::uint8_t>((f.ok ? 1u : 0u) | (f.header_ok ? 2u : 0u) |
-                                             ((f.flags & 1u) ? 4u : 0u))};
+                                             (f.segment.segmented() ? 4u : 0u))};
   p[3] = std::byte{f.from};
   p[4] = std::byte{f.to};
   p[5] = std::byte{static_cast<std::uint8_t>(n)};
-  put(p + 6, std::uint16_t{0});
+  const Segment seg = f.segment.segmented() ? f.segment : Segment{};
+  put(p + 6, seg.message_id);
   put(p + 8, std::bit_cast<std::uint32_t>(f.snr_db));
   put(p + 12, static_cast<std::uint64_t>(f.first_frame));
   put(p + 20, static_cast<std::uint64_t>(f.end_frame));
   put(p + 28, std::bit_cast<std::uint64_t>(f.sample_rate_hz));
+  p[36] = std::byte{seg.index};
+  p[37] = std::byte{seg.count};
+  put(p + 38, std::uint16_t{0});
   for (std::size_t i = 0; i < n; ++i)
     p[kHeardWireHeader + i] = static_cast<std::byte>(static_cast<unsigned char>(f.payload[i]));
   return kHeardWireHeader + n;
@@ -58,11 +62,20 @@ std::optional<HeardMessage> decode(std::span<const std::byte> in) noexcept {
   if (flags & ~7u) return std::nullopt;
   const auto n = std::to_integer<std::size_t>(p[5]);
   if (in.size() != kHeardWireHeader + n) return std::nullopt;
-  if (get<std::uint16_t>(p + 6) != 0) return std::nullopt;
+  if (get<std::uint16_t>(p + 38) != 0) return std::nullopt;
   HeardMessage m;
   m.ok = flags & 1u;
   m.header_ok = flags & 2u;
-  m.more = flags & 4u;
+  Segment seg;
+  seg.message_id = get<std::uint16_t>(p + 6);
+  seg.index = std::to_integer<std::uint8_t>(p[36]);
+  seg.count = std::to_integer<std::uint8_t>(p[37]);
+  if (flags & 4u) {
+    if (seg.count < 2 || seg.index >= seg.count) return std::nullopt;
+  } else if (seg.message_id != 0 || seg.index != 0 || seg.count != 0) {
+    return std::nullopt;
+  }
+  m.segment = seg;
   m.from = std::to_integer<std::uint8_t>(p[3]);
   m.to = std::to_integer<std::uint8_t>(p[4]);
   m.length = n;

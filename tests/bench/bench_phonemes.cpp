@@ -62,7 +62,7 @@ int run_condition(const Condition& c) {
   int ok = 0;
   for (int t = 0; t < g_trials; ++t) {
     Message m{static_cast<std::uint8_t>(rng() % 255), static_cast<std::uint8_t>(rng() % 255),
-              random_text(rng, 16), 0};
+              random_text(rng, 16), {}};
     audio::Emitter e;
     e.signal = synthesize(p, m, 48000);
     e.clock_drift = c.drift;
@@ -328,7 +328,7 @@ void section_speed() {
   std::printf("| profile | block | x real time |\n|---|---|---|\n");
   for (const std::string name : {"default", "robust", "letters"}) {
     const Profile p = profile_by_name(name);
-    Message m{1, 2, "speed test 12345", 0};
+    Message m{1, 2, "speed test 12345", {}};
     audio::Buffer sound(1, 48000 * 10, 48000);
     const audio::Buffer msg = synthesize(p, m, 48000);
     audio::mix_into(sound, msg, 48000, 1.0);

@@ -28,7 +28,7 @@ int trials_ok(const std::string& profile_name, int trials, std::uint64_t seed,
   std::mt19937 rng(static_cast<unsigned>(seed));
   int ok = 0;
   for (int t = 0; t < trials; ++t) {
-    Message m{1, 2, random_text(rng, 16), 0};
+    Message m{1, 2, random_text(rng, 16), {}};
     audio::Emitter e;
     e.signal = synthesize(p, m, 48000);
     // One metre apart: the 1/r loss is 0 dB there, so the SNR is the one at the microphone.

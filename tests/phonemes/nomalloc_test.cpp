@@ -31,7 +31,7 @@ using namespace argonaut::phonemes;
 TEST(NoAllocation, ProcessAndFlushDoNotAllocate) {
   for (const std::string name : {"default", "letters"}) {
     const Profile p = profile_by_name(name);
-    Message m{1, 2, "no malloc here", 0};
+    Message m{1, 2, "no malloc here", {}};
     audio::Buffer sound = synthesize(p, m, 48000);
     sound.channel[0].insert(sound.channel[0].begin(), 4800, 0.0f);
     sound.channel[0].resize(sound.channel[0].size() + 4800, 0.0f);

@@ -31,7 +31,7 @@ TEST(Robustness, EmptySilenceAndNoiseGiveNoMessage) {
 
 TEST(Robustness, NanAndInfSamplesAreCountedAndDoNotBreakReception) {
   const Profile p = profile_by_name("default");
-  Message m{1, 2, "through the NaNs", 0};
+  Message m{1, 2, "through the NaNs", {}};
   audio::Buffer sound = synthesize(p, m, 16000);
   sound.channel[0].insert(sound.channel[0].begin(), 1600, std::numeric_limits<float>::quiet_NaN());
   sound.channel[0][800] = std::numeric_limits<float>::infinity();
@@ -72,7 +72,7 @@ TEST(Robustness, CorruptedSymbolsAreNeverAcceptedAsAnotherMessage) {
   std::mt19937 rng(99);
   int exact = 0, rejected = 0;
   for (int trial = 0; trial < 60; ++trial) {
-    Message m{5, 6, "integrity " + std::to_string(trial), 0};
+    Message m{5, 6, "integrity " + std::to_string(trial), {}};
     auto symbols = channel_symbols(p, m);
     const std::size_t flips = 2 + 3 * static_cast<std::size_t>(trial % 30);
     for (std::size_t k = 0; k < flips; ++k) {

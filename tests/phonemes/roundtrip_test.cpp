@@ -39,7 +39,7 @@ class RoundTrip : public ::testing::TestWithParam<Case> {};
 
 TEST_P(RoundTrip, EveryRateFromTheLowestThatFits) {
   const Profile p = profile_by_name(GetParam().profile);
-  Message m{3, 7, GetParam().text, 0};
+  Message m{3, 7, GetParam().text, {}};
   for (double rate : {8000.0, 11025.0, 16000.0, 22050.0, 44100.0, 48000.0, 96000.0}) {
     if (rate < p.min_sample_rate_hz()) {
       EXPECT_THROW(Receiver(p, rate), std::invalid_argument);
@@ -88,7 +88,7 @@ TEST(RoundTrip, EveryPayloadLengthAndAllByteValues) {
   std::mt19937 rng(11);
   for (std::size_t length : {std::size_t{0}, std::size_t{1}, std::size_t{2}, std::size_t{15},
                              std::size_t{16}, std::size_t{33}, p.max_payload_bytes}) {
-    Message m{9, 255, std::string(length, '\0'), 0};
+    Message m{9, 255, std::string(length, '\0'), {}};
     for (auto& c : m.text) c = static_cast<char>(rng());
     const auto frames = decode_buffer(p, with_silence(synthesize(p, m, 16000), 0.2, 0.2));
     expect_one(frames, m, "length " + std::to_string(length));
@@ -99,7 +99,7 @@ TEST(RoundTrip, EveryPayloadLengthAndAllByteValues) {
 
 TEST(RoundTrip, FrameTimesAreInInputSamples) {
   const Profile p = profile_by_name("default");
-  Message m{1, 2, "timing", 0};
+  Message m{1, 2, "timing", {}};
   const double rate = 48000, lead = 0.75;
   const auto frames = decode_buffer(p, with_silence(synthesize(p, m, rate), lead, 0.2));
   ASSERT_EQ(frames.size(), 1u);
@@ -111,7 +111,7 @@ TEST(RoundTrip, FrameTimesAreInInputSamples) {
 
 TEST(Synthesis, IsDeterministicClickFreeAndWithinFullScale) {
   const Profile p = profile_by_name("default");
-  Message m{1, 2, "click", 0};
+  Message m{1, 2, "click", {}};
   const auto a = synthesize(p, m, 48000), b = synthesize(p, m, 48000);
   EXPECT_EQ(a.channel[0], b.channel[0]);
   float peak = 0, max_step = 0;

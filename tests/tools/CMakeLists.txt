@@ -2,6 +2,9 @@
 # the demo end to end.
 if(TARGET argonaut::phonemes)
   argonaut_test(phonemes_wire_test SOURCES phonemes_wire_test.cpp LIBS argonaut::phonemes)
+  argonaut_test(tools_text_escape_test SOURCES text_escape_test.cpp)
+  target_include_directories(tools_text_escape_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  target_compile_features(tools_text_escape_test PRIVATE cxx_std_20)
 endif()
 if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut::motion)
   argonaut_test(tools_hearing_test
@@ -10,6 +13,10 @@ if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut
   target_include_directories(tools_hearing_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
 endif()
 if(TARGET argonaut)
+  # Never a wrong text: spliced, jammed and mixed multi-frame texts, wrong alphabets, binary.
+  add_test(NAME cli_trust COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trust_cli_test.sh
+           $<TARGET_FILE:argonaut>)
+  set_tests_properties(cli_trust PROPERTIES LABELS "cli" TIMEOUT 300)
   add_test(NAME demo_end_to_end
            COMMAND $<TARGET_FILE:argonaut> demo --out-dir ${CMAKE_CURRENT_BINARY_DIR}/demo-out --quiet)
   set_tests_properties(demo_end_to_end PROPERTIES LABELS integration TIMEOUT 300)

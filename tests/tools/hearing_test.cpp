@@ -123,7 +123,7 @@ TEST(HearingMap, ReadByModbusMasterOverPty) {
 TEST(HearingNode, DecodesLocatesAndPublishes) {
   const phonemes::Profile profile = phonemes::profile_by_name("default");
   const double fs = 48000;
-  phonemes::Message msg{1, 2, "come to me", 0};
+  phonemes::Message msg{1, 2, "come to me", {}};
   const audio::Buffer call = phonemes::synthesize(profile, msg, fs);
   const direction::ArrayGeometry geo = direction::ArrayGeometry::square(0.15);
   audio::RoomConfig rc;

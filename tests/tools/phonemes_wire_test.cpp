@@ -15,7 +15,8 @@ Frame sample_frame() {
   f.header_ok = true;
   f.from = 1;
   f.to = 2;
-  f.flags = 1;
+  f.flags = kFlagSegmented;
+  f.segment = {0xBEEF, 1, 3};
   const char text[] = "B, come to me";
   f.length = sizeof text - 1;
   std::memcpy(f.payload.data(), text, f.length);
@@ -37,7 +38,7 @@ TEST(PhonemesWire, RoundTrip) {
   ASSERT_TRUE(m);
   EXPECT_TRUE(m->ok);
   EXPECT_TRUE(m->header_ok);
-  EXPECT_TRUE(m->more);
+  EXPECT_EQ(m->segment, (Segment{0xBEEF, 1, 3}));
   EXPECT_EQ(m->from, 1);
   EXPECT_EQ(m->to, 2);
   EXPECT_EQ(m->text(), "B, come to me");
@@ -87,10 +88,13 @@ TEST(PhonemesWire, CorruptFieldsAreRejected) {
     return decode(std::span<const std::byte>(b.data(), n));
   };
   EXPECT_FALSE(with(0, std::byte{0x00}));  // magic
-  EXPECT_FALSE(with(1, std::byte{2}));     // version
+  EXPECT_FALSE(with(1, std::byte{1}));     // version
   EXPECT_FALSE(with(2, std::byte{0x08}));  // unknown flag
+  EXPECT_FALSE(with(2, std::byte{0x03}));  // segment fields without the segmented flag
   EXPECT_FALSE(with(5, std::byte{3}));     // length disagrees with size
-  EXPECT_FALSE(with(6, std::byte{1}));     // reserved
+  EXPECT_FALSE(with(36, std::byte{3}));    // segment index past its count
+  EXPECT_FALSE(with(37, std::byte{1}));    // a text of one segment
+  EXPECT_FALSE(with(38, std::byte{1}));    // reserved
   // non-finite SNR: exponent all ones
   auto b = good;
   b[10] = std::byte{0x80};

@@ -4,6 +4,7 @@
 #include <map>
 #include <memory>
 #include <stdexcept>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -13,6 +14,7 @@
 #include "command.hpp"
 #include "listen_hooks.hpp"
 #include "phoneme_cli.hpp"
+#include "text_escape.hpp"
 
 namespace argonaut::tools {
 namespace {
@@ -25,63 +27,148 @@ struct ListenOptions {
   ListenExtras extras;
 };
 
-class Printer final : public phonemes::FrameSink {
+// Frames in, texts out: damaged frames are reported as they come, and texts are printed only
+// when the assembler hands them out complete (every frame of a multi-frame text arrived and
+// passed its checks, with one message id); an incomplete text is reported on standard error
+// with the frames that are missing, and its pieces are never printed as text.
+class Printer final : public phonemes::FrameSink, public phonemes::TextSink {
  public:
   Printer(const ListenOptions& o, std::string file) : options_(o), file_(std::move(file)) {}
 
   void on_frame(const phonemes::Frame& f) override {
     const std::string profile = f.profile ? f.profile->name : "";
-    if (options_.json) {
-      nlohmann::json j;
-      j["file"] = file_;
-      j["ok"] = f.ok;
-      if (f.ok) j["text"] = std::string(f.text());
-      j["from"] = f.from;
-      j["to"] = f.to;
-      j["start_s"] = round3(f.start_s());
-      j["end_s"] = round3(f.end_s());
-      j["snr_db"] = round3(f.snr_db);
-      j["corrected_symbols"] = f.corrected_symbols;
-      j["rs_corrected_bytes"] = f.rs_corrected_bytes;
-      j["drift"] = round6(f.drift);
-      j["profile"] = profile;
-      if (f.flags & 1) j["more"] = true;
-      if (options_.extras.annotate) options_.extras.annotate(f, j);
-      std::puts(j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
-      std::fflush(stdout);
-      if (!f.ok)
-        std::fprintf(stderr, "argonaut listen: %s: damaged frame at %.3f s (from %u to %u, %s)\n",
-                     file_.c_str(), f.start_s(), f.from, f.to, profile.c_str());
-      return;
-    }
     if (!f.ok) {
+      if (options_.json) {
+        nlohmann::json j = common(f.from, f.to, profile, f.start_s(), f.end_s(), f.snr_db);
+        j["ok"] = false;
+        j["damaged"] = "frame";
+        j["corrected_symbols"] = f.corrected_symbols;
+        j["drift"] = round6(f.drift);
+        if (options_.extras.annotate) options_.extras.annotate(f, j);
+        print_json(j);
+      }
       std::fprintf(stderr, "argonaut listen: %s: damaged frame at %.3f s (from %u to %u, %s)\n",
                    file_.c_str(), f.start_s(), f.from, f.to, profile.c_str());
       return;
     }
-    // Frames flagged "more follows" are joined with the next frame from the same sender.
-    auto& pending = pending_[{profile, f.from}];
-    pending += std::string(f.text());
-    if (f.flags & 1) return;
-    std::puts(pending.c_str());
-    std::fflush(stdout);
-    pending.clear();
+    // The bearing is measured while the frame's audio is still held: the first frame of a
+    // multi-frame text gives the text's bearing.
+    if (options_.json && options_.extras.annotate && f.segment.segmented()) {
+      const Key key{profile, f.from, f.segment.message_id};
+      if (!annotations_.count(key)) {
+        nlohmann::json a = nlohmann::json::object();
+        options_.extras.annotate(f, a);
+        annotations_[key] = std::move(a);
+      }
+    }
+    assembler_.push(f, *this);
   }
 
-  void finish() {
-    for (auto& [key, text] : pending_)
-      if (!text.empty())
-        std::fprintf(stderr,
-                     "argonaut listen: %s: message from %u ends without its last frame: %s\n",
-                     file_.c_str(), key.second, text.c_str());
+  void on_text(const phonemes::Text& t) override {
+    const std::string profile = t.profile ? t.profile->name : "";
+    const Key key{profile, t.from, t.segment.message_id};
+    nlohmann::json annotation;
+    if (auto it = annotations_.find(key); it != annotations_.end() && t.segment.segmented()) {
+      annotation = std::move(it->second);
+      annotations_.erase(it);
+    }
+    if (!t.complete) {
+      std::string have, missing;  // frame numbers from 1, comma-separated
+      for (std::size_t i = 0; i < t.segment.count; ++i) {
+        std::string& list = t.received.test(i) ? have : missing;
+        if (!list.empty()) list += ',';
+        list += std::to_string(i + 1);
+      }
+      std::fprintf(stderr,
+                   "argonaut listen: %s: incomplete message at %.3f s (from %u to %u, %s, id %u): "
+                   "frames %s of %u arrived, %s missing (%s); not printed\n",
+                   file_.c_str(), t.start_s, t.from, t.to, profile.c_str(),
+                   t.segment.message_id, have.c_str(), t.segment.count, missing.c_str(),
+                   std::string(phonemes::to_string(t.reason)).c_str());
+      if (options_.json) {
+        nlohmann::json j = common(t.from, t.to, profile, t.start_s, t.end_s, t.snr_db);
+        j["ok"] = false;
+        j["damaged"] = "incomplete";
+        j["reason"] = std::string(phonemes::to_string(t.reason));
+        j["message_id"] = t.segment.message_id;
+        j["frames"] = t.segment.count;
+        nlohmann::json arrived = nlohmann::json::array(), lost = nlohmann::json::array();
+        for (std::size_t i = 0; i < t.segment.count; ++i)
+          (t.received.test(i) ? arrived : lost).push_back(i + 1);
+        j["frames_arrived"] = arrived;
+        j["frames_missing"] = lost;
+        merge(j, annotation);
+        print_json(j);
+      }
+      return;
+    }
+    const bool text = valid_utf8(t.text);
+    if (!text)
+      std::fprintf(stderr,
+                   "argonaut listen: %s: message at %.3f s from %u is binary (%zu bytes, not "
+                   "UTF-8): printed with \\xHH escapes\n",
+                   file_.c_str(), t.start_s, t.from, t.text.size());
+    if (!options_.json) {
+      const std::string line = escape_text(t.text);
+      std::fwrite(line.data(), 1, line.size(), stdout);
+      std::fputc('\n', stdout);
+      std::fflush(stdout);
+      return;
+    }
+    nlohmann::json j = common(t.from, t.to, profile, t.start_s, t.end_s, t.snr_db);
+    j["ok"] = true;
+    if (text)
+      j["text"] = std::string(t.text);
+    else
+      j["text"] = nullptr;
+    j["binary"] = !text;
+    j["hex"] = to_hex(t.text);
+    j["corrected_symbols"] = t.corrected_symbols;
+    j["rs_corrected_bytes"] = t.rs_corrected_bytes;
+    j["drift"] = round6(t.first ? t.first->drift : 0);
+    j["frames"] = t.segment.segmented() ? t.segment.count : 1;
+    if (t.segment.segmented()) j["message_id"] = t.segment.message_id;
+    if (t.segment.segmented())
+      merge(j, annotation);
+    else if (options_.extras.annotate && t.first)
+      options_.extras.annotate(*t.first, j);
+    print_json(j);
   }
+
+  void advance(double now_s) { assembler_.advance(now_s, *this); }
+  void finish() { assembler_.finish(*this); }
 
  private:
+  using Key = std::tuple<std::string, unsigned, unsigned>;
+
+  nlohmann::json common(unsigned from, unsigned to, const std::string& profile, double start_s,
+                        double end_s, float snr_db) const {
+    nlohmann::json j;
+    j["file"] = file_;
+    j["ok"] = false;
+    j["from"] = from;
+    j["to"] = to;
+    j["start_s"] = round3(start_s);
+    j["end_s"] = round3(end_s);
+    j["snr_db"] = round3(snr_db);
+    j["profile"] = profile;
+    return j;
+  }
+  static void merge(nlohmann::json& j, const nlohmann::json& extra) {
+    if (extra.is_object())
+      for (auto it = extra.begin(); it != extra.end(); ++it) j[it.key()] = it.value();
+  }
+  static void print_json(const nlohmann::json& j) {
+    // Text is valid UTF-8 here (binary payloads go as hex), so nothing is replaced.
+    std::puts(j.dump(-1, ' ', false, nlohmann::json::error_handler_t::strict).c_str());
+    std::fflush(stdout);
+  }
   static double round3(double v) { return std::round(v * 1000) / 1000; }
   static double round6(double v) { return std::round(v * 1e6) / 1e6; }
   const ListenOptions& options_;
   std::string file_;
-  std::map<std::pair<std::string, unsigned>, std::string> pending_;
+  phonemes::Assembler assembler_;
+  std::map<Key, nlohmann::json> annotations_;
 };
 
 int listen_file(const ListenOptions& o, const std::vector<phonemes::Profile>& profiles,
@@ -95,6 +182,8 @@ int listen_file(const ListenOptions& o, const std::vector<phonemes::Profile>& pr
   while (const audio::BlockView* block = reader.read(4096)) {
     if (o.extras.on_block) o.extras.on_block(*block);
     for (auto& rx : receivers) rx->process(*block, printer);
+    printer.advance(static_cast<double>(block->first_frame + static_cast<std::int64_t>(block->frames)) /
+                    block->sample_rate_hz);
   }
   for (auto& rx : receivers) rx->flush(printer);
   printer.finish();
@@ -135,8 +224,12 @@ const Registrar registrar{Command{
       auto* cmd = app.add_subcommand("listen", "Listen: decode tonal messages in WAV/FLAC files");
       cmd->footer(
           "Prints one line per message: the text, or with --json one JSON object per line\n"
-          "(text, from, to, start_s, end_s, snr_db, corrected_symbols, profile). Damaged frames\n"
-          "are reported on standard error (and as \"ok\": false objects with --json).\n"
+          "(text, hex, binary, from, to, start_s, end_s, snr_db, frames, profile). A text\n"
+          "is printed only when every one of its frames arrived and passed its checks;\n"
+          "damaged frames and incomplete texts are reported on standard error (and as\n"
+          "\"ok\": false objects with --json), never printed as text. Plain output keeps\n"
+          "one message per line: backslash, newline, CR, tab and NUL print as \\\\, \\n,\n"
+          "\\r, \\t, \\0, other control bytes and bytes that are not UTF-8 as \\xHH.\n"
           "Exit status: 0 when every input was read, 1 when an input cannot be read as audio,\n"
           "2 on a usage error.\n"
           "Examples:\n"

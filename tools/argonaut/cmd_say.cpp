@@ -1,5 +1,9 @@
 // argonaut say: text to sound.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <random>
+#include <span>
 #include <stdexcept>
 
 #include <argonaut/audio/file.hpp>
@@ -20,24 +24,23 @@ struct SayOptions {
   std::string out;
   std::string format = "pcm16";
   double gap_s = 0.2;
+  int message_id = -1;  ///< -1: a random one
   std::string text;
 };
 
+constexpr double kMaxGapS = 60;
+
 int run_say(const SayOptions& o) {
+  if (!(o.gap_s >= 0 && o.gap_s <= kMaxGapS))
+    throw std::invalid_argument("--gap must be between 0 and " + std::to_string(int(kMaxGapS)) +
+                                " s");
   const phonemes::Profile profile = resolve_profile(o.profile, o.alphabet);
-  const auto pieces = split_message(profile, o.text);
-  audio::Buffer all(1, 0, o.rate_hz);
-  for (std::size_t i = 0; i < pieces.size(); ++i) {
-    phonemes::Message m;
-    m.from = static_cast<std::uint8_t>(o.from);
-    m.to = static_cast<std::uint8_t>(o.to);
-    m.text = pieces[i];
-    m.flags = i + 1 < pieces.size() ? 1 : 0;
-    const audio::Buffer sound = phonemes::synthesize(profile, m, o.rate_hz);
-    auto& y = all.channel[0];
-    if (i > 0) y.resize(y.size() + static_cast<std::size_t>(o.gap_s * o.rate_hz), 0.0f);
-    y.insert(y.end(), sound.channel[0].begin(), sound.channel[0].end());
-  }
+  // Every frame of one text carries the same id, so that a receiver never joins frames of two
+  // texts; a random one keeps two runs of `say` apart.
+  const auto id = static_cast<std::uint16_t>(
+      o.message_id >= 0 ? o.message_id : std::random_device{}() & 0xFFFFu);
+  const auto frames = phonemes::split_text(profile, static_cast<std::uint8_t>(o.from),
+                                           static_cast<std::uint8_t>(o.to), o.text, id);
   audio::SampleFormat format = audio::SampleFormat::pcm_16;
   if (o.format == "pcm8")
     format = audio::SampleFormat::pcm_8;
@@ -47,10 +50,29 @@ int run_say(const SayOptions& o) {
     format = audio::SampleFormat::pcm_32;
   else if (o.format == "float")
     format = audio::SampleFormat::float_32;
-  audio::write_file(o.out, all, format);
+  // Streamed a frame at a time: memory stays that of one frame however long the text.
+  const auto gap = static_cast<std::size_t>(std::llround(o.gap_s * o.rate_hz));
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i)
+    total += (i > 0 ? gap : 0) + phonemes::synthesized_frames(profile, frames[i], o.rate_hz);
+  audio::FileWriter writer(o.out, 1, o.rate_hz, format, total);
+  const std::vector<float> silence(std::min<std::size_t>(gap, 65536), 0.0f);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    for (std::size_t left = i > 0 ? gap : 0; left > 0;) {
+      const std::size_t n = std::min(left, silence.size());
+      const float* p = silence.data();
+      writer.write(audio::BlockView{std::span<const float* const>(&p, 1), n, o.rate_hz});
+      left -= n;
+    }
+    const audio::Buffer sound = phonemes::synthesize(profile, frames[i], o.rate_hz);
+    audio::BlockCutter cut(sound);
+    while (const audio::BlockView* block = cut.next(65536)) writer.write(*block);
+  }
+  writer.close();
   if (o.out != "-")
     std::fprintf(stderr, "argonaut say: %zu frame(s), %.2f s at %.0f Hz, profile %s -> %s\n",
-                 pieces.size(), all.duration_s(), o.rate_hz, profile.name.c_str(), o.out.c_str());
+                 frames.size(), static_cast<double>(total) / o.rate_hz, o.rate_hz,
+                 profile.name.c_str(), o.out.c_str());
   return kOk;
 }
 
@@ -65,7 +87,9 @@ const Registrar registrar{Command{
           "here\"\n"
           "  argonaut say --alphabet russian --out privet.wav \"ПРИВЕТ\"     (letter mode)\n"
           "  argonaut say --out - \"hi\" | aplay\n"
-          "Text longer than one frame carries is split into several frames (flag 'more follows').");
+          "Text longer than one frame carries is split into up to 255 frames that carry one\n"
+          "message id and their place (index of count): a receiver prints the text only when\n"
+          "all of them arrived. At most 11220 bytes (default), 15300 (robust), 16320 letters.");
       cmd->add_option("--profile,-p", options->profile,
                       "Profile: default, robust, letters[:ALPHABET], with @1..@3 for another band");
       cmd->add_option(
@@ -78,7 +102,11 @@ const Registrar registrar{Command{
           ->check(CLI::Range(8000.0, 384000.0));
       cmd->add_option("--format", options->format, "pcm8, pcm16, pcm24, pcm32 or float")
           ->check(CLI::IsMember({"pcm8", "pcm16", "pcm24", "pcm32", "float"}));
-      cmd->add_option("--gap", options->gap_s, "Silence between frames of a long text, seconds");
+      cmd->add_option("--gap", options->gap_s,
+                      "Silence between frames of a long text, seconds (0..60)");
+      cmd->add_option("--message-id", options->message_id,
+                      "Id carried by the frames of a multi-frame text, 0..65535 (default: random)")
+          ->check(CLI::Range(0, 65535));
       cmd->add_option("--out,-o", options->out,
                       "Output file (.wav or .flac), - for WAV on standard output")
           ->required();

@@ -105,7 +105,7 @@ void fill_hearing_registers(std::span<std::uint16_t> regs,
     regs[s + kLevel] = s16(static_cast<double>(e.level_db) * 100);
   }
   if (m) {
-    regs[kMsgFlags] = static_cast<std::uint16_t>(1u | (m->ok ? 2u : 0u) | (m->more ? 4u : 0u));
+    regs[kMsgFlags] = static_cast<std::uint16_t>(1u | (m->ok ? 2u : 0u) | (m->segment.segmented() ? 4u : 0u));
     regs[kMsgFrom] = m->from;
     regs[kMsgTo] = m->to;
     regs[kMsgLength] = static_cast<std::uint16_t>(m->length);

@@ -23,27 +23,4 @@ inline phonemes::Profile resolve_profile(const std::string& profile, const std::
   return phonemes::profile_by_name(base + channel + ":" + alphabet);
 }
 
-/// Splits text into pieces that each fit one frame, never inside a UTF-8 code point.
-inline std::vector<std::string> split_message(const phonemes::Profile& profile,
-                                              const std::string& text) {
-  std::vector<std::string> pieces;
-  const auto points = phonemes::utf8_code_points(text);
-  std::string current;
-  std::size_t letters = 0;
-  for (const auto& cp : points) {
-    const bool full = profile.mode == phonemes::Mode::coded
-                          ? current.size() + cp.size() > profile.max_payload_bytes
-                          : letters + 1 > profile.max_payload_bytes;
-    if (full) {
-      pieces.push_back(current);
-      current.clear();
-      letters = 0;
-    }
-    current += cp;
-    ++letters;
-  }
-  pieces.push_back(current);
-  return pieces;
-}
-
 }  // namespace argonaut::tools

@@ -67,4 +67,29 @@ class FileReader {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Streaming writer: writes a file block by block, so that long outputs never sit in memory.
+/// "-" writes WAV to standard output; as a pipe cannot seek back to patch the header, the
+/// total length must be given up front (`total_frames`) and exactly that many frames written.
+class FileWriter {
+ public:
+  /// @throws FileError for an unwritable path, a bad rate or channel count, or a format the
+  /// container cannot hold; for "-" also when total_frames is 0 or too long for a WAV header.
+  FileWriter(const std::filesystem::path& path, std::size_t channels, double sample_rate_hz,
+             SampleFormat format = SampleFormat::pcm_16, std::size_t total_frames = 0);
+  ~FileWriter();
+  FileWriter(const FileWriter&) = delete;
+  FileWriter& operator=(const FileWriter&) = delete;
+
+  /// Appends the block (its channel count must match). @throws FileError on a write failure.
+  void write(const BlockView& block);
+  /// Finishes the file (header, flush). @throws FileError on failure, and for "-" when fewer
+  /// or more frames than announced were written. The destructor closes without throwing.
+  void close();
+  [[nodiscard]] std::size_t frames_written() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 }  // namespace argonaut::audio

@@ -13,15 +13,31 @@
 
 namespace argonaut::phonemes {
 
-inline constexpr std::uint8_t kFrameVersion = 1;
+inline constexpr std::uint8_t kFrameVersion = 2;
 inline constexpr std::uint8_t kBroadcast = 0xff;  ///< receiver address meaning "everyone"
+/// Header flag: the frame is one of several that carry one text; a 4-byte segment header
+/// (message id, index, count) precedes the text, covered by the frame's CRC-24.
+inline constexpr std::uint8_t kFlagSegmented = 0x01;
+inline constexpr std::size_t kSegmentHeaderBytes = 4;
+inline constexpr std::size_t kMaxSegments = 255;
 
-/// What a sender says: a short text (UTF-8 bytes, or any bytes) from one address to another.
+/// Where a frame sits in a multi-frame text. count == 0: a single-frame message.
+struct Segment {
+  std::uint16_t message_id = 0;  ///< the same in every frame of one text; the sender picks it
+  std::uint8_t index = 0;        ///< 0 .. count-1, in the order the text is cut
+  std::uint8_t count = 0;        ///< frames in the text: 0 (not segmented) or 2 .. 255
+
+  [[nodiscard]] bool segmented() const noexcept { return count != 0; }
+  friend bool operator==(const Segment&, const Segment&) = default;
+};
+
+/// What a sender says in one frame: a short text (UTF-8 bytes, or any bytes) from one address
+/// to another. split_text() cuts a longer text into several.
 struct Message {
   std::uint8_t from = 0;
   std::uint8_t to = kBroadcast;
   std::string text;
-  std::uint8_t flags = 0;  ///< bit 0: more frames of the same text follow
+  Segment segment;  ///< set by split_text() for the frames of a multi-frame text
 };
 
 /// What a receiver heard. Fixed capacity, so a receiver hands it out without allocating.
@@ -32,7 +48,8 @@ struct Frame {
   bool header_ok = false;  ///< the header's own check passed (from/to/length are valid)
   std::uint8_t from = 0, to = 0, flags = 0;
   std::uint8_t version = 0;
-  std::size_t length = 0;  ///< payload bytes (coded) or letters (letter mode)
+  Segment segment;         ///< valid when ok (it is inside the checked payload)
+  std::size_t length = 0;  ///< text bytes in payload (the segment header is not counted)
   std::array<char, kMaxPayload> payload{};
   std::uint32_t corrected_symbols = 0;   ///< channel symbols whose hard decision was wrong
   std::uint32_t rs_corrected_bytes = 0;  ///< bytes repaired by the Reed-Solomon decoder
@@ -64,14 +81,40 @@ struct Frame {
 [[nodiscard]] std::vector<std::uint16_t> channel_symbols(const Profile& profile,
                                                          const Message& message);
 
-/// Symbol counts of a frame: preamble, header, payload part for a payload of `length`.
-struct FrameShape {
-  std::size_t preamble = 0, header = 0, payload = 0;
-  [[nodiscard]] std::size_t total() const noexcept { return preamble + header + payload; }
-};
-[[nodiscard]] FrameShape frame_shape(const Profile& profile, std::size_t length);
+/// Text bytes (letters in letter mode) one frame carries: the profile's maximum payload, less
+/// the segment header in a frame of a multi-frame text.
+[[nodiscard]] std::size_t text_capacity(const Profile& profile, bool segmented) noexcept;
 
-/// Airtime in seconds of a message of `length` payload bytes (letters in letter mode).
-[[nodiscard]] double airtime_s(const Profile& profile, std::size_t length);
+/// Cuts `text` into the frames that carry it, never inside a UTF-8 code point: one frame with
+/// no segment header when it fits, else up to kMaxSegments frames with id `message_id`.
+/// @throws std::invalid_argument if it needs more than kMaxSegments frames or (letter mode)
+/// has a character outside the alphabet.
+[[nodiscard]] std::vector<Message> split_text(const Profile& profile, std::uint8_t from,
+                                              std::uint8_t to, std::string_view text,
+                                              std::uint16_t message_id);
+
+/// The longest text (bytes; letters in letter mode) split_text() accepts.
+[[nodiscard]] std::size_t max_text_length(const Profile& profile) noexcept;
+
+/// Symbol counts of a frame: preamble, header, segment header (letter mode: digits after the
+/// header; coded mode carries it inside the payload codeword), payload.
+struct FrameShape {
+  std::size_t preamble = 0, header = 0, segment = 0, payload = 0;
+  [[nodiscard]] std::size_t total() const noexcept {
+    return preamble + header + segment + payload;
+  }
+};
+/// The shape of a frame carrying `length` text bytes (letters), with or without segment header.
+[[nodiscard]] FrameShape frame_shape(const Profile& profile, std::size_t length,
+                                     bool segmented = false);
+
+/// Airtime in seconds of a frame of `length` text bytes (letters in letter mode).
+[[nodiscard]] double airtime_s(const Profile& profile, std::size_t length, bool segmented = false);
+
+/// 24-bit identity of what a receiver must share with the sender to read a frame: the tone
+/// grid, timing, coding and (letter mode) the alphabet and its phonemes. It is fed to the
+/// frame's CRC-24 ahead of the header (never sent), so a frame heard with another alphabet,
+/// phoneme set or profile fails its check (docs/PHONEMES.md, "Identity").
+[[nodiscard]] std::uint32_t language_tag(const Profile& profile);
 
 }  // namespace argonaut::phonemes

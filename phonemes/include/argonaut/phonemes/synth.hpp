@@ -12,6 +12,11 @@ namespace argonaut::phonemes {
 [[nodiscard]] audio::Buffer synthesize(const Profile& profile, const Message& message,
                                        double sample_rate_hz);
 
+/// The number of samples synthesize(profile, message, sample_rate_hz) returns, without
+/// synthesising (for writers that announce their length up front).
+[[nodiscard]] std::size_t synthesized_frames(const Profile& profile, const Message& message,
+                                             double sample_rate_hz);
+
 /// The waveform of explicit channel symbols (tone indices), for tests and tools.
 [[nodiscard]] audio::Buffer synthesize_symbols(const Profile& profile,
                                                std::span<const std::uint16_t> symbols,
