@@ -1,6 +1,6 @@
 argonaut_test(audio_test
   SOURCES file_test.cpp resample_test.cpp levels_test.cpp room_test.cpp simulate_test.cpp
-          interferers_test.cpp ring_test.cpp
+          interferers_test.cpp ring_test.cpp writer_test.cpp
   LIBS argonaut::audio)
 argonaut_test(audio_live_test SOURCES live_test.cpp LIBS argonaut::audio)
 
