@@ -41,12 +41,12 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
   const FrameShape longest = frame_shape(profile, max_len);
   max_symbols = longest.total();
 
+  // 16-bit precision is ample for tones 20 dB and more above the noise; where the band sits
+  // well inside the passband the low recipe's shorter filters keep the state small (see
+  // docs/PHONEMES.md, memory).
+  const bool roomy =
+      profile.band_high_hz() * (1 + kMaxDrift) < 0.40 * std::min(rate, internal_rate_hz);
   if (std::abs(rate - internal_rate_hz) > 1e-9) {
-    // 16-bit precision is ample for tones 20 dB and more above the noise; where the band sits
-    // well inside the passband the low recipe's shorter filters keep the state small (see
-    // docs/PHONEMES.md, memory).
-    const bool roomy =
-        profile.band_high_hz() * (1 + kMaxDrift) < 0.40 * std::min(rate, internal_rate_hz);
     resampler = std::make_unique<audio::Resampler>(
         rate, internal_rate_hz,
         roomy ? audio::ResampleQuality::low : audio::ResampleQuality::medium);
@@ -85,6 +85,81 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
         0.5 - 0.5 * std::cos(2 * std::numbers::pi * (static_cast<double>(i) + 0.5) /
                              static_cast<double>(n)));
   bin_hz = internal_rate_hz / static_cast<double>(nfft);
+  {
+    // Quiet bins for the SNR's noise floor: above the band, clear of its drift and of the
+    // signal's own splatter (a symbol's spectrum falls to -45 dB or so 0.8 / ramp_s beyond its
+    // tone, 530 Hz for 1.5 ms ramps: measured on the three profiles' clean frames), up to
+    // 0.47 of the lower rate and while the resampler passes at least a tenth of the power it
+    // passes in the band. Each bin's noise is weighed by that gain, measured here on the
+    // resampler's impulse response (the low recipe is 13 dB down at 7 kHz of 16). Below the
+    // band a tone's Hann leakage and any DC or rumble stay too high. Empty where the rate
+    // leaves no room: then the candidates' floor alone serves, and a clean signal reports its
+    // leakage (a few dB).
+    const double splatter_hz =
+        std::max(3 * profile.tone_spacing_hz(), profile.ramp_s > 0 ? 0.8 / profile.ramp_s
+                                                                  : 8 * profile.tone_spacing_hz());
+    const double low_hz = profile.band_high_hz() * (1 + kMaxDrift) + splatter_hz;
+    const double top_hz = 0.47 * std::min(rate, internal_rate_hz);
+    // The resampler's power gain per FFT bin: white noise (a fixed sequence) through a copy
+    // of it, the Hann spectra averaged over at least 32 frames.
+    std::vector<double> gain(nfft / 2 + 1, 1.0);
+    if (resampler) {
+      audio::Resampler probe(rate, internal_rate_hz,
+                             roomy ? audio::ResampleQuality::low : audio::ResampleQuality::medium);
+      const std::size_t want = std::max<std::size_t>(32 * n, 16384);
+      std::vector<float> in(static_cast<std::size_t>(
+                                std::ceil(static_cast<double>(want) * rate / internal_rate_hz)) +
+                            4096),
+          out(want + 8192);
+      std::uint32_t state = 12345;
+      for (float& v : in) {
+        state = state * 1664525u + 1013904223u;  // Numerical Recipes' LCG: white enough
+        v = static_cast<float>(static_cast<double>(state >> 8) / 16777216.0 - 0.5);
+      }
+      const std::size_t got = probe.process(in, out);
+      std::fill(gain.begin(), gain.end(), 0.0);
+      std::size_t frames = 0;
+      for (std::size_t t = 2048; t + n <= got; t += n, ++frames) {
+        for (std::size_t k = 0; k < n; ++k) fft_in[k] = out[t + k] * hann[k];
+        fftwf_execute(plan);
+        for (std::size_t b = 0; b <= nfft / 2; ++b)
+          gain[b] += static_cast<double>(fft_out[b][0]) * fft_out[b][0] +
+                     static_cast<double>(fft_out[b][1]) * fft_out[b][1];
+      }
+      std::fill(fft_in, fft_in + nfft, 0.0f);
+      double band = 0;
+      for (std::size_t k = 0; k < profile.tone_count; ++k)
+        band += gain[std::min(nfft / 2, static_cast<std::size_t>(
+                                            std::lround(profile.tone_hz(k) / bin_hz)))];
+      band /= static_cast<double>(profile.tone_count);
+      for (double& g : gain) g = band > 0 && frames > 0 ? g / band : 0.0;
+    }
+    quiet_lo = std::min(nfft / 2, static_cast<std::size_t>(std::ceil(low_hz / bin_hz)));
+    quiet_hi = quiet_lo;
+    quiet_gain = 0;
+    while (quiet_hi < nfft / 2 && static_cast<double>(quiet_hi) * bin_hz <= top_hz &&
+           gain[quiet_hi] >= 0.01) {
+      quiet_gain += gain[quiet_hi];
+      ++quiet_hi;
+    }
+    // White noise of variance v per internal sample: E|X_k|^2 = v sum(w^2) in a Hann bin and
+    // v n in an n-sample Goertzel.
+    double w2 = 0;
+    for (float w : hann) w2 += static_cast<double>(w) * w;
+    quiet_to_goertzel = static_cast<double>(n) / w2;
+    // A symbol's envelope: raised-cosine ramps of ramp_s at each end (synth.cpp). Its Goertzel
+    // energy is (A n mean(g) / 2)^2, its mean power A^2 mean(g^2) / 2.
+    double g1 = 0, g2 = 0;
+    const double ramp = profile.ramp_s * internal_rate_hz;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double edge = std::min(static_cast<double>(i) + 0.5, static_cast<double>(n - i) - 0.5);
+      const double g = ramp > 0 && edge < ramp ? 0.5 - 0.5 * std::cos(std::numbers::pi * edge / ramp)
+                                               : 1.0;
+      g1 += g;
+      g2 += g * g;
+    }
+    symbol_shape = g2 * static_cast<double>(n) / (g1 * g1);
+  }
   neighbour_near = static_cast<std::size_t>(std::lround(1.5 * profile.tone_spacing_hz() / bin_hz));
   neighbour_far =
       std::max(neighbour_near + 1,
@@ -212,6 +287,8 @@ void Receiver::Impl::process(const audio::BlockView& block, FrameSink& sink) noe
     have_origin = true;
     input_origin = block.first_frame;
   }
+  input_end_frame = std::max(input_end_frame,
+                             block.first_frame + static_cast<std::int64_t>(block.frames));
   const float* x = block.channel[options.channel];
   std::size_t done = 0;
   while (done < block.frames) {
@@ -247,6 +324,8 @@ void Receiver::Impl::flush(FrameSink& sink) noexcept {
     }
   }
   // Silence until every frame in reception has all its symbols (bounded by the longest frame).
+  // It is not input: fill_stats leaves it out of the SNR and the span.
+  silence_begin = silence_end = written;
   std::fill(chunk_in.begin(), chunk_in.end(), 0.0f);
   const std::size_t limit = (max_symbols + 8) * n * 2;
   std::size_t fed = 0;
@@ -257,6 +336,7 @@ void Receiver::Impl::flush(FrameSink& sink) noexcept {
   };
   // feed at least enough for a pending candidate to trigger
   while ((busy() || fed < 4 * n) && fed < limit) {
+    silence_end = written + static_cast<std::int64_t>(chunk_in.size());
     push_internal(chunk_in.data(), chunk_in.size(), sink);
     fed += chunk_in.size();
   }

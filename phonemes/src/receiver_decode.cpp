@@ -424,7 +424,7 @@ void Receiver::Impl::finish_frame(Slot& s, FrameSink& sink) noexcept {
     ok = decode_letters(s, payload_first, floor, f);
   }
   f.ok = ok;
-  fill_stats(s, f, floor);
+  fill_stats(s, f);
   if (ok)
     ++counters.frames_ok;
   else
@@ -543,26 +543,68 @@ bool Receiver::Impl::decode_letters(const Slot& s, std::size_t first, double flo
   return fits && crc == sent;
 }
 
-void Receiver::Impl::fill_stats(const Slot& s, Frame& f, double floor) noexcept {
-  double signal = 0;
-  std::size_t k = 0;
+// SNR as docs/PHONEMES.md and the benchmark define it: the frame's mean signal power over its
+// span against the variance of white noise over 0..fs/2 of the input.
+// - Noise: the lower of the out-of-band STFT floor (measure_quiet) and the mean energy of the
+//   candidates not sent. In noise both see it; on a clean signal the candidates see only the
+//   leakage of a window a little off the symbol's timing, the quiet bins next to nothing.
+// - Signal: per symbol, the sent tone's energy (the re-encoded frame if it decoded, else the
+//   strongest candidate) less the noise, as mean power over its ramped envelope; the sum of
+//   the symbols' energies over the span's length.
+// Symbols and STFT frames in the silence flush() feeds are not input and are left out; the span
+// ends no later than the input.
+void Receiver::Impl::fill_stats(const Slot& s, Frame& f) noexcept {
+  const bool known = f.ok && profile.mode == Mode::coded;  // sent_tones holds the frame
+  double signal = 0, cand_noise = 0;
+  std::size_t used = 0, noise_used = 0;
+  double last_end = s.t0;
   for (std::size_t j = 0; j < s.total; ++j) {
-    double peak = 0;
-    for (std::size_t c = 0; c < candidate_count(j); ++c)
-      peak = std::max(peak, static_cast<double>(s.energy[j * candidates + c]));
-    signal += std::max(0.0, peak - floor);
-    ++k;
+    const double t = symbol_start(s, j);
+    const double end = t + static_cast<double>(n) / (1 + s.drift);
+    if (in_silence(static_cast<std::int64_t>(std::floor(t)), static_cast<std::int64_t>(end)))
+      continue;
+    const std::size_t cc = candidate_count(j);
+    const float* e = &s.energy[j * candidates];
+    std::size_t sent = 0;
+    if (j >= preamble_count && known)
+      sent = sent_tones[j];
+    else
+      for (std::size_t c = 1; c < cc; ++c)
+        if (e[c] > e[sent]) sent = c;
+    double total = 0;
+    for (std::size_t c = 0; c < cc; ++c) total += e[c];
+    signal += e[sent];
+    ++used;
+    last_end = std::max(last_end, end);
+    if (cc > 1) {
+      cand_noise += (total - e[sent]) / static_cast<double>(cc - 1);
+      ++noise_used;
+    }
   }
-  const double es = k ? signal / static_cast<double>(k) : 0;
-  // SNR against white noise over 0..fs_in/2: 2 Es fs_int / (n N0 fs_in).
-  const double snr = 2 * es * internal_rate_hz / (static_cast<double>(n) * floor * input_rate_hz);
-  // Bounded: a frame cut short by the end of a stream (flushed on silence) has no noise floor.
-  f.snr_db = static_cast<float>(std::clamp(10 * std::log10(std::max(snr, 1e-12)), -99.0, 99.0));
+  double noise = noise_used ? cand_noise / static_cast<double>(noise_used) : HUGE_VAL;
+  if (s.quiet_frames > 0)
+    noise = std::min(noise, quiet_to_goertzel * s.quiet_sum / static_cast<double>(s.quiet_frames));
+  const double span = last_end - s.t0;  // internal samples
+  double snr_db = kSnrMinDb;
+  if (used > 0 && span > 0 && std::isfinite(noise)) {
+    const double nn = static_cast<double>(n);
+    // Goertzel energy E of a symbol -> its mean power 2 E shape / n^2, over n samples.
+    const double energy = std::max(0.0, signal - static_cast<double>(used) * noise);
+    const double power = 2 * symbol_shape * energy / nn / span;
+    // An n-sample Goertzel sees N = n v_int of white noise, v_int = v fs_int / fs_in.
+    const double variance = noise / nn * input_rate_hz / internal_rate_hz;
+    snr_db = variance > 0 ? (power > 0 ? 10 * std::log10(power / variance) : kSnrMinDb) : kSnrMaxDb;
+  }
+  f.snr_db = static_cast<float>(std::clamp(snr_db, kSnrMinDb, kSnrMaxDb));
   const double to_input = input_rate_hz / internal_rate_hz;
   f.sample_rate_hz = input_rate_hz;
   f.first_frame = input_origin + static_cast<std::int64_t>(std::llround(s.t0 * to_input));
   const double end = symbol_start(s, s.total - 1) + static_cast<double>(n) / (1 + s.drift);
   f.end_frame = input_origin + static_cast<std::int64_t>(std::llround(end * to_input));
+  // The timing model places the last symbol's end; a frame cut by the end of the input (and
+  // completed with flush()'s silence) ends where the input does.
+  f.end_frame = std::min(f.end_frame, input_end_frame);
+  f.first_frame = std::min(f.first_frame, f.end_frame);
   f.band_low_hz = profile.band_low_hz() * (1 + s.drift);
   f.band_high_hz = profile.band_high_hz() * (1 + s.drift);
 }

@@ -24,6 +24,7 @@ void Receiver::Impl::detect_frame() noexcept {
   fetch(start, n, fft_in);
   for (std::size_t i = 0; i < n; ++i) fft_in[i] *= hann[i];
   fftwf_execute(plan);
+  measure_quiet(start);
   float* row = &spectra[(static_cast<std::size_t>(frames_done) & (spectra_frames - 1)) * bins];
   float peak = 0;
   for (std::size_t b = 0; b < bins; ++b) {
@@ -237,10 +238,30 @@ void Receiver::Impl::start_slot(const Candidate& c) noexcept {
                std::move(slot->amplitude_scale),
                std::move(slot->energy),
                std::move(slot->noise),
-               std::move(slot->probe)};
+               std::move(slot->probe),
+               0.0,
+               0};
   slot->shape.preamble = preamble_count;
   slot->shape.header = header_symbols();
   slot->total = preamble_count + slot->shape.header;
+}
+
+// The mean power of the quiet bins in the STFT frame starting at internal sample `start`, added
+// to every active slot whose frame has begun: its noise floor for the SNR (fill_stats). Frames
+// of flushed silence are left out.
+void Receiver::Impl::measure_quiet(std::int64_t start) noexcept {
+  if (in_silence(start, start + static_cast<std::int64_t>(n))) return;
+  if (!(quiet_gain > 0)) return;
+  double sum = 0;
+  for (std::size_t b = quiet_lo; b < quiet_hi; ++b)
+    sum += static_cast<double>(fft_out[b][0]) * fft_out[b][0] +
+           static_cast<double>(fft_out[b][1]) * fft_out[b][1];
+  const double mean = sum / quiet_gain;  // per bin, as the band would see it
+  for (auto& s : slots) {
+    if (!s.active || static_cast<double>(start) < s.t0) continue;
+    s.quiet_sum += mean;
+    ++s.quiet_frames;
+  }
 }
 
 // How clearly a preamble shows its tones: the median over its symbols of (energy at the

@@ -71,6 +71,10 @@ struct Receiver::Impl {
   // (default), 38 -> 40 (robust)). The first round takes the gains as exact: a spread model gives
   // up too much against a loud in-band interferer (tone sweep at SIR -15 dB: 19 -> 9 of 20).
   static constexpr double kReverberantKnownGainShare = 0.5;
+  // Frame::snr_db is clamped to this range: a frame with no measurable noise (a clean file, a
+  // synthesised one) reports the cap, one with no measurable signal the floor.
+  static constexpr double kSnrMinDb = -40;
+  static constexpr double kSnrMaxDb = 60;
 
   // ---- configuration -------------------------------------------------------------------------
   Profile profile;
@@ -150,6 +154,9 @@ struct Receiver::Impl {
     // Preamble and header symbols: energy of every candidate with the frequencies moved by
     // -/+ probe_drift (at the nominal timing), for a frequency-domain drift refinement.
     std::vector<float> probe;  // [symbol][2][candidate]
+    // Out-of-band noise seen by the STFT while the slot is active (fill_stats' noise floor).
+    double quiet_sum = 0;  // sum over STFT frames of the mean quiet-bin power
+    std::size_t quiet_frames = 0;
   };
   std::vector<Slot> slots;
   std::size_t max_symbols = 0;
@@ -182,6 +189,21 @@ struct Receiver::Impl {
   std::vector<double> noise_of, energy_of;  // [candidate] likelihood scratch
   std::unique_ptr<detail::ViterbiDecoder> viterbi;
   std::unique_ptr<detail::ReedSolomon> rs;
+  // ---- SNR and span (fill_stats) ------------------------------------------------------------
+  // FFT bins [quiet_lo, quiet_hi) above the band, clear of the signal's splatter and inside
+  // the resampler's passband: white noise without the signal (see the constructor).
+  std::size_t quiet_lo = 0, quiet_hi = 0;
+  double quiet_gain = 0;  // sum over the quiet bins of the resampler's gain there over the band's
+  double quiet_to_goertzel = 0;  // mean quiet-bin power -> noise energy of an n-sample Goertzel
+  double symbol_shape = 1;       // mean(g^2) / mean(g)^2 of a symbol's ramped envelope g
+  // Internal samples [silence_begin, silence_end): silence fed by flush(), not input.
+  std::int64_t silence_begin = 0, silence_end = 0;
+  std::int64_t input_end_frame = 0;  // one past the last input frame seen by process()
+  [[nodiscard]] bool in_silence(std::int64_t start, std::int64_t end) const noexcept {
+    return start < silence_end && end > silence_begin;
+  }
+  void measure_quiet(std::int64_t start) noexcept;
+
   std::vector<std::uint8_t> reencoded_bits;
   std::vector<std::uint16_t> reencoded;
   Frame frame;
@@ -321,7 +343,7 @@ struct Receiver::Impl {
   bool decode_letters(const Slot& s, std::size_t first, double floor, Frame& f) noexcept;
   std::vector<double> s_lambda_;
 
-  void fill_stats(const Slot& s, Frame& f, double floor) noexcept;
+  void fill_stats(const Slot& s, Frame& f) noexcept;
 
   void process(const audio::BlockView& block, FrameSink& sink) noexcept;
 

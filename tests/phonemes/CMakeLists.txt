@@ -12,3 +12,4 @@ argonaut_test(phonemes_robustness_test SOURCES robustness_test.cpp nomalloc_test
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(nomalloc_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-mismatched-new-delete)
 endif()
+argonaut_test(phonemes_snr_test SOURCES snr_test.cpp LIBS argonaut::phonemes)
