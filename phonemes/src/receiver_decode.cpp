@@ -425,6 +425,13 @@ void Receiver::Impl::finish_frame(Slot& s, FrameSink& sink) noexcept {
   }
   f.ok = ok;
   fill_stats(s, f);
+  if (!ok) {
+    // A damaged frame carries no text (its payload bytes are zero) and no correction counts
+    // (docs/PHONEMES.md).
+    std::fill(f.payload.begin(), f.payload.end(), '\0');
+    f.corrected_symbols = 0;
+    f.rs_corrected_bytes = 0;
+  }
   if (ok)
     ++counters.frames_ok;
   else

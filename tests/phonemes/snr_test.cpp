@@ -158,7 +158,13 @@ TEST_P(Snr, SpanEndsInsideTheInput) {
           << where;
     }
     if (kept == 0.5) {
+      // Damaged: no text, no correction counts (docs/PHONEMES.md).
       EXPECT_FALSE(f.ok) << where;
+      for (char ch : f.text()) EXPECT_EQ(ch, '\0') << where;
+      EXPECT_EQ(f.corrected_symbols, 0u) << where;
+      EXPECT_EQ(f.rs_corrected_bytes, 0u) << where;
+      EXPECT_EQ(f.from, m.from) << where;
+      EXPECT_EQ(f.to, m.to) << where;
     }
     EXPECT_NEAR(f.snr_db, snr, kToleranceDb) << where;
     std::printf("%s: %s, end %.4f s of %.4f s, SNR %+.2f dB\n", where.c_str(),
