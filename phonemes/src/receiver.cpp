@@ -286,9 +286,11 @@ void Receiver::Impl::process(const audio::BlockView& block, FrameSink& sink) noe
   if (!have_origin) {
     have_origin = true;
     input_origin = block.first_frame;
+    input_end_frame = block.first_frame;
   }
-  input_end_frame = std::max(input_end_frame,
-                             block.first_frame + static_cast<std::int64_t>(block.frames));
+  // The end of the input on the same scale as Frame::first_frame: the first block's index plus
+  // the frames since (the receiver takes its input as contiguous).
+  input_end_frame += static_cast<std::int64_t>(block.frames);
   const float* x = block.channel[options.channel];
   std::size_t done = 0;
   while (done < block.frames) {

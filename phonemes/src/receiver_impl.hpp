@@ -198,7 +198,7 @@ struct Receiver::Impl {
   double symbol_shape = 1;       // mean(g^2) / mean(g)^2 of a symbol's ramped envelope g
   // Internal samples [silence_begin, silence_end): silence fed by flush(), not input.
   std::int64_t silence_begin = 0, silence_end = 0;
-  std::int64_t input_end_frame = 0;  // one past the last input frame seen by process()
+  std::int64_t input_end_frame = 0;  // one past the last input frame: input_origin + frames fed
   [[nodiscard]] bool in_silence(std::int64_t start, std::int64_t end) const noexcept {
     return start < silence_end && end > silence_begin;
   }

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <numbers>
+#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -75,6 +76,9 @@ struct Case {
 std::string name_of(const Case& c) {
   return c.profile + "_" + std::to_string(static_cast<int>(c.rate_hz));
 }
+
+// Names the case in test listings (ctest's names), instead of its bytes.
+void PrintTo(const Case& c, std::ostream* os) { *os << name_of(c); }
 
 class Snr : public ::testing::TestWithParam<Case> {};
 
