@@ -89,12 +89,11 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
     // Quiet bins for the SNR's noise floor: above the band, clear of its drift and of the
     // signal's own splatter (a symbol's spectrum falls to -45 dB or so 0.8 / ramp_s beyond its
     // tone, 530 Hz for 1.5 ms ramps: measured on the three profiles' clean frames), up to
-    // 0.47 of the lower rate and while the resampler passes at least a tenth of the power it
-    // passes in the band. Each bin's noise is weighed by that gain, measured here on the
-    // resampler's impulse response (the low recipe is 13 dB down at 7 kHz of 16). Below the
-    // band a tone's Hann leakage and any DC or rumble stay too high. Empty where the rate
-    // leaves no room: then the candidates' floor alone serves, and a clean signal reports its
-    // leakage (a few dB).
+    // 0.47 of the lower rate and while the resampler passes at least 1 % of the power it
+    // passes in the band. Each bin's noise is weighed by that gain, measured here with white
+    // noise (the low recipe is 13 dB down at 7 kHz of 16). Below the band a tone's Hann
+    // leakage and any DC or rumble stay too high. Empty where the rate leaves no room: then
+    // the candidates' floor alone serves, and a clean signal reports its leakage (a few dB).
     const double splatter_hz =
         std::max(3 * profile.tone_spacing_hz(), profile.ramp_s > 0 ? 0.8 / profile.ramp_s
                                                                   : 8 * profile.tone_spacing_hz());
