@@ -91,7 +91,7 @@ class Snr : public ::testing::TestWithParam<Case> {};
 TEST_P(Snr, TracksKnownWhiteNoise) {
   const Case& c = GetParam();
   const Profile p = profile_by_name(c.profile);
-  const Message m{5, 9, "SNR test 0123456", 0};
+  const Message m{5, 9, "SNR test 0123456", {}};
   const audio::Buffer clean = padded(p, m, c.rate_hz, 0.4, 0.3);
   std::uint64_t seed = 9100;
   for (double snr : c.snrs_db) {
@@ -113,7 +113,7 @@ TEST_P(Snr, TracksKnownWhiteNoise) {
 TEST_P(Snr, CleanIsHighAndFinite) {
   const Case& c = GetParam();
   const Profile p = profile_by_name(c.profile);
-  const Message m{5, 9, "SNR test 0123456", 0};
+  const Message m{5, 9, "SNR test 0123456", {}};
   audio::Buffer clean = padded(p, m, c.rate_hz, 0.4, 0.3);
   for (int quantised = 0; quantised < 2; ++quantised) {
     if (quantised)
@@ -134,7 +134,7 @@ TEST_P(Snr, CleanIsHighAndFinite) {
 TEST_P(Snr, SpanEndsInsideTheInput) {
   const Case& c = GetParam();
   const Profile p = profile_by_name(c.profile);
-  const Message m{5, 9, "SNR test 0123456", 0};
+  const Message m{5, 9, "SNR test 0123456", {}};
   const audio::Buffer sound = synthesize(p, m, c.rate_hz);
   const double snr = 10;
   for (double kept : {1.0, 0.995, 0.5}) {
