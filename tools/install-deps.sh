@@ -18,6 +18,8 @@ packages=(
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
   # test-time signals and live-audio loopback
   espeak-ng sox pulseaudio libasound2-plugins alsa-utils
+  # SVG checks in tests (xmllint) and looking at plots as PNG (rsvg-convert)
+  libxml2-utils librsvg2-bin
 )
 
 missing=()

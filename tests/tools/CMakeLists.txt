@@ -9,6 +9,16 @@ if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut
     LIBS argonaut::phonemes argonaut::direction argonaut::sensornet)
   target_include_directories(tools_hearing_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
 endif()
+if(TARGET argonaut AND TARGET argonaut::direction)
+  # Every SVG the CLI writes: well-formed (xmllint) with ticks, axis labels and a legend.
+  argonaut_test(tools_svg_test
+    SOURCES svg_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/svg.cpp
+            ${PROJECT_SOURCE_DIR}/tools/argonaut/plots.cpp
+    LIBS argonaut::audio argonaut::phonemes argonaut::direction LABELS integration)
+  target_include_directories(tools_svg_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  target_compile_definitions(tools_svg_test PRIVATE ARGONAUT_BIN="$<TARGET_FILE:argonaut>")
+  add_dependencies(tools_svg_test argonaut)
+endif()
 if(TARGET argonaut)
   add_test(NAME demo_end_to_end
            COMMAND $<TARGET_FILE:argonaut> demo --out-dir ${CMAKE_CURRENT_BINARY_DIR}/demo-out --quiet)
@@ -16,4 +26,11 @@ if(TARGET argonaut)
   add_test(NAME seek_fast COMMAND $<TARGET_FILE:argonaut> seek --fast --quiet
            --csv ${CMAKE_CURRENT_BINARY_DIR}/seek.csv --svg ${CMAKE_CURRENT_BINARY_DIR}/seek.svg)
   set_tests_properties(seek_fast PROPERTIES LABELS integration TIMEOUT 120)
+  # the SVGs those two wrote are well-formed XML
+  set_tests_properties(demo_end_to_end PROPERTIES FIXTURES_SETUP demo_out)
+  set_tests_properties(seek_fast PROPERTIES FIXTURES_SETUP seek_out)
+  add_test(NAME demo_svg_xml COMMAND xmllint --noout ${CMAKE_CURRENT_BINARY_DIR}/demo-out/path.svg)
+  set_tests_properties(demo_svg_xml PROPERTIES LABELS integration FIXTURES_REQUIRED demo_out)
+  add_test(NAME seek_svg_xml COMMAND xmllint --noout ${CMAKE_CURRENT_BINARY_DIR}/seek.svg)
+  set_tests_properties(seek_svg_xml PROPERTIES LABELS integration FIXTURES_REQUIRED seek_out)
 endif()

@@ -2,7 +2,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -10,6 +9,7 @@
 #include "argonaut/audio/file.hpp"
 #include "argonaut/direction.hpp"
 #include "command.hpp"
+#include "plots.hpp"
 
 namespace argonaut::tools {
 namespace {
@@ -33,31 +33,11 @@ struct Point {
 
 void write_svg(const std::string& path, const std::map<int, std::vector<Point>>& tracks,
                double duration_s, const std::string& frame) {
-  std::ofstream o(path);
-  if (!o) throw std::runtime_error(path + ": cannot write the SVG");
-  const double w = 800, h = 400, l = 50, r = 20, t = 20, b = 40;
-  auto x = [&](double s) { return l + (w - l - r) * s / std::max(duration_s, 1e-3); };
-  auto y = [&](double deg) { return t + (h - t - b) * (180.0 - deg) / 360.0; };
-  o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << w << "' height='" << h
-    << "' font-family='sans-serif' font-size='11'>\n<rect width='100%' height='100%' "
-       "fill='white'/>\n";
-  for (int d = -180; d <= 180; d += 45)
-    o << "<line x1='" << l << "' x2='" << w - r << "' y1='" << y(d) << "' y2='" << y(d)
-      << "' stroke='#ddd'/><text x='5' y='" << y(d) + 4 << "'>" << d << "</text>\n";
-  o << "<text x='" << w / 2 << "' y='" << h - 8 << "'>time (s), azimuth (deg, " << frame
-    << " frame)</text>\n";
-  const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"};
-  std::size_t k = 0;
-  for (const auto& [id, pts] : tracks) {
-    const char* c = colours[k++ % 6];
+  std::map<int, std::vector<plots::BearingPoint>> plotted;
+  for (const auto& [id, pts] : tracks)
     for (const Point& p : pts)
-      o << "<circle cx='" << x(p.t_s) << "' cy='" << y(p.az_deg) << "' r='"
-        << 1.0 + 2.0 * p.confidence << "' fill='" << c << "'/>\n";
-    if (!pts.empty())
-      o << "<text x='" << x(pts.back().t_s) + 4 << "' y='" << y(pts.back().az_deg) << "' fill='"
-        << c << "'>track " << id << "</text>\n";
-  }
-  o << "</svg>\n";
+      plotted[id].push_back({p.t_s, p.az_deg, static_cast<double>(p.confidence)});
+  plots::write_bearing_tracks(path, plotted, duration_s, frame);
 }
 
 int run(const Options& opt) {

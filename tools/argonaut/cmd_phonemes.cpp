@@ -1,12 +1,12 @@
 // argonaut phonemes: list and draw a phoneme set.
 #include <cstdio>
-#include <fstream>
 #include <stdexcept>
 
 #include <argonaut/phonemes.hpp>
 
 #include "command.hpp"
 #include "phoneme_cli.hpp"
+#include "plots.hpp"
 
 namespace argonaut::tools {
 namespace {
@@ -41,38 +41,28 @@ std::vector<Row> rows_of(const phonemes::Profile& p) {
 }
 
 void write_svg(const phonemes::Profile& p, const std::vector<Row>& rows, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error("cannot write " + path);
   const bool letters = p.mode == phonemes::Mode::letters;
-  const double cell_w = 18, row_h = 44, left = 90, top = 40, plot_h = row_h - 8;
-  std::size_t max_len = 0;
-  for (const auto& r : rows) max_len = std::max(max_len, letters ? r.tones.size() : std::size_t{1});
-  const double width =
-      left + static_cast<double>(letters ? max_len : 1) * cell_w * (letters ? 1 : 8) + 40;
-  const double height = top + static_cast<double>(rows.size()) * row_h + 30;
-  out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << width << "' height='" << height
-      << "' font-family='sans-serif' font-size='11'>\n<rect width='100%' height='100%' "
-         "fill='white'/>\n";
-  out << "<text x='10' y='20' font-size='14'>Phoneme set of profile " << p.name << ": "
-      << p.tone_count << " tones, " << p.tone_spacing_hz() << " Hz apart, " << p.band_low_hz()
-      << "-" << p.band_high_hz() << " Hz; fragments " << p.symbol_duration_s() * 1000
-      << " ms</text>\n";
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const double y0 = top + static_cast<double>(i) * row_h;
-    out << "<text x='10' y='" << y0 + row_h / 2 << "'>" << rows[i].label << "</text>\n";
-    out << "<rect x='" << left << "' y='" << y0 << "' width='" << width - left - 30 << "' height='"
-        << plot_h << "' fill='none' stroke='#ccc'/>\n";
-    for (std::size_t k = 0; k < rows[i].tones.size(); ++k) {
-      const double frac =
-          static_cast<double>(rows[i].tones[k]) / static_cast<double>(p.tone_count - 1);
-      const double x = left + static_cast<double>(letters ? k : 0) * cell_w +
-                       (letters ? 0 : static_cast<double>(k) * 3);
-      const double w = letters ? cell_w - 2 : 2;
-      out << "<rect x='" << x << "' y='" << y0 + plot_h - 3 - frac * (plot_h - 6) << "' width='"
-          << w << "' height='3' fill='#1565c0'/>\n";
-    }
+  plots::PhonemeSet set;
+  char title[256];
+  std::snprintf(title, sizeof title,
+                "Phoneme set of profile %s: %zu tones %.2f Hz apart, %.1f-%.1f Hz; fragments %.1f ms",
+                p.name.c_str(), p.tone_count, p.tone_spacing_hz(), p.band_low_hz(),
+                p.band_high_hz(), p.symbol_duration_s() * 1000);
+  set.title = title;
+  set.x_label = letters ? "letter (its fragments left to right in time order)"
+                        : "preamble and sub-bands (hopping; tones of a sub-band bottom to top)";
+  set.band_low_hz = p.tone_hz(0);
+  set.band_high_hz = p.tone_hz(p.tone_count - 1);
+  set.tone_spacing_hz = p.tone_spacing_hz();
+  for (const Row& r : rows) {
+    plots::PhonemeColumn c;
+    c.band = !letters && r.label != "preamble";
+    c.label = r.label == "<space>" ? "space" : c.band ? r.label.substr(r.label.rfind(' ') + 1)
+                                                      : r.label;
+    for (auto t : r.tones) c.tones_hz.push_back(p.tone_hz(t));
+    set.columns.push_back(std::move(c));
   }
-  out << "</svg>\n";
+  plots::write_phoneme_set(path, set);
 }
 
 int run_phonemes(const PhonemesOptions& o) {

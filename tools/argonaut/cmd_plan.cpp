@@ -11,6 +11,7 @@
 #include <argonaut/motion.hpp>
 
 #include "command.hpp"
+#include "plots.hpp"
 
 namespace argonaut::tools {
 namespace {
@@ -59,6 +60,41 @@ struct Opts {
   double hinge_c = 0.2, hinge_d = 0.2;
   std::string csv = "plan.csv", svg = "plan.svg";
 };
+
+// The SVG's data: path, goals, obstacles, train and the region of (8); wheel speeds over time.
+void write_plan_svg(const std::string& path, const Opts& o, const m::Trajectory& tr,
+                    const std::vector<m::MotionState>& st, const std::vector<m::Pose>& goals,
+                    const std::vector<m::Polygon>& obstacles,
+                    const std::vector<std::vector<m::Pose>>& carts,
+                    const std::vector<std::vector<m::Point>>& regions) {
+  plots::PlanPlot p;
+  for (const auto& s : st) {
+    p.path_m.push_back({s.pose.x_m, s.pose.y_m});
+    p.t_s.push_back(s.t_s);
+    p.left_rad_s.push_back(s.wheels.left_rad_s);
+    p.right_rad_s.push_back(s.wheels.right_rad_s);
+  }
+  for (const auto& g : goals) p.goals_m.push_back({g.x_m, g.y_m});
+  for (const auto& poly : obstacles) {
+    p.obstacles_m.emplace_back();
+    for (const auto& v : poly.vertices) p.obstacles_m.back().push_back({v.x_m, v.y_m});
+  }
+  for (std::size_t k = 1; k < o.train; ++k) {
+    p.carts_m.emplace_back();
+    for (const auto& c : carts)
+      if (k < c.size()) p.carts_m.back().push_back({c[k].x_m, c[k].y_m});
+  }
+  for (const auto& reg : regions) {
+    p.regions_m.emplace_back();
+    for (const auto& q : reg) p.regions_m.back().push_back({q.x_m, q.y_m});
+  }
+  p.region_heading_rad = goals.empty() ? 0 : goals[0].theta_rad;
+  p.region_speed_m_s = o.cruise;
+  p.wheel_limit_rad_s = o.wmax;
+  p.duration_s = tr.duration_s();
+  p.length_m = tr.length_m();
+  plots::write_plan(path, p);
+}
 
 int run(const Opts& o) {
   const m::DriveGeometry g{o.r, o.a};
@@ -129,60 +165,7 @@ int run(const Opts& o) {
   // Reachability region of (8) for the first goal's heading, from the start at cruise speed.
   const auto regions =
       m::reachable_region_equal_start(g, start, o.cruise / o.r, goals[0].theta_rad, so);
-  // SVG: left panel path (+ region, train), right panel wheel speeds over time.
-  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-  auto grow = [&](double x, double y) {
-    x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-  };
-  for (const auto& s : st) grow(s.pose.x_m, s.pose.y_m);
-  for (const auto& poly : obstacles)
-    for (const auto& v : poly.vertices) grow(v.x_m, v.y_m);
-  for (const auto& c : carts)
-    for (const auto& p : c) grow(p.x_m, p.y_m);
-  const double span = std::max({x1 - x0, y1 - y0, 1e-3}) * 1.1;
-  const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
-  auto px = [&](double x) { return 20 + 460 * ((x - cx) / span + 0.5); };
-  auto py = [&](double y) { return 20 + 460 * (0.5 - (y - cy) / span); };
-  std::ofstream svg(o.svg);
-  svg << "<svg xmlns='http://www.w3.org/2000/svg' width='1000' height='500' "
-         "font-family='sans-serif' font-size='12'>\n"
-         "<rect width='1000' height='500' fill='white'/>\n";
-  for (const auto& reg : regions) {
-    svg << "<polygon fill='#dde8ff' stroke='#88a' points='";
-    for (const auto& p : reg) svg << px(p.x_m) << ',' << py(p.y_m) << ' ';
-    svg << "'/>\n";
-  }
-  for (const auto& poly : obstacles) {
-    svg << (poly.vertices.size() == 2 ? "<polyline fill='none' stroke='#555' stroke-width='3'"
-                                      : "<polygon fill='#bbb' stroke='#555'")
-        << " points='";
-    for (const auto& v : poly.vertices) svg << px(v.x_m) << ',' << py(v.y_m) << ' ';
-    svg << "'/>\n";
-  }
-  for (std::size_t k = 1; k < o.train; ++k) {
-    svg << "<polyline fill='none' stroke='#e90' stroke-width='1' points='";
-    for (const auto& c : carts) svg << px(c[k].x_m) << ',' << py(c[k].y_m) << ' ';
-    svg << "'/>\n";
-  }
-  svg << "<polyline fill='none' stroke='black' stroke-width='2' points='";
-  for (const auto& s : st) svg << px(s.pose.x_m) << ',' << py(s.pose.y_m) << ' ';
-  svg << "'/>\n";
-  for (const auto& gp : goals)
-    svg << "<circle cx='" << px(gp.x_m) << "' cy='" << py(gp.y_m) << "' r='4' fill='red'/>\n";
-  svg << "<text x='20' y='495'>path (black), goals (red), reachable region of (8) (blue), carts "
-         "(orange), obstacles (grey)</text>\n";
-  const double wm = std::max(1e-9, tr.max_wheel_rad_s()) * 1.1;
-  auto tx = [&](double t) { return 520 + 460 * t / T; };
-  auto wy = [&](double w) { return 250 - 230 * w / wm; };
-  svg << "<line x1='520' y1='250' x2='980' y2='250' stroke='#999'/>\n";
-  for (int side = 0; side < 2; ++side) {
-    svg << "<polyline fill='none' stroke='" << (side ? "#c00" : "#06c") << "' points='";
-    for (const auto& s : st)
-      svg << tx(s.t_s) << ',' << wy(side ? s.wheels.right_rad_s : s.wheels.left_rad_s) << ' ';
-    svg << "'/>\n";
-  }
-  svg << "<text x='520' y='495'>wheel speeds over " << T << " s (left blue, right red, max "
-      << wm / 1.1 << " rad/s)</text>\n</svg>\n";
+  write_plan_svg(o.svg, o, tr, st, goals, obstacles, carts, regions);
   std::printf("plan: %zu segments, %.2f s, %.2f m, max wheel %.2f rad/s; wrote %s and %s\n",
               tr.segments().size(), T, tr.length_m(), tr.max_wheel_rad_s(), o.csv.c_str(),
               o.svg.c_str());
@@ -227,6 +210,9 @@ const Registrar registrar{Command{
         } catch (const std::invalid_argument& e) {
           std::fprintf(stderr, "argonaut plan: %s\n", e.what());
           exit_code = kUsageError;
+        } catch (const std::exception& e) {  // e.g. the SVG cannot be written
+          std::fprintf(stderr, "argonaut plan: %s\n", e.what());
+          exit_code = kInputError;
         }
       });
     }}};

@@ -392,62 +392,7 @@ WorldResult run_world(const WorldConfig& cfg,
   return res;
 }
 
-void write_world_svg(const std::string& path, const WorldConfig& c, const WorldResult& r) {
-  std::ofstream o(path);
-  if (!o) throw std::runtime_error(path + ": cannot write the SVG");
-  const double s = 90, m = 30;
-  const double w = c.room_x_m * s + 2 * m, h = c.room_y_m * s + 2 * m + 30;
-  auto X = [&](double x) { return m + x * s; };
-  auto Y = [&](double y) { return m + (c.room_y_m - y) * s; };
-  o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << w << "' height='" << h
-    << "' font-family='sans-serif' font-size='12'>\n"
-    << "<rect width='100%' height='100%' fill='white'/>\n"
-    << "<rect x='" << X(0) << "' y='" << Y(c.room_y_m) << "' width='" << c.room_x_m * s
-    << "' height='" << c.room_y_m * s << "' fill='#f7f7f2' stroke='#444' stroke-width='2'/>\n";
-  for (int i = 1; i < static_cast<int>(c.room_x_m); ++i)
-    o << "<line x1='" << X(i) << "' x2='" << X(i) << "' y1='" << Y(0) << "' y2='" << Y(c.room_y_m)
-      << "' stroke='#e4e4e4'/>\n";
-  for (int i = 1; i < static_cast<int>(c.room_y_m); ++i)
-    o << "<line x1='" << X(0) << "' x2='" << X(c.room_x_m) << "' y1='" << Y(i) << "' y2='" << Y(i)
-      << "' stroke='#e4e4e4'/>\n";
-  // bearings: rays from B's pose at each event, world frame
-  for (const BearingRecord& b : r.bearing_log) {
-    const double ang = b.pose.theta_rad + b.azimuth_robot_deg * kPi / 180;
-    const double len = std::hypot(c.caller_x_m - b.pose.x_m, c.caller_y_m - b.pose.y_m) + 0.5;
-    o << "<line x1='" << X(b.pose.x_m) << "' y1='" << Y(b.pose.y_m) << "' x2='"
-      << X(b.pose.x_m + len * std::cos(ang)) << "' y2='" << Y(b.pose.y_m + len * std::sin(ang))
-      << "' stroke='#ff7f0e' stroke-opacity='" << 0.3 + 0.6 * b.confidence
-      << "' stroke-dasharray='6,4'/>\n";
-  }
-  o << "<circle cx='" << X(c.caller_x_m) << "' cy='" << Y(c.caller_y_m) << "' r='"
-    << c.stop_distance_m * s << "' fill='none' stroke='#d62728' stroke-dasharray='3,3'/>\n";
-  o << "<polyline fill='none' stroke='#1f77b4' stroke-width='2.5' points='";
-  for (std::size_t i = 0; i < r.path.size(); i += 5)
-    o << X(r.path[i].truth.x_m) << ',' << Y(r.path[i].truth.y_m) << ' ';
-  if (!r.path.empty()) o << X(r.path.back().truth.x_m) << ',' << Y(r.path.back().truth.y_m);
-  o << "'/>\n<polyline fill='none' stroke='#1f77b4' stroke-width='1' stroke-dasharray='2,3' "
-       "points='";
-  for (std::size_t i = 0; i < r.path.size(); i += 5)
-    o << X(r.path[i].odometry.x_m) << ',' << Y(r.path[i].odometry.y_m) << ' ';
-  o << "'/>\n";
-  auto robot = [&](const motion::Pose& p, const char* fill, const char* label) {
-    o << "<circle cx='" << X(p.x_m) << "' cy='" << Y(p.y_m) << "' r='" << 0.18 * s << "' fill='"
-      << fill << "' fill-opacity='0.8'/>\n<line x1='" << X(p.x_m) << "' y1='" << Y(p.y_m)
-      << "' x2='" << X(p.x_m + 0.3 * std::cos(p.theta_rad)) << "' y2='"
-      << Y(p.y_m + 0.3 * std::sin(p.theta_rad)) << "' stroke='black' stroke-width='2'/>\n<text x='"
-      << X(p.x_m) + 18 << "' y='" << Y(p.y_m) - 12 << "'>" << label << "</text>\n";
-  };
-  robot({c.caller_x_m, c.caller_y_m, 0}, "#d62728", "A (caller)");
-  robot(c.start, "#9ecae1", "B start");
-  if (!r.path.empty()) robot(r.path.back().truth, "#1f77b4", r.arrived ? "B arrived" : "B end");
-  if (r.estimate_x_m)
-    o << "<text x='" << X(*r.estimate_x_m) - 5 << "' y='" << Y(*r.estimate_y_m) + 5
-      << "' fill='#2ca02c' font-size='16'>x</text>\n";
-  o << "<text x='" << m << "' y='" << h - 12 << "'>room " << c.room_x_m << " x " << c.room_y_m
-    << " m, RT60 " << c.rt60_s
-    << " s; B's path (solid: true, dotted: odometry), bearings heard "
-       "(dashed), caller estimate (x), stop circle</text>\n</svg>\n";
-}
+// write_world_svg: world_svg.cpp
 
 void write_path_csv(const std::string& path, const WorldResult& r) {
   std::ofstream o(path);
