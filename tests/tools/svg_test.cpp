@@ -32,13 +32,13 @@ fs::path out_dir() {
   return d;
 }
 
-struct Run {
+struct Proc {
   int status;
   std::string out;
 };
 
-Run run(const std::string& cmd) {
-  Run r{-1, {}};
+Proc run(const std::string& cmd) {
+  Proc r{-1, {}};
   FILE* p = popen((cmd + " 2>&1").c_str(), "r");
   if (!p) return r;
   std::array<char, 4096> buf{};
@@ -52,13 +52,13 @@ std::string quote(const fs::path& p) { return "'" + p.string() + "'"; }
 
 // xmllint --noout: the file is well-formed XML.
 void expect_valid_xml(const fs::path& f) {
-  const Run r = run("xmllint --noout " + quote(f));
+  const Proc r = run("xmllint --noout " + quote(f));
   EXPECT_EQ(r.status, 0) << f << ": " << r.out;
 }
 
 // An XPath count over the file (namespace-agnostic: * and @class).
 int count(const fs::path& f, const std::string& xpath) {
-  const Run r = run("xmllint --xpath 'count(" + xpath + ")' " + quote(f));
+  const Proc r = run("xmllint --xpath \"count(" + xpath + ")\" " + quote(f));
   EXPECT_EQ(r.status, 0) << xpath << ": " << r.out;
   return std::atoi(r.out.c_str());
 }
@@ -171,7 +171,7 @@ class CliSvg : public ::testing::Test {};
 TEST_F(CliSvg, PhonemesLetterSets) {
   for (const std::string alphabet : {"latin", "russian"}) {
     const fs::path f = out_dir() / ("phonemes-" + alphabet + ".svg");
-    const Run r = run(kArgonaut + " phonemes --alphabet " + alphabet + " --svg " + quote(f));
+    const Proc r = run(kArgonaut + " phonemes --alphabet " + alphabet + " --svg " + quote(f));
     ASSERT_EQ(r.status, 0) << r.out;
     expect_plot(f);
     const auto set =
@@ -189,7 +189,7 @@ TEST_F(CliSvg, PhonemesLetterSets) {
 TEST_F(CliSvg, PhonemesCodedProfiles) {
   for (const std::string profile : {"default", "robust"}) {
     const fs::path f = out_dir() / ("phonemes-" + profile + ".svg");
-    const Run r = run(kArgonaut + " phonemes --profile " + profile + " --svg " + quote(f));
+    const Proc r = run(kArgonaut + " phonemes --profile " + profile + " --svg " + quote(f));
     ASSERT_EQ(r.status, 0) << r.out;
     expect_plot(f);
     const auto p = argonaut::phonemes::profile_by_name(profile);
@@ -218,7 +218,7 @@ TEST_F(CliSvg, LocateOnThreeSources) {
                  f = out_dir() / "locate.svg";
   argonaut::audio::write_file(wav, mix);
   std::ofstream(array) << geo.to_json();
-  const Run r = run(kArgonaut + " locate " + quote(wav) + " --array " + quote(array) +
+  const Proc r = run(kArgonaut + " locate " + quote(wav) + " --array " + quote(array) +
                     " --sources 3 --json --svg " + quote(f));
   ASSERT_EQ(r.status, 0) << r.out;
   expect_plot(f);
@@ -235,7 +235,7 @@ TEST_F(CliSvg, LocateOnThreeSources) {
 
 TEST_F(CliSvg, PlanWithTrainAndObstacle) {
   const fs::path f = out_dir() / "plan.svg", csv = out_dir() / "plan.csv";
-  const Run r = run(kArgonaut +
+  const Proc r = run(kArgonaut +
                     " plan --start 0,0,0 --goal 1,0.4,0.8 --goal 2,1.2,0.4 --goal 3,1.2,0"
                     " --train 3 --csv " +
                     quote(csv) + " --svg " + quote(f));
@@ -245,12 +245,12 @@ TEST_F(CliSvg, PlanWithTrainAndObstacle) {
   EXPECT_NE(text.find(">cart 2 of the train</text>"), std::string::npos);
   EXPECT_NE(text.find(">cart 3 of the train</text>"), std::string::npos);
   EXPECT_EQ(text.find(">cart 4 of the train</text>"), std::string::npos);
-  EXPECT_NE(text.find("region (8)"), std::string::npos);  // the region is explained
+  EXPECT_NE(text.find("reachable region (8)"), std::string::npos);  // the region is explained
   // path, goals, region, 2 carts; left wheel, right wheel, limit
   EXPECT_EQ(legend_entries(f), 8);
 
   const fs::path g = out_dir() / "plan-obstacle.svg";
-  const Run r2 = run(kArgonaut +
+  const Proc r2 = run(kArgonaut +
                      " plan --goal 3,0,0 --obstacle '1,-0.5;2,-0.5;2,0.5;1,0.5' --clearance 0.2"
                      " --csv " +
                      quote(csv) + " --svg " + quote(g));
@@ -261,7 +261,7 @@ TEST_F(CliSvg, PlanWithTrainAndObstacle) {
 
 TEST_F(CliSvg, SeekFast) {
   const fs::path f = out_dir() / "seek.svg", csv = out_dir() / "seek.csv";
-  const Run r = run(kArgonaut + " seek --fast --quiet --csv " + quote(csv) + " --svg " + quote(f));
+  const Proc r = run(kArgonaut + " seek --fast --quiet --csv " + quote(csv) + " --svg " + quote(f));
   ASSERT_EQ(r.status, 0) << r.out;
   expect_plot(f);
   EXPECT_GE(legend_entries(f), 7);

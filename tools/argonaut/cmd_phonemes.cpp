@@ -50,7 +50,7 @@ void write_svg(const phonemes::Profile& p, const std::vector<Row>& rows, const s
                 p.band_high_hz(), p.symbol_duration_s() * 1000);
   set.title = title;
   set.x_label = letters ? "letter (its fragments left to right in time order)"
-                        : "preamble and sub-bands (hopping; tones of a sub-band bottom to top)";
+                        : "preamble, then the hopping sub-bands";
   set.band_low_hz = p.tone_hz(0);
   set.band_high_hz = p.tone_hz(p.tone_count - 1);
   set.tone_spacing_hz = p.tone_spacing_hz();

@@ -36,16 +36,22 @@ void write_phoneme_set(const std::string& path, const PhonemeSet& set) {
   std::size_t most_fragments = 1;
   bool any_band = false, any_sequence = false;
   std::vector<double> col_w;
+  for (const auto& c : set.columns) any_band = any_band || c.band;
   for (const auto& c : set.columns) {
     if (c.band) {
-      any_band = true;
-      col_w.push_back(26);
+      col_w.push_back(40);
     } else {
       any_sequence = true;
       most_fragments = std::max(most_fragments, c.tones_hz.size());
-      col_w.push_back(std::max(26.0, 9.0 * static_cast<double>(c.tones_hz.size())));
+      col_w.push_back(std::max(26.0, (any_band ? 14.0 : 9.0) * static_cast<double>(c.tones_hz.size())));
     }
   }
+  // a short set is widened to a readable plot
+  double total_w = 0;
+  for (double w : col_w) total_w += w;
+  const double min_w = any_band ? 560 : 480;
+  if (total_w > 0 && total_w < min_w)
+    for (double& w : col_w) w *= min_w / total_w;
   const double max_panel_w = 900;
   std::vector<std::pair<std::size_t, std::size_t>> panels;  // [first, last) columns
   double panel_w = 360;
@@ -72,13 +78,13 @@ void write_phoneme_set(const std::string& path, const PhonemeSet& set) {
     for (std::size_t k = 0; k < most_fragments; ++k)
       legend.add(svg::style(k), "fragment " + std::to_string(k + 1), Legend::Kind::marker);
   } else if (any_sequence) {
-    legend.add(svg::style(0), "preamble fragment (time order, left to right)",
+    legend.add(svg::style(0), "preamble fragments, in time order",
                Legend::Kind::line_and_marker, 1);
   }
   if (any_band)
     legend.add({"#1565c0", svg::Marker::square, ""},
-               "sub-band: the tones one fragment chooses from", Legend::Kind::area, 1, "#dce8f7");
-  const double legend_col_w = letters ? 100 : std::max(300.0, panel_w / 2);
+               "sub-band: the tones a fragment picks from", Legend::Kind::area, 1, "#dce8f7");
+  const double legend_col_w = letters ? 100 : panel_w;
   const auto per_row = std::max<std::size_t>(1, static_cast<std::size_t>(panel_w / legend_col_w));
   const std::size_t rows = (legend.size() + per_row - 1) / per_row;
   legend.draw(doc, left, top, legend_col_w, rows);  // `rows` entries per column
@@ -108,8 +114,15 @@ void write_phoneme_set(const std::string& path, const PhonemeSet& set) {
         const auto [lo, hi] = std::minmax_element(c.tones_hz.begin(), c.tones_hz.end());
         const double y_hi = plot.py(*hi + pad / 2), y_lo = plot.py(*lo - pad / 2);
         doc.rect(x0, y_hi, x1 - x0, y_lo - y_hi, "#dce8f7", "#1565c0");
-        for (double f : c.tones_hz)
-          doc.line({x0 + 2, plot.py(f)}, {x1 - 2, plot.py(f)}, "#1565c0", 1);
+        // its tones, when they are far enough apart to be told from each other; their number
+        if ((y_lo - y_hi) / static_cast<double>(c.tones_hz.size()) >= 3)
+          for (double f : c.tones_hz)
+            doc.line({x0 + 2, plot.py(f)}, {x1 - 2, plot.py(f)}, "#1565c0", 1);
+        const std::string n = std::to_string(c.tones_hz.size()) + " tones";
+        if (svg::text_width_px(n, 9) < x1 - x0 + 8) {
+          const bool below = y_lo + 12 < plot.bottom();
+          doc.text((x0 + x1) / 2, below ? y_lo + 11 : y_hi - 3, n, "middle", 9, "fill='#1565c0'");
+        }
         continue;
       }
       const double fw = (x1 - x0) / static_cast<double>(c.tones_hz.size());
@@ -135,13 +148,13 @@ void write_phoneme_set(const std::string& path, const PhonemeSet& set) {
 void write_bearing_tracks(const std::string& path,
                           const std::map<int, std::vector<BearingPoint>>& tracks,
                           double duration_s, const std::string& frame) {
-  const double left = 70, plot_w = 720, plot_h = 360, legend_col_w = 130;
+  const double left = 70, plot_w = 720, plot_h = 360, legend_col_w = 150;
   const std::size_t rows_per_col = static_cast<std::size_t>(plot_h / Legend::kRowPx);
   Legend legend;
   std::size_t k = 0;
   for (const auto& [id, pts] : tracks)
-    legend.add(svg::style(k++), "track " + std::to_string(id) + " (" +
-                                    std::to_string(pts.size()) + " hops)",
+    legend.add(svg::style(k++), "track " + std::to_string(id) + ": " +
+                                    std::to_string(pts.size()) + " hops",
                Legend::Kind::marker);
   const double legend_w =
       static_cast<double>(std::max<std::size_t>(1, legend.columns(rows_per_col))) * legend_col_w;
@@ -235,8 +248,8 @@ void write_plan(const std::string& path, const PlanPlot& p) {
   lm.add(goal_st, "goals, numbered in order", Legend::Kind::marker);
   if (!p.regions_m.empty())
     lm.add(region_st,
-           "region (8): reachable with goal 1's heading " + fmt("%.2f rad", p.region_heading_rad) +
-               ", start moving at " + fmt("%.2f m/s", p.region_speed_m_s),
+           "reachable region (8) for goal 1's heading " + fmt("%.2f rad", p.region_heading_rad) +
+               " at " + fmt("%.2f m/s", p.region_speed_m_s) + " from start",
            Legend::Kind::area, 1, "#dde8ff");
   if (!p.obstacles_m.empty()) lm.add(obstacle_st, "obstacles", Legend::Kind::area, 1, "#bbbbbb");
   for (std::size_t i = 0; i < p.carts_m.size(); ++i)

@@ -109,12 +109,9 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
   if (hi - lo <= 1e-12 * std::max(1.0, std::abs(hi))) return {lo, hi};
   const double raw = (hi - lo) / std::max(1, target);
   const double p10 = std::pow(10.0, std::floor(std::log10(raw)));
-  double step = p10;
-  for (double m : {1.0, 2.0, 5.0, 10.0})
-    if (m * p10 >= raw) {
-      step = m * p10;
-      break;
-    }
+  // the round step nearest the raw one (Heckbert's "nice numbers")
+  const double f = raw / p10;
+  const double step = p10 * (f < 1.5 ? 1 : f < 3 ? 2 : f < 7 ? 5 : 10);
   std::vector<double> t;
   const double first = std::ceil(lo / step - 1e-9) * step;
   for (double v = first; v <= hi + step * 1e-9 && t.size() < 100; v += step)
@@ -152,7 +149,7 @@ Document::Document(double width_px, double height_px) : width_(width_px), height
 double Document::title(std::string_view t) {
   const double avail = width_ - 20;
   double size = 15;
-  while (size > 11 && text_width_px(t, size) > avail) size -= 1;
+  while (size > 10 && text_width_px(t, size) > avail) size -= 0.5;
   // still too long: wrap at spaces
   std::vector<std::string> lines;
   std::string cur;
@@ -351,9 +348,16 @@ void Plot::axes(const std::vector<std::pair<double, std::string>>& x_ticks,
   }
   doc_.end_group();
   doc_.rect(x_px_, y_px_, w_px_, h_px_, "none", ink);
-  doc_.text(x_px_ + w_px_ / 2, bottom() + 34, x_.label, "middle", 12, "class='axis-label'");
+  // axis labels, shrunk to fit their side
+  auto fit = [](std::string_view s, double room_px) {
+    double size = 12;
+    while (size > 8 && text_width_px(s, size) > room_px) size -= 0.5;
+    return size;
+  };
+  doc_.text(x_px_ + w_px_ / 2, bottom() + 34, x_.label, "middle", fit(x_.label, w_px_ + 40),
+            "class='axis-label'");
   const double ly = y_px_ + h_px_ / 2, lx = x_px_ - 44;
-  doc_.text(lx, ly, y_.label, "middle", 12,
+  doc_.text(lx, ly, y_.label, "middle", fit(y_.label, h_px_ + 20),
             "class='axis-label' transform='rotate(-90 " + std::to_string(lx) + " " +
                 std::to_string(ly) + ")'");
   doc_.end_group();

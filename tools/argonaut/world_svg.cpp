@@ -16,7 +16,7 @@ void write_world_svg(const std::string& path, const WorldConfig& c, const WorldR
   const double plot_w = c.room_x_m * px_per_m, plot_h = c.room_y_m * px_per_m;
   svg::Document doc(left + plot_w + 25 + legend_w);
   char head[200];
-  std::snprintf(head, sizeof head, "Sound seeking in a %g x %g m room (RT60 %g s): B %s after %.1f s",
+  std::snprintf(head, sizeof head, "Sound seeking in the %g x %g m room (RT60 %g s): B %s after %.1f s",
                 c.room_x_m, c.room_y_m, c.rt60_s, r.arrived ? "arrived" : "did not arrive",
                 r.time_s);
   const double top = doc.title(head) + 10;
