@@ -25,6 +25,16 @@ struct Bounds {
   [[nodiscard]] bool empty() const { return x1 < x0; }
 };
 
+// Style of the i-th trailing cart: the palette without the goals' red and the obstacles' grey.
+svg::Style cart_style(std::size_t i) {
+  std::size_t k = 0;
+  for (std::size_t n = 0;; ++k) {
+    const svg::Style st = svg::style(k);
+    if (st.colour == "#d62728" || st.colour == "#555555") continue;
+    if (n++ == i) return st;
+  }
+}
+
 }  // namespace
 
 // ---- phonemes
@@ -229,15 +239,16 @@ void write_plan(const std::string& path, const PlanPlot& p) {
     else
       doc.polygon(px, "#bbbbbb", obstacle_st.colour);
   }
-  for (std::size_t i = 0; i < p.carts_m.size(); ++i) {
-    std::vector<Pt> px;
-    for (Pt q : p.carts_m[i]) px.push_back(map.at(q.x, q.y));
-    const svg::Style st = svg::style(i + 3);  // not the path's black nor the goals' red
-    doc.polyline(px, st.colour, 1.2, st.dash);
-  }
   std::vector<Pt> path_px;
   for (Pt q : p.path_m) path_px.push_back(map.at(q.x, q.y));
   doc.polyline(path_px, path_st.colour, 2);
+  // the carts over the path (they follow it closely)
+  for (std::size_t i = 0; i < p.carts_m.size(); ++i) {
+    std::vector<Pt> px;
+    for (Pt q : p.carts_m[i]) px.push_back(map.at(q.x, q.y));
+    const svg::Style st = cart_style(i);
+    doc.polyline(px, st.colour, 1.2, st.dash);
+  }
   for (std::size_t i = 0; i < p.goals_m.size(); ++i) {
     const Pt g = map.at(p.goals_m[i].x, p.goals_m[i].y);
     doc.marker(g, goal_st, 4);
@@ -253,7 +264,7 @@ void write_plan(const std::string& path, const PlanPlot& p) {
            Legend::Kind::area, 1, "#dde8ff");
   if (!p.obstacles_m.empty()) lm.add(obstacle_st, "obstacles", Legend::Kind::area, 1, "#bbbbbb");
   for (std::size_t i = 0; i < p.carts_m.size(); ++i)
-    lm.add(svg::style(i + 3), "cart " + std::to_string(i + 2) + " of the train",
+    lm.add(cart_style(i), "cart " + std::to_string(i + 2) + " of the train",
            Legend::Kind::line, 1.2);
   // right: wheel speeds over time
   double w_lo = 0, w_hi = p.wheel_limit_rad_s;
