@@ -242,9 +242,9 @@ TEST_F(CliSvg, PlanWithTrainAndObstacle) {
   ASSERT_EQ(r.status, 0) << r.out;
   expect_plot(f, 2);
   const std::string text = slurp(f);
-  EXPECT_NE(text.find(">cart 2 of the train</text>"), std::string::npos);
-  EXPECT_NE(text.find(">cart 3 of the train</text>"), std::string::npos);
-  EXPECT_EQ(text.find(">cart 4 of the train</text>"), std::string::npos);
+  EXPECT_NE(text.find(">cart 2</text>"), std::string::npos);
+  EXPECT_NE(text.find(">cart 3</text>"), std::string::npos);
+  EXPECT_EQ(text.find(">cart 4</text>"), std::string::npos);
   EXPECT_NE(text.find("reachable region (8)"), std::string::npos);  // the region is explained
   // path, goals, region, 2 carts; left wheel, right wheel, limit
   EXPECT_EQ(legend_entries(f), 8);

@@ -263,9 +263,9 @@ void write_plan(const std::string& path, const PlanPlot& p) {
                " at " + fmt("%.2f m/s", p.region_speed_m_s) + " from start",
            Legend::Kind::area, 1, "#dde8ff");
   if (!p.obstacles_m.empty()) lm.add(obstacle_st, "obstacles", Legend::Kind::area, 1, "#bbbbbb");
+  Legend lc;  // the carts, in columns (a train may be long)
   for (std::size_t i = 0; i < p.carts_m.size(); ++i)
-    lm.add(cart_style(i), "cart " + std::to_string(i + 2) + " of the train",
-           Legend::Kind::line, 1.2);
+    lc.add(cart_style(i), "cart " + std::to_string(i + 2), Legend::Kind::line, 1.2);
   // right: wheel speeds over time
   double w_lo = 0, w_hi = p.wheel_limit_rad_s;
   for (double w : p.left_rad_s) w_lo = std::min(w_lo, w), w_hi = std::max(w_hi, w);
@@ -298,7 +298,11 @@ void write_plan(const std::string& path, const PlanPlot& p) {
     ls.add(lim, "wheel-speed limit " + fmt("±%.3g rad/s", p.wheel_limit_rad_s),
            Legend::Kind::line, 1.2);
   const double ly = map.bottom() + 48;
-  const double y1 = lm.draw(doc, map.left(), ly, panel + gap, lm.size());
+  double y1 = lm.draw(doc, map.left(), ly, panel + gap, lm.size());
+  if (lc.size() > 0) {
+    doc.text(map.left(), y1 + 10, "the train's carts behind the robot:", "start", 11);
+    y1 = lc.draw(doc, map.left(), y1 + 14, 100, (lc.size() + 4) / 5);
+  }
   const double y2 = ls.draw(doc, speeds.left(), ly, panel, ls.size());
   doc.set_height(std::max(y1, y2) + 10);
   doc.save(path);

@@ -327,11 +327,17 @@ void Plot::axes(const std::vector<std::pair<double, std::string>>& x_ticks,
     for (double v : t) xt.emplace_back(v, tick_label(v, step));
   }
   doc_.begin_group("class='x-ticks'");
-  for (const auto& [v, label] : xt) {
+  for (std::size_t i = 0; i < xt.size(); ++i) {
+    const auto& [v, label] = xt[i];
     const double x = px(v);
+    // a label shrinks to the space between its neighbours' ticks
+    double room = w_px_, size = 11;
+    if (i > 0) room = std::min(room, x - px(xt[i - 1].first));
+    if (i + 1 < xt.size()) room = std::min(room, px(xt[i + 1].first) - x);
+    while (size > 6 && text_width_px(label, size) > room - 2) size -= 0.5;
     if (x_ticks.empty()) doc_.line({x, y_px_}, {x, bottom()}, grid);
     doc_.line({x, bottom()}, {x, bottom() + 5}, ink, 1, "", "class='tick'");
-    doc_.text(x, bottom() + 17, label, "middle", 11, "class='tick-label'");
+    doc_.text(x, bottom() + 17, label, "middle", size, "class='tick-label'");
   }
   doc_.end_group();
   // y ticks
