@@ -48,7 +48,9 @@ Proc run(const std::string& cmd) {
   return r;
 }
 
-std::string quote(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string quote(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
 
 // xmllint --noout: the file is well-formed XML.
 void expect_valid_xml(const fs::path& f) {
@@ -63,7 +65,9 @@ int count(const fs::path& f, const std::string& xpath) {
   return std::atoi(r.out.c_str());
 }
 
-int legend_entries(const fs::path& f) { return count(f, "//*[@class='legend-entry']"); }
+int legend_entries(const fs::path& f) {
+  return count(f, "//*[@class='legend-entry']");
+}
 
 // A readable plot: a title, ticks and labelled axes on both axes of every panel, a legend.
 void expect_plot(const fs::path& f, int panels = 1) {
@@ -93,9 +97,8 @@ const std::string kArgonaut = ARGONAUT_BIN;
 // ---- svg.hpp
 
 TEST(Svg, EscapesTextAndAttributes) {
-  EXPECT_EQ(svg::escape("<space> & \"q\" 'a'"),
-            "&lt;space&gt; &amp; &quot;q&quot; &apos;a&apos;");
-  EXPECT_EQ(svg::escape("ПРИВЕТ"), "ПРИВЕТ");          // UTF-8 kept
+  EXPECT_EQ(svg::escape("<space> & \"q\" 'a'"), "&lt;space&gt; &amp; &quot;q&quot; &apos;a&apos;");
+  EXPECT_EQ(svg::escape("ПРИВЕТ"), "ПРИВЕТ");                 // UTF-8 kept
   EXPECT_EQ(svg::escape(std::string("a\xff\x01z")), "a??z");  // not UTF-8 / not XML: replaced
 }
 
@@ -219,7 +222,7 @@ TEST_F(CliSvg, LocateOnThreeSources) {
   argonaut::audio::write_file(wav, mix);
   std::ofstream(array) << geo.to_json();
   const Proc r = run(kArgonaut + " locate " + quote(wav) + " --array " + quote(array) +
-                    " --sources 3 --json --svg " + quote(f));
+                     " --sources 3 --json --svg " + quote(f));
   ASSERT_EQ(r.status, 0) << r.out;
   expect_plot(f);
   std::set<int> ids;
@@ -236,9 +239,9 @@ TEST_F(CliSvg, LocateOnThreeSources) {
 TEST_F(CliSvg, PlanWithTrainAndObstacle) {
   const fs::path f = out_dir() / "plan.svg", csv = out_dir() / "plan.csv";
   const Proc r = run(kArgonaut +
-                    " plan --start 0,0,0 --goal 1,0.4,0.8 --goal 2,1.2,0.4 --goal 3,1.2,0"
-                    " --train 3 --csv " +
-                    quote(csv) + " --svg " + quote(f));
+                     " plan --start 0,0,0 --goal 1,0.4,0.8 --goal 2,1.2,0.4 --goal 3,1.2,0"
+                     " --train 3 --csv " +
+                     quote(csv) + " --svg " + quote(f));
   ASSERT_EQ(r.status, 0) << r.out;
   expect_plot(f, 2);
   const std::string text = slurp(f);
@@ -251,9 +254,9 @@ TEST_F(CliSvg, PlanWithTrainAndObstacle) {
 
   const fs::path g = out_dir() / "plan-obstacle.svg";
   const Proc r2 = run(kArgonaut +
-                     " plan --goal 3,0,0 --obstacle '1,-0.5;2,-0.5;2,0.5;1,0.5' --clearance 0.2"
-                     " --csv " +
-                     quote(csv) + " --svg " + quote(g));
+                      " plan --goal 3,0,0 --obstacle '1,-0.5;2,-0.5;2,0.5;1,0.5' --clearance 0.2"
+                      " --csv " +
+                      quote(csv) + " --svg " + quote(g));
   ASSERT_EQ(r2.status, 0) << r2.out;
   expect_plot(g, 2);
   EXPECT_NE(slurp(g).find(">obstacles</text>"), std::string::npos);

@@ -44,12 +44,13 @@ void write_svg(const phonemes::Profile& p, const std::vector<Row>& rows, const s
   const bool letters = p.mode == phonemes::Mode::letters;
   plots::PhonemeSet set;
   char title[256];
-  std::snprintf(title, sizeof title,
-                "Phoneme set of profile %s: %zu tones %.2f Hz apart, %.1f-%.1f Hz; fragments %.1f ms",
-                p.name.c_str(), p.tone_count, p.tone_spacing_hz(), p.band_low_hz(),
-                p.band_high_hz(), p.symbol_duration_s() * 1000);
+  std::snprintf(
+      title, sizeof title,
+      "Phoneme set of profile %s: %zu tones %.2f Hz apart, %.1f-%.1f Hz; fragments %.1f ms",
+      p.name.c_str(), p.tone_count, p.tone_spacing_hz(), p.band_low_hz(), p.band_high_hz(),
+      p.symbol_duration_s() * 1000);
   set.title = title;
-  set.x_label = letters ? "letter (its fragments left to right in time order)"
+  set.x_label = letters ? "letter (\u2423 = space; its fragments left to right in time order)"
                         : "preamble, then the hopping sub-bands";
   set.band_low_hz = p.tone_hz(0);
   set.band_high_hz = p.tone_hz(p.tone_count - 1);
@@ -57,8 +58,9 @@ void write_svg(const phonemes::Profile& p, const std::vector<Row>& rows, const s
   for (const Row& r : rows) {
     plots::PhonemeColumn c;
     c.band = !letters && r.label != "preamble";
-    c.label = r.label == "<space>" ? "space" : c.band ? r.label.substr(r.label.rfind(' ') + 1)
-                                                      : r.label;
+    c.label = r.label == "<space>" ? "\u2423"
+              : c.band             ? r.label.substr(r.label.rfind(' ') + 1)
+                                   : r.label;
     for (auto t : r.tones) c.tones_hz.push_back(p.tone_hz(t));
     set.columns.push_back(std::move(c));
   }

@@ -53,7 +53,8 @@ void write_phoneme_set(const std::string& path, const PhonemeSet& set) {
     } else {
       any_sequence = true;
       most_fragments = std::max(most_fragments, c.tones_hz.size());
-      col_w.push_back(std::max(26.0, (any_band ? 14.0 : 9.0) * static_cast<double>(c.tones_hz.size())));
+      col_w.push_back(
+          std::max(26.0, (any_band ? 14.0 : 9.0) * static_cast<double>(c.tones_hz.size())));
     }
   }
   // a short set is widened to a readable plot
@@ -88,12 +89,12 @@ void write_phoneme_set(const std::string& path, const PhonemeSet& set) {
     for (std::size_t k = 0; k < most_fragments; ++k)
       legend.add(svg::style(k), "fragment " + std::to_string(k + 1), Legend::Kind::marker);
   } else if (any_sequence) {
-    legend.add(svg::style(0), "preamble fragments, in time order",
-               Legend::Kind::line_and_marker, 1);
+    legend.add(svg::style(0), "preamble fragments, in time order", Legend::Kind::line_and_marker,
+               1);
   }
   if (any_band)
-    legend.add({"#1565c0", svg::Marker::square, ""},
-               "sub-band: the tones a fragment picks from", Legend::Kind::area, 1, "#dce8f7");
+    legend.add({"#1565c0", svg::Marker::square, ""}, "sub-band: the tones a fragment picks from",
+               Legend::Kind::area, 1, "#dce8f7");
   const double legend_col_w = letters ? 100 : panel_w;
   const auto per_row = std::max<std::size_t>(1, static_cast<std::size_t>(panel_w / legend_col_w));
   const std::size_t rows = (legend.size() + per_row - 1) / per_row;
@@ -156,24 +157,23 @@ void write_phoneme_set(const std::string& path, const PhonemeSet& set) {
 // ---- locate
 
 void write_bearing_tracks(const std::string& path,
-                          const std::map<int, std::vector<BearingPoint>>& tracks,
-                          double duration_s, const std::string& frame) {
+                          const std::map<int, std::vector<BearingPoint>>& tracks, double duration_s,
+                          const std::string& frame) {
   const double left = 70, plot_w = 720, plot_h = 360, legend_col_w = 150;
   const std::size_t rows_per_col = static_cast<std::size_t>(plot_h / Legend::kRowPx);
   Legend legend;
   std::size_t k = 0;
   for (const auto& [id, pts] : tracks)
-    legend.add(svg::style(k++), "track " + std::to_string(id) + ": " +
-                                    std::to_string(pts.size()) + " hops",
+    legend.add(svg::style(k++),
+               "track " + std::to_string(id) + ": " + std::to_string(pts.size()) + " hops",
                Legend::Kind::marker);
   const double legend_w =
       static_cast<double>(std::max<std::size_t>(1, legend.columns(rows_per_col))) * legend_col_w;
   svg::Document doc(left + plot_w + 25 + legend_w + 10);
-  const double top =
-      doc.title("Bearing tracks: azimuth over time (" + frame +
-                " frame); mark size grows with confidence") + 12;
-  svg::Plot plot(doc, left, top, plot_w, plot_h,
-                 {0, std::max(duration_s, 1e-3), "time (s)"},
+  const double top = doc.title("Bearing tracks: azimuth over time (" + frame +
+                               " frame); mark size grows with confidence") +
+                     12;
+  svg::Plot plot(doc, left, top, plot_w, plot_h, {0, std::max(duration_s, 1e-3), "time (s)"},
                  {-180, 180, "azimuth (deg, counter-clockwise from forward)"});
   plot.axes({}, {-180, -135, -90, -45, 0, 45, 90, 135, 180});
   plot.begin_clip();
@@ -181,8 +181,7 @@ void write_bearing_tracks(const std::string& path,
   for (const auto& [id, pts] : tracks) {
     const svg::Style st = svg::style(k++);
     for (const BearingPoint& p : pts)
-      doc.marker(plot.at(p.t_s, p.azimuth_deg), st,
-                 1.5 + 2.5 * std::clamp(p.confidence, 0.0, 1.0));
+      doc.marker(plot.at(p.t_s, p.azimuth_deg), st, 1.5 + 2.5 * std::clamp(p.confidence, 0.0, 1.0));
     if (pts.empty()) continue;
     // the track's number beside its last point, inside the plot
     const Pt end = plot.at(pts.back().t_s, pts.back().azimuth_deg);
@@ -203,8 +202,8 @@ void write_bearing_tracks(const std::string& path,
 void write_plan(const std::string& path, const PlanPlot& p) {
   const double panel = 420, left = 70, gap = 110;
   svg::Document doc(left + panel + gap + panel + 30);
-  const double top = doc.title("Planned path: " + fmt("%.2f s, ", p.duration_s) +
-                               fmt("%.2f m", p.length_m)) + 24;
+  const double top =
+      doc.title("Planned path: " + fmt("%.2f s, ", p.duration_s) + fmt("%.2f m", p.length_m)) + 24;
   // left: the path on the floor, one metre as long in x and y
   Bounds b;
   for (Pt q : p.path_m) b.grow(q);
@@ -276,8 +275,8 @@ void write_plan(const std::string& path, const PlanPlot& p) {
                    {w_lo - wm, w_hi + wm, "wheel speed (rad/s)"});
   speeds.caption("Wheel speeds over time");
   speeds.axes();
-  const svg::Style lw{"#1f77b4", svg::Marker::circle, ""}, rw{"#d62728", svg::Marker::square, "6,3"},
-      lim{"#777777", svg::Marker::circle, "2,3"};
+  const svg::Style lw{"#1f77b4", svg::Marker::circle, ""},
+      rw{"#d62728", svg::Marker::square, "6,3"}, lim{"#777777", svg::Marker::circle, "2,3"};
   speeds.begin_clip();
   for (double s : {p.wheel_limit_rad_s, -p.wheel_limit_rad_s})
     if (s > w_lo - wm && s < w_hi + wm && s != 0)
@@ -295,8 +294,8 @@ void write_plan(const std::string& path, const PlanPlot& p) {
   ls.add(lw, "left wheel", Legend::Kind::line, 1.8);
   ls.add(rw, "right wheel", Legend::Kind::line, 1.8);
   if (p.wheel_limit_rad_s > 0)
-    ls.add(lim, "wheel-speed limit " + fmt("±%.3g rad/s", p.wheel_limit_rad_s),
-           Legend::Kind::line, 1.2);
+    ls.add(lim, "wheel-speed limit " + fmt("±%.3g rad/s", p.wheel_limit_rad_s), Legend::Kind::line,
+           1.2);
   const double ly = map.bottom() + 48;
   double y1 = lm.draw(doc, map.left(), ly, panel + gap, lm.size());
   if (lc.size() > 0) {

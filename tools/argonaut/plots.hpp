@@ -36,17 +36,18 @@ struct BearingPoint {
 };
 
 /// Bearing tracks over time: one style and one legend entry per track.
-void write_bearing_tracks(const std::string& path, const std::map<int, std::vector<BearingPoint>>& tracks,
-                          double duration_s, const std::string& frame);
+void write_bearing_tracks(const std::string& path,
+                          const std::map<int, std::vector<BearingPoint>>& tracks, double duration_s,
+                          const std::string& frame);
 
 // ---- plan --svg
 
 struct PlanPlot {
-  std::vector<svg::Pt> path_m;                      ///< x, y (m) of the planned path
-  std::vector<svg::Pt> goals_m;                     ///< goal positions (m)
-  std::vector<std::vector<svg::Pt>> obstacles_m;    ///< polygons (2 points: a wall)
-  std::vector<std::vector<svg::Pt>> carts_m;        ///< carts 2.. of the train, each a trail
-  std::vector<std::vector<svg::Pt>> regions_m;      ///< reachable region of (8), per branch
+  std::vector<svg::Pt> path_m;                    ///< x, y (m) of the planned path
+  std::vector<svg::Pt> goals_m;                   ///< goal positions (m)
+  std::vector<std::vector<svg::Pt>> obstacles_m;  ///< polygons (2 points: a wall)
+  std::vector<std::vector<svg::Pt>> carts_m;      ///< carts 2.. of the train, each a trail
+  std::vector<std::vector<svg::Pt>> regions_m;    ///< reachable region of (8), per branch
   double region_heading_rad = 0, region_speed_m_s = 0;
   std::vector<double> t_s, left_rad_s, right_rad_s;  ///< wheel speeds over time
   double wheel_limit_rad_s = 0;

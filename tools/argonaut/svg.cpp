@@ -87,11 +87,21 @@ std::string escape(std::string_view s) {
       continue;
     }
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
       default:
         // control characters other than tab/newline are not allowed in XML 1.0 at all
         if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n' && c != '\r')
@@ -134,8 +144,7 @@ Style style(std::size_t i) {
   // i = 10 q + r: colour r, marker (5 q + r) mod 6 -- injective over i < 60 because 5 and 6 are
   // coprime; dash (q + r) mod 4 with colour r -- injective over i < 40.
   const std::size_t r = i % kColours.size(), q = i / kColours.size();
-  return {kColours[r], kMarkers[(5 * q + r) % kMarkers.size()],
-          kDashes[(q + r) % kDashes.size()]};
+  return {kColours[r], kMarkers[(5 * q + r) % kMarkers.size()], kDashes[(q + r) % kDashes.size()]};
 }
 
 double text_width_px(std::string_view s, double size_px) {
@@ -176,8 +185,8 @@ double Document::title(std::string_view t) {
   return y + 8;
 }
 
-void Document::text(double x, double y, std::string_view s, std::string_view anchor,
-                    double size_px, std::string_view extra) {
+void Document::text(double x, double y, std::string_view s, std::string_view anchor, double size_px,
+                    std::string_view extra) {
   body_ += "<text x='" + num(x) + "' y='" + num(y) + "'";
   if (anchor != "start") body_ += " text-anchor='" + escape(anchor) + "'";
   if (size_px != 12) body_ += " font-size='" + num(size_px) + "'";
@@ -233,16 +242,15 @@ void Document::marker(Pt c, const Style& st, double s, std::string_view extra) {
       break;
     case Marker::triangle:
       body_ += "<polygon fill='" + col + "'" + ex + " points='" +
-               points_attr({{c.x, c.y - 1.2 * s}, {c.x - 1.1 * s, c.y + 0.8 * s},
+               points_attr({{c.x, c.y - 1.2 * s},
+                            {c.x - 1.1 * s, c.y + 0.8 * s},
                             {c.x + 1.1 * s, c.y + 0.8 * s}}) +
                "'/>\n";
       break;
     case Marker::diamond:
       body_ += "<polygon fill='" + col + "'" + ex + " points='" +
-               points_attr({{c.x, c.y - 1.25 * s},
-                            {c.x + s, c.y},
-                            {c.x, c.y + 1.25 * s},
-                            {c.x - s, c.y}}) +
+               points_attr(
+                   {{c.x, c.y - 1.25 * s}, {c.x + s, c.y}, {c.x, c.y + 1.25 * s}, {c.x - s, c.y}}) +
                "'/>\n";
       break;
     case Marker::cross:
@@ -262,7 +270,9 @@ void Document::marker(Pt c, const Style& st, double s, std::string_view extra) {
 void Document::begin_group(std::string_view attrs) {
   body_ += "<g" + with_extra(attrs) + ">\n";
 }
-void Document::end_group() { body_ += "</g>\n"; }
+void Document::end_group() {
+  body_ += "</g>\n";
+}
 
 std::string Document::clip_rect(double x, double y, double w, double h) {
   const std::string id = "clip" + std::to_string(++clips_);
@@ -272,10 +282,11 @@ std::string Document::clip_rect(double x, double y, double w, double h) {
 }
 
 std::string Document::str() const {
-  std::string s = "<?xml version='1.0' encoding='UTF-8'?>\n<svg xmlns='http://www.w3.org/2000/svg' "
-                  "width='" +
-                  num(width_) + "' height='" + num(height_) + "' viewBox='0 0 " + num(width_) +
-                  " " + num(height_) + "' font-family='sans-serif' font-size='12'>\n";
+  std::string s =
+      "<?xml version='1.0' encoding='UTF-8'?>\n<svg xmlns='http://www.w3.org/2000/svg' "
+      "width='" +
+      num(width_) + "' height='" + num(height_) + "' viewBox='0 0 " + num(width_) + " " +
+      num(height_) + "' font-family='sans-serif' font-size='12'>\n";
   if (!defs_.empty()) s += "<defs>\n" + defs_ + "</defs>\n";
   s += "<rect width='100%' height='100%' fill='white'/>\n" + body_ + "</svg>\n";
   return s;
@@ -292,7 +303,12 @@ void Document::save(const std::string& path) const {
 // ---- Plot
 
 Plot::Plot(Document& doc, double x_px, double y_px, double w_px, double h_px, Axis x, Axis y)
-    : doc_(doc), x_px_(x_px), y_px_(y_px), w_px_(w_px), h_px_(h_px), x_(std::move(x)),
+    : doc_(doc),
+      x_px_(x_px),
+      y_px_(y_px),
+      w_px_(w_px),
+      h_px_(h_px),
+      x_(std::move(x)),
       y_(std::move(y)) {
   for (Axis* a : {&x_, &y_}) {
     if (!std::isfinite(a->lo) || !std::isfinite(a->hi)) a->lo = 0, a->hi = 1;
@@ -312,8 +328,12 @@ void Plot::equal_aspect() {
   }
 }
 
-double Plot::px(double x) const { return x_px_ + w_px_ * (x - x_.lo) / (x_.hi - x_.lo); }
-double Plot::py(double y) const { return y_px_ + h_px_ * (y_.hi - y) / (y_.hi - y_.lo); }
+double Plot::px(double x) const {
+  return x_px_ + w_px_ * (x - x_.lo) / (x_.hi - x_.lo);
+}
+double Plot::py(double y) const {
+  return y_px_ + h_px_ * (y_.hi - y) / (y_.hi - y_.lo);
+}
 
 void Plot::axes(const std::vector<std::pair<double, std::string>>& x_ticks,
                 const std::vector<double>& y_ticks) {

@@ -16,9 +16,9 @@ void write_world_svg(const std::string& path, const WorldConfig& c, const WorldR
   const double plot_w = c.room_x_m * px_per_m, plot_h = c.room_y_m * px_per_m;
   svg::Document doc(left + plot_w + 25 + legend_w);
   char head[200];
-  std::snprintf(head, sizeof head, "Sound seeking in the %g x %g m room (RT60 %g s): B %s after %.1f s",
-                c.room_x_m, c.room_y_m, c.rt60_s, r.arrived ? "arrived" : "did not arrive",
-                r.time_s);
+  std::snprintf(head, sizeof head,
+                "Sound seeking in the %g x %g m room (RT60 %g s): B %s after %.1f s", c.room_x_m,
+                c.room_y_m, c.rt60_s, r.arrived ? "arrived" : "did not arrive", r.time_s);
   const double top = doc.title(head) + 10;
   svg::Plot room(doc, left, top, plot_w, plot_h, {0, c.room_x_m, "x (m)"},
                  {0, c.room_y_m, "y (m)"});
@@ -38,8 +38,8 @@ void write_world_svg(const std::string& path, const WorldConfig& c, const WorldR
              room.at(b.pose.x_m + len * std::cos(ang), b.pose.y_m + len * std::sin(ang)),
              ray.colour, 1, ray.dash, op);
   }
-  doc.circle(room.at(c.caller_x_m, c.caller_y_m), c.stop_distance_m * px_per_m, "none",
-             stop.colour, "stroke-dasharray='3,3'");
+  doc.circle(room.at(c.caller_x_m, c.caller_y_m), c.stop_distance_m * px_per_m, "none", stop.colour,
+             "stroke-dasharray='3,3'");
   std::vector<svg::Pt> t_px, o_px;
   for (std::size_t i = 0; i < r.path.size(); i += 5) {
     t_px.push_back(room.at(r.path[i].truth.x_m, r.path[i].truth.y_m));
@@ -55,7 +55,8 @@ void write_world_svg(const std::string& path, const WorldConfig& c, const WorldR
     const svg::Pt at = room.at(p.x_m, p.y_m);
     doc.circle(at, 0.18 * px_per_m, st.colour, "#333333", "fill-opacity='0.8'");
     if (heading)
-      doc.line(at, room.at(p.x_m + 0.3 * std::cos(p.theta_rad), p.y_m + 0.3 * std::sin(p.theta_rad)),
+      doc.line(at,
+               room.at(p.x_m + 0.3 * std::cos(p.theta_rad), p.y_m + 0.3 * std::sin(p.theta_rad)),
                "#000000", 2);
   };
   robot({c.caller_x_m, c.caller_y_m, 0}, a_st, false);
