@@ -380,8 +380,8 @@ void Plot::axes(const std::vector<std::pair<double, std::string>>& x_ticks,
     while (size > 8 && text_width_px(s, size) > room_px) size -= 0.5;
     return size;
   };
-  doc_.text(x_px_ + w_px_ / 2, bottom() + 34, x_.label, "middle", fit(x_.label, w_px_ + 40),
-            "class='axis-label'");
+  doc_.text(x_px_ + w_px_ / 2, bottom() + 34, x_.label, "middle",
+            fit(x_.label, std::max(w_px_ + 40, 440.0)), "class='axis-label'");
   const double ly = y_px_ + h_px_ / 2, lx = x_px_ - 44;
   doc_.text(lx, ly, y_.label, "middle", fit(y_.label, h_px_ + 20),
             "class='axis-label' transform='rotate(-90 " + std::to_string(lx) + " " +
