@@ -48,11 +48,20 @@ double TrackingController::shaped(double x) const noexcept {
 WheelCommand TrackingController::step(const Trajectory& ref, double t_s,
                                       const Pose& measured) noexcept {
   WheelCommand cmd;
-  if (ref.empty()) {
+  auto refuse = [&cmd](CommandStatus why) {
     cmd.stop = true;
+    cmd.status = why;
     return cmd;
-  }
+  };
+  if (ref.empty()) return refuse(CommandStatus::finished);
+  if (!std::isfinite(t_s)) return refuse(CommandStatus::invalid_time);
+  if (!std::isfinite(measured.x_m) || !std::isfinite(measured.y_m) ||
+      !std::isfinite(measured.theta_rad))
+    return refuse(CommandStatus::invalid_pose);
   const MotionState rs = ref.at(t_s);
+  if (!std::isfinite(rs.pose.x_m) || !std::isfinite(rs.pose.y_m) ||
+      !std::isfinite(rs.pose.theta_rad) || !std::isfinite(rs.v_m_s))
+    return refuse(CommandStatus::invalid_reference);
   // Feed-forward: mean wheel speeds over the coming period (exact for linear wheel speeds,
   // so on a perfect plant the heading is reproduced at every sample: the "second derivative"
   // of section 4, the trajectory's own rotation, is in here).
@@ -63,11 +72,12 @@ WheelCommand TrackingController::step(const Trajectory& ref, double t_s,
   const double e_along = c * ex + s * ey, e_lat = -s * ex + c * ey;
   const double dir = rs.v_m_s >= 0 ? 1.0 : -1.0;
   double theta_des = rs.pose.theta_rad;
+  double integral = integral_m_s_;  // kept only when the command is finite
   if (c_.position_feedback) {
     // Look-ahead point: steer so that the lateral error would vanish over lookahead_m,
     // with integral action against constant biases (radius errors).
-    if (t_s < ref.duration_s()) integral_m_s_ += e_lat * dt_s_;
-    const double lat = e_lat + c_.lateral_integral_1_s * integral_m_s_;
+    if (t_s < ref.duration_s()) integral += e_lat * dt_s_;
+    const double lat = e_lat + c_.lateral_integral_1_s * integral;
     theta_des -= dir * std::atan(lat / c_.lookahead_m);
   }
   const double da = wrap_angle_rad(measured.theta_rad - theta_des);
@@ -82,7 +92,11 @@ WheelCommand TrackingController::step(const Trajectory& ref, double t_s,
     v /= 4;
   if (c_.position_feedback) v -= c_.along_gain_1_s * e_along * (ad < c_.epsilon_rad ? 1 : 0);
   // Corrected (11) (ERRATA 6): rim speeds v -+ a omega, wheel speeds divided by r.
-  cmd.wheels = inverse_kinematics(g_, {v, omega});
+  const WheelSpeeds w = inverse_kinematics(g_, {v, omega});
+  if (!std::isfinite(w.left_rad_s) || !std::isfinite(w.right_rad_s))  // e.g. an overflowing error
+    return refuse(CommandStatus::invalid_reference);
+  integral_m_s_ = integral;
+  cmd.wheels = w;
   cmd.limited = limit_preserving_curvature(cmd.wheels, limits_.max_rad_s);
   return cmd;
 }
@@ -96,6 +110,27 @@ SimResult simulate_closed_loop(const DriveGeometry& g, const Trajectory& ref,
   if (!(plant.slip >= 0 && plant.slip < 1))
     throw std::invalid_argument("motion: slip must be in [0, 1), got " +
                                 std::to_string(plant.slip));
+  auto finite_nonneg = [](double x, const char* what) {
+    if (!(std::isfinite(x) && x >= 0))
+      throw std::invalid_argument(std::string("motion: closed-loop ") + what +
+                                  " must be finite and >= 0, got " + std::to_string(x));
+  };
+  finite_nonneg(settle_s, "settle time");
+  finite_nonneg(plant.wheel_noise_rad_s, "wheel noise");
+  finite_nonneg(plant.localiser_noise_m, "localiser noise");
+  finite_nonneg(plant.localiser_noise_rad, "localiser heading noise");
+  if (!(std::isfinite(plant.left_radius_error) && std::isfinite(plant.right_radius_error) &&
+        plant.left_radius_error > -1 && plant.right_radius_error > -1))
+    throw std::invalid_argument("motion: wheel radius errors must be finite and > -1");
+  if (start) validate_pose(*start, "closed-loop start");
+  // Memory is one sample per period: bound it (kMaxClosedLoopSteps samples of ~80 bytes).
+  const double steps_needed = std::ceil((ref.duration_s() + settle_s) / dt_s);
+  if (!(steps_needed <= static_cast<double>(kMaxClosedLoopSteps)))
+    throw std::invalid_argument("motion: closed-loop run of " +
+                                std::to_string(ref.duration_s() + settle_s) + " s at a period of " +
+                                std::to_string(dt_s) + " s needs " + std::to_string(steps_needed) +
+                                " steps, over the limit of " +
+                                std::to_string(kMaxClosedLoopSteps));
   SimResult res;
   std::mt19937 rng(plant.seed);
   std::normal_distribution<double> n01(0, 1);

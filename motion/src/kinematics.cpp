@@ -19,6 +19,22 @@ double sinc(double x) noexcept {
 }
 }  // namespace
 
+const char* to_string(CommandStatus s) noexcept {
+  switch (s) {
+    case CommandStatus::ok:
+      return "ok";
+    case CommandStatus::finished:
+      return "finished";
+    case CommandStatus::invalid_pose:
+      return "the measured pose is not finite";
+    case CommandStatus::invalid_time:
+      return "the time is not finite";
+    case CommandStatus::invalid_reference:
+      return "the reference state is not finite";
+  }
+  return "unknown";
+}
+
 void DriveGeometry::validate() const {
   if (!(std::isfinite(wheel_radius_m) && wheel_radius_m > 0))
     throw std::invalid_argument("motion: wheel radius r must be finite and > 0, got " +
@@ -82,6 +98,9 @@ Odometry::Odometry(const DriveGeometry& geometry, const Pose& start, double phi_
     : g_(geometry), pose_(start), phi_left_rad_(phi_left_rad), phi_right_rad_(phi_right_rad) {
   g_.validate();
   validate_pose(start, "odometry start");
+  if (!std::isfinite(phi_left_rad) || !std::isfinite(phi_right_rad))
+    throw std::invalid_argument("motion: odometry start wheel angles must be finite, got " +
+                                num(phi_left_rad) + ", " + num(phi_right_rad));
 }
 
 void Odometry::update(double phi_left_rad, double phi_right_rad) noexcept {

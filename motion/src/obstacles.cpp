@@ -173,16 +173,21 @@ const char* to_string(RouteStatus s) noexcept {
 }
 
 double min_clearance_m(const Trajectory& t, std::span<const Polygon> obstacles, double step_m) {
+  if (!(std::isfinite(step_m) && step_m > 0))
+    throw std::invalid_argument("motion: clearance sampling step must be finite and > 0, got " +
+                                std::to_string(step_m));
   double d = std::numeric_limits<double>::infinity();
   if (t.empty() || obstacles.empty()) return d;
   double tt = 0;
   const double T = t.duration_s();
+  // At most kMaxClearanceSamples samples: the time step never drops below T / that.
+  const double dt_min = T / static_cast<double>(kMaxClearanceSamples);
   for (;;) {
     const MotionState s = t.at(tt);
     d = std::min(d, dist_all(obstacles, {s.pose.x_m, s.pose.y_m}));
     if (tt >= T) break;
     const double v = std::abs(s.v_m_s);
-    tt = std::min(T, tt + std::min(0.01, v > 0 ? step_m / v : 0.01));
+    tt = std::min(T, tt + std::max(dt_min, std::min(0.01, v > 0 ? step_m / v : 0.01)));
   }
   return d;
 }

@@ -22,6 +22,22 @@ void SeekingConfig::validate() const {
   pos(gate_rad, "gate");
   pos(max_wheel_accel_rad_s2, "wheel acceleration");
   pos(control_period_s, "control period");
+  auto nonneg = [](double x, const char* what) {
+    if (!(std::isfinite(x) && x >= 0))
+      throw std::invalid_argument(std::string("motion: seeking ") + what +
+                                  " must be finite and >= 0, got " + std::to_string(x));
+  };
+  nonneg(min_spread_rad, "min spread");
+  nonneg(min_baseline_m, "min baseline");
+  nonneg(replan_shift_m, "re-plan shift");
+  if (!(min_confidence >= 0 && min_confidence <= 1))
+    throw std::invalid_argument("motion: seeking min confidence must be in [0, 1], got " +
+                                std::to_string(min_confidence));
+  if (contradictions_to_reset < 1)
+    throw std::invalid_argument("motion: seeking contradictions_to_reset must be >= 1, got " +
+                                std::to_string(contradictions_to_reset));
+  if (source_level_db && !std::isfinite(*source_level_db))
+    throw std::invalid_argument("motion: seeking source level must be finite");
   if (cruise_m_s / geometry.wheel_radius_m > limits.max_rad_s)
     throw std::invalid_argument("motion: seeking cruise speed " + std::to_string(cruise_m_s) +
                                 " m/s exceeds the wheel limit");
@@ -149,9 +165,14 @@ void SoundSeeking::replan(const Pose& pose, double now_s) noexcept {
 WheelCommand SoundSeeking::update(const direction::BearingEvent& ev, const Pose& odo_at_event,
                                   double now_s) noexcept {
   const double t_ev = ev.time_s();
-  if (!(ev.confidence >= c_.min_confidence)) {
+  const bool finite_pose = std::isfinite(odo_at_event.x_m) && std::isfinite(odo_at_event.y_m) &&
+                           std::isfinite(odo_at_event.theta_rad);
+  if (!std::isfinite(ev.azimuth_robot_rad) || !std::isfinite(ev.confidence) ||
+      !std::isfinite(t_ev) || !finite_pose || (c_.source_level_db && !std::isfinite(ev.level_db))) {
+    ++counters_.invalid;
+  } else if (!(ev.confidence >= c_.min_confidence)) {
     ++counters_.low_confidence;
-  } else if (!(now_s - t_ev <= c_.max_age_s) || !std::isfinite(odo_at_event.x_m)) {
+  } else if (!(now_s - t_ev <= c_.max_age_s)) {
     ++counters_.stale;
   } else {
     const double world = wrap_angle_rad(odo_at_event.theta_rad + ev.azimuth_robot_rad);
@@ -208,6 +229,17 @@ WheelCommand SoundSeeking::slew(WheelSpeeds w, double now_s) noexcept {
 }
 
 WheelCommand SoundSeeking::step(const Pose& pose, double now_s) noexcept {
+  const bool finite_pose =
+      std::isfinite(pose.x_m) && std::isfinite(pose.y_m) && std::isfinite(pose.theta_rad);
+  if (!finite_pose || !std::isfinite(now_s)) {
+    // Refuse: stop now (no slew from a state we cannot trust) and say why.
+    ++counters_.invalid;
+    last_cmd_ = {};
+    WheelCommand c;
+    c.stop = true;
+    c.status = finite_pose ? CommandStatus::invalid_time : CommandStatus::invalid_pose;
+    return c;
+  }
   last_pose_ = pose;
   switch (phase_) {
     case SeekPhase::waiting:
@@ -215,6 +247,7 @@ WheelCommand SoundSeeking::step(const Pose& pose, double now_s) noexcept {
     case SeekPhase::arrived: {
       WheelCommand c = slew({0, 0}, now_s);
       c.stop = c.wheels.left_rad_s == 0 && c.wheels.right_rad_s == 0;
+      if (c.stop) c.status = CommandStatus::finished;
       return c;
     }
     case SeekPhase::bearing_only: {

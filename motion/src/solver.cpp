@@ -252,7 +252,12 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       return Eval{cross(m.m1, e), dot(N, e) / std::norm(N)};
     };
     const double lo = std::max(opt.min_time_s, min_time_for_turn(c, d0, wmax));
-    const double hi = opt.max_time_s;
+    // The segment's phase rate is max(|B|, |2 dtheta - B|) with B = r D0 T / (2a): past the
+    // T where that reaches kMaxSegmentPhaseRad no Segment exists, so the search (and its cost,
+    // ~phase / 4 Taylor pieces per evaluation) stops there, whatever T_max is.
+    double hi = opt.max_time_s;
+    if (d0 != 0)
+      hi = std::min(hi, (kMaxSegmentPhaseRad - 2 * std::abs(dth)) * 2 * a / (r * std::abs(d0)));
     if (lo > hi) continue;
     any_turn = true;
     // g(T) = cross(m1, zeta) - T v0 cross(m1, m0) with m0, m1 functions of B = r D0 T / (2a)
@@ -267,6 +272,8 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
                  const double w11 = eval(T).w11;
                  const WheelSpeeds w1{w11, w11 + c / T - d0};
                  if (over(w1, wmax) || !std::isfinite(w11)) return;
+                 if (!(Segment::phase_bound_rad(g, w_start, w1, T) <= kMaxSegmentPhaseRad))
+                   return;
                  const Segment s(g, start, w_start, w1, T);
                  if (lands(s.end_pose(), target, scale)) push(out, s);
                });
@@ -313,6 +320,9 @@ struct TwoSpiralProblem {
     const double sm = 2 * e.vm / g.wheel_radius_m;
     const WheelSpeeds wm{(sm - e.dm) / 2, (sm + e.dm) / 2};
     if (!std::isfinite(sm) || over(wm, wmax)) return false;
+    if (!(Segment::phase_bound_rad(g, w_start, wm, rho * T) <= kMaxSegmentPhaseRad &&
+          Segment::phase_bound_rad(g, wm, w_final, (1 - rho) * T) <= kMaxSegmentPhaseRad))
+      return false;  // no Segment exists (the moments above were NaN there anyway)
     const Segment s1(g, start, w_start, wm, rho * T);
     const Segment s2(g, s1.end_pose(), wm, w_final, (1 - rho) * T);
     if (!lands(s2.end_pose(), target, scale)) return false;
@@ -502,6 +512,10 @@ std::vector<Point> reachable_region(const DriveGeometry& g, const Pose& start,
   check_speeds(w_start, "start");
   const double r = g.wheel_radius_m, a = g.half_track_m, wmax = opt.limits.max_rad_s;
   std::vector<Point> lo_curve, hi_curve;
+  if (samples > kMaxRegionSamples)
+    throw std::invalid_argument("motion: reachable_region samples must be <= " +
+                                std::to_string(kMaxRegionSamples) + ", got " +
+                                std::to_string(samples));
   if (over(w_start, wmax) || samples < 2) return {};
   const double d0 = w_start.right_rad_s - w_start.left_rad_s;
   const double dth = wrap_angle_rad(theta1_rad - start.theta_rad);
@@ -516,6 +530,8 @@ std::vector<Point> reachable_region(const DriveGeometry& g, const Pose& start,
     if (wlo > whi) continue;
     for (int side = 0; side < 2; ++side) {
       const double w11 = side == 0 ? wlo : whi;
+      if (!(Segment::phase_bound_rad(g, w_start, {w11, w11 + d1}, T) <= kMaxSegmentPhaseRad))
+        continue;  // beyond what one Segment may sweep
       const Segment s(g, start, w_start, {w11, w11 + d1}, T);
       (side == 0 ? lo_curve : hi_curve).push_back({s.end_pose().x_m, s.end_pose().y_m});
     }
@@ -574,6 +590,24 @@ DubinsPath dubins_csc(const Pose& from, const Pose& to, double R) {
 
 std::vector<Pose> dubins_waypoints(const Pose& from, const Pose& to, const DubinsPath& d,
                                    double max_arc_rad, double max_straight_m) {
+  validate_pose(from, "Dubins start");
+  validate_pose(to, "Dubins goal");
+  if (!(std::isfinite(max_arc_rad) && max_arc_rad > 0) ||
+      !(std::isfinite(max_straight_m) && max_straight_m > 0))
+    throw std::invalid_argument("motion: Dubins piece sizes must be finite and > 0, got " +
+                                std::to_string(max_arc_rad) + " rad, " +
+                                std::to_string(max_straight_m) + " m");
+  if (!(std::isfinite(d.radius_m) && d.radius_m > 0 && std::isfinite(d.straight_m) &&
+        d.straight_m >= 0 && std::isfinite(d.arc1_rad) && std::isfinite(d.arc2_rad)))
+    throw std::invalid_argument("motion: Dubins path must be finite with a radius > 0");
+  const double pieces = std::ceil(d.straight_m / max_straight_m) +
+                        std::ceil(std::abs(d.arc1_rad) / max_arc_rad) +
+                        std::ceil(std::abs(d.arc2_rad) / max_arc_rad);
+  if (!(pieces <= static_cast<double>(kMaxDubinsPieces)))
+    throw std::invalid_argument("motion: the route (" + std::to_string(d.length_m()) +
+                                " m) needs " + std::to_string(pieces) +
+                                " pieces, over the limit of " + std::to_string(kMaxDubinsPieces) +
+                                ": the goal is too far for this time window and speed");
   std::vector<Pose> out;
   const double R = d.radius_m;
   auto arc = [&](Pose p, bool left, double ang) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -32,11 +33,15 @@ Moments fresnel_moments(double A, double B, double u) noexcept {
   // converges with no cancellation to speak of (terms peak at R^2/2 = 2).
   constexpr double R = 2.0;
   Moments out{{0, 0}, {0, 0}};
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  if (!std::isfinite(A) || !std::isfinite(B) || !std::isfinite(u)) return {{kNaN, kNaN}, {kNaN, kNaN}};
   if (!(u > 0)) return out;
   const double bmax = std::max(std::abs(B), std::abs(B + A * u));
+  // Refuse rather than cap the piece count (a capped count gives wrong moments).
+  if (bmax * u > (1 + 1e-6) * kMaxSegmentPhaseRad) return {{kNaN, kNaN}, {kNaN, kNaN}};
   const double delta_max = 2 * R / (bmax + std::sqrt(bmax * bmax + 2 * std::abs(A) * R));
   const double pieces = std::ceil(u / (2 * delta_max));
-  const long n = pieces < 1 ? 1 : static_cast<long>(std::min(pieces, 1e7));
+  const long n = pieces < 1 ? 1 : static_cast<long>(pieces);
   const double delta = u / (2 * static_cast<double>(n));
   double m0r = 0, m0i = 0, m1r = 0, m1i = 0;
   for (long j = 0; j < n; ++j) {
@@ -101,7 +106,20 @@ Segment::Segment(const DriveGeometry& geometry, const Pose& start, const WheelSp
   if (!(std::isfinite(duration_s) && duration_s > 0))
     throw std::invalid_argument("motion: segment duration T must be finite and > 0, got " +
                                 num(duration_s));
+  const double phase = phase_bound_rad(g_, w0_, w1_, T_);
+  if (!(phase <= kMaxSegmentPhaseRad))
+    throw std::invalid_argument("motion: segment sweeps a heading phase of up to " + num(phase) +
+                                " rad (max |omega| T), over the limit of " +
+                                num(kMaxSegmentPhaseRad) + " rad: split the motion");
   end_ = pose_at(T_);
+}
+
+double Segment::phase_bound_rad(const DriveGeometry& g, const WheelSpeeds& w0,
+                                const WheelSpeeds& w1, double T) noexcept {
+  const double k = g.wheel_radius_m / (2 * g.half_track_m);
+  return k * std::max(std::abs(w0.right_rad_s - w0.left_rad_s),
+                      std::abs(w1.right_rad_s - w1.left_rad_s)) *
+         std::abs(T);
 }
 
 Segment Segment::line(const DriveGeometry& g, const Pose& start, double length_m, double v_m_s) {

@@ -11,7 +11,9 @@ namespace argonaut::motion {
 
 void TrainGeometry::validate() const {
   drive.validate();
-  if (carts == 0) throw std::invalid_argument("motion: a train needs at least one cart");
+  if (carts == 0 || carts > kMaxCarts)
+    throw std::invalid_argument("motion: a train has 1 to " + std::to_string(kMaxCarts) +
+                                " carts, got " + std::to_string(carts));
   if (!(std::isfinite(hinge_behind_m) && hinge_behind_m >= 0))
     throw std::invalid_argument("motion: hinge offset c must be finite and >= 0, got " +
                                 std::to_string(hinge_behind_m));
@@ -32,6 +34,8 @@ RobotTrain::RobotTrain(const TrainGeometry& g, const Pose& lead,
     throw std::invalid_argument("motion: train needs one heading per cart, got " +
                                 std::to_string(headings_rad.size()) + " for " +
                                 std::to_string(g.carts));
+  for (double h : headings_rad)
+    if (!std::isfinite(h)) throw std::invalid_argument("motion: train headings must be finite");
   poses_.assign(g.carts, lead);
   th_[0] = lead.theta_rad;
   k1_.resize(g.carts), k2_.resize(g.carts), k3_.resize(g.carts), k4_.resize(g.carts);
@@ -89,6 +93,9 @@ std::vector<WheelSpeeds> RobotTrain::wheel_speeds(const WheelSpeeds& lead) const
 }
 
 void RobotTrain::advance(const Trajectory& lead_path, double t_s, double dt_s) {
+  if (!std::isfinite(t_s) || !(std::isfinite(dt_s) && dt_s > 0))
+    throw std::invalid_argument("motion: train advance needs a finite time and a step > 0, got t " +
+                                std::to_string(t_s) + " s, dt " + std::to_string(dt_s) + " s");
   auto lead_at = [&](double t) {
     const MotionState s = lead_path.at(t);
     return BodyVelocity{s.v_m_s, s.omega_rad_s};
@@ -125,6 +132,30 @@ TrainRun simulate_train(const TrainGeometry& g, const Trajectory& lead_path, dou
   if (lead_path.empty()) throw std::invalid_argument("motion: train simulation needs a path");
   if (!(dt_s > 0 && std::isfinite(dt_s)))
     throw std::invalid_argument("motion: train time step must be > 0, got " + std::to_string(dt_s));
+  if (!(record_every_s > 0 && std::isfinite(record_every_s)))
+    throw std::invalid_argument("motion: train record interval must be finite and > 0, got " +
+                                std::to_string(record_every_s));
+  if (start && start->poses().size() != g.carts)
+    throw std::invalid_argument("motion: train start has " +
+                                std::to_string(start->poses().size()) + " carts, geometry " +
+                                std::to_string(g.carts));
+  // Memory: the step times, and per recorded sample a pose and an off-track figure per cart.
+  {
+    double steps = 0;
+    for (const Segment& seg : lead_path.segments())
+      steps += std::max(1.0, std::ceil(seg.duration_s() / dt_s - 1e-9));
+    const double samples = std::min(steps, std::ceil(lead_path.duration_s() / record_every_s)) + 2;
+    if (!(steps <= static_cast<double>(kMaxTrainSteps)))
+      throw std::invalid_argument("motion: train run of " + std::to_string(lead_path.duration_s()) +
+                                  " s at a step of " + std::to_string(dt_s) + " s needs " +
+                                  std::to_string(steps) + " steps, over the limit of " +
+                                  std::to_string(kMaxTrainSteps));
+    if (!(samples * static_cast<double>(g.carts) <= static_cast<double>(kMaxTrainRecord)))
+      throw std::invalid_argument("motion: train run would record " + std::to_string(samples) +
+                                  " samples x " + std::to_string(g.carts) +
+                                  " carts, over the limit of " + std::to_string(kMaxTrainRecord) +
+                                  " cart poses: record less often");
+  }
   RobotTrain train = start ? *start : RobotTrain(g, lead_path.at(0).pose);
   TrainRun run;
   const std::size_t n = g.carts;
@@ -153,7 +184,8 @@ TrainRun simulate_train(const TrainGeometry& g, const Trajectory& lead_path, dou
   }
   double next_record = 0;
   const std::size_t every =
-      std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(record_every_s / dt_s)));
+      std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(
+                                   std::min(record_every_s / dt_s, 1e9))));
   for (std::size_t k = 0; k < times.size(); ++k) {
     const double t = times[k];
     if (k > 0) train.advance(lead_path, times[k - 1], t - times[k - 1]);
@@ -190,6 +222,12 @@ CorridorPlan plan_corridor(const TrainGeometry& g, const std::vector<Point>& cor
                            double dt_s) {
   g.validate();
   if (corners.size() < 2) throw std::invalid_argument("motion: a corridor needs >= 2 points");
+  for (const Point& p : corners)
+    if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m))
+      throw std::invalid_argument("motion: corridor corners must be finite");
+  if (!(std::isfinite(cruise_m_s) && cruise_m_s > 0))
+    throw std::invalid_argument("motion: corridor cruise speed must be finite and > 0, got " +
+                                std::to_string(cruise_m_s));
   if (!(half_width_m > 0))
     throw std::invalid_argument("motion: corridor half-width must be > 0, got " +
                                 std::to_string(half_width_m));

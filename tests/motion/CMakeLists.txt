@@ -6,3 +6,4 @@ argonaut_test(motion_controller_test SOURCES controller_test.cpp LIBS argonaut::
 argonaut_test(motion_train_test SOURCES train_test.cpp LIBS argonaut::motion)
 argonaut_test(motion_seeking_test SOURCES seeking_test.cpp LIBS argonaut::motion)
 argonaut_test(motion_obstacles_test SOURCES obstacles_test.cpp LIBS argonaut::motion)
+argonaut_test(motion_bad_input_test SOURCES bad_input_test.cpp LIBS argonaut::motion)

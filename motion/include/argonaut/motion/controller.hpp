@@ -30,6 +30,8 @@ class TrackingController {
   TrackingController(const DriveGeometry& g, const WheelLimits& limits,
                      const ControllerConfig& config, double dt_s);
   /// Command for the period [t, t + dt] from the measured (or estimated) pose at t.
+  /// A non-finite pose, time or reference state is refused: zero wheels, stop set, and the
+  /// reason in `status` (the integral state is left as it was).
   [[nodiscard]] WheelCommand step(const Trajectory& ref, double t_s, const Pose& measured) noexcept;
   void reset() noexcept { integral_m_s_ = 0; }
   /// The shaped heading correction of (9), smoothed near zero (see MOTION.md): for
@@ -80,8 +82,13 @@ struct SimResult {
   double max_command_jump_rad_s = 0;  ///< largest change of a wheel command between periods
 };
 
+/// Most periods simulate_closed_loop runs (it keeps one SimSample per period: <= ~80 MB).
+inline constexpr long kMaxClosedLoopSteps = 1'000'000;
+
 /// Runs the controller at period dt_s over the trajectory (plus settle_s at its end).
-/// @throws std::invalid_argument for bad inputs.
+/// @throws std::invalid_argument for bad inputs: non-finite or negative settle time or noise,
+/// slip outside [0, 1), radius errors <= -1, a non-finite start, or more than
+/// kMaxClosedLoopSteps periods.
 [[nodiscard]] SimResult simulate_closed_loop(const DriveGeometry& g, const Trajectory& ref,
                                              const WheelLimits& limits,
                                              const ControllerConfig& config,

@@ -62,8 +62,11 @@ struct ObstaclePlan {
                                        std::span<const Polygon> obstacles,
                                        const ObstacleOptions& opt, const WheelSpeeds& w_final = {});
 
+/// Most samples min_clearance_m takes (a long, slow trajectory is sampled more coarsely).
+inline constexpr std::size_t kMaxClearanceSamples = 1'000'000;
 /// Smallest distance of the trajectory (sampled every `step_m` of path length, at least every
-/// 10 ms) to any obstacle.
+/// 10 ms, at most kMaxClearanceSamples samples) to any obstacle.
+/// @throws std::invalid_argument for a step_m that is not finite and > 0.
 [[nodiscard]] double min_clearance_m(const Trajectory& t, std::span<const Polygon> obstacles,
                                      double step_m = 0.01);
 

@@ -29,13 +29,16 @@ struct SeekingConfig {
   double replan_shift_m = 0.05;        ///< re-plan when the estimate moves more than this
   std::optional<double> source_level_db;  ///< level at 1 m (same scale as level_db): ranging
   double control_period_s = 0.02;
-  /// @throws std::invalid_argument for bad geometry, limits or non-positive distances/speeds.
+  /// @throws std::invalid_argument for bad geometry, limits, non-positive distances/speeds,
+  /// a confidence outside [0, 1], negative spreads/shifts, contradictions_to_reset < 1, or a
+  /// non-finite source level.
   void validate() const;
 };
 
 struct SeekingCounters {
   unsigned accepted = 0, stale = 0, low_confidence = 0, contradictory = 0, resets = 0, replans = 0,
            plan_failures = 0;
+  unsigned invalid = 0;  ///< events or ticks refused for a non-finite value (pose, time, bearing)
 };
 
 enum class SeekPhase { waiting, bearing_only, homing, arrived };
@@ -45,10 +48,12 @@ class SoundSeeking {
   /// @throws std::invalid_argument (SeekingConfig::validate).
   explicit SoundSeeking(const SeekingConfig& config);
   /// A new bearing with the odometry pose at the event's time; now_s on the event's clock
-  /// (BearingEvent::time_s()). Returns the command for now. noexcept; rejections are counted.
+  /// (BearingEvent::time_s()). Returns the command for now. noexcept; rejections are counted
+  /// (a non-finite bearing, confidence, level or pose in `invalid`).
   WheelCommand update(const direction::BearingEvent& event, const Pose& odometry_at_event,
                       double now_s) noexcept;
-  /// Control tick with the current odometry pose.
+  /// Control tick with the current odometry pose. A non-finite pose or time is refused: zero
+  /// wheels, stop set, status says why, counted in `invalid`.
   WheelCommand step(const Pose& odometry_now, double now_s) noexcept;
   [[nodiscard]] std::optional<Point> source_estimate() const noexcept { return estimate_; }
   [[nodiscard]] SeekPhase phase() const noexcept { return phase_; }

@@ -93,8 +93,11 @@ struct Point {
     const DriveGeometry& g, const Pose& start, double w_start_rad_s, double theta1_rad,
     const SolverOptions& opt);
 
+/// Most samples reachable_region takes (its output has two points per sample).
+inline constexpr std::size_t kMaxRegionSamples = 100'000;
 /// Reachability region for general start speeds (heading branch k = 0): the outline traced by
 /// the extreme admissible w11 over the feasible time window and by the window's ends.
+/// @throws std::invalid_argument for bad inputs or samples > kMaxRegionSamples.
 [[nodiscard]] std::vector<Point> reachable_region(const DriveGeometry& g, const Pose& start,
                                                   const WheelSpeeds& w_start, double theta1_rad,
                                                   const SolverOptions& opt,
@@ -125,8 +128,12 @@ struct DubinsPath {
   }
 };
 [[nodiscard]] DubinsPath dubins_csc(const Pose& from, const Pose& to, double radius_m);
+/// Most pieces dubins_waypoints cuts a path into (the composite planner plans one leg each).
+inline constexpr std::size_t kMaxDubinsPieces = 2000;
 /// Poses along a Dubins path (exclusive of `from`, inclusive of `to`): arc ends, arcs cut into
 /// pieces of at most max_arc_rad, straights into pieces of at most max_straight_m.
+/// @throws std::invalid_argument for non-finite poses or path, piece sizes <= 0, or more than
+/// kMaxDubinsPieces pieces (so plan_through refuses a goal too far for its window and speed).
 [[nodiscard]] std::vector<Pose> dubins_waypoints(const Pose& from, const Pose& to,
                                                  const DubinsPath& d, double max_arc_rad,
                                                  double max_straight_m);
@@ -135,7 +142,8 @@ struct DubinsPath {
 [[nodiscard]] double default_turn_radius_m(const DriveGeometry& g, double v_m_s,
                                            const WheelLimits& lim) noexcept;
 
-/// @throws std::invalid_argument for bad geometry/options, non-finite poses, cruise <= 0.
+/// @throws std::invalid_argument for bad geometry/options, non-finite poses, cruise <= 0, or a
+/// leg whose Dubins fallback needs more than kMaxDubinsPieces pieces.
 [[nodiscard]] PathPlan plan_through(const DriveGeometry& g, const Pose& start,
                                     const WheelSpeeds& w_start, std::span<const Pose> poses,
                                     double cruise_m_s, const SolverOptions& opt,

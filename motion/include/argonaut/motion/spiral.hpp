@@ -32,8 +32,17 @@ namespace detail {
 struct Moments {
   std::complex<double> m0, m1;
 };
+/// Returns NaN moments (a refusal, not a wrong value) when the phase rate max(|B|, |B + A u|)
+/// times u exceeds kMaxSegmentPhaseRad (every Segment stays within it), or when A, B or u is
+/// not finite: the cost is one piece per ~4 rad of phase, so it stays bounded (<= ~2500).
 [[nodiscard]] Moments fresnel_moments(double A, double B, double u = 1.0) noexcept;
 }  // namespace detail
+
+/// Largest heading phase a Segment may sweep: max |omega(t)| T <= 1e4 rad (~1600 turns). The
+/// moments cost one Taylor piece per ~4 rad of phase, and cos/sin of the phase lose
+/// ~phase * 1e-16 rad; beyond this a single segment is refused instead of evaluated slowly
+/// (the old cap of 1e7 pieces gave wrong poses beyond ~4e7 rad, after seconds of work).
+inline constexpr double kMaxSegmentPhaseRad = 1e4;
 
 /// One motion with wheel speeds linear in time: w_i(t) = w_i0 + (w_i1 - w_i0) t / T.
 /// Per ERRATA, with S_k = w1k + w2k and D_k = w2k - w1k: F+ = S1 - S0, F- = D1 - D0,
@@ -44,9 +53,15 @@ struct Moments {
 class Segment {
  public:
   Segment() = default;
-  /// @throws std::invalid_argument for a bad geometry, non-finite pose or speeds, or T <= 0.
+  /// @throws std::invalid_argument for a bad geometry, non-finite pose or speeds, T <= 0 or
+  /// not finite, or a heading phase max |omega| T over kMaxSegmentPhaseRad.
   Segment(const DriveGeometry& geometry, const Pose& start, const WheelSpeeds& w_start,
           const WheelSpeeds& w_end, double duration_s);
+  /// max |omega(t)| T (rad) of the motion these arguments describe (omega is linear in t, so
+  /// the larger end value); what the constructor checks against kMaxSegmentPhaseRad.
+  [[nodiscard]] static double phase_bound_rad(const DriveGeometry& geometry,
+                                              const WheelSpeeds& w_start, const WheelSpeeds& w_end,
+                                              double duration_s) noexcept;
   /// For solvers that have already evaluated the end point with the same moments (4) the
   /// constructor would use: no validation, no second evaluation. RT-safe.
   struct KnownEnd {};

@@ -12,12 +12,15 @@
 
 namespace argonaut::motion {
 
+inline constexpr std::size_t kMaxCarts = 100;
+
 struct TrainGeometry {
   DriveGeometry drive;               ///< the same wheels on every cart
   std::size_t carts = 4;             ///< n >= 1, the lead cart included
   double hinge_behind_m = 0.2;       ///< c
   double axle_behind_hinge_m = 0.2;  ///< d
-  /// @throws std::invalid_argument for bad drive geometry, carts == 0 or c < 0, d <= 0.
+  /// @throws std::invalid_argument for bad drive geometry, carts outside [1, kMaxCarts] or
+  /// c < 0, d <= 0.
   void validate() const;
 };
 
@@ -29,7 +32,7 @@ class RobotTrain {
  public:
   /// All carts straight behind the lead. @throws std::invalid_argument for bad inputs.
   RobotTrain(const TrainGeometry& g, const Pose& lead);
-  /// Explicit headings of every cart (size n); positions follow from the hinges.
+  /// Explicit headings of every cart (size n, finite); positions follow from the hinges.
   RobotTrain(const TrainGeometry& g, const Pose& lead, const std::vector<double>& headings_rad);
   [[nodiscard]] const std::vector<Pose>& poses() const noexcept { return poses_; }
   [[nodiscard]] const TrainGeometry& geometry() const noexcept { return g_; }
@@ -38,7 +41,8 @@ class RobotTrain {
   /// Wheel speeds of every cart (left, right) for the lead's wheel speeds.
   [[nodiscard]] std::vector<WheelSpeeds> wheel_speeds(const WheelSpeeds& lead) const;
   /// Advances by dt with the lead following `lead_path` from time t (RK4 on the followers'
-  /// headings, the lead exactly on its path).
+  /// headings, the lead exactly on its path). @throws std::invalid_argument for a non-finite
+  /// t_s or a dt_s that is not finite and > 0.
   void advance(const Trajectory& lead_path, double t_s, double dt_s);
 
  private:
@@ -59,9 +63,16 @@ struct TrainRun {
   std::vector<std::vector<double>> offtrack_m;
 };
 
+/// Bounds on simulate_train's memory: integration steps (8 bytes each) and recorded cart poses
+/// (samples x carts, ~32 bytes each).
+inline constexpr std::size_t kMaxTrainSteps = 2'000'000;
+inline constexpr std::size_t kMaxTrainRecord = 2'000'000;
+
 /// Simulates the train with the lead on `lead_path`, starting straight behind it (or from
 /// `start` when given). Samples every `record_every_s`.
-/// @throws std::invalid_argument for bad inputs.
+/// @throws std::invalid_argument for bad geometry, an empty path, dt_s or record_every_s not
+/// finite and > 0, a start with another cart count, more than kMaxTrainSteps steps, or more
+/// than kMaxTrainRecord recorded cart poses.
 [[nodiscard]] TrainRun simulate_train(const TrainGeometry& g, const Trajectory& lead_path,
                                       double dt_s, double record_every_s,
                                       const RobotTrain* start = nullptr);

@@ -20,11 +20,23 @@ struct WheelSpeeds {
   double right_rad_s = 0;
 };
 
+/// Why a command is what it is. Anything but `ok` and `finished` is a refusal: the wheels are
+/// zero and `stop` is set, so a caller that only looks at `stop` stops too.
+enum class CommandStatus {
+  ok,
+  finished,          ///< the behaviour has finished (no trajectory, or arrived)
+  invalid_pose,      ///< the measured pose is not finite
+  invalid_time,      ///< the time is not finite
+  invalid_reference  ///< the reference (trajectory state) is not finite
+};
+[[nodiscard]] const char* to_string(CommandStatus s) noexcept;
+
 /// What a controller or behaviour sends to the motor controller.
 struct WheelCommand {
   WheelSpeeds wheels;
-  bool stop = false;     ///< true when the behaviour has finished (wheels are then zero)
+  bool stop = false;     ///< true when the behaviour has finished or refused (wheels are zero)
   bool limited = false;  ///< true when the per-wheel limit scaled the command down
+  CommandStatus status = CommandStatus::ok;  ///< the reason for a stop
 };
 
 /// Body velocity: linear speed of D (m/s) and yaw rate (rad/s).
@@ -80,7 +92,7 @@ bool limit_preserving_curvature(WheelSpeeds& w, double max_rad_s) noexcept;
 /// readings the wheel speeds are taken as constant, so the pose follows the exact arc of (1).
 class Odometry {
  public:
-  /// @throws std::invalid_argument for a bad geometry or a non-finite start pose.
+  /// @throws std::invalid_argument for a bad geometry, a non-finite start pose or wheel angle.
   explicit Odometry(const DriveGeometry& geometry, const Pose& start = {}, double phi_left_rad = 0,
                     double phi_right_rad = 0);
   /// Feeds new absolute wheel angles (rad). RT-safe; non-finite readings are counted, ignored.
