@@ -16,4 +16,10 @@ if(TARGET argonaut)
   add_test(NAME seek_fast COMMAND $<TARGET_FILE:argonaut> seek --fast --quiet
            --csv ${CMAKE_CURRENT_BINARY_DIR}/seek.csv --svg ${CMAKE_CURRENT_BINARY_DIR}/seek.svg)
   set_tests_properties(seek_fast PROPERTIES LABELS integration TIMEOUT 120)
+  # plan and seek: bad numbers -> 2, unwritable output -> 1, nothing written unasked, the
+  # README's and --help's examples (issue 9)
+  add_test(NAME cli_plan_seek
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_plan_seek_test.sh $<TARGET_FILE:argonaut>
+                   ${PROJECT_SOURCE_DIR}/README.md)
+  set_tests_properties(cli_plan_seek PROPERTIES LABELS integration TIMEOUT 300)
 endif()

@@ -5,7 +5,9 @@
 #include <fstream>
 #include <memory>
 #include <sstream>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <argonaut/motion.hpp>
@@ -17,14 +19,47 @@ namespace {
 
 namespace m = argonaut::motion;
 
+// Input limits (documented in --help): the work and memory of a plan grow with the distance to
+// cover over the speed, so both are bounded here rather than by what a machine survives.
+constexpr double kMaxCoordM = 1000;     // |x|, |y| of every pose and obstacle vertex
+constexpr double kMaxHeadingRad = 100;  // |theta| of every pose
+constexpr std::size_t kMaxCsvRows = 20000;  // the CSV (and plot) samples every 20 ms, or T / this
+
+std::string fmt(double x) {
+  std::ostringstream o;
+  o << x;
+  return o.str();
+}
+
+void check_range(double x, double lo, double hi, const char* what, bool lo_open = true) {
+  if (!(std::isfinite(x) && (lo_open ? x > lo : x >= lo) && x <= hi))
+    throw std::invalid_argument(std::string(what) + " must be in " +
+                                (lo_open ? "(" : "[") + fmt(lo) + ", " + fmt(hi) + "], got " +
+                                fmt(x));
+}
+
+// Writes `text` to `path`, or throws std::runtime_error naming the path (exit 1).
+void write_file(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  if (f) f << text;
+  if (f) f.close();
+  if (!f) throw std::runtime_error("cannot write '" + path + "'");
+}
+
 m::Pose parse_pose(const std::string& s) {
   m::Pose p;
   char c1 = 0, c2 = 0;
   std::istringstream in(s);
-  if (!(in >> p.x_m >> c1 >> p.y_m >> c2 >> p.theta_rad) || c1 != ',' || c2 != ',')
-    throw std::invalid_argument("plan: a pose is x,y,theta (metres, metres, radians), got '" + s +
+  if (!(in >> p.x_m >> c1 >> p.y_m >> c2 >> p.theta_rad) || c1 != ',' || c2 != ',' ||
+      !(in >> std::ws).eof())
+    throw std::invalid_argument("a pose is x,y,theta (metres, metres, radians), got '" + s +
                                 "'");
   m::validate_pose(p, "command-line");
+  if (!(std::abs(p.x_m) <= kMaxCoordM && std::abs(p.y_m) <= kMaxCoordM &&
+        std::abs(p.theta_rad) <= kMaxHeadingRad))
+    throw std::invalid_argument("a pose must lie within +-" + fmt(kMaxCoordM) +
+                                " m with a heading within +-" + fmt(kMaxHeadingRad) +
+                                " rad, got '" + s + "'");
   return p;
 }
 
@@ -37,14 +72,14 @@ m::Polygon parse_polygon(const std::string& s) {
     m::Point p;
     char c = 0;
     std::istringstream pin(item);
-    if (!(pin >> p.x_m >> c >> p.y_m) || c != ',' || !std::isfinite(p.x_m) ||
-        !std::isfinite(p.y_m))
-      throw std::invalid_argument("plan: an obstacle is x1,y1;x2,y2;... (metres), got '" + s +
-                                  "'");
+    if (!(pin >> p.x_m >> c >> p.y_m) || c != ',' || !(pin >> std::ws).eof() || !(std::abs(p.x_m) <= kMaxCoordM) ||
+        !(std::abs(p.y_m) <= kMaxCoordM))
+      throw std::invalid_argument("an obstacle is x1,y1;x2,y2;... (metres, within +-" +
+                                  fmt(kMaxCoordM) + "), got '" + s + "'");
     poly.vertices.push_back(p);
   }
   if (poly.vertices.size() < 2)
-    throw std::invalid_argument("plan: an obstacle needs at least 2 points (2 = a wall), got '" +
+    throw std::invalid_argument("an obstacle needs at least 2 points (2 = a wall), got '" +
                                 s + "'");
   return poly;
 }
@@ -57,10 +92,25 @@ struct Opts {
   double clearance = 0.1;
   std::size_t train = 0;
   double hinge_c = 0.2, hinge_d = 0.2;
-  std::string csv = "plan.csv", svg = "plan.svg";
+  std::string csv, svg;  // written only when given
 };
 
+void check(const Opts& o) {
+  check_range(o.r, 0, 1, "--radius (m)");
+  check_range(o.a, 0, 10, "--half-track (m)");
+  check_range(o.wmax, 0, 1000, "--wmax (rad/s)");
+  check_range(o.cruise, 0.01, o.r * o.wmax, "--cruise (m/s; at most radius x wmax)", false);
+  check_range(o.clearance, 0, 100, "--clearance (m)");
+  if (o.train > m::kMaxCarts)
+    throw std::invalid_argument("--train must be in [0, " + std::to_string(m::kMaxCarts) +
+                                "], got " + std::to_string(o.train));
+  check_range(o.hinge_c, 0, 10, "--hinge-c (m)", false);
+  check_range(o.hinge_d, 0, 10, "--hinge-d (m)");
+  if (o.goals.size() > 1000) throw std::invalid_argument("at most 1000 goals");
+}
+
 int run(const Opts& o) {
+  check(o);
   const m::DriveGeometry g{o.r, o.a};
   g.validate();
   m::SolverOptions so;
@@ -69,7 +119,7 @@ int run(const Opts& o) {
   const m::Pose start = parse_pose(o.start);
   std::vector<m::Pose> goals;
   for (const auto& s : o.goals) goals.push_back(parse_pose(s));
-  if (goals.empty()) throw std::invalid_argument("plan: give at least one --goal x,y,theta");
+  if (goals.empty()) throw std::invalid_argument("give at least one --goal x,y,theta");
   std::vector<m::Polygon> obstacles;
   for (const auto& s : o.obstacles) obstacles.push_back(parse_polygon(s));
   m::Trajectory tr;
@@ -107,17 +157,21 @@ int run(const Opts& o) {
   }
   std::vector<std::vector<m::Pose>> carts;
   if (o.train > 0) {
-    const m::TrainRun run = m::simulate_train({g, o.train, o.hinge_c, o.hinge_d}, tr, 0.005, 0.05);
+    // every 50 ms, or coarser so that a long run stays within the recorded-pose bound
+    const double record_s =
+        std::max(0.05, 2 * tr.duration_s() * static_cast<double>(o.train) / double(m::kMaxTrainRecord));
+    const m::TrainRun run =
+        m::simulate_train({g, o.train, o.hinge_c, o.hinge_d}, tr, 0.005, record_s);
     carts = run.poses;
     for (std::size_t i = 1; i < o.train; ++i)
       std::printf("cart %zu: max deviation from the lead's path %.4f m, final %.6f m\n", i + 1,
                   run.max_offtrack_m[i], run.final_offtrack_m[i]);
   }
   // CSV: t, pose, wheel speeds, curvature
-  std::ofstream csv(o.csv);
+  std::ostringstream csv;
   csv << "t_s,x_m,y_m,theta_rad,left_rad_s,right_rad_s,v_m_s,curvature_1_m\n";
   const double T = tr.duration_s();
-  const int n = std::max(2, static_cast<int>(T / 0.02));
+  const int n = static_cast<int>(std::clamp(std::ceil(T / 0.02), 2.0, double(kMaxCsvRows)));
   std::vector<m::MotionState> st;
   for (int i = 0; i <= n; ++i) {
     const m::MotionState s = tr.at(T * i / n);
@@ -143,7 +197,7 @@ int run(const Opts& o) {
   const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
   auto px = [&](double x) { return 20 + 460 * ((x - cx) / span + 0.5); };
   auto py = [&](double y) { return 20 + 460 * (0.5 - (y - cy) / span); };
-  std::ofstream svg(o.svg);
+  std::ostringstream svg;
   svg << "<svg xmlns='http://www.w3.org/2000/svg' width='1000' height='500' "
          "font-family='sans-serif' font-size='12'>\n"
          "<rect width='1000' height='500' fill='white'/>\n";
@@ -183,9 +237,14 @@ int run(const Opts& o) {
   }
   svg << "<text x='520' y='495'>wheel speeds over " << T << " s (left blue, right red, max "
       << wm / 1.1 << " rad/s)</text>\n</svg>\n";
-  std::printf("plan: %zu segments, %.2f s, %.2f m, max wheel %.2f rad/s; wrote %s and %s\n",
-              tr.segments().size(), T, tr.length_m(), tr.max_wheel_rad_s(), o.csv.c_str(),
-              o.svg.c_str());
+  std::string wrote;
+  for (const auto& [path, text] : {std::pair{o.csv, csv.str()}, std::pair{o.svg, svg.str()}}) {
+    if (path.empty()) continue;
+    write_file(path, text);
+    wrote += (wrote.empty() ? "; wrote " : ", ") + path;
+  }
+  std::printf("plan: %zu segments, %.2f s, %.2f m, max wheel %.2f rad/s%s\n",
+              tr.segments().size(), T, tr.length_m(), tr.max_wheel_rad_s(), wrote.c_str());
   return kOk;
 }
 
@@ -202,6 +261,11 @@ const Registrar registrar{Command{
           "poses on the shortest forward (Dubins) route. With --obstacle polygons the path keeps\n"
           "--clearance from every obstacle (route over inflated corners, then smoothed and\n"
           "checked), or the command says why no path exists.\n\n"
+          "Nothing is written unless --csv or --svg names a file. Limits: poses and obstacle\n"
+          "vertices within +-1000 m, headings within +-100 rad, --cruise 0.01 m/s to radius x\n"
+          "wmax, --train up to 100 carts; a goal too far for the 60 s per-move window at\n"
+          "--cruise is refused. Exit 0 planned, 1 unreachable or a file cannot be written,\n"
+          "2 usage error (bad number or pose).\n\n"
           "Example: argonaut plan --start 0,0,0 --goal 1,0.4,0.8 --goal 2,1.2,0.4 --goal 3,1.2,0 "
           "--train 4 --svg p.svg\n"
           "Example: argonaut plan --goal 3,0,0 --obstacle '1,-0.5;2,-0.5;2,0.5;1,0.5' "
@@ -216,17 +280,22 @@ const Registrar registrar{Command{
       sub->add_option("--half-track", opts->a, "half-track a (m)");
       sub->add_option("--wmax", opts->wmax, "wheel-speed limit (rad/s)");
       sub->add_option("--cruise", opts->cruise, "speed at intermediate goals (m/s)");
-      sub->add_option("--train", opts->train, "simulate a train of N carts behind the robot");
+      sub->add_option("--train", opts->train, "simulate a train of N carts behind the robot")
+          ->check(CLI::Range(0, static_cast<int>(m::kMaxCarts)));
       sub->add_option("--hinge-c", opts->hinge_c, "hinge behind each axle (m)");
       sub->add_option("--hinge-d", opts->hinge_d, "next axle behind the hinge (m)");
-      sub->add_option("--csv", opts->csv, "CSV output");
-      sub->add_option("--svg", opts->svg, "SVG output");
+      sub->add_option("--csv", opts->csv,
+                      "CSV output: t, pose, wheel speeds, v, curvature every 20 ms (or T/20000)");
+      sub->add_option("--svg", opts->svg, "SVG output: path, reachable region, wheel speeds");
       sub->callback([opts, &exit_code] {
         try {
           exit_code = run(*opts);
         } catch (const std::invalid_argument& e) {
           std::fprintf(stderr, "argonaut plan: %s\n", e.what());
           exit_code = kUsageError;
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "argonaut plan: %s\n", e.what());
+          exit_code = kInputError;
         }
       });
     }}};

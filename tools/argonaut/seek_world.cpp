@@ -46,18 +46,31 @@ std::vector<audio::Vec3> mic_positions(const direction::ArrayGeometry& geo, cons
 void validate(const WorldConfig& c) {
   auto inside = [&](double x, double y, const char* what) {
     if (!(x > 0.2 && x < c.room_x_m - 0.2 && y > 0.2 && y < c.room_y_m - 0.2))
-      throw std::invalid_argument(std::string(what) +
-                                  " must be inside the room, 0.2 m from the walls");
+      throw std::invalid_argument(format("%s must be inside the room, 0.2 m from the walls "
+                                         "(x in (0.2, %g), y in (0.2, %g) m), got (%g, %g)",
+                                         what, c.room_x_m - 0.2, c.room_y_m - 0.2, x, y));
   };
-  if (!(c.room_x_m > 1 && c.room_y_m > 1 && c.room_z_m > 1))
-    throw std::invalid_argument("the room must be larger than 1 m in every direction");
+  auto in_range = [](double x, double lo, double hi, const char* what) {
+    if (!(x >= lo && x <= hi))
+      throw std::invalid_argument(format("%s must be in [%g, %g], got %g", what, lo, hi, x));
+  };
+  if (!(c.room_x_m > 1 && c.room_y_m > 1 && c.room_z_m > 1 && c.room_x_m <= 50 &&
+        c.room_y_m <= 50 && c.room_z_m <= 20))
+    throw std::invalid_argument("the room must be 1 to 50 m wide and 1 to 20 m high");
   if (!(c.rt60_s >= 0 && c.rt60_s <= 2)) throw std::invalid_argument("--rt60 must be in [0, 2] s");
-  if (!std::isfinite(c.snr_db)) throw std::invalid_argument("--snr must be finite");
-  inside(c.caller_x_m, c.caller_y_m, "the caller");
-  inside(c.start.x_m, c.start.y_m, "the robot");
-  if (!(c.call_period_s > 0)) throw std::invalid_argument("the call period must be > 0");
-  if (!(c.stop_distance_m > 0)) throw std::invalid_argument("the stop distance must be > 0");
-  if (!(c.max_time_s > 0)) throw std::invalid_argument("the time limit must be > 0");
+  in_range(c.snr_db, -30, 120, "--snr (dB)");
+  inside(c.caller_x_m, c.caller_y_m, "the caller (--source)");
+  inside(c.start.x_m, c.start.y_m, "the robot (--start)");
+  in_range(c.start.theta_rad, -100, 100, "the start heading (rad)");
+  in_range(c.call_period_s, 0.5, 60, "the call period --period (s)");
+  in_range(c.stop_distance_m, 0.05, 5, "the stop distance --stop (m)");
+  in_range(c.fast_noise_deg, 0, 90, "--noise-deg");
+  // Memory grows with the simulated time: ~7 kB/s of path and pose history, and without
+  // --fast the microphones' audio timeline (4 channels x 48 kHz x 4 bytes = 768 kB/s).
+  in_range(c.max_time_s, 0.1, c.fast ? 3600 : 120, "the time limit --max-time (s)");
+  in_range(c.radius_error, -0.5, 0.5, "the wheel radius error");
+  in_range(c.rate_hz, 8000, 96000, "the sample rate (Hz)");
+  if (c.max_calls < 0) throw std::invalid_argument("the number of calls must be >= 0");
   if (std::hypot(c.caller_x_m - c.start.x_m, c.caller_y_m - c.start.y_m) <= c.stop_distance_m)
     throw std::invalid_argument("the robot starts within the stop distance of the caller");
 }
@@ -253,7 +266,9 @@ WorldResult run_world(const WorldConfig& cfg,
   tl = audio::Buffer(geo.size(), 0, fs);
   std::mt19937_64 rng(cfg.seed * 7919 + 1);
   std::normal_distribution<float> gauss(0.0f, static_cast<float>(noise_sigma));
-  std::normal_distribution<double> bearing_noise(0.0, cfg.fast_noise_deg * kPi / 180);
+  // (a standard deviation of 0 is outside normal_distribution's domain: take 1e-9 deg)
+  std::normal_distribution<double> bearing_noise(0.0,
+                                                 std::max(cfg.fast_noise_deg, 1e-9) * kPi / 180);
   std::vector<const float*> ptr(geo.size());
   std::size_t fed = 0;
   std::vector<double> fast_due;  // --fast: calls whose bearing is due at the call's end
@@ -349,7 +364,7 @@ WorldResult run_world(const WorldConfig& cfg,
     // arrived: stopped, and the next call heard out without a reason to move again
     if (stopped && now > stopped_at + cfg.call_period_s + airtime + 0.5) {
       // the simulation's judge: B must really be near A, not just believe it
-      res.arrived = dist_to_a(truth) <= cfg.stop_distance_m + cfg.arrival_tolerance_m;
+      res.arrived = std::abs(dist_to_a(truth) - cfg.stop_distance_m) <= cfg.arrival_tolerance_m;
       res.time_s = stopped_at;
       log(format(res.arrived ? "t=%.2f s B arrived %.2f m from A"
                              : "t=%.2f s B gave up %.2f m from A: not there",
@@ -369,7 +384,7 @@ WorldResult run_world(const WorldConfig& cfg,
   // The time limit fell inside the confirmation wait: B has stopped and A's calls heard since
   // gave no reason to move again. Judge on the true pose, as above.
   if (timed_out && stopped && quiet_bearings_while_stopped > 0) {
-    res.arrived = dist_to_a(truth) <= cfg.stop_distance_m + cfg.arrival_tolerance_m;
+    res.arrived = std::abs(dist_to_a(truth) - cfg.stop_distance_m) <= cfg.arrival_tolerance_m;
     res.time_s = stopped_at;
     log(format(res.arrived ? "t=%.2f s time limit: B stopped at t=%.2f s, %.2f m from A, and A's "
                              "calls since gave no reason to move: arrived"
@@ -457,6 +472,8 @@ void write_path_csv(const std::string& path, const WorldResult& r) {
     o << p.t_s << ',' << p.truth.x_m << ',' << p.truth.y_m << ',' << p.truth.theta_rad << ','
       << p.odometry.x_m << ',' << p.odometry.y_m << ',' << p.odometry.theta_rad << ','
       << p.left_rad_s << ',' << p.right_rad_s << ',' << p.phase << '\n';
+  o.close();
+  if (!o) throw std::runtime_error(path + ": cannot write the CSV");
 }
 
 }  // namespace argonaut::tools

@@ -35,7 +35,10 @@ struct WorldConfig {
   double call_period_s = 3.0;  ///< A calls again this long after each call starts
   int max_calls = 0;           ///< 0: until B arrives or time runs out
   double stop_distance_m = 0.5;
-  double arrival_tolerance_m = 0.4;  ///< judged on the true pose
+  /// The judge, on the true pose: arrived iff |distance to A - stop| <= this (two-sided: B
+  /// driving into A fails too). 0.4 m is the real bound of bearing-only triangulation with
+  /// --fast's 3 degree bearing noise, see docs/MOTION.md "Sound seeking: the arrival judge".
+  double arrival_tolerance_m = 0.4;
   double max_time_s = 80;
   bool fast = false;           ///< seek --fast: a bearing model instead of audio
   double fast_noise_deg = 3;   ///< its noise
