@@ -129,8 +129,7 @@ SimResult simulate_closed_loop(const DriveGeometry& g, const Trajectory& ref,
     throw std::invalid_argument("motion: closed-loop run of " +
                                 std::to_string(ref.duration_s() + settle_s) + " s at a period of " +
                                 std::to_string(dt_s) + " s needs " + std::to_string(steps_needed) +
-                                " steps, over the limit of " +
-                                std::to_string(kMaxClosedLoopSteps));
+                                " steps, over the limit of " + std::to_string(kMaxClosedLoopSteps));
   SimResult res;
   std::mt19937 rng(plant.seed);
   std::normal_distribution<double> n01(0, 1);

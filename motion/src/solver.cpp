@@ -272,8 +272,7 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
                  const double w11 = eval(T).w11;
                  const WheelSpeeds w1{w11, w11 + c / T - d0};
                  if (over(w1, wmax) || !std::isfinite(w11)) return;
-                 if (!(Segment::phase_bound_rad(g, w_start, w1, T) <= kMaxSegmentPhaseRad))
-                   return;
+                 if (!(Segment::phase_bound_rad(g, w_start, w1, T) <= kMaxSegmentPhaseRad)) return;
                  const Segment s(g, start, w_start, w1, T);
                  if (lands(s.end_pose(), target, scale)) push(out, s);
                });
@@ -513,9 +512,9 @@ std::vector<Point> reachable_region(const DriveGeometry& g, const Pose& start,
   const double r = g.wheel_radius_m, a = g.half_track_m, wmax = opt.limits.max_rad_s;
   std::vector<Point> lo_curve, hi_curve;
   if (samples > kMaxRegionSamples)
-    throw std::invalid_argument("motion: reachable_region samples must be <= " +
-                                std::to_string(kMaxRegionSamples) + ", got " +
-                                std::to_string(samples));
+    throw std::invalid_argument(
+        "motion: reachable_region samples must be <= " + std::to_string(kMaxRegionSamples) +
+        ", got " + std::to_string(samples));
   if (over(w_start, wmax) || samples < 2) return {};
   const double d0 = w_start.right_rad_s - w_start.left_rad_s;
   const double dth = wrap_angle_rad(theta1_rad - start.theta_rad);

@@ -34,7 +34,8 @@ Moments fresnel_moments(double A, double B, double u) noexcept {
   constexpr double R = 2.0;
   Moments out{{0, 0}, {0, 0}};
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  if (!std::isfinite(A) || !std::isfinite(B) || !std::isfinite(u)) return {{kNaN, kNaN}, {kNaN, kNaN}};
+  if (!std::isfinite(A) || !std::isfinite(B) || !std::isfinite(u))
+    return {{kNaN, kNaN}, {kNaN, kNaN}};
   if (!(u > 0)) return out;
   const double bmax = std::max(std::abs(B), std::abs(B + A * u));
   // Refuse rather than cap the piece count (a capped count gives wrong moments).
@@ -117,8 +118,9 @@ Segment::Segment(const DriveGeometry& geometry, const Pose& start, const WheelSp
 double Segment::phase_bound_rad(const DriveGeometry& g, const WheelSpeeds& w0,
                                 const WheelSpeeds& w1, double T) noexcept {
   const double k = g.wheel_radius_m / (2 * g.half_track_m);
-  return k * std::max(std::abs(w0.right_rad_s - w0.left_rad_s),
-                      std::abs(w1.right_rad_s - w1.left_rad_s)) *
+  return k *
+         std::max(std::abs(w0.right_rad_s - w0.left_rad_s),
+                  std::abs(w1.right_rad_s - w1.left_rad_s)) *
          std::abs(T);
 }
 

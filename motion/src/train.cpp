@@ -136,9 +136,8 @@ TrainRun simulate_train(const TrainGeometry& g, const Trajectory& lead_path, dou
     throw std::invalid_argument("motion: train record interval must be finite and > 0, got " +
                                 std::to_string(record_every_s));
   if (start && start->poses().size() != g.carts)
-    throw std::invalid_argument("motion: train start has " +
-                                std::to_string(start->poses().size()) + " carts, geometry " +
-                                std::to_string(g.carts));
+    throw std::invalid_argument("motion: train start has " + std::to_string(start->poses().size()) +
+                                " carts, geometry " + std::to_string(g.carts));
   // Memory: the step times, and per recorded sample a pose and an off-track figure per cart.
   {
     double steps = 0;
@@ -183,9 +182,8 @@ TrainRun simulate_train(const TrainGeometry& g, const Trajectory& lead_path, dou
     }
   }
   double next_record = 0;
-  const std::size_t every =
-      std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(
-                                   std::min(record_every_s / dt_s, 1e9))));
+  const std::size_t every = std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::lround(std::min(record_every_s / dt_s, 1e9))));
   for (std::size_t k = 0; k < times.size(); ++k) {
     const double t = times[k];
     if (k > 0) train.advance(lead_path, times[k - 1], t - times[k - 1]);

@@ -21,8 +21,8 @@ namespace m = argonaut::motion;
 
 // Input limits (documented in --help): the work and memory of a plan grow with the distance to
 // cover over the speed, so both are bounded here rather than by what a machine survives.
-constexpr double kMaxCoordM = 1000;     // |x|, |y| of every pose and obstacle vertex
-constexpr double kMaxHeadingRad = 100;  // |theta| of every pose
+constexpr double kMaxCoordM = 1000;         // |x|, |y| of every pose and obstacle vertex
+constexpr double kMaxHeadingRad = 100;      // |theta| of every pose
 constexpr std::size_t kMaxCsvRows = 20000;  // the CSV (and plot) samples every 20 ms, or T / this
 
 std::string fmt(double x) {
@@ -33,9 +33,8 @@ std::string fmt(double x) {
 
 void check_range(double x, double lo, double hi, const char* what, bool lo_open = true) {
   if (!(std::isfinite(x) && (lo_open ? x > lo : x >= lo) && x <= hi))
-    throw std::invalid_argument(std::string(what) + " must be in " +
-                                (lo_open ? "(" : "[") + fmt(lo) + ", " + fmt(hi) + "], got " +
-                                fmt(x));
+    throw std::invalid_argument(std::string(what) + " must be in " + (lo_open ? "(" : "[") +
+                                fmt(lo) + ", " + fmt(hi) + "], got " + fmt(x));
 }
 
 // Writes `text` to `path`, or throws std::runtime_error naming the path (exit 1).
@@ -52,8 +51,7 @@ m::Pose parse_pose(const std::string& s) {
   std::istringstream in(s);
   if (!(in >> p.x_m >> c1 >> p.y_m >> c2 >> p.theta_rad) || c1 != ',' || c2 != ',' ||
       !(in >> std::ws).eof())
-    throw std::invalid_argument("a pose is x,y,theta (metres, metres, radians), got '" + s +
-                                "'");
+    throw std::invalid_argument("a pose is x,y,theta (metres, metres, radians), got '" + s + "'");
   m::validate_pose(p, "command-line");
   if (!(std::abs(p.x_m) <= kMaxCoordM && std::abs(p.y_m) <= kMaxCoordM &&
         std::abs(p.theta_rad) <= kMaxHeadingRad))
@@ -72,15 +70,15 @@ m::Polygon parse_polygon(const std::string& s) {
     m::Point p;
     char c = 0;
     std::istringstream pin(item);
-    if (!(pin >> p.x_m >> c >> p.y_m) || c != ',' || !(pin >> std::ws).eof() || !(std::abs(p.x_m) <= kMaxCoordM) ||
-        !(std::abs(p.y_m) <= kMaxCoordM))
+    if (!(pin >> p.x_m >> c >> p.y_m) || c != ',' || !(pin >> std::ws).eof() ||
+        !(std::abs(p.x_m) <= kMaxCoordM) || !(std::abs(p.y_m) <= kMaxCoordM))
       throw std::invalid_argument("an obstacle is x1,y1;x2,y2;... (metres, within +-" +
                                   fmt(kMaxCoordM) + "), got '" + s + "'");
     poly.vertices.push_back(p);
   }
   if (poly.vertices.size() < 2)
-    throw std::invalid_argument("an obstacle needs at least 2 points (2 = a wall), got '" +
-                                s + "'");
+    throw std::invalid_argument("an obstacle needs at least 2 points (2 = a wall), got '" + s +
+                                "'");
   return poly;
 }
 
@@ -158,8 +156,8 @@ int run(const Opts& o) {
   std::vector<std::vector<m::Pose>> carts;
   if (o.train > 0) {
     // every 50 ms, or coarser so that a long run stays within the recorded-pose bound
-    const double record_s =
-        std::max(0.05, 2 * tr.duration_s() * static_cast<double>(o.train) / double(m::kMaxTrainRecord));
+    const double record_s = std::max(
+        0.05, 2 * tr.duration_s() * static_cast<double>(o.train) / double(m::kMaxTrainRecord));
     const m::TrainRun run =
         m::simulate_train({g, o.train, o.hinge_c, o.hinge_d}, tr, 0.005, record_s);
     carts = run.poses;
@@ -243,8 +241,8 @@ int run(const Opts& o) {
     write_file(path, text);
     wrote += (wrote.empty() ? "; wrote " : ", ") + path;
   }
-  std::printf("plan: %zu segments, %.2f s, %.2f m, max wheel %.2f rad/s%s\n",
-              tr.segments().size(), T, tr.length_m(), tr.max_wheel_rad_s(), wrote.c_str());
+  std::printf("plan: %zu segments, %.2f s, %.2f m, max wheel %.2f rad/s%s\n", tr.segments().size(),
+              T, tr.length_m(), tr.max_wheel_rad_s(), wrote.c_str());
   return kOk;
 }
 

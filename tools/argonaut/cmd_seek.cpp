@@ -63,8 +63,8 @@ int run_seek(const SeekOptions& o) {
     wrote += (wrote.empty() ? "; wrote " : ", ") + o.svg;
   }
   std::printf("seek %s: %d bearing(s), %u re-plan(s), %.2f m from the source after %.1f s%s\n",
-              r.arrived ? "arrived" : "FAILED", r.bearings, r.replans, r.final_distance_m,
-              r.time_s, wrote.c_str());
+              r.arrived ? "arrived" : "FAILED", r.bearings, r.replans, r.final_distance_m, r.time_s,
+              wrote.c_str());
   return r.arrived ? kOk : kInputError;
 }
 

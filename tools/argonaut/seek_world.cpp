@@ -46,9 +46,10 @@ std::vector<audio::Vec3> mic_positions(const direction::ArrayGeometry& geo, cons
 void validate(const WorldConfig& c) {
   auto inside = [&](double x, double y, const char* what) {
     if (!(x > 0.2 && x < c.room_x_m - 0.2 && y > 0.2 && y < c.room_y_m - 0.2))
-      throw std::invalid_argument(format("%s must be inside the room, 0.2 m from the walls "
-                                         "(x in (0.2, %g), y in (0.2, %g) m), got (%g, %g)",
-                                         what, c.room_x_m - 0.2, c.room_y_m - 0.2, x, y));
+      throw std::invalid_argument(
+          format("%s must be inside the room, 0.2 m from the walls "
+                 "(x in (0.2, %g), y in (0.2, %g) m), got (%g, %g)",
+                 what, c.room_x_m - 0.2, c.room_y_m - 0.2, x, y));
   };
   auto in_range = [](double x, double lo, double hi, const char* what) {
     if (!(x >= lo && x <= hi))
