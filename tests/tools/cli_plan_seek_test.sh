@@ -49,7 +49,8 @@ for bad in "--goal 1e9,0,0" "--goal nan,0,0" "--goal 1,inf,0" "--goal 1,0,1e9" "
            "--goal 3,0,0 --obstacle 1,-0.5;2,-0.5;2,0.5 --clearance inf" \
            "--goal 3,0,0 --obstacle 1e9,0;1e9,1 --clearance 0.2" \
            "--goal 3,0,0 --obstacle 1,1" "--start nan,0,0 --goal 1,0,0" \
-           "--goal 1000,1000,0 --cruise 0.01"; do
+           "--goal 1000,1000,0 --cruise 0.01" "--goal 1000,0,0 --goal -1000,0,0" \
+           "--goal 3,0,0 --obstacle $(seq -s ';' 1 202 | sed 's/\([0-9]*\)/\1,0/g')"; do
   # shellcheck disable=SC2086  # word splitting of the option list is intended
   expect 2 "$A" plan $bad
   grep -q "argonaut plan\|--train\|--goal\|expect" "$work/err" || fail "plan $bad: no message"

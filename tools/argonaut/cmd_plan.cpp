@@ -24,6 +24,9 @@ namespace m = argonaut::motion;
 constexpr double kMaxCoordM = 1000;         // |x|, |y| of every pose and obstacle vertex
 constexpr double kMaxHeadingRad = 100;      // |theta| of every pose
 constexpr std::size_t kMaxCsvRows = 20000;  // the CSV (and plot) samples every 20 ms, or T / this
+constexpr std::size_t kMaxGoals = 100;
+constexpr double kMaxRouteM = 2000;  // start -> goal 1 -> goal 2 ... in straight lines
+constexpr std::size_t kMaxObstacleVertices = 100;
 
 std::string fmt(double x) {
   std::ostringstream o;
@@ -104,7 +107,8 @@ void check(const Opts& o) {
                                 "], got " + std::to_string(o.train));
   check_range(o.hinge_c, 0, 10, "--hinge-c (m)", false);
   check_range(o.hinge_d, 0, 10, "--hinge-d (m)");
-  if (o.goals.size() > 1000) throw std::invalid_argument("at most 1000 goals");
+  if (o.goals.size() > kMaxGoals)
+    throw std::invalid_argument("at most " + std::to_string(kMaxGoals) + " goals");
 }
 
 int run(const Opts& o) {
@@ -120,6 +124,22 @@ int run(const Opts& o) {
   if (goals.empty()) throw std::invalid_argument("give at least one --goal x,y,theta");
   std::vector<m::Polygon> obstacles;
   for (const auto& s : o.obstacles) obstacles.push_back(parse_polygon(s));
+  // The work grows with the route's length (legs) and, around obstacles, with the square of
+  // the vertex count (visibility graph): both are bounded.
+  double route_m = 0;
+  for (std::size_t i = 0; i < goals.size(); ++i) {
+    const m::Pose& from = i == 0 ? start : goals[i - 1];
+    route_m += std::hypot(goals[i].x_m - from.x_m, goals[i].y_m - from.y_m);
+  }
+  if (!(route_m <= kMaxRouteM))
+    throw std::invalid_argument("the goals are " + fmt(route_m) +
+                                " m apart in all (straight lines), over the limit of " +
+                                fmt(kMaxRouteM) + " m");
+  std::size_t vertices = 0;
+  for (const auto& poly : obstacles) vertices += poly.vertices.size();
+  if (vertices > kMaxObstacleVertices)
+    throw std::invalid_argument("at most " + std::to_string(kMaxObstacleVertices) +
+                                " obstacle vertices in all, got " + std::to_string(vertices));
   m::Trajectory tr;
   if (obstacles.empty()) {
     m::PathPlan plan = m::plan_through(g, start, {0, 0}, goals, o.cruise, so);
@@ -260,10 +280,11 @@ const Registrar registrar{Command{
           "--clearance from every obstacle (route over inflated corners, then smoothed and\n"
           "checked), or the command says why no path exists.\n\n"
           "Nothing is written unless --csv or --svg names a file. Limits: poses and obstacle\n"
-          "vertices within +-1000 m, headings within +-100 rad, --cruise 0.01 m/s to radius x\n"
-          "wmax, --train up to 100 carts; a goal too far for the 60 s per-move window at\n"
-          "--cruise is refused. Exit 0 planned, 1 unreachable or a file cannot be written,\n"
-          "2 usage error (bad number or pose).\n\n"
+          "vertices within +-1000 m, headings within +-100 rad, up to 100 goals 2000 m apart\n"
+          "in all (straight lines), 100 obstacle vertices in all, --cruise 0.01 m/s to\n"
+          "radius x wmax, --train up to 100 carts; a goal too far for the 60 s per-move\n"
+          "window at --cruise is refused. Exit 0 planned, 1 unreachable or a file cannot be\n"
+          "written, 2 usage error (bad number or pose, or over a limit).\n\n"
           "Example: argonaut plan --start 0,0,0 --goal 1,0.4,0.8 --goal 2,1.2,0.4 --goal 3,1.2,0 "
           "--train 4 --svg p.svg\n"
           "Example: argonaut plan --goal 3,0,0 --obstacle '1,-0.5;2,-0.5;2,0.5;1,0.5' "
