@@ -114,6 +114,38 @@ grep -q "FLOAT x 2" "$work/out" && fail "seek --help still says FLOAT x 2"
 expect 0 "$A" seek --fast --quiet --source 4,3 --start 1,1,0.5
 expect 0 "$A" seek --fast --quiet --source 4,3 --start 1,1
 
+# --- property: random options inside and outside their ranges give 0, 1 or 2, never a signal --
+hostile=(0 -1 nan -nan inf -inf 1e9 -1e9 1e-300 1e308 1000 1001 x "" 1,2)
+benign=(0.3 0.5 1 1.5 2 2.5 4)
+# a benign value 5 times in 6 (so that many cases get past the checks), else a hostile one
+pick() {
+  if [ $((RANDOM % 6)) -ne 0 ]; then echo "${benign[RANDOM % ${#benign[@]}]}"
+  else echo "${hostile[RANDOM % ${#hostile[@]}]}"; fi
+}
+RANDOM=9  # fixed: the same cases on every run
+for i in $(seq 1 40); do
+  args=(plan --goal "$(pick),$(pick),$(pick)")
+  for opt in --cruise --radius --half-track --wmax --clearance --train --hinge-c --hinge-d; do
+    [ $((RANDOM % 3)) -eq 0 ] && args+=("$opt" "$(pick)")
+  done
+  [ $((RANDOM % 3)) -eq 0 ] && args+=(--obstacle "$(pick),$(pick);$(pick),$(pick);1,1")
+  [ $((RANDOM % 4)) -eq 0 ] && args+=(--start "$(pick),$(pick),$(pick)")
+  (cd "$work" && timeout 60 "$A" "${args[@]}" >/dev/null 2>&1)
+  rc=$?
+  [ "$rc" -le 2 ] || fail "exit $rc: argonaut ${args[*]}"
+done
+for i in $(seq 1 12); do
+  args=(seek --fast --quiet)
+  for opt in --max-time --period --stop --snr --noise-deg --rt60 --seed; do
+    [ $((RANDOM % 3)) -eq 0 ] && args+=("$opt" "$(pick)")
+  done
+  [ $((RANDOM % 2)) -eq 0 ] && args+=(--start "$(pick),$(pick)")
+  [ $((RANDOM % 2)) -eq 0 ] && args+=(--source "$(pick),$(pick)")
+  (cd "$work" && timeout 60 "$A" "${args[@]}" >/dev/null 2>&1)
+  rc=$?
+  [ "$rc" -le 2 ] || fail "exit $rc: argonaut ${args[*]}"
+done
+
 if [ "$failures" -ne 0 ]; then
   echo "$failures failure(s)" >&2
   exit 1
