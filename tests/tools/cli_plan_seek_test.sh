@@ -73,7 +73,7 @@ expect 2 "$A" seek --max-time 200 --quiet  # audio mode: at most 120 s (memory)
 expect 1 "$A" plan --goal 2,1,0 --csv /nonexistent-dir/x.csv --svg .
 grep -q "/nonexistent-dir/x.csv" "$work/err" || fail "plan: unwritable CSV path not named"
 expect 1 "$A" plan --goal 2,1,0 --svg .
-grep -q "'\.'" "$work/err" || fail "plan: unwritable SVG path not named"
+grep -q "plan: \.: cannot write" "$work/err" || fail "plan: unwritable SVG path not named"
 grep -q "wrote" "$work/out" && fail "plan: says 'wrote' although writing failed"
 expect 1 "$A" seek --fast --quiet --source 4,3 --start 1,1 --csv /nonexistent-dir/s.csv
 grep -q "/nonexistent-dir/s.csv" "$work/err" || fail "seek: unwritable CSV path not named"
