@@ -1,17 +1,20 @@
 // Audio files through libsndfile. Every failure becomes a FileError naming the file and reason.
 #include "argonaut/audio/file.hpp"
 
+#include <fcntl.h>
 #include <sndfile.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -108,7 +111,8 @@ std::string log_of(SNDFILE* f) {
 
 // A file whose header promises more audio than the file holds is truncated: libsndfile silently
 // shortens the data chunk and notes it in its log as "data : <header> (should be <actual>)".
-bool log_says_truncated(SNDFILE* f) {
+// Returns the two byte counts, or {0, 0} when the log shows no truncation.
+std::pair<long long, long long> log_truncation(SNDFILE* f) {
   const std::string log = lower(log_of(f));
   std::size_t pos = 0;
   while (pos < log.size()) {
@@ -120,120 +124,463 @@ bool log_says_truncated(SNDFILE* f) {
     if (colon == std::string::npos || should == std::string::npos) continue;
     const long long declared = std::atoll(line.c_str() + colon + 1);
     const long long actual = std::atoll(line.c_str() + should + 10);
-    if (actual < declared) return true;
+    if (actual < declared) return {declared, actual};
   }
-  return log.find("truncat") != std::string::npos;
+  if (log.find("truncat") != std::string::npos) return {1, 0};
+  return {0, 0};
 }
 
-struct SndFile {
-  SNDFILE* file = nullptr;
-  SF_INFO info{};
-  MemoryIo mem{};
-  SF_VIRTUAL_IO vio = memory_vio();
-  std::vector<std::byte> owned;  // stdin contents when read into memory
-  std::string name;
+// ---- Inputs: what libsndfile's virtual I/O reads ----------------------------------------------
+//
+// Every input goes through virtual I/O, so that the reader sees each byte before libsndfile
+// does. A seekable file or memory is presented as is. A stream (pipe, device, socket) is
+// presented as a seekable file of unknown, huge length: the bytes read while the header is
+// parsed are kept (at most kMaxHeaderBytes), seeks only move a cursor, and a read ahead of
+// the bytes taken so far reads on (discarding once the header is parsed). A seek far past the
+// header while it is parsed (libsndfile skipping the data chunk to look for chunks behind it)
+// reads as the end of the input, so parsing ends without consuming the audio.
 
-  SndFile() = default;
-  SndFile(const SndFile&) = delete;
-  SndFile& operator=(const SndFile&) = delete;
-  ~SndFile() {
-    if (file) sf_close(file);
+class FdSource final : public ByteSource {
+ public:
+  FdSource(int fd, bool owned, std::string name) : fd_(fd), owned_(owned), name_(std::move(name)) {}
+  ~FdSource() override {
+    if (owned_) ::close(fd_);
+  }
+  FdSource(const FdSource&) = delete;
+  FdSource& operator=(const FdSource&) = delete;
+  std::size_t read(std::span<std::byte> out) override {
+    for (;;) {
+      const ssize_t n = ::read(fd_, out.data(), out.size());
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) fail(name_, std::string("read error: ") + std::strerror(errno));
+      return static_cast<std::size_t>(n);
+    }
+  }
+
+ private:
+  int fd_;
+  bool owned_;
+  std::string name_;
+};
+
+constexpr sf_count_t kStreamLength = sf_count_t{1} << 60;  // what a stream claims to hold
+constexpr sf_count_t kMaxHeader = static_cast<sf_count_t>(FileReader::kMaxHeaderBytes);
+
+struct Input {
+  enum class Kind { memory, file, stream };
+  Kind kind = Kind::memory;
+  std::string name;
+  const std::byte* data = nullptr;  // memory
+  sf_count_t size = 0;              // memory
+  int fd = -1;                      // file (pread at file_offset + position)
+  bool own_fd = false;
+  sf_count_t file_offset = 0;
+  std::unique_ptr<ByteSource> source;  // stream
+  std::vector<std::byte> prefix;       // stream: bytes [0, prefix.size()) while parsing
+  std::vector<std::byte> scratch;      // stream: skipped bytes
+  sf_count_t consumed = 0;             // stream: bytes taken from the source
+  bool at_end = false;                 // stream: the source said end
+  bool opening = true;                 // stream: the header is being parsed
+  sf_count_t pos = 0;                  // libsndfile's position, relative to base
+  sf_count_t base = 0;                 // absolute position presented as 0 (raw continuation)
+  sf_count_t patch_at = -1;            // 4 bytes presented instead of the input's own
+  std::array<std::byte, 4> patch{};
+  std::string error;  // a read error inside a callback (exceptions cannot cross libsndfile)
+
+  Input() = default;
+  Input(const Input&) = delete;
+  Input& operator=(const Input&) = delete;
+  ~Input() {
+    if (own_fd && fd >= 0) ::close(fd);
+  }
+
+  sf_count_t length() const {
+    switch (kind) {
+      case Kind::memory:
+        return size - base;
+      case Kind::file: {
+        struct stat st {};
+        if (fstat(fd, &st) != 0) return 0;
+        return std::max<sf_count_t>(0, st.st_size - file_offset - base);
+      }
+      case Kind::stream:
+        return kStreamLength;
+    }
+    return 0;
+  }
+
+  // One call to the source; false at its end or on an error.
+  bool take(std::byte* dst, sf_count_t n, sf_count_t& got) {
+    got = 0;
+    if (at_end || n <= 0) return false;
+    try {
+      got = static_cast<sf_count_t>(source->read({dst, static_cast<std::size_t>(n)}));
+    } catch (const std::exception& e) {
+      error = e.what();
+      at_end = true;
+      return false;
+    }
+    if (got == 0) at_end = true;
+    consumed += got;
+    return got > 0;
+  }
+
+  sf_count_t stream_read(sf_count_t at, std::byte* dst, sf_count_t n) {
+    sf_count_t done = 0;
+    while (done < n) {
+      const sf_count_t p = at + done;
+      const auto held = static_cast<sf_count_t>(prefix.size());
+      if (p < held) {  // kept from the header
+        const sf_count_t k = std::min(n - done, held - p);
+        std::memcpy(dst + done, prefix.data() + p, static_cast<std::size_t>(k));
+        done += k;
+        continue;
+      }
+      if (!opening && held > 0 && p >= held) {  // past the header: drop it
+        prefix.clear();
+        prefix.shrink_to_fit();
+      }
+      if (p < consumed) break;  // behind the stream: gone (libsndfile never asks)
+      if (opening) {
+        // Keep what is read while the header is parsed, up to the limit; past it the input
+        // reads as ended (see above).
+        if (p >= kMaxHeader) break;
+        const sf_count_t want = std::min(kMaxHeader, p + (n - done)) - consumed;
+        const std::size_t old = prefix.size();
+        prefix.resize(old + static_cast<std::size_t>(want));
+        sf_count_t got = 0;
+        const bool more = take(prefix.data() + old, want, got);
+        prefix.resize(old + static_cast<std::size_t>(got));
+        if (!more) break;
+        continue;
+      }
+      if (p > consumed) {  // skip forward
+        if (scratch.empty()) scratch.resize(65536);
+        sf_count_t got = 0;
+        if (!take(scratch.data(), std::min<sf_count_t>(p - consumed, 65536), got)) break;
+        continue;
+      }
+      sf_count_t got = 0;
+      if (!take(dst + done, n - done, got)) break;
+      done += got;
+    }
+    return done;
+  }
+
+  // Reads [at, at + n) of the input (absolute), with the patch applied.
+  sf_count_t read_at(sf_count_t at, void* ptr, sf_count_t n) {
+    if (n <= 0 || at < 0) return 0;
+    auto* dst = static_cast<std::byte*>(ptr);
+    sf_count_t got = 0;
+    switch (kind) {
+      case Kind::memory:
+        if (at < size) {
+          got = std::min(n, size - at);
+          std::memcpy(dst, data + at, static_cast<std::size_t>(got));
+        }
+        break;
+      case Kind::file:
+        while (got < n) {
+          const ssize_t k = ::pread(fd, dst + got, static_cast<std::size_t>(n - got),
+                                    static_cast<off_t>(file_offset + at + got));
+          if (k < 0 && errno == EINTR) continue;
+          if (k < 0) error = std::string("read error: ") + std::strerror(errno);
+          if (k <= 0) break;
+          got += k;
+        }
+        break;
+      case Kind::stream:
+        got = stream_read(at, dst, n);
+        break;
+    }
+    if (patch_at >= 0)
+      for (sf_count_t i = 0; i < 4; ++i)
+        if (patch_at + i >= at && patch_at + i < at + got)
+          dst[patch_at + i - at] = patch[static_cast<std::size_t>(i)];
+    return got;
   }
 };
 
-void validate_open(SndFile& s) {
-  if (!s.file) {
-    const std::string why = sf_strerror(nullptr);
-    if (s.mem.size == 0 && (s.mem.data || !s.owned.empty() || s.name == "-"))
-      fail(s.name, "empty input (no bytes)");
-    fail(s.name, "not a readable audio file (" + why + ")");
+sf_count_t in_filelen(void* user) {
+  return static_cast<Input*>(user)->length();
+}
+sf_count_t in_seek(sf_count_t offset, int whence, void* user) {
+  auto* in = static_cast<Input*>(user);
+  sf_count_t base = 0;
+  switch (whence) {
+    case SEEK_SET:
+      break;
+    case SEEK_CUR:
+      base = in->pos;
+      break;
+    case SEEK_END:
+      base = in->length();
+      break;
+    default:
+      return -1;
   }
-  if (s.info.channels <= 0) fail(s.name, "no channels in the header");
-  if (s.info.samplerate <= 0) fail(s.name, "invalid sample rate in the header");
-  if (s.info.channels > 1024)
-    fail(s.name, "unsupported channel count " + std::to_string(s.info.channels));
-  if (log_says_truncated(s.file)) fail(s.name, "truncated (data shorter than the header says)");
+  if (offset > kStreamLength || base + offset < 0) return -1;
+  in->pos = base + offset;
+  return in->pos;
+}
+sf_count_t in_read(void* ptr, sf_count_t count, void* user) {
+  auto* in = static_cast<Input*>(user);
+  const sf_count_t got = in->read_at(in->base + in->pos, ptr, count);
+  in->pos += got;
+  return got;
+}
+sf_count_t in_write(const void*, sf_count_t, void*) {
+  return 0;
+}
+sf_count_t in_tell(void* user) {
+  return static_cast<Input*>(user)->pos;
 }
 
-void open_memory(SndFile& s, const std::byte* data, std::size_t size) {
-  s.mem.data = data;
-  s.mem.size = static_cast<sf_count_t>(size);
-  s.mem.pos = 0;
-  if (size == 0) fail(s.name, "empty input (no bytes)");
-  s.file = sf_open_virtual(&s.vio, SFM_READ, &s.info, &s.mem);
-  validate_open(s);
+SF_VIRTUAL_IO input_vio() {
+  SF_VIRTUAL_IO vio{};
+  vio.get_filelen = in_filelen;
+  vio.seek = in_seek;
+  vio.read = in_read;
+  vio.write = in_write;
+  vio.tell = in_tell;
+  return vio;
 }
 
-void open_path(SndFile& s, const std::filesystem::path& path) {
-  s.name = path.string();
-  if (s.name == "-") {
-    struct stat st {};
-    const bool seekable = fstat(STDIN_FILENO, &st) == 0 && S_ISREG(st.st_mode) &&
-                          lseek(STDIN_FILENO, 0, SEEK_CUR) != -1;
-    if (seekable) {
-      if (st.st_size == 0) fail(s.name, "empty input (no bytes)");
-      s.file = sf_open_fd(STDIN_FILENO, SFM_READ, &s.info, /*close_desc=*/0);
-      validate_open(s);
-      return;
-    }
-    // A pipe: read everything into memory, then parse it through virtual I/O.
-    std::byte chunk[65536];
-    for (;;) {
-      const ssize_t n = ::read(STDIN_FILENO, chunk, sizeof chunk);
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0) fail(s.name, std::string("cannot read standard input: ") + std::strerror(errno));
-      if (n == 0) break;
-      s.owned.insert(s.owned.end(), chunk, chunk + n);
-    }
-    open_memory(s, s.owned.data(), s.owned.size());
-    return;
+// What the reader learns from a RIFF/RIFX header before libsndfile parses it.
+struct WavProbe {
+  bool wav = false;
+  bool big_endian = false;
+  bool has_data = false;
+  sf_count_t data_offset = -1;  // first byte of the samples
+  std::uint32_t declared = 0;   // the data chunk's stated length
+  /// A streaming header: the writer did not know the length (0, or 0x7ffff000 and above).
+  [[nodiscard]] bool streaming() const noexcept {
+    return has_data && (declared == 0 || declared >= 0x7ffff000u);
   }
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status)) fail(s.name, "no such file");
-  if (std::filesystem::is_directory(status)) fail(s.name, "is a directory, not an audio file");
-  if (std::filesystem::is_regular_file(status) && std::filesystem::file_size(path, ec) == 0 && !ec)
-    fail(s.name, "empty file (0 bytes)");
-  s.file = sf_open(s.name.c_str(), SFM_READ, &s.info);
-  if (!s.file && access(s.name.c_str(), R_OK) != 0)
-    fail(s.name, std::string("cannot open: ") + std::strerror(errno));
-  validate_open(s);
+};
+
+std::uint32_t u32(const std::byte* b, bool big) {
+  const auto v = [&](int i) { return static_cast<std::uint32_t>(b[i]); };
+  return big ? (v(0) << 24) | (v(1) << 16) | (v(2) << 8) | v(3)
+             : (v(3) << 24) | (v(2) << 16) | (v(1) << 8) | v(0);
 }
 
-Buffer read_all(SndFile& s) {
-  const auto channels = static_cast<std::size_t>(s.info.channels);
+// Walks the chunks up to "data" (reading them, which keeps them for libsndfile when the input
+// is a stream). A data length of 0 is presented to libsndfile as 0xffffffff, "unknown", which
+// libsndfile reads to the end of the input; it would read 0 frames and take the samples for
+// chunks.
+WavProbe probe_wav(Input& in) {
+  WavProbe w;
+  std::byte h[12];
+  if (in.read_at(0, h, 12) != 12) return w;
+  const bool riff = std::memcmp(h, "RIFF", 4) == 0, rifx = std::memcmp(h, "RIFX", 4) == 0;
+  if (!(riff || rifx) || std::memcmp(h + 8, "WAVE", 4) != 0) return w;
+  w.wav = true;
+  w.big_endian = rifx;
+  sf_count_t at = 12;
+  while (at + 8 <= kMaxHeader) {
+    std::byte c[8];
+    if (in.read_at(at, c, 8) != 8) return w;
+    const std::uint32_t size = u32(c + 4, rifx);
+    if (std::memcmp(c, "data", 4) == 0) {
+      w.has_data = true;
+      w.declared = size;
+      w.data_offset = at + 8;
+      if (size == 0) {
+        in.patch_at = at + 4;
+        in.patch.fill(std::byte{0xff});
+      }
+      return w;
+    }
+    at += 8 + static_cast<sf_count_t>(size) + (size & 1);
+    if (at > kMaxHeader) return w;
+    std::byte probe;  // read up to the next chunk so that a stream keeps it
+    if (in.read_at(at - 1, &probe, 1) != 1) return w;
+  }
+  return w;
+}
+
+// Subtypes libsndfile can read as headerless data, for the raw continuation of a stream.
+bool raw_readable(int format) {
+  switch (format & SF_FORMAT_SUBMASK) {
+    case SF_FORMAT_PCM_S8:
+    case SF_FORMAT_PCM_U8:
+    case SF_FORMAT_PCM_16:
+    case SF_FORMAT_PCM_24:
+    case SF_FORMAT_PCM_32:
+    case SF_FORMAT_FLOAT:
+    case SF_FORMAT_DOUBLE:
+    case SF_FORMAT_ULAW:
+    case SF_FORMAT_ALAW:
+      return true;
+    default:
+      return false;
+  }
+}
+
+// An open input: the bytes, libsndfile on them, and what was found wrong.
+struct Decoder {
+  Input in;
+  SF_VIRTUAL_IO vio = input_vio();
+  SNDFILE* file = nullptr;
+  SF_INFO info{};
+  WavProbe wav;
+  std::int64_t position = 0;  // frames delivered
+  bool ended = false;
+  bool truncated = false;
+  std::string warning;
+
+  Decoder() = default;
+  Decoder(const Decoder&) = delete;
+  Decoder& operator=(const Decoder&) = delete;
+  ~Decoder() {
+    if (file) sf_close(file);
+  }
+
+  void open() {
+    const std::string& name = in.name;
+    if (in.kind == Input::Kind::memory && in.size == 0) fail(name, "empty input (no bytes)");
+    wav = probe_wav(in);
+    if (in.kind == Input::Kind::stream && in.consumed == 0 && in.at_end) {
+      if (!in.error.empty()) fail(name, in.error);
+      fail(name, "empty input (no bytes)");
+    }
+    info = SF_INFO{};
+    file = sf_open_virtual(&vio, SFM_READ, &info, &in);
+    if (!in.error.empty()) fail(name, in.error);
+    if (!file) {
+      const std::string why = sf_strerror(nullptr);
+      if (in.kind == Input::Kind::stream && in.consumed >= kMaxHeader)
+        fail(name, "not audio (no audio header in the first " +
+                       std::to_string(kMaxHeader >> 20) + " MiB: " + why + ")");
+      fail(name, "not a readable audio file (" + why + ")");
+    }
+    if (info.channels <= 0) fail(name, "no channels in the header");
+    if (info.samplerate <= 0) fail(name, "invalid sample rate in the header");
+    if (info.channels > 1024)
+      fail(name, "unsupported channel count " + std::to_string(info.channels));
+    if (in.kind != Input::Kind::stream && !wav.streaming()) {
+      const auto [declared, actual] = log_truncation(file);
+      if (declared > 0) {
+        truncated = true;
+        warning = "truncated: the header states " + std::to_string(declared) +
+                  " bytes of audio, the file holds " + std::to_string(actual) + " (" +
+                  std::to_string(info.frames) + " frames)";
+      }
+    }
+    if (in.kind == Input::Kind::stream && wav.streaming() && raw_readable(info.format)) {
+      // A streaming header's 32-bit length would end the stream after 2 or 4 GB: read the
+      // samples from the data chunk on as headerless data, to the end of the stream.
+      SF_INFO raw{};
+      raw.samplerate = info.samplerate;
+      raw.channels = info.channels;
+      raw.format = SF_FORMAT_RAW | (info.format & SF_FORMAT_SUBMASK) |
+                   (wav.big_endian ? SF_ENDIAN_BIG : SF_ENDIAN_LITTLE);
+      if ((info.format & SF_FORMAT_SUBMASK) == SF_FORMAT_PCM_U8 ||
+          (info.format & SF_FORMAT_SUBMASK) == SF_FORMAT_PCM_S8)
+        raw.format = SF_FORMAT_RAW | (info.format & SF_FORMAT_SUBMASK);
+      sf_close(file);
+      file = nullptr;
+      in.base = wav.data_offset;
+      in.pos = 0;
+      file = sf_open_virtual(&vio, SFM_READ, &raw, &in);
+      if (!file) fail(name, std::string("cannot read the stream's samples (") +
+                                sf_strerror(nullptr) + ")");
+      raw.frames = 0;
+      info = raw;
+    }
+    in.opening = false;
+  }
+
+  // Declared frames, or 0 when unknown (streams with a streaming header).
+  [[nodiscard]] std::int64_t declared_frames() const {
+    if (wav.streaming() || info.frames <= 0 || info.frames >= kStreamLength / 2) return 0;
+    return info.frames;
+  }
+
+  // Reads up to `frames` interleaved frames; 0 at the end (and then truncation is known).
+  std::size_t read(float* interleaved, std::size_t frames) {
+    if (ended || frames == 0) return 0;
+    const sf_count_t got = sf_readf_float(file, interleaved, static_cast<sf_count_t>(frames));
+    if (!in.error.empty()) fail(in.name, in.error);
+    if (const int err = sf_error(file); err != SF_ERR_NO_ERROR) {
+      ended = true;
+      truncated = true;
+      warning = "truncated or damaged after " + std::to_string(position + std::max<sf_count_t>(got, 0)) +
+                " frames (" + sf_error_number(err) + "); the rest is not read";
+    }
+    if (got <= 0) {
+      ended = true;
+      const std::int64_t declared = declared_frames();
+      if (!truncated && declared > 0 && position < declared) {
+        truncated = true;
+        warning = "truncated: " + std::to_string(position) + " of the " +
+                  std::to_string(declared) + " frames the header states";
+      }
+      return 0;
+    }
+    position += got;
+    return static_cast<std::size_t>(got);
+  }
+};
+
+void open_path(Decoder& d, const std::filesystem::path& path) {
+  Input& in = d.in;
+  in.name = path.string();
+  const std::string& name = in.name;
+  int fd = -1;
+  bool owned = false;
+  if (name == "-") {
+    fd = STDIN_FILENO;
+  } else {
+    std::error_code ec;
+    const auto status = std::filesystem::status(path, ec);
+    if (ec || !std::filesystem::exists(status)) fail(name, "no such file");
+    if (std::filesystem::is_directory(status)) fail(name, "is a directory, not an audio file");
+    fd = ::open(name.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) fail(name, std::string("cannot open: ") + std::strerror(errno));
+    owned = true;
+  }
+  struct stat st {};
+  const off_t here = fstat(fd, &st) == 0 && S_ISREG(st.st_mode) ? lseek(fd, 0, SEEK_CUR) : -1;
+  if (here >= 0) {
+    in.kind = Input::Kind::file;
+    in.fd = fd;
+    in.own_fd = owned;
+    in.file_offset = here;
+    if (st.st_size <= here) {
+      fail(name, name == "-" ? "empty input (no bytes)" : "empty file (0 bytes)");
+    }
+  } else {
+    in.kind = Input::Kind::stream;
+    in.source = std::make_unique<FdSource>(fd, owned, name);
+  }
+  d.open();
+}
+
+Buffer read_all(Decoder& d) {
+  const auto channels = static_cast<std::size_t>(d.info.channels);
   Buffer out;
-  out.sample_rate_hz = s.info.samplerate;
+  out.sample_rate_hz = d.info.samplerate;
   out.channel.assign(channels, {});
   // The header's frame count is a claim, not a fact (a 100-byte garbage FLAC can claim 2^30
   // frames): reserve at most 16 MiB of samples up front and let the vectors grow past that
   // only as real samples arrive.
-  if (s.info.frames > 0 && channels > 0) {
+  if (const std::int64_t declared = d.declared_frames(); declared > 0 && channels > 0) {
     const std::size_t cap = (std::size_t{1} << 22) / channels;
-    const std::size_t want = std::min(static_cast<std::size_t>(std::min<sf_count_t>(s.info.frames, sf_count_t{1} << 31)), cap);
+    const std::size_t want =
+        std::min(static_cast<std::size_t>(std::min<std::int64_t>(declared, std::int64_t{1} << 31)), cap);
     for (auto& c : out.channel) c.reserve(want);
   }
   constexpr std::size_t kChunk = 8192;
   std::vector<float> inter(kChunk * channels);
-  for (;;) {
-    const sf_count_t got = sf_readf_float(s.file, inter.data(), static_cast<sf_count_t>(kChunk));
-    if (got <= 0) break;
+  while (const std::size_t got = d.read(inter.data(), kChunk)) {
     for (std::size_t c = 0; c < channels; ++c) {
       auto& dst = out.channel[c];
-      for (sf_count_t i = 0; i < got; ++i)
-        dst.push_back(inter[static_cast<std::size_t>(i) * channels + c]);
+      for (std::size_t i = 0; i < got; ++i) dst.push_back(inter[i * channels + c]);
     }
   }
-  if (const int err = sf_error(s.file); err != SF_ERR_NO_ERROR) {
-    if (s.info.frames > 0 && out.frames() < static_cast<std::size_t>(s.info.frames))
-      fail(s.name, "truncated or corrupt after " + std::to_string(out.frames()) + " of " +
-                       std::to_string(s.info.frames) + " frames (" + sf_error_number(err) + ")");
-    fail(s.name, std::string("read error (") + sf_error_number(err) + ")");
-  }
-  if (s.info.seekable && s.info.frames > 0 &&
-      out.frames() < static_cast<std::size_t>(s.info.frames))
-    fail(s.name, "truncated (" + std::to_string(out.frames()) + " of " +
-                     std::to_string(s.info.frames) + " frames)");
+  if (d.truncated) fail(d.in.name, d.warning);
   for (auto& c : out.channel)
     for (float& v : c)
       if (!std::isfinite(v)) v = 0.0f;  // float files may carry NaN/Inf: never pass them on
@@ -346,16 +693,19 @@ SF_INFO info_for(const Buffer& buffer, Container container, SampleFormat format,
 // ---- Public API -------------------------------------------------------------------------------
 
 Buffer read_file(const std::filesystem::path& path) {
-  SndFile s;
-  open_path(s, path);
-  return read_all(s);
+  Decoder d;
+  open_path(d, path);
+  return read_all(d);
 }
 
 Buffer read_memory(std::span<const std::byte> bytes, std::string_view name) {
-  SndFile s;
-  s.name = std::string(name);
-  open_memory(s, bytes.data(), bytes.size());
-  return read_all(s);
+  Decoder d;
+  d.in.name = std::string(name);
+  d.in.kind = Input::Kind::memory;
+  d.in.data = bytes.data();
+  d.in.size = static_cast<sf_count_t>(bytes.size());
+  d.open();
+  return read_all(d);
 }
 
 std::vector<std::byte> write_memory(const Buffer& buffer, Container container,
@@ -380,8 +730,20 @@ std::vector<std::byte> write_memory(const Buffer& buffer, Container container,
   return bytes;
 }
 
+std::optional<Container> container_for(const std::filesystem::path& path) {
+  if (path == "-") return Container::wav;
+  const std::string ext = lower(path.extension().string());
+  if (ext == ".wav" || ext == ".wave") return Container::wav;
+  if (ext == ".flac") return Container::flac;
+  return std::nullopt;
+}
+
 void write_file(const std::filesystem::path& path, const Buffer& buffer, SampleFormat format) {
   const std::string name = path.string();
+  const std::optional<Container> chosen = container_for(path);
+  if (!chosen)
+    fail(name, "cannot write this kind of file (the name must end in .wav or .flac, or be - for "
+               "WAV on standard output)");
   if (name == "-") {
     // WAV to a pipe cannot seek back to patch its header: encode in memory, then write it out.
     std::vector<std::byte> bytes;
@@ -401,9 +763,7 @@ void write_file(const std::filesystem::path& path, const Buffer& buffer, SampleF
     return;
   }
   check_writable(buffer, name);
-  const Container container =
-      lower(path.extension().string()) == ".flac" ? Container::flac : Container::wav;
-  SF_INFO info = info_for(buffer, container, format, name);
+  SF_INFO info = info_for(buffer, *chosen, format, name);
   SNDFILE* f = sf_open(name.c_str(), SFM_WRITE, &info);
   if (!f) fail(name, std::string("cannot open for writing (") + sf_strerror(nullptr) + ")");
   try {
@@ -418,33 +778,54 @@ void write_file(const std::filesystem::path& path, const Buffer& buffer, SampleF
 // ---- FileReader -------------------------------------------------------------------------------
 
 struct FileReader::Impl {
-  SndFile s;
+  Decoder d;
   std::vector<float> interleaved;
   std::vector<std::vector<float>> planar;
   std::vector<const float*> pointers;
   BlockView view{};
-  std::int64_t position = 0;
+
+  void start() {
+    const auto channels = static_cast<std::size_t>(d.info.channels);
+    planar.assign(channels, {});
+    pointers.assign(channels, nullptr);
+  }
 };
 
 FileReader::FileReader(const std::filesystem::path& path) : impl_(std::make_unique<Impl>()) {
-  open_path(impl_->s, path);
-  const auto channels = static_cast<std::size_t>(impl_->s.info.channels);
-  impl_->planar.assign(channels, {});
-  impl_->pointers.assign(channels, nullptr);
+  open_path(impl_->d, path);
+  impl_->start();
+}
+
+FileReader::FileReader(std::unique_ptr<ByteSource> source, std::string name)
+    : impl_(std::make_unique<Impl>()) {
+  if (!source) fail(name, "no byte source");
+  impl_->d.in.name = std::move(name);
+  impl_->d.in.kind = Input::Kind::stream;
+  impl_->d.in.source = std::move(source);
+  impl_->d.open();
+  impl_->start();
 }
 
 FileReader::~FileReader() = default;
 
 double FileReader::sample_rate_hz() const noexcept {
-  return impl_->s.info.samplerate;
+  return impl_->d.info.samplerate;
 }
 std::size_t FileReader::channels() const noexcept {
-  return static_cast<std::size_t>(impl_->s.info.channels);
+  return static_cast<std::size_t>(impl_->d.info.channels);
 }
 std::size_t FileReader::frames() const noexcept {
-  return impl_->s.info.seekable && impl_->s.info.frames > 0
-             ? static_cast<std::size_t>(impl_->s.info.frames)
-             : 0;
+  return !is_stream() && impl_->d.info.frames > 0 ? static_cast<std::size_t>(impl_->d.info.frames)
+                                                  : 0;
+}
+bool FileReader::is_stream() const noexcept {
+  return impl_->d.in.kind == Input::Kind::stream;
+}
+bool FileReader::truncated() const noexcept {
+  return impl_->d.truncated;
+}
+const std::string& FileReader::warning() const noexcept {
+  return impl_->d.warning;
 }
 
 const BlockView* FileReader::read(std::size_t max_frames) {
@@ -455,18 +836,9 @@ const BlockView* FileReader::read(std::size_t max_frames) {
     m.interleaved.resize(max_frames * channels);
     for (auto& c : m.planar) c.resize(max_frames);
   }
-  const sf_count_t got =
-      sf_readf_float(m.s.file, m.interleaved.data(), static_cast<sf_count_t>(max_frames));
-  if (const int err = sf_error(m.s.file); err != SF_ERR_NO_ERROR)
-    fail(m.s.name, "truncated or corrupt after " + std::to_string(m.position) + " frames (" +
-                       sf_error_number(err) + ")");
-  if (got <= 0) {
-    if (frames() > 0 && m.position < static_cast<std::int64_t>(frames()))
-      fail(m.s.name, "truncated (" + std::to_string(m.position) + " of " +
-                         std::to_string(frames()) + " frames)");
-    return nullptr;
-  }
-  const auto n = static_cast<std::size_t>(got);
+  const std::int64_t first = m.d.position;
+  const std::size_t n = m.d.read(m.interleaved.data(), max_frames);
+  if (n == 0) return nullptr;
   for (std::size_t c = 0; c < channels; ++c) {
     float* dst = m.planar[c].data();
     for (std::size_t i = 0; i < n; ++i) {
@@ -477,9 +849,8 @@ const BlockView* FileReader::read(std::size_t max_frames) {
   }
   m.view.channel = std::span<const float* const>(m.pointers.data(), m.pointers.size());
   m.view.frames = n;
-  m.view.sample_rate_hz = m.s.info.samplerate;
-  m.view.first_frame = m.position;
-  m.position += static_cast<std::int64_t>(n);
+  m.view.sample_rate_hz = m.d.info.samplerate;
+  m.view.first_frame = first;
   return &m.view;
 }
 

@@ -225,13 +225,15 @@ TEST(File, BadFilesNameTheFileAndTheReason) {
   write_bytes(dir / "short_data.wav", {good.begin(), good.begin() + 44 + 200});
   expect_file_error([&] { (void)read_file(dir / "short_data.wav"); }, "short_data.wav",
                     "truncated");
-  expect_file_error(
-      [&] {
-        FileReader r(dir / "short_data.wav");
-        while (r.read(256)) {
-        }
-      },
-      "short_data.wav", "truncated");
+  {  // The streaming reader gives the frames that are there and says the rest is missing.
+    FileReader r(dir / "short_data.wav");
+    EXPECT_TRUE(r.truncated());
+    std::size_t got = 0;
+    while (const BlockView* v = r.read(256)) got += v->frames;
+    EXPECT_EQ(got, 100u);
+    EXPECT_TRUE(r.truncated());
+    EXPECT_NE(r.warning().find("truncated"), std::string::npos) << r.warning();
+  }
 
   // Trailing bytes after the data chunk (RIFF size smaller than the file) are not truncation.
   auto padded = good;

@@ -1,6 +1,7 @@
 // argonaut listen: sound to messages.
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -21,6 +22,7 @@ struct ListenOptions {
   std::vector<std::string> profiles;
   std::string alphabet;
   bool json = false;
+  int channel = -1;  ///< --channel: the only channel listened to; -1: every channel
   std::vector<std::string> files;
   ListenExtras extras;
 };
@@ -84,20 +86,154 @@ class Printer final : public phonemes::FrameSink {
   std::map<std::pair<std::string, unsigned>, std::string> pending_;
 };
 
-int listen_file(const ListenOptions& o, const std::vector<phonemes::Profile>& profiles,
+// More than one channel: one receiver per channel (and profile) hears every channel, so a
+// message on any one of them is heard; a message on several is heard once per channel. Each
+// frame is held until the stream has run kHold_s past the block it was heard in, long enough
+// for its copies on other channels (they end within milliseconds of it, in the same or the
+// next block) to arrive; of the copies that overlap it in time with the same profile, sender,
+// receiver, flags and length (and text, when intact) one goes on: the first intact copy, else
+// the first. A copy that arrives after its frame went on is dropped, unless it is intact and
+// the frame was not.
+class ChannelMerge {
+ public:
+  static constexpr double kHold_s = 0.5;
+  static constexpr double kRemember_s = 5.0;
+
+  struct Tap final : phonemes::FrameSink {
+    ChannelMerge* merge = nullptr;
+    std::size_t channel = 0;
+    void on_frame(const phonemes::Frame& f) override { merge->heard(f, channel); }
+  };
+
+  ChannelMerge(phonemes::FrameSink& out, std::size_t& current_channel, double rate_hz,
+               bool hold)
+      : out_(out),
+        current_channel_(current_channel),
+        hold_frames_(hold ? static_cast<std::int64_t>(kHold_s * rate_hz) : 0),
+        remember_frames_(static_cast<std::int64_t>(kRemember_s * rate_hz)) {}
+
+  /// The stream has been read up to `stream_frame`: passes on every frame due.
+  void advance(std::int64_t stream_frame) {
+    now_ = stream_frame;
+    while (!pending_.empty() && pending_.front().heard_at + hold_frames_ <= now_) release();
+    while (!done_.empty() && done_.front().frame.end_frame + remember_frames_ < now_)
+      done_.pop_front();
+  }
+  /// End of the stream: passes on everything held.
+  void finish() {
+    while (!pending_.empty()) release();
+  }
+
+ private:
+  struct Held {
+    phonemes::Frame frame;
+    std::size_t channel;
+    std::int64_t heard_at;
+  };
+
+  static bool same(const phonemes::Frame& a, const phonemes::Frame& b) {
+    if (a.from != b.from || a.to != b.to || a.flags != b.flags || a.length != b.length)
+      return false;
+    if (!(a.first_frame < b.end_frame && b.first_frame < a.end_frame)) return false;
+    const std::string_view pa = a.profile ? std::string_view(a.profile->name) : "";
+    const std::string_view pb = b.profile ? std::string_view(b.profile->name) : "";
+    if (pa != pb) return false;
+    return !(a.ok && b.ok) || a.text() == b.text();
+  }
+
+  void heard(const phonemes::Frame& f, std::size_t channel) {
+    for (Held& h : pending_)
+      if (same(h.frame, f)) {
+        if (f.ok && !h.frame.ok) {
+          h.frame = f;  // an intact copy replaces a damaged one, in its place in the order
+          h.channel = channel;
+        }
+        return;
+      }
+    for (const Held& h : done_)
+      if (same(h.frame, f) && (h.frame.ok || !f.ok)) return;
+    pending_.push_back({f, channel, now_});
+    if (hold_frames_ == 0) release();
+  }
+
+  void release() {
+    Held h = pending_.front();
+    pending_.pop_front();
+    current_channel_ = h.channel;
+    out_.on_frame(h.frame);
+    done_.push_back(std::move(h));
+  }
+
+  phonemes::FrameSink& out_;
+  std::size_t& current_channel_;
+  std::int64_t hold_frames_;
+  std::int64_t remember_frames_;
+  std::int64_t now_ = 0;
+  std::deque<Held> pending_, done_;
+};
+
+// Receivers on more channels than this cost too much CPU (each is a full receiver): a wider
+// recording is heard on its first kMaxListenChannels channels, with a warning, unless
+// --channel picks one.
+constexpr std::size_t kMaxListenChannels = 8;
+
+int listen_file(const ListenOptions& options, const std::vector<phonemes::Profile>& profiles,
                 const std::string& file) {
   audio::FileReader reader(file);
+  const std::size_t channels = reader.channels();
+  // The channels listened to: --channel, else channel 0 under --array (the direction path
+  // listens on the first microphone), else every channel up to the cap.
+  std::vector<std::size_t> heard;
+  if (options.channel >= 0) {
+    if (static_cast<std::size_t>(options.channel) >= channels)
+      throw std::invalid_argument("--channel " + std::to_string(options.channel) +
+                                  " but the audio has " + std::to_string(channels) +
+                                  " channel(s), numbered from 0");
+    heard.push_back(static_cast<std::size_t>(options.channel));
+  } else if (options.extras.hear_first_channel) {
+    heard.push_back(0);
+  } else {
+    for (std::size_t c = 0; c < std::min(channels, kMaxListenChannels); ++c) heard.push_back(c);
+    if (channels > kMaxListenChannels)
+      std::fprintf(stderr,
+                   "argonaut listen: %s: warning: %zu channels; listening to channels 0-%zu only "
+                   "(--channel N for another)\n",
+                   file.c_str(), channels, kMaxListenChannels - 1);
+  }
+  // The channel of the frame being printed goes into its JSON through the annotate hook.
+  std::size_t current_channel = heard.front();
+  ListenOptions o = options;
+  o.extras.annotate = [&current_channel, inner = options.extras.annotate](
+                          const phonemes::Frame& f, nlohmann::json& j) {
+    j["channel"] = current_channel;
+    if (inner) inner(f, j);
+  };
   Printer printer(o, file);
+  ChannelMerge merge(printer, current_channel, reader.sample_rate_hz(), heard.size() > 1);
   std::vector<std::unique_ptr<phonemes::Receiver>> receivers;
-  for (const auto& p : profiles)
-    receivers.push_back(std::make_unique<phonemes::Receiver>(p, reader.sample_rate_hz()));
+  std::vector<std::unique_ptr<ChannelMerge::Tap>> taps;
+  for (const std::size_t c : heard)
+    for (const auto& p : profiles) {
+      phonemes::ReceiverOptions ro;
+      ro.channel = c;
+      receivers.push_back(std::make_unique<phonemes::Receiver>(p, reader.sample_rate_hz(), ro));
+      taps.push_back(std::make_unique<ChannelMerge::Tap>());
+      taps.back()->merge = &merge;
+      taps.back()->channel = c;
+    }
   if (o.extras.begin_file) o.extras.begin_file(reader);
   while (const audio::BlockView* block = reader.read(4096)) {
     if (o.extras.on_block) o.extras.on_block(*block);
-    for (auto& rx : receivers) rx->process(*block, printer);
+    for (std::size_t i = 0; i < receivers.size(); ++i) receivers[i]->process(*block, *taps[i]);
+    merge.advance(block->first_frame + static_cast<std::int64_t>(block->frames));
   }
-  for (auto& rx : receivers) rx->flush(printer);
+  for (std::size_t i = 0; i < receivers.size(); ++i) receivers[i]->flush(*taps[i]);
+  merge.finish();
   printer.finish();
+  // A cut file or stream: the messages before the cut were decoded; say what is missing.
+  if (reader.truncated())
+    std::fprintf(stderr, "argonaut listen: %s: warning: %s; messages after that are lost\n",
+                 file.c_str(), reader.warning().c_str());
   return kOk;
 }
 
@@ -137,6 +273,10 @@ const Registrar registrar{Command{
           "Prints one line per message: the text, or with --json one JSON object per line\n"
           "(text, from, to, start_s, end_s, snr_db, corrected_symbols, profile). Damaged frames\n"
           "are reported on standard error (and as \"ok\": false objects with --json).\n"
+          "Every channel is heard (up to 8; a message on several is printed once, --json gives\n"
+          "its \"channel\"), or only --channel N. Standard input is decoded as it arrives.\n"
+          "A file or stream cut short: the messages before the cut are printed and a warning\n"
+          "goes to standard error (exit 0).\n"
           "Exit status: 0 when every input was read, 1 when an input cannot be read as audio,\n"
           "2 on a usage error.\n"
           "Examples:\n"
@@ -147,6 +287,10 @@ const Registrar registrar{Command{
                       "Profile(s) to listen for; several as a comma list or repeated option");
       cmd->add_option("--alphabet,-a", options->alphabet, "Letter mode with this alphabet");
       cmd->add_flag("--json", options->json, "One JSON object per line");
+      cmd->add_option("--channel", options->channel,
+                      "Listen to this channel only (0 = the first, left); default: every "
+                      "channel (up to 8), each message printed once")
+          ->check(CLI::Range(0, 1023));
       add_listen_extras(*cmd, options->extras);
       cmd->add_option("files", options->files, "Input files (- for standard input)")->required();
       cmd->callback([options, &exit_code] {

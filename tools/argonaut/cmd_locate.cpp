@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <fstream>
 #include <map>
 #include <string>
@@ -63,34 +64,51 @@ void write_svg(const std::string& path, const std::map<int, std::vector<Point>>&
 int run(const Options& opt) {
   using namespace argonaut::direction;
   const ArrayGeometry geo = ArrayGeometry::from_json_file(opt.array);
-  const audio::Buffer buf = audio::read_file(opt.input);
-  if (buf.channels() != geo.size()) {
+  // Read block by block as the audio arrives (a file, or a stream on "-"): memory stays
+  // constant but for the points kept for --svg.
+  audio::FileReader reader(opt.input);
+  const double rate_hz = reader.sample_rate_hz();
+  if (reader.channels() != geo.size()) {
     std::fprintf(stderr, "argonaut locate: %s has %zu channels but %s describes %zu microphones\n",
-                 opt.input.c_str(), buf.channels(), opt.array.c_str(), geo.size());
+                 opt.input.c_str(), reader.channels(), opt.array.c_str(), geo.size());
     return kInputError;
   }
   EstimatorConfig cfg;
-  cfg.sample_rate_hz = buf.sample_rate_hz;
-  cfg.frame_samples = buf.sample_rate_hz > 24000 ? 1024 : 512;
-  cfg.hop_samples = static_cast<std::size_t>(std::lround(0.016 * buf.sample_rate_hz));
-  cfg.band_high_hz = std::min(6000.0, 0.45 * buf.sample_rate_hz);
+  cfg.sample_rate_hz = rate_hz;
+  cfg.frame_samples = rate_hz > 24000 ? 1024 : 512;
+  cfg.hop_samples = static_cast<std::size_t>(std::lround(0.016 * rate_hz));
+  cfg.band_high_hz = std::min(6000.0, 0.45 * rate_hz);
   cfg.max_sources = std::clamp<std::size_t>(opt.sources, 1, kMaxSources);
   cfg.temperature_c = opt.temperature_c;
   auto est = make_estimator(opt.estimator, geo, cfg);
   Tracker tracker(geo);
   const bool robot = opt.frame == "robot";
 
+  // Per track: its event count, summed confidence and last second of events (the final
+  // azimuths need no more); every point only when an SVG is asked for.
+  struct TrackSummary {
+    std::size_t events = 0;
+    double score = 0;
+    std::deque<Point> last_second;
+  };
   struct Sink final : DoaSink {
     Tracker* tracker;
-    bool robot, json;
+    bool robot, json, keep_all;
     std::map<int, std::vector<Point>> tracks;
+    std::map<int, TrackSummary> summary;
     BearingEvent ev[kMaxSources];
     void on_estimate(const Estimate& e) noexcept override {
       const std::size_t n = tracker->update(e, ev);
       for (std::size_t i = 0; i < n; ++i) {
         const double az = rad_to_deg(robot ? ev[i].azimuth_robot_rad : ev[i].azimuth_array_rad);
         const double t = e.time_s();
-        tracks[ev[i].track].push_back({t, az, ev[i].confidence});
+        const Point p{t, az, ev[i].confidence};
+        if (keep_all) tracks[ev[i].track].push_back(p);
+        TrackSummary& s = summary[ev[i].track];
+        ++s.events;
+        s.score += p.confidence;
+        s.last_second.push_back(p);
+        while (s.last_second.front().t_s < t - 1.0) s.last_second.pop_front();
         if (json)
           std::printf(
               "{\"t_s\": %.4f, \"track\": %d, \"azimuth_deg\": %.2f, \"confidence\": %.3f, "
@@ -107,8 +125,10 @@ int run(const Options& opt) {
   sink.tracker = &tracker;
   sink.robot = robot;
   sink.json = opt.json;
-  audio::BlockCutter cut(buf);
-  while (const audio::BlockView* v = cut.next(4096)) {
+  sink.keep_all = !opt.svg.empty();
+  std::int64_t frames_read = 0;
+  while (const audio::BlockView* v = reader.read(4096)) {
+    frames_read = v->first_frame + static_cast<std::int64_t>(v->frames);
     if (auto ec = est->process(*v, sink)) {
       std::fprintf(stderr, "argonaut locate: %s\n", ec.message().c_str());
       return kInputError;
@@ -121,17 +141,14 @@ int run(const Options& opt) {
     double score;
   };
   std::vector<Final> finals;
-  for (const auto& [id, pts] : sink.tracks) {
-    if (pts.size() < 5) continue;
-    double sx = 0, sy = 0, sc = 0;
-    const double t_end = pts.back().t_s;
-    for (const Point& p : pts) {
-      if (p.t_s < t_end - 1.0) continue;
+  for (const auto& [id, s] : sink.summary) {
+    if (s.events < 5) continue;
+    double sx = 0, sy = 0;
+    for (const Point& p : s.last_second) {
       sx += p.confidence * std::cos(deg_to_rad(p.az_deg));
       sy += p.confidence * std::sin(deg_to_rad(p.az_deg));
     }
-    for (const Point& p : pts) sc += p.confidence;
-    finals.push_back({rad_to_deg(std::atan2(sy, sx)), sc});
+    finals.push_back({rad_to_deg(std::atan2(sy, sx)), s.score});
   }
   std::sort(finals.begin(), finals.end(),
             [](const Final& a, const Final& b) { return a.score > b.score; });
@@ -146,7 +163,12 @@ int run(const Options& opt) {
       std::printf("%s%.1f", i ? " " : "", finals[i].az_deg);
     std::printf("\n");
   }
-  if (!opt.svg.empty()) write_svg(opt.svg, sink.tracks, buf.duration_s(), opt.frame);
+  if (!opt.svg.empty())
+    write_svg(opt.svg, sink.tracks, static_cast<double>(frames_read) / rate_hz, opt.frame);
+  // A cut file or stream: the bearings before the cut were printed; say what is missing.
+  if (reader.truncated())
+    std::fprintf(stderr, "argonaut locate: %s: warning: %s; bearings after that are lost\n",
+                 opt.input.c_str(), reader.warning().c_str());
   return kOk;
 }
 
@@ -163,7 +185,8 @@ const Registrar registrar{Command{
           "Example: argonaut locate room.wav --array square.json --frame robot --svg tracks.svg\n"
           "Array file: {\"mics\": [[x, y, z], ...], \"mount\": {\"x_m\": 0, \"y_m\": 0, "
           "\"yaw_deg\": 0}}\n(metres, x forward, y left, z up; channel order = mic order)");
-      cmd->add_option("FILE", opt->input, "multichannel WAV or FLAC")->required();
+      cmd->add_option("FILE", opt->input, "multichannel WAV or FLAC, - for standard input")
+          ->required();
       cmd->add_option("--array", opt->array, "array geometry JSON file")->required();
       cmd->add_option("--frame", opt->frame, "azimuth frame: array or robot (mount applied)")
           ->check(CLI::IsMember({"array", "robot"}))

@@ -24,6 +24,12 @@ struct SayOptions {
 };
 
 int run_say(const SayOptions& o) {
+  // Refuse a name write_file cannot write before any work (it would otherwise be WAV data
+  // under, say, an .mp3 name).
+  if (!audio::container_for(o.out))
+    throw std::invalid_argument("--out " + o.out +
+                                ": cannot write this kind of file; say writes .wav, .flac or - "
+                                "(WAV on standard output)");
   const phonemes::Profile profile = resolve_profile(o.profile, o.alphabet);
   const auto pieces = split_message(profile, o.text);
   audio::Buffer all(1, 0, o.rate_hz);

@@ -161,8 +161,9 @@ void add_listen_extras(CLI::App& cmd, ListenExtras& extras) {
       ->capture_default_str();
   cmd.add_option("--temperature", state->temperature_c, "Air temperature for --array, degC")
       ->capture_default_str();
-  extras.prepare = [state] {
+  extras.prepare = [state, &extras] {
     if (state->array_path.empty()) return;
+    extras.hear_first_channel = true;  // the array's channels are one source's microphones
     state->geometry = std::make_unique<direction::ArrayGeometry>(
         direction::ArrayGeometry::from_json_file(state->array_path));
     // Fail on a bad estimator name now, as a usage error, not per file.

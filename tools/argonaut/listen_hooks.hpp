@@ -20,6 +20,7 @@ struct ListenExtras {
   std::function<void(const audio::BlockView&)> on_block;                  ///< every block read
   std::function<void(const phonemes::Frame&, nlohmann::json&)> annotate;  ///< each frame (JSON)
   bool annotate_text = false;
+  bool hear_first_channel = false;  ///< set by prepare: listen on channel 0 only (--array)
 };
 
 void add_listen_extras(CLI::App& cmd, ListenExtras& extras);

@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -24,13 +25,19 @@ class FileError : public std::runtime_error {
 enum class SampleFormat { pcm_8, pcm_16, pcm_24, pcm_32, float_32 };
 enum class Container { wav, flac };
 
-/// Reads a whole file into planar float32. "-" reads WAV from standard input.
-/// @throws FileError if the file is missing, truncated in its header, or not audio.
+/// Reads a whole file into planar float32. "-" reads standard input (as FileReader does).
+/// @throws FileError if the file is missing, not audio, or truncated (FileReader gives the
+/// frames of a truncated file).
 [[nodiscard]] Buffer read_file(const std::filesystem::path& path);
 
+/// The container write_file() writes for `path`: .wav or .wave → WAV, .flac → FLAC (any case),
+/// "-" → WAV on standard output; std::nullopt for any other name, which write_file() refuses.
+[[nodiscard]] std::optional<Container> container_for(const std::filesystem::path& path);
+
 /// Writes planar float32 to a file; "-" writes WAV to standard output. Samples are clipped to
-/// [-1, 1] for PCM formats. The container is taken from the extension (.flac → FLAC, else WAV).
-/// @throws FileError on any failure (unwritable path, empty buffer, rate <= 0).
+/// [-1, 1] for PCM formats. The container is taken from the name (container_for()).
+/// @throws FileError on any failure (a name it cannot write, unwritable path, empty buffer,
+/// rate <= 0).
 void write_file(const std::filesystem::path& path, const Buffer& buffer,
                 SampleFormat format = SampleFormat::pcm_16);
 
@@ -44,23 +51,57 @@ void write_file(const std::filesystem::path& path, const Buffer& buffer,
 [[nodiscard]] std::vector<std::byte> write_memory(const Buffer& buffer, Container container,
                                                   SampleFormat format = SampleFormat::pcm_16);
 
-/// Streaming reader: reads a file block by block without loading it whole (for long recordings).
+/// A byte stream that a FileReader decodes as it arrives: a pipe, a socket, or memory in tests.
+class ByteSource {
+ public:
+  virtual ~ByteSource() = default;
+  /// Fills up to out.size() bytes and returns how many; 0 only at the end of the stream. May
+  /// block until bytes arrive. @throws FileError on a read error.
+  virtual std::size_t read(std::span<std::byte> out) = 0;
+};
+
+/// Streaming reader: a block source over a file or a stream, decoding as the bytes arrive with
+/// constant memory (libsndfile over virtual I/O). A path that is a regular file is read with
+/// seeks; "-" (standard input) and any other path (a pipe, /dev/zero, a device) are read as a
+/// stream, front to back, never more than kMaxHeaderBytes ahead of the audio.
+///
+/// Damaged ends are not errors: a file or stream that ends before the length its header states
+/// gives the frames that are there, then read() returns nullptr and truncated() is true with a
+/// warning() saying what was missing. Streaming headers (the WAV data length 0, 0x7ffff000 or
+/// 0xffffffff that sox, arecord and ffmpeg write to a pipe) mean "until the end of the input":
+/// they are read to the end, past 4 GB, and are not truncation.
 class FileReader {
  public:
-  /// @throws FileError as read_file().
+  /// Bytes an input may hold before its audio starts (the header); past them it is not audio.
+  static constexpr std::size_t kMaxHeaderBytes = std::size_t{2} << 20;
+
+  /// @throws FileError if the file is missing, unreadable or not audio (nothing decodable in its
+  /// header, or no header within kMaxHeaderBytes).
   explicit FileReader(const std::filesystem::path& path);
+  /// Reads `source` as a stream; `name` is used in messages. @throws FileError as above.
+  FileReader(std::unique_ptr<ByteSource> source, std::string name);
   ~FileReader();
   FileReader(const FileReader&) = delete;
   FileReader& operator=(const FileReader&) = delete;
 
   [[nodiscard]] double sample_rate_hz() const noexcept;
   [[nodiscard]] std::size_t channels() const noexcept;
-  /// Total frames when the file states it (seekable files), else 0.
+  /// Total frames when a seekable file states it, else 0 (streams, streaming headers).
   [[nodiscard]] std::size_t frames() const noexcept;
+  /// The input is read as a stream (no seeks, length unknown until its end).
+  [[nodiscard]] bool is_stream() const noexcept;
 
-  /// Reads up to max_frames; returns nullptr at the end of the file. The view is valid until the
-  /// next call. A read error mid-file throws FileError (never returns silently short data).
+  /// Reads up to max_frames (fewer only at the end); returns nullptr at the end of the audio.
+  /// The view is valid until the next call. @throws FileError on a read error of the device
+  /// or pipe (never returns silently short data).
   const BlockView* read(std::size_t max_frames);
+
+  /// The audio ended before the length its header states (a cut file, a broken pipe, a corrupt
+  /// FLAC frame): every frame before the damage was delivered. Known from the open for seekable
+  /// files, else once read() has returned nullptr.
+  [[nodiscard]] bool truncated() const noexcept;
+  /// Empty, or a sentence about the input's damage, e.g. "truncated: 33593 of 48000 frames".
+  [[nodiscard]] const std::string& warning() const noexcept;
 
  private:
   struct Impl;
