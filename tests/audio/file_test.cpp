@@ -284,4 +284,247 @@ TEST(FuzzSeeds, WriteOrCheck) {
       }
       ++index;
     }
+  // A streaming header (data length 0, as written to a pipe) and a cut file: the stream paths.
+  auto streaming = write_memory(random_buffer(2, 24, 8000, 99), Container::wav, SampleFormat::pcm_16);
+  for (std::size_t i = 12; i + 8 <= streaming.size(); ++i)
+    if (std::memcmp(streaming.data() + i, "data", 4) == 0)
+      std::fill(streaming.begin() + static_cast<std::ptrdiff_t>(i + 4),
+                streaming.begin() + static_cast<std::ptrdiff_t>(i + 8), std::byte{0});
+  EXPECT_EQ(read_memory(streaming, "seed").frames(), 24u);
+  if (dir) {
+    write_bytes(fs::path(dir) / "seed_streaming.wav", streaming);
+    write_bytes(fs::path(dir) / "seed_cut.wav",
+                {streaming.begin(), streaming.end() - 31});
+  }
+}
+
+// ---- Streams and damaged ends ---------------------------------------------------------------
+
+namespace {
+
+// A stream over memory, handed out in pieces of `piece` bytes (1 exercises every boundary),
+// then `tail` (zeros, random bytes or nothing) for `tail_bytes` more bytes. Counts what it gave.
+class MemorySource final : public ByteSource {
+ public:
+  enum class Tail { none, zeros, random };
+  MemorySource(std::vector<std::byte> bytes, std::size_t piece, Tail tail = Tail::none,
+               std::size_t tail_bytes = 0, std::size_t* given = nullptr)
+      : bytes_(std::move(bytes)), piece_(piece), tail_(tail), tail_left_(tail_bytes),
+        given_(given) {}
+  std::size_t read(std::span<std::byte> out) override {
+    std::size_t n = std::min(out.size(), piece_);
+    if (pos_ < bytes_.size()) {
+      n = std::min(n, bytes_.size() - pos_);
+      std::memcpy(out.data(), bytes_.data() + pos_, n);
+      pos_ += n;
+    } else {
+      if (tail_ == Tail::none) return 0;
+      n = std::min(n, tail_left_);
+      for (std::size_t i = 0; i < n; ++i)
+        out[i] = tail_ == Tail::zeros ? std::byte{0} : static_cast<std::byte>(rng_() & 0xff);
+      tail_left_ -= n;
+    }
+    if (given_) *given_ += n;
+    return n;
+  }
+
+ private:
+  std::vector<std::byte> bytes_;
+  std::size_t piece_, pos_ = 0;
+  Tail tail_;
+  std::size_t tail_left_;
+  std::size_t* given_;
+  std::mt19937_64 rng_{5};
+};
+
+class ThrowingSource final : public ByteSource {
+ public:
+  explicit ThrowingSource(std::vector<std::byte> head) : head_(std::move(head)) {}
+  std::size_t read(std::span<std::byte> out) override {
+    if (given_ >= head_.size()) throw FileError("pipe: read error: Input/output error");
+    const std::size_t n = std::min(out.size(), head_.size() - given_);
+    std::memcpy(out.data(), head_.data() + given_, n);
+    given_ += n;
+    return n;
+  }
+
+ private:
+  std::vector<std::byte> head_;
+  std::size_t given_ = 0;
+};
+
+struct ReadBack {
+  Buffer audio;
+  bool truncated = false;
+  std::string warning;
+};
+
+ReadBack drain(FileReader& r, std::size_t block) {
+  ReadBack out;
+  out.audio = Buffer(r.channels(), 0, r.sample_rate_hz());
+  while (const BlockView* v = r.read(block)) {
+    EXPECT_EQ(v->first_frame, static_cast<std::int64_t>(out.audio.frames()));
+    for (std::size_t c = 0; c < r.channels(); ++c)
+      out.audio.channel[c].insert(out.audio.channel[c].end(), v->channel[c],
+                                  v->channel[c] + v->frames);
+  }
+  out.truncated = r.truncated();
+  out.warning = r.warning();
+  return out;
+}
+
+ReadBack read_stream(std::vector<std::byte> bytes, std::size_t piece, std::size_t block = 1000) {
+  FileReader r(std::make_unique<MemorySource>(std::move(bytes), piece), "stream");
+  EXPECT_TRUE(r.is_stream());
+  EXPECT_EQ(r.frames(), 0u);
+  return drain(r, block);
+}
+
+ReadBack read_path(const fs::path& p, std::size_t block = 1000) {
+  FileReader r(p);
+  return drain(r, block);
+}
+
+void put_u32(std::vector<std::byte>& b, std::size_t at, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) b[at + static_cast<std::size_t>(i)] = static_cast<std::byte>(v >> (8 * i));
+}
+
+std::size_t find_chunk(const std::vector<std::byte>& b, const char* id) {
+  for (std::size_t i = 12; i + 4 <= b.size(); ++i)
+    if (std::memcmp(b.data() + i, id, 4) == 0) return i;
+  return b.size();
+}
+
+}  // namespace
+
+// sox, arecord and ffmpeg write a WAV to a pipe before they know its length: the data (and
+// RIFF) length is 0, 0x7ffff000 or 0xffffffff. That means "to the end", in files and streams.
+TEST(FileStream, StreamingHeadersAreReadToTheEnd) {
+  const Buffer in = random_buffer(2, 5003, 16000, 11);
+  const auto good = write_memory(in, Container::wav, SampleFormat::pcm_16);
+  const Buffer expect = read_memory(good, "good");
+  const std::size_t data = find_chunk(good, "data");
+  ASSERT_LT(data, good.size());
+  for (const std::uint32_t length : {0u, 0x7ffff000u, 0xffffffffu}) {
+    SCOPED_TRACE(length);
+    auto bytes = good;
+    put_u32(bytes, 4, length);
+    put_u32(bytes, data + 4, length);
+    const fs::path p = temp_dir() / ("streaming_" + std::to_string(length) + ".wav");
+    write_bytes(p, bytes);
+    const ReadBack f = read_path(p);
+    EXPECT_EQ(f.audio.channel, expect.channel);
+    EXPECT_FALSE(f.truncated) << f.warning;
+    EXPECT_EQ(read_file(p).channel, expect.channel);
+    for (const std::size_t piece : {std::size_t{1}, std::size_t{7}, std::size_t{65536}}) {
+      const ReadBack s = read_stream(bytes, piece, 333);
+      EXPECT_EQ(s.audio.channel, expect.channel) << "piece " << piece;
+      EXPECT_FALSE(s.truncated) << s.warning;
+    }
+  }
+  // A stream with a real length stops there, whatever follows.
+  auto trailing = good;
+  trailing.resize(good.size() + 1000, std::byte{0x55});
+  EXPECT_EQ(read_stream(trailing, 4096).audio.channel, expect.channel);
+  // FLAC streams too.
+  const auto flac = write_memory(in, Container::flac, SampleFormat::pcm_16);
+  const ReadBack fl = read_stream(flac, 100);
+  EXPECT_EQ(fl.audio.channel, expect.channel);
+  EXPECT_FALSE(fl.truncated);
+}
+
+// A file cut at 70 %: the frames before the cut come out, then the reader says it was cut;
+// read_file(), which promises the whole file, refuses it.
+TEST(FileStream, TruncatedInputGivesWhatIsThere) {
+  const Buffer in = random_buffer(1, 40000, 16000, 12);
+  const auto good = write_memory(in, Container::wav, SampleFormat::pcm_16);
+  const Buffer expect = read_memory(good, "good");
+  const std::size_t data = find_chunk(good, "data") + 8;
+  const std::size_t cut = good.size() * 7 / 10;
+  const std::size_t frames = (cut - data) / 2;
+  std::vector<std::byte> bytes(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(cut));
+  const fs::path p = temp_dir() / "cut70.wav";
+  write_bytes(p, bytes);
+  for (const ReadBack& r : {read_path(p), read_stream(bytes, 4096), read_stream(bytes, 3)}) {
+    ASSERT_EQ(r.audio.frames(), frames);
+    EXPECT_TRUE(std::equal(r.audio.channel[0].begin(), r.audio.channel[0].end(),
+                           expect.channel[0].begin()));
+    EXPECT_TRUE(r.truncated);
+    EXPECT_NE(r.warning.find("truncated"), std::string::npos) << r.warning;
+  }
+  {
+    FileReader r(p);  // a seekable file knows at the open
+    EXPECT_TRUE(r.truncated());
+    EXPECT_EQ(r.frames(), frames);
+  }
+  expect_file_error([&] { (void)read_file(p); }, "cut70.wav", "truncated");
+  // A cut FLAC: the frames of its complete blocks, then truncated.
+  const auto flac = write_memory(in, Container::flac, SampleFormat::pcm_16);
+  std::vector<std::byte> half(flac.begin(), flac.begin() + static_cast<std::ptrdiff_t>(flac.size() * 7 / 10));
+  const ReadBack fl = read_stream(half, 512);
+  EXPECT_TRUE(fl.truncated);
+  EXPECT_GT(fl.audio.frames(), 0u);
+  EXPECT_LT(fl.audio.frames(), in.frames());
+  EXPECT_TRUE(std::equal(fl.audio.channel[0].begin(), fl.audio.channel[0].end(),
+                         expect.channel[0].begin()));
+}
+
+// What is not audio is refused after at most kMaxHeaderBytes, never read to its end.
+TEST(FileStream, NonAudioStreamsAreRefusedPromptly) {
+  for (const auto tail : {MemorySource::Tail::zeros, MemorySource::Tail::random}) {
+    std::size_t given = 0;
+    expect_file_error(
+        [&] {
+          FileReader r(std::make_unique<MemorySource>(std::vector<std::byte>{}, 65536, tail,
+                                                      std::size_t{1} << 40, &given),
+                       "endless");
+        },
+        "endless", "not");
+    EXPECT_LE(given, FileReader::kMaxHeaderBytes);
+  }
+  // A WAV header whose data chunk starts past the limit (a huge chunk before it).
+  const Buffer in = random_buffer(1, 100, 8000, 1);
+  auto good = write_memory(in, Container::wav, SampleFormat::pcm_16);
+  const std::size_t data = find_chunk(good, "data");
+  std::vector<std::byte> junk(8 + FileReader::kMaxHeaderBytes, std::byte{0});
+  std::memcpy(junk.data(), "junk", 4);
+  put_u32(junk, 4, static_cast<std::uint32_t>(FileReader::kMaxHeaderBytes));
+  good.insert(good.begin() + static_cast<std::ptrdiff_t>(data), junk.begin(), junk.end());
+  put_u32(good, 4, static_cast<std::uint32_t>(good.size() - 8));
+  std::size_t given = 0;
+  expect_file_error(
+      [&] {
+        FileReader r(std::make_unique<MemorySource>(good, 65536, MemorySource::Tail::zeros,
+                                                    std::size_t{1} << 40, &given),
+                     "late");
+        while (r.read(4096)) {
+        }
+      },
+      "late", "not");
+  EXPECT_LE(given, FileReader::kMaxHeaderBytes + 65536);
+  // The empty stream, and a stream that fails.
+  expect_file_error([] { FileReader r(std::make_unique<MemorySource>(std::vector<std::byte>{}, 1), "none"); },
+                    "none", "empty");
+  const auto wav = write_memory(random_buffer(1, 5000, 8000, 2), Container::wav, SampleFormat::pcm_16);
+  expect_file_error(
+      [&] {
+        FileReader r(std::make_unique<ThrowingSource>(
+                         std::vector<std::byte>(wav.begin(), wav.begin() + 3000)),
+                     "pipe");
+        while (r.read(256)) {
+        }
+      },
+      "pipe", "read error");
+}
+
+TEST(FileStream, WriteRefusesNamesItCannotWrite) {
+  EXPECT_EQ(container_for("a.wav"), Container::wav);
+  EXPECT_EQ(container_for("A.WAVE"), Container::wav);
+  EXPECT_EQ(container_for("b.FLAC"), Container::flac);
+  EXPECT_EQ(container_for("-"), Container::wav);
+  EXPECT_EQ(container_for("x.mp3"), std::nullopt);
+  EXPECT_EQ(container_for("noext"), std::nullopt);
+  const fs::path p = temp_dir() / "x.mp3";
+  expect_file_error([&] { write_file(p, random_buffer(1, 10, 8000, 1)); }, "x.mp3", ".wav");
+  EXPECT_FALSE(fs::exists(p));
 }
