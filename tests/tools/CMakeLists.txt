@@ -10,6 +10,11 @@ if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut
   target_include_directories(tools_hearing_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
 endif()
 if(TARGET argonaut)
+  # The CLI on real users' inputs: streams, cut files, endless stdin, stereo (runs the binary).
+  argonaut_test(listen_input_test SOURCES listen_input_test.cpp
+    LIBS argonaut::audio argonaut::phonemes)
+  target_compile_definitions(listen_input_test PRIVATE ARGONAUT_CLI="$<TARGET_FILE:argonaut>")
+  add_dependencies(listen_input_test argonaut)
   add_test(NAME demo_end_to_end
            COMMAND $<TARGET_FILE:argonaut> demo --out-dir ${CMAKE_CURRENT_BINARY_DIR}/demo-out --quiet)
   set_tests_properties(demo_end_to_end PROPERTIES LABELS integration TIMEOUT 300)
