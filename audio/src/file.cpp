@@ -492,9 +492,13 @@ struct Decoder {
     in.opening = false;
   }
 
-  // Declared frames, or 0 when unknown (streams with a streaming header).
+  // Declared frames, or 0 when unknown (streaming headers). On a stream only a WAV data length
+  // (read here) and a FLAC STREAMINFO count are trusted: libsndfile makes up a count from the
+  // stream's claimed length for other containers (AU's "unknown" 0xffffffff, for one).
   [[nodiscard]] std::int64_t declared_frames() const {
     if (wav.streaming() || info.frames <= 0 || info.frames >= kStreamLength / 2) return 0;
+    const int major = info.format & SF_FORMAT_TYPEMASK;
+    if (in.kind == Input::Kind::stream && !wav.wav && major != SF_FORMAT_FLAC) return 0;
     return info.frames;
   }
 

@@ -261,6 +261,12 @@ TEST(ListenInput, SoxPipes) {
   EXPECT_EQ(unknown.rc, 0) << unknown.err;
   EXPECT_EQ(unknown.out, lines(1, 3));
   EXPECT_EQ(unknown.err.find("warning"), std::string::npos) << unknown.err;
+  // AU on a pipe says "length unknown" (0xffffffff) in its own way: no truncation either.
+  const Result au =
+      run({"/bin/sh", "-c", "sox '" + wav.string() + "' -t au - | '" + kCli + "' listen -"});
+  EXPECT_EQ(au.rc, 0) << au.err;
+  EXPECT_EQ(au.out, lines(1, 3));
+  EXPECT_EQ(au.err, "");
 }
 
 // A file cut 0.3 s into its fourth message (about 70 % of the file): the three messages
