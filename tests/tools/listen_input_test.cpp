@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
@@ -413,6 +414,41 @@ TEST(ListenInput, EveryChannelIsHeardOnce) {
   EXPECT_NE(c2.err.find("--channel 2"), std::string::npos) << c2.err;
   const Result neg = run(cli({"listen", "--channel", "-1", pr.string()}));
   EXPECT_EQ(neg.rc, 2);
+}
+
+// A message damaged on the left and intact on the right: the intact copy is printed and no
+// damaged frame is reported; damaged on both: one report, not two.
+TEST(ListenInput, IntactCopyWinsOverADamagedOne) {
+  const audio::Buffer m = messages(1);
+  audio::Buffer damaged = m;
+  const double rate = m.sample_rate_hz;
+  for (std::size_t i = static_cast<std::size_t>(0.6 * rate); i < static_cast<std::size_t>(1.2 * rate); ++i)
+    damaged.channel[0][i] = static_cast<float>(std::sin(2 * M_PI * 3000.0 * static_cast<double>(i) / rate));
+  const fs::path alone = temp_dir() / "damaged.wav";
+  audio::write_file(alone, damaged);
+  const Result a = run(cli({"listen", alone.string()}));
+  ASSERT_NE(a.err.find("damaged frame"), std::string::npos) << "the damage must be seen: " << a.err;
+  EXPECT_EQ(a.out, "");
+
+  audio::Buffer pair(2, m.frames(), rate);
+  pair.channel[0] = damaged.channel[0];
+  pair.channel[1] = m.channel[0];
+  const fs::path mixed = temp_dir() / "damaged_left.wav";
+  audio::write_file(mixed, pair);
+  const Result r = run(cli({"listen", "--json", mixed.string()}));
+  EXPECT_EQ(r.rc, 0);
+  EXPECT_EQ(r.err, "");
+  EXPECT_NE(r.out.find("\"channel\":1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"text\":\"message 1\""), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("\"ok\":false"), std::string::npos) << r.out;
+
+  pair.channel[1] = damaged.channel[0];
+  const fs::path both = temp_dir() / "damaged_both.wav";
+  audio::write_file(both, pair);
+  const Result b = run(cli({"listen", both.string()}));
+  const std::size_t first = b.err.find("damaged frame");
+  ASSERT_NE(first, std::string::npos) << b.err;
+  EXPECT_EQ(b.err.find("damaged frame", first + 1), std::string::npos) << b.err;
 }
 
 // say writes WAV and FLAC only: any other name is refused before anything is written.
