@@ -27,6 +27,11 @@ if(TARGET argonaut)
   add_test(NAME cli_trust COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trust_cli_test.sh
            $<TARGET_FILE:argonaut>)
   set_tests_properties(cli_trust PROPERTIES LABELS "cli" TIMEOUT 300)
+  # The CLI on real users' inputs: streams, cut files, endless stdin, stereo (runs the binary).
+  argonaut_test(listen_input_test SOURCES listen_input_test.cpp
+    LIBS argonaut::audio argonaut::phonemes)
+  target_compile_definitions(listen_input_test PRIVATE ARGONAUT_CLI="$<TARGET_FILE:argonaut>")
+  add_dependencies(listen_input_test argonaut)
   add_test(NAME demo_end_to_end
            COMMAND $<TARGET_FILE:argonaut> demo --out-dir ${CMAKE_CURRENT_BINARY_DIR}/demo-out --quiet)
   set_tests_properties(demo_end_to_end PROPERTIES LABELS integration TIMEOUT 300)

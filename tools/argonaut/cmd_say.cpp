@@ -34,6 +34,12 @@ int run_say(const SayOptions& o) {
   if (!(o.gap_s >= 0 && o.gap_s <= kMaxGapS))
     throw std::invalid_argument("--gap must be between 0 and " + std::to_string(int(kMaxGapS)) +
                                 " s");
+  // Refuse a name write_file cannot write before any work (it would otherwise be WAV data
+  // under, say, an .mp3 name).
+  if (!audio::container_for(o.out))
+    throw std::invalid_argument("--out " + o.out +
+                                ": cannot write this kind of file; say writes .wav, .flac or - "
+                                "(WAV on standard output)");
   const phonemes::Profile profile = resolve_profile(o.profile, o.alphabet);
   // Every frame of one text carries the same id, so that a receiver never joins frames of two
   // texts; a random one keeps two runs of `say` apart.
