@@ -912,8 +912,9 @@ FileWriter::FileWriter(const std::filesystem::path& path, std::size_t channels,
     fail(m.name, "invalid sample rate " + std::to_string(sample_rate_hz));
   m.scratch = Buffer(channels, 0, sample_rate_hz);
   if (!m.to_stdout) {
-    const Container container =
-        lower(path.extension().string()) == ".flac" ? Container::flac : Container::wav;
+    const auto chosen = container_for(path);
+    if (!chosen) fail(m.name, "cannot write this kind of file (.wav, .flac or -)");
+    const Container container = *chosen;
     SF_INFO info{};
     info.samplerate = static_cast<int>(std::lround(sample_rate_hz));
     info.channels = static_cast<int>(channels);

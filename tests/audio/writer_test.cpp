@@ -70,6 +70,7 @@ TEST(FileWriter, StandardOutputIsAWavWithTheAnnouncedLength) {
 TEST(FileWriter, MisuseIsAFileError) {
   EXPECT_THROW(FileWriter("/nonexistent-dir/x.wav", 1, 16000), FileError);
   EXPECT_THROW(FileWriter(temp("w.wav"), 0, 16000), FileError);
+  EXPECT_THROW(FileWriter(temp("w.mp3"), 1, 16000), FileError);
   EXPECT_THROW(FileWriter(temp("w.wav"), 1, 0), FileError);
   EXPECT_THROW(FileWriter(temp("w.flac"), 1, 16000, SampleFormat::float_32), FileError);
   EXPECT_THROW(FileWriter("-", 1, 16000, SampleFormat::pcm_16, 0), FileError);
