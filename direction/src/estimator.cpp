@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -27,8 +28,9 @@ class Category final : public std::error_category {
   }
 };
 std::string num(double v) {
-  std::string s = std::to_string(v);
-  return s;
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
 }
 }  // namespace
 
@@ -87,6 +89,17 @@ FrontEnd::FrontEnd(const ArrayGeometry& geo, const EstimatorConfig& cfg)
   if (cfg.signal_dimension >= geo.size())
     throw std::invalid_argument("signal_dimension " + std::to_string(cfg.signal_dimension) +
                                 " must be below the microphone count");
+  // Every pair's lag buffer (and CLEAN's beam pattern, at twice the delay) must fit in one
+  // frame's inverse FFT without wrapping round: see max_aperture_m().
+  const double aperture = geo.aperture_m();
+  const double max_aperture = max_aperture_m(n, cfg.sample_rate_hz, cfg.temperature_c);
+  if (!(aperture <= max_aperture))
+    throw std::invalid_argument(
+        "the array is " + num(aperture) + " m across, more than the " + num(max_aperture) +
+        " m that frames of " + std::to_string(n) + " samples at " + num(cfg.sample_rate_hz) +
+        " Hz allow (the delay across the array must stay within a quarter frame less 4 "
+        "samples, " +
+        std::to_string(n / 4 - 4) + " samples)");
   const double bin_hz = cfg.sample_rate_hz / static_cast<double>(n);
   bin_lo = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(cfg.band_low_hz / bin_hz)));
   std::size_t bin_hi = std::min<std::size_t>(
@@ -306,6 +319,12 @@ float cue_confidence_from_quality(float q, std::size_t mics) noexcept {
 }
 
 }  // namespace detail
+
+double max_aperture_m(std::size_t frame_samples, double sample_rate_hz, double temperature_c) {
+  const double c = speed_of_sound_m_s(temperature_c);
+  if (frame_samples < 32 || !(sample_rate_hz > 0)) return 0;
+  return static_cast<double>(frame_samples / 4 - 4) * c / sample_rate_hz;
+}
 
 Estimator::Estimator(const ArrayGeometry& geometry, const EstimatorConfig& config)
     : front_(std::make_unique<detail::FrontEnd>(geometry, config)) {}

@@ -1,6 +1,8 @@
 #include "pairs.hpp"
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace argonaut::direction::detail {
 
@@ -65,14 +67,21 @@ PairCorrelator::PairCorrelator(const ArrayGeometry& geo, const EstimatorConfig& 
     }
   inv_norm_.assign(pairs_.size(), 0.0f);
   bin_weight_.assign(bins_, 0.0f);
-  half_ = std::min<std::size_t>(static_cast<std::size_t>(std::ceil(max_lag)) + 4, n / 2 - 1);
+  // The lag buffers must hold every delay the array can produce (and CLEAN's beam pattern twice
+  // that) without wrapping round the inverse FFT: the front end refuses wider arrays
+  // (max_aperture_m()), so this only guards against a caller that skipped it.
+  half_ = static_cast<std::size_t>(std::ceil(max_lag)) + 4;
+  const std::size_t needed = with_psf_ ? static_cast<std::size_t>(std::ceil(2.0 * max_lag)) + 4 : half_;
+  if (needed > n / 2 - 1)
+    throw std::invalid_argument("the array's delays (" + std::to_string(max_lag) +
+                                " samples) do not fit frames of " + std::to_string(n) +
+                                " samples");
   width_ = 2 * half_ + 1;
   live_.assign(pairs_.size(), false);
   phat_.assign(pairs_.size() * bins_, {});
   lags_.assign(pairs_.size() * width_, 0.0f);
   if (with_psf_) {
-    psf_half_ =
-        std::min<std::size_t>(static_cast<std::size_t>(std::ceil(2.0 * max_lag)) + 4, n / 2 - 1);
+    psf_half_ = needed;
     psf_width_ = 2 * psf_half_ + 1;
     psf_.assign(pairs_.size() * psf_width_, 0.0f);
   }

@@ -18,3 +18,6 @@ if(TARGET argonaut AND TARGET argonaut::phonemes AND TARGET argonaut_audio)
   target_compile_definitions(direction_listen_test PRIVATE ARGONAUT_EXE="$<TARGET_FILE:argonaut>")
   add_dependencies(direction_listen_test argonaut)
 endif()
+# Every estimator at apertures from 1 cm to 100 m: refused or located, never out of bounds (a
+# unit test, so it runs in the ASan build too).
+argonaut_test(direction_aperture_test SOURCES aperture_test.cpp LIBS argonaut::direction)

@@ -165,5 +165,46 @@ TEST_F(Listen, ChannelCountMismatchIsAClearError) {
   EXPECT_NE(bad.out.find("missing.json"), std::string::npos) << bad.out;
 }
 
+// Arrays the estimators cannot serve are refused with a usage error (exit 2) naming the limit,
+// by `listen --array` and by `locate`, never a crash (a 100 m array used to end in SIGSEGV, and
+// the (+-1, 0), (0, +-1) cross read freed memory); bad array files too.
+TEST_F(Listen, ArraysTooWideOrMalformedAreUsageErrors) {
+  record(60, 0.0, "hi");
+  const auto write = [&](const char* name, const char* json) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path) << json;
+    return path;
+  };
+  const std::string wide =
+      write("wide.json", "{\"mics\": [[50, 0, 0], [0, 50, 0], [-50, 0, 0], [0, -50, 0]]}");
+  const std::string cross =
+      write("cross.json", "{\"mics\": [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]}");
+  for (const std::string& array : {wide, cross}) {
+    const CliRun l =
+        run(std::string(ARGONAUT_EXE) + " listen --json --array " + array + " " + wav_);
+    EXPECT_EQ(l.status, 2) << l.out;
+    EXPECT_NE(l.out.find("m across"), std::string::npos) << l.out;
+    const CliRun k = run(std::string(ARGONAUT_EXE) + " locate " + wav_ + " --array " + array);
+    EXPECT_EQ(k.status, 2) << k.out;
+    EXPECT_NE(k.out.find("m across"), std::string::npos) << k.out;
+  }
+  for (const char* json : {"{\"mics\": [[0, 0, 0], [NaN, 0, 0], [1, 1, 0], [0, 1, 0]]}",
+                           "{\"mics\": [[0, 0, 0], [1e999, 0, 0], [0.1, 0.1, 0], [0, 0.1, 0]]}",
+                           "{\"mics\": [[0, 0, 0], [0, 0, 0], [0.1, 0.1, 0], [0, 0.1, 0]]}",
+                           "{\"mics\": [[0, 0, 0], [0.1, 0, 0], [0.1, 0, 0.0002], [0, 0.1, 0]]}"}) {
+    const std::string bad = write("bad.json", json);
+    const CliRun l = run(std::string(ARGONAUT_EXE) + " listen --json --array " + bad + " " + wav_);
+    EXPECT_EQ(l.status, 2) << json << ": " << l.out;
+    EXPECT_NE(l.out.find("bad.json"), std::string::npos) << l.out;
+    const CliRun k = run(std::string(ARGONAUT_EXE) + " locate " + wav_ + " --array " + bad);
+    EXPECT_EQ(k.status, 2) << json << ": " << k.out;
+    EXPECT_NE(k.out.find("bad.json"), std::string::npos) << k.out;
+  }
+  // The square this fixture records with works in locate: a bearing near 60 degrees.
+  const CliRun ok = run(std::string(ARGONAUT_EXE) + " locate " + wav_ + " --array " + array_ +
+                        " --frame array --sources 1");
+  EXPECT_EQ(ok.status, 0) << ok.out;
+}
+
 }  // namespace
 }  // namespace argonaut::direction

@@ -16,11 +16,23 @@
 
 namespace argonaut::direction::test {
 
+/// Uniform in [0, 1) from the engine's top 53 bits. std::mt19937_64's output is fixed by the
+/// standard but std::uniform_*_distribution's and std::normal_distribution's algorithms are
+/// not, so seeded signals made with those differ between standard libraries; these do not.
+inline double unit_uniform(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
+/// Standard normal by Box-Muller (portable, see unit_uniform()).
+inline double unit_normal(std::mt19937_64& rng) {
+  const double u1 = 1.0 - unit_uniform(rng);  // (0, 1]
+  const double u2 = unit_uniform(rng);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+}
+
 inline std::vector<float> white(std::size_t n, std::uint64_t seed, float sigma = 0.1f) {
   std::mt19937_64 rng(seed);
-  std::normal_distribution<float> g(0.0f, sigma);
   std::vector<float> x(n);
-  for (float& v : x) v = g(rng);
+  for (float& v : x) v = static_cast<float>(sigma * unit_normal(rng));
   return x;
 }
 
@@ -106,7 +118,7 @@ inline std::vector<float> tone_sequence(std::size_t count, double fragment_s, do
                                         double hi_hz, double rate, std::uint64_t seed,
                                         std::vector<float>* tones = nullptr) {
   std::mt19937_64 rng(seed);
-  std::uniform_int_distribution<int> pick(0, 15);
+  const auto pick = [](std::mt19937_64& r) { return static_cast<int>(r() >> 60); };  // 0..15
   const auto frag = static_cast<std::size_t>(fragment_s * rate);
   const auto ramp = static_cast<std::size_t>(0.005 * rate);
   std::vector<float> x(count * frag, 0.0f);

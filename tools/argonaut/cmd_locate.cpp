@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,7 +64,15 @@ void write_svg(const std::string& path, const std::map<int, std::vector<Point>>&
 
 int run(const Options& opt) {
   using namespace argonaut::direction;
-  const ArrayGeometry geo = ArrayGeometry::from_json_file(opt.array);
+  // A bad array file is a usage error (exit 2), like a bad option.
+  std::optional<ArrayGeometry> loaded;
+  try {
+    loaded.emplace(ArrayGeometry::from_json_file(opt.array));
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "argonaut locate: %s\n", e.what());
+    return kUsageError;
+  }
+  const ArrayGeometry& geo = *loaded;
   const audio::Buffer buf = audio::read_file(opt.input);
   if (buf.channels() != geo.size()) {
     std::fprintf(stderr, "argonaut locate: %s has %zu channels but %s describes %zu microphones\n",
@@ -76,7 +86,15 @@ int run(const Options& opt) {
   cfg.band_high_hz = std::min(6000.0, 0.45 * buf.sample_rate_hz);
   cfg.max_sources = std::clamp<std::size_t>(opt.sources, 1, kMaxSources);
   cfg.temperature_c = opt.temperature_c;
-  auto est = make_estimator(opt.estimator, geo, cfg);
+  // An estimator name or an array the estimator refuses (wider than max_aperture_m() for the
+  // frame length and rate) is a usage error too.
+  std::unique_ptr<Estimator> est;
+  try {
+    est = make_estimator(opt.estimator, geo, cfg);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "argonaut locate: %s: %s\n", opt.array.c_str(), e.what());
+    return kUsageError;
+  }
   Tracker tracker(geo);
   const bool robot = opt.frame == "robot";
 

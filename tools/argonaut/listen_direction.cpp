@@ -165,7 +165,8 @@ void add_listen_extras(CLI::App& cmd, ListenExtras& extras) {
     if (state->array_path.empty()) return;
     state->geometry = std::make_unique<direction::ArrayGeometry>(
         direction::ArrayGeometry::from_json_file(state->array_path));
-    // Fail on a bad estimator name now, as a usage error, not per file.
+    // Fail on a bad estimator name, or an array wider than the 48 kHz frames allow
+    // (direction::max_aperture_m()), now, as a usage error, not per file.
     (void)direction::make_estimator(state->estimator, *state->geometry,
                                     direction::CueLocator::default_config(48000));
   };

@@ -181,7 +181,8 @@ class Estimator {
   [[nodiscard]] std::span<const float> spectrum() const noexcept;
 
  protected:
-  /// @throws std::invalid_argument naming the bad configuration value.
+  /// @throws std::invalid_argument naming the bad configuration value, or an array wider than
+  /// max_aperture_m() allows for the frame length and rate.
   Estimator(const ArrayGeometry& geometry, const EstimatorConfig& config);
   /// Turns the covariance into directions (at most out.size()); noexcept, no allocation.
   virtual std::size_t estimate(const detail::Covariance& cov, std::span<Doa> out) noexcept = 0;
@@ -192,6 +193,18 @@ class Estimator {
   Doa doas_[kMaxSources]{};
   Estimate last_{};
 };
+
+/// The largest distance between two microphones (metres; ArrayGeometry::aperture_m()) that an
+/// estimator with frames of `frame_samples` at `sample_rate_hz` and `temperature_c` accepts:
+/// the sound's delay across it may be at most a quarter frame less 4 samples,
+/// (frame_samples / 4 - 4) c / sample_rate_hz (1.80 m for 1024 samples at 48 kHz, 20 degC).
+/// Why: the pair correlations are the inverse FFT of one frame's cross-spectra, so they hold
+/// delays within half a frame before wrapping round; CLEAN's beam pattern is read at up to
+/// twice the delay, and a Hann frame's two copies of a sound overlap less and less as the delay
+/// grows. Larger arrays are refused (std::invalid_argument naming this limit) rather than
+/// estimated from wrapped-round lags. @throws std::invalid_argument as speed_of_sound_m_s().
+[[nodiscard]] double max_aperture_m(std::size_t frame_samples, double sample_rate_hz,
+                                    double temperature_c = 20);
 
 /// Makes an estimator by name (pyroomacoustics' algorithms table): "SRP" / "SRP-PHAT" (the
 /// default), "GCC" / "GCC-PHAT", "MUSIC", "NormMUSIC". @throws std::invalid_argument for an
