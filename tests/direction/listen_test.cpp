@@ -1,6 +1,7 @@
 // End to end: `argonaut listen --array A.json --json` on a simulated room recording of a phoneme
 // message from a known azimuth gives the sender's bearing; a channel count that does not match
-// the array is a clear error (exit 1); text mode stays the text alone.
+// the array is a clear error (exit 1); text mode stays the text alone; arrays too wide for the
+// estimators and malformed array files are usage errors (exit 2) in listen and locate.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -54,8 +55,9 @@ class Listen : public ::testing::Test {
     if (!HasFailure()) fs::remove_all(dir_);
   }
 
-  /// A 4-mic square (15 cm) at the centre of a room hears "hello robot" from azimuth az_deg,
-  /// 2 m away, RT60 0.3 s, white noise at 20 dB SNR. Writes the WAV and the array file.
+  /// A 4-mic square (15 cm) at the centre of an 8 x 6 x 3 m room hears `text` from azimuth
+  /// az_deg, 2 m away, at RT60 rt60_s (0: free field), white noise at 20 dB SNR. Writes the WAV
+  /// and the array file.
   void record(double az_deg, double rt60_s, const std::string& text) {
     const auto geo = ArrayGeometry::square(0.15);
     const Vec3 centre{3.7, 2.9, 1.2};
@@ -122,9 +124,9 @@ double wrap_deg(double d) {
 
 TEST_F(Listen, JsonHasTheSendersBearing) {
   for (const double az : {-120.0, 35.0}) {
-    // RT60 0.2 s: phonemes' receiver (channel 0) decodes this reliably; at 0.3 s it misses
-    // some placements, which is phonemes' limit, not direction's.
-    record(az, 0.2, "hello robot");
+    // RT60 0.3 s (this test once ran at 0.2 s because phonemes' receiver, on channel 0,
+    // missed one placement at 0.3 s; it decodes both now, and the bearing bound holds).
+    record(az, 0.3, "hello robot");
     const CliRun r = run(std::string(ARGONAUT_EXE) + " listen --json --array " + array_ +
                       " --bearing-frame array " + wav_);
     ASSERT_EQ(r.status, 0) << r.out;
