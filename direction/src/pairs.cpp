@@ -71,11 +71,11 @@ PairCorrelator::PairCorrelator(const ArrayGeometry& geo, const EstimatorConfig& 
   // that) without wrapping round the inverse FFT: the front end refuses wider arrays
   // (max_aperture_m()), so this only guards against a caller that skipped it.
   half_ = static_cast<std::size_t>(std::ceil(max_lag)) + 4;
-  const std::size_t needed = with_psf_ ? static_cast<std::size_t>(std::ceil(2.0 * max_lag)) + 4 : half_;
+  const std::size_t needed =
+      with_psf_ ? static_cast<std::size_t>(std::ceil(2.0 * max_lag)) + 4 : half_;
   if (needed > n / 2 - 1)
     throw std::invalid_argument("the array's delays (" + std::to_string(max_lag) +
-                                " samples) do not fit frames of " + std::to_string(n) +
-                                " samples");
+                                " samples) do not fit frames of " + std::to_string(n) + " samples");
   width_ = 2 * half_ + 1;
   live_.assign(pairs_.size(), false);
   phat_.assign(pairs_.size() * bins_, {});

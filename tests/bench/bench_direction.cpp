@@ -10,9 +10,13 @@
 //       [--onset-decay S] [--no-diffuse-weighting] [--secondary-peak-ratio R]   (EstimatorConfig)
 //       [--clean-peak-z Z] [--clean-strong-peak-z Z] [--clean-peak-ratio R]   (SRP-PHAT CLEAN)
 //       [--room X,Y,Z] [--seed-offset N]              (other rooms and scenes)
-//   build/release/tests/bench/bench_direction --cue [--trials N]   (the cue path of listen --array:
-//       default-profile phoneme messages, CueLocator narrowband at the tones over the message's
-//       span; fits the cue confidence map on one seed set, reports calibration on another)
+//       [--fit]   (the fitting seeds instead of the scoring seeds; prints the fits)
+//   build/release/tests/bench/bench_direction --cue [--fit] [--trials N]   (the cue path of
+//       listen --array: default-profile phoneme messages through phonemes' receiver, CueLocator
+//       narrowband at the tones over each reported frame's span; --fit fits the cue confidence
+//       map on the fitting seeds, without it the library's map is scored on the scoring seeds)
+// Seed ranges: see kFitTrial0 / kScoreTrial0, kTwoFitSeeds / kTwoScoreSeeds, kCueFitSeeds /
+// kCueScoreSeeds below; docs/DIRECTION.md quotes the scoring runs only.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -42,6 +46,18 @@ constexpr double kClip = 1.3;
 // that a change is not fitted to this room.
 Vec3 g_room{8, 6, 3};
 std::uint64_t g_seed_offset = 0;
+
+// Seed ranges. Fitted constants (the broadband confidence map in direction/src/estimator.cpp,
+// SRP-PHAT's CLEAN thresholds clean_peak_z / clean_strong_peak_z / clean_peak_ratio) were
+// fitted with `--fit` on the fitting seeds; the tables in docs/DIRECTION.md come from the
+// scoring seeds (the default), disjoint from them. Single-source sweep: seed = 1000 ri + 100 s
+// + trial0 + t + 7 (ri the RT60, s the signal, t < trials <= 50), trial0 = 0 to fit and 50 to
+// score; two sources: seed = base + t (t < 2 trials), base 50000 to fit and 60000 to score.
+// Every draw the bench makes itself is portable (test::unit_uniform on mt19937_64, whose output
+// the standard fixes); audio's room tails and diffuse noise draw through
+// std::normal_distribution, so a rerun on another standard library differs there.
+constexpr std::uint64_t kFitTrial0 = 0, kScoreTrial0 = 50;
+constexpr std::uint64_t kTwoFitSeeds = 50000, kTwoScoreSeeds = 60000;
 
 struct ArrayCase {
   const char* name;
@@ -90,7 +106,7 @@ std::vector<float> signal_of(int kind, std::uint64_t seed) {
 
 Scene make_scene(const ArrayGeometry& geo, double rt60, const std::vector<float>& sig,
                  std::mt19937_64& rng, std::uint64_t seed) {
-  std::uniform_real_distribution<double> u(0, 1);
+  const auto u = [](std::mt19937_64& r) { return test::unit_uniform(r); };
   const Vec3 room = g_room;
   for (;;) {
     const Vec3 c{room.x / 4 + room.x / 2 * u(rng), room.y / 4 + room.y / 2 * u(rng), 1.2};
@@ -226,7 +242,8 @@ void print_calibration(const char* title, const std::vector<CueSample>& xs, floa
   for (int b = 0; b < 10; ++b) {
     Cell c;
     for (const auto& x : xs) {
-      if (frames_only && !x.decoded) continue;  // no frame, no cue: listen gives no bearing
+      // no frame, no cue; no bearing, nothing to calibrate (listen prints null)
+      if (frames_only && (!x.decoded || !x.found)) continue;
       const double v = static_cast<double>(x.*conf);
       if (v >= b / 10.0 && (v < (b + 1) / 10.0 || (b == 9 && v <= 1.0))) c.add(x.err);
     }
@@ -236,10 +253,36 @@ void print_calibration(const char* title, const std::vector<CueSample>& xs, floa
   }
 }
 
-/// The cue path as listen --array uses it (tools/argonaut/listen_direction.cpp): a default-
-/// profile phoneme message rendered in the room, CueLocator over the message's span (the direct
-/// sound's arrival to its end) with the profile's tones x (1 + drift), drift 0 here.
-int run_cue(int trials) {
+/// The cue from a frame the receiver reported, exactly as listen --array builds it
+/// (tools/argonaut/listen_direction.cpp): span, band, the profile's tones x (1 + drift).
+Cue cue_of(const phonemes::Profile& profile, const phonemes::Frame& f) {
+  Cue c;
+  c.first_frame = f.first_frame;
+  c.end_frame = f.end_frame;
+  c.sample_rate_hz = f.sample_rate_hz > 0 ? f.sample_rate_hz : kRate;
+  c.band_low_hz = f.band_low_hz;
+  c.band_high_hz = std::min(f.band_high_hz, 0.5 * kRate);
+  const double scale = 1.0 + static_cast<double>(f.drift);
+  for (std::size_t k = 0; k < profile.tone_count && c.tone_count < Cue::kMaxTones; ++k) {
+    const double hz = profile.tone_hz(k) * scale;
+    if (hz > 0 && hz < 0.5 * kRate) c.tones_hz[c.tone_count++] = static_cast<float>(hz);
+  }
+  return c;
+}
+
+// The cue path's seed ranges (disjoint): `--cue --fit` fits the cue confidence map on the
+// fitting seeds and prints it; `--cue` scores the library's map on the scoring seeds. Seed of
+// array a, RT60 index ri, trial t: base + 1000 ri + t + g_seed_offset, t < trials <= 1000.
+constexpr std::uint64_t kCueFitSeeds = 7;          // 7 .. 7 + 2999
+constexpr std::uint64_t kCueScoreSeeds = 1000007;  // 1000007 .. 1000007 + 2999
+
+/// The cue path as listen --array uses it: a default-profile phoneme message rendered in the
+/// room, phonemes' receiver on channel 0, and CueLocator over the span and tones of each frame
+/// the receiver reported, ok or damaged (listen --array gives damaged frames a bearing too).
+/// Where the receiver reports nothing there is no cue and no bearing: nothing stands in.
+/// Diffuse noise alone goes through the receiver the same way: a frame it reports there is a
+/// false detection, and its bearing counts as wrong unless it lands near the scene's azimuth.
+int run_cue(int trials, bool fit) {
   const phonemes::Profile profile = phonemes::profile_by_name("default");
   const char* texts[] = {"B, come to me",  "hello robot", "stop",      "go left 2 m",
                          "where are you?", "battery low", "follow me", "ok"};
@@ -247,50 +290,46 @@ int run_cue(int trials) {
                                          {"4 mics sq 15 cm", ArrayGeometry::square(0.15)},
                                          {"8 mics r 10 cm", ArrayGeometry::circle(8, 0.1)}};
   const double rt60s[] = {0.0, 0.3, 0.6};
-  // 20 / 10 / 0 dB as the broadband sweep; -10 to -30 dB reach the receiver's limit and the
-  // bearings' (the tones stand far above broadband noise in their bins). Where the receiver
-  // reports no frame, the nominal cue (the call's direct-sound span, the profile's tones) stands
-  // in: the map is fitted on quality, whatever brought the cue.
+  // 20 / 10 / 0 dB as the broadband sweep; -10 to -30 dB reach the receiver's limit.
   const double snrs[] = {20, 10, 0, -10, -20, -30};
   const auto t_start = std::chrono::steady_clock::now();
-  // Set 0 (seeds 7..) fits the map; set 1 (seeds + 1000000) is the out-of-sample check.
-  std::vector<CueSample> sets[2];
-  std::vector<CueSample> noise_only;
-  for (int set = 0; set < 2; ++set)
-    for (const auto& ac : arrays) {
-      CueLocator loc(ac.geo, CueLocator::default_config(kRate));
-      for (std::size_t ri = 0; ri < 3; ++ri)
-        for (int t = 0; t < trials; ++t) {
-          const std::uint64_t seed = 1000000 * static_cast<std::uint64_t>(set) + 1000 * ri +
-                                     static_cast<std::uint64_t>(t) + 7 + g_seed_offset;
-          std::mt19937_64 rng(seed);
-          phonemes::Message m;
-          m.from = 1;
-          m.to = 2;
-          m.text = texts[rng() % std::size(texts)];
-          const auto msg = phonemes::synthesize(profile, m, kRate);
-          // 0.2 s of silence before the call and 0.3 s after (the receiver hears it whole).
-          std::vector<float> padded(static_cast<std::size_t>(0.2 * kRate), 0.0f);
-          padded.insert(padded.end(), msg.channel[0].begin(), msg.channel[0].end());
-          padded.resize(padded.size() + static_cast<std::size_t>(0.3 * kRate), 0.0f);
-          const Scene sc = make_scene(ac.geo, rt60s[ri], padded, rng, seed);
-          const auto noise = audio::diffuse_noise(sc.mics, sc.clean.frames(), kRate, seed + 5);
-          // The nominal cue (the call's direct-sound span, the profile's tones), for noise alone.
-          Cue cue;
-          cue.first_frame =
-              static_cast<std::int64_t>(sc.onset + static_cast<std::size_t>(0.2 * kRate));
-          cue.end_frame =
-              std::min<std::int64_t>(static_cast<std::int64_t>(sc.clean.frames()),
-                                     cue.first_frame + static_cast<std::int64_t>(msg.frames()));
-          cue.sample_rate_hz = kRate;
-          cue.band_low_hz = profile.band_low_hz();
-          cue.band_high_hz = std::min(profile.band_high_hz(), 0.5 * kRate);
-          for (std::size_t k = 0; k < profile.tone_count && cue.tone_count < Cue::kMaxTones; ++k)
-            cue.tones_hz[cue.tone_count++] = static_cast<float>(profile.tone_hz(k));
-          // The cue's bearing, raw quality and both confidence maps (the broadband one as
-          // docs/DIRECTION.md gives it: q0 0.27, k 7) into x.
-          const auto measure = [&](const audio::Buffer& sound, const Cue& c, CueSample& x) {
-            if (const auto ev = loc.locate(sound, c)) {
+  const std::uint64_t base = fit ? kCueFitSeeds : kCueScoreSeeds;
+  std::vector<CueSample> samples;  // one per reported frame
+  std::vector<CueSample> scenes;   // one per scene and SNR: decoded or not
+  std::size_t noise_runs = 0;
+  std::vector<CueSample> noise_frames;
+  for (const auto& ac : arrays) {
+    CueLocator loc(ac.geo, CueLocator::default_config(kRate));
+    for (std::size_t ri = 0; ri < 3; ++ri)
+      for (int t = 0; t < trials; ++t) {
+        const std::uint64_t seed = base + 1000 * ri + static_cast<std::uint64_t>(t) + g_seed_offset;
+        std::mt19937_64 rng(seed);
+        phonemes::Message m;
+        m.from = 1;
+        m.to = 2;
+        m.text = texts[rng() % std::size(texts)];
+        const auto msg = phonemes::synthesize(profile, m, kRate);
+        // 0.2 s of silence before the call and 0.3 s after (the receiver hears it whole).
+        std::vector<float> padded(static_cast<std::size_t>(0.2 * kRate), 0.0f);
+        padded.insert(padded.end(), msg.channel[0].begin(), msg.channel[0].end());
+        padded.resize(padded.size() + static_cast<std::size_t>(0.3 * kRate), 0.0f);
+        const Scene sc = make_scene(ac.geo, rt60s[ri], padded, rng, seed);
+        const auto noise = audio::diffuse_noise(sc.mics, sc.clean.frames(), kRate, seed + 5);
+        // Every frame the receiver reports in `sound` gives one sample: the cue's bearing, raw
+        // quality and both confidence maps (the broadband one as docs/DIRECTION.md gives it:
+        // q0 0.27, k 7).
+        const auto hear = [&](const audio::Buffer& sound, std::size_t si,
+                              std::vector<CueSample>& into) {
+          std::size_t reported = 0;
+          for (const phonemes::Frame& f : phonemes::decode_buffer(profile, sound)) {
+            CueSample x;
+            x.mics = ac.geo.size();
+            x.ri = ri;
+            x.si = si;
+            x.decoded = true;
+            x.ok = f.ok;
+            ++reported;
+            if (const auto ev = loc.locate(sound, cue_of(profile, f))) {
               const Doa& d = loc.last_doa();
               x.found = true;
               x.q = d.quality;
@@ -299,143 +338,130 @@ int run_cue(int trials) {
                   1 / (1 + std::exp(-7 * (static_cast<double>(d.quality) - 0.27))));
               x.err = error_deg(ac.geo, d, sc.truth);
             }
-          };
-          for (std::size_t si = 0; si < std::size(snrs); ++si) {
-            const auto buf = with_noise(sc, noise, snrs[si]);
-            CueSample x;
-            x.mics = ac.geo.size();
-            x.ri = ri;
-            x.si = si;
-            // phonemes' receiver on channel 0, as listen runs it; the cue from its frame exactly
-            // as listen_direction.cpp builds it (span, band, tones x (1 + drift)).
-            const auto frames = phonemes::decode_buffer(profile, buf);
-            Cue cue_used = cue;
-            if (!frames.empty()) {
-              const phonemes::Frame& f = frames.front();
-              x.decoded = true;
-              x.ok = f.ok;
-              Cue fc;
-              fc.first_frame = f.first_frame;
-              fc.end_frame = f.end_frame;
-              fc.sample_rate_hz = f.sample_rate_hz > 0 ? f.sample_rate_hz : kRate;
-              fc.band_low_hz = f.band_low_hz;
-              fc.band_high_hz = std::min(f.band_high_hz, 0.5 * kRate);
-              const double scale = 1.0 + static_cast<double>(f.drift);
-              for (std::size_t k = 0; k < profile.tone_count && fc.tone_count < Cue::kMaxTones;
-                   ++k) {
-                const double hz = profile.tone_hz(k) * scale;
-                if (hz > 0 && hz < 0.5 * kRate)
-                  fc.tones_hz[fc.tone_count++] = static_cast<float>(hz);
-              }
-              cue_used = fc;
-            }
-            measure(buf, cue_used, x);
-            sets[set].push_back(x);
+            into.push_back(x);
           }
-          {  // diffuse noise alone over the nominal cue (a false detection): error against
-             // the scene's truth, so about 1 in 18 is "right" by chance
-            audio::Buffer scaled = noise;
-            const auto g = static_cast<float>(std::sqrt(sc.power / 10));
-            for (std::size_t c = 0; c < scaled.channels(); ++c)
-              for (std::size_t i = 0; i < scaled.frames(); ++i)
-                scaled.channel[c][i] = g * noise.channel[c][i];
-            CueSample x;
-            x.mics = ac.geo.size();
-            x.ri = ri;
-            x.si = std::size(snrs);
-            measure(scaled, cue, x);
-            sets[set].push_back(x);
-            if (set == 1) noise_only.push_back(x);
-          }
+          return reported;
+        };
+        for (std::size_t si = 0; si < std::size(snrs); ++si) {
+          CueSample scene;
+          scene.mics = ac.geo.size();
+          scene.ri = ri;
+          scene.si = si;
+          scene.decoded = hear(with_noise(sc, noise, snrs[si]), si, samples) > 0;
+          scenes.push_back(scene);
         }
-      std::fflush(stdout);
-    }
+        {  // diffuse noise alone at the level of a 10 dB scene's noise
+          audio::Buffer scaled = noise;
+          const auto g = static_cast<float>(std::sqrt(sc.power / 10));
+          for (std::size_t c = 0; c < scaled.channels(); ++c)
+            for (std::size_t i = 0; i < scaled.frames(); ++i)
+              scaled.channel[c][i] = g * noise.channel[c][i];
+          ++noise_runs;
+          hear(scaled, std::size(snrs), noise_frames);
+        }
+      }
+    std::fflush(stdout);
+  }
+  std::vector<CueSample> all = samples;
+  all.insert(all.end(), noise_frames.begin(), noise_frames.end());
   std::printf(
       "# cue path (listen --array): default profile, CueLocator SRP-PHAT narrowband at the 64 "
-      "tones (+-1 bin), frames 1024 / hop 256, %d scenes per array and RT60 in each of two seed "
-      "sets, room %g x %g x %g m\n",
+      "tones (+-1 bin), frames 1024 / hop 256, %d scenes per array and RT60, %s seeds %llu + "
+      "1000 ri + t (t < %d), room %g x %g x %g m; only frames the receiver reported\n",
+      trials, fit ? "fitting" : "scoring", static_cast<unsigned long long>(base + g_seed_offset),
       trials, g_room.x, g_room.y, g_room.z);
+  std::size_t found = 0, ok10 = 0;
+  for (const auto& x : all) found += x.found, ok10 += x.found && x.err < 10;
   std::printf(
-      "\naccuracy (both seed sets; within N deg counts the messages the receiver reported):\n"
-      "| array | RT60 s | SNR dB | scenes | frames reported | within 5 deg | within 10 deg | "
-      "median deg | median q |\n|---|---|---|---|---|---|---|---|---|\n");
+      "reported frames: %zu (messages) + %zu (diffuse noise alone, %zu runs); with a "
+      "bearing %zu, within 10 deg %zu\n",
+      samples.size(), noise_frames.size(), noise_runs, found, ok10);
+  if (fit) {
+    double q0 = 0, k = 0;
+    fit_logistic(all, q0, k);
+    std::printf("\nlogistic fit, all reported frames (n = %zu): q0 = %.3f, k = %.1f\n", all.size(),
+                q0, k);
+    for (std::size_t mics : {2u, 4u, 8u}) {
+      std::vector<CueSample> sub;
+      for (const auto& x : all)
+        if (x.mics == mics) sub.push_back(x);
+      double a = 0, b = 0;
+      fit_logistic(sub, a, b);
+      std::printf("  %zu mics alone: q0 = %.3f, k = %.1f (n = %zu)\n", mics, a, b, sub.size());
+    }
+    double q1 = 0, q2 = 0, k1 = 0;
+    fit_cue_map(all, q1, q2, k1);
+    std::printf(
+        "cue map fit (P = 1 / (1 + exp(-k s (q - q1 - q2 / s))), s = sqrt(mics - 1)): q1 = %.4f, "
+        "q2 = %.4f, k = %.2f; midpoints q0 = %.3f (2 mics), %.3f (4), %.3f (8)\n",
+        q1, q2, k1, q1 + q2, q1 + q2 / std::sqrt(3.0), q1 + q2 / std::sqrt(7.0));
+    std::vector<float> qs;
+    for (const auto& x : all)
+      if (x.found) qs.push_back(x.q);
+    std::sort(qs.begin(), qs.end());
+    if (!qs.empty())
+      std::printf(
+          "quality of the reported frames' cues: min %.3f, 5th percentile %.3f, median "
+          "%.3f; wrong (>= 10 deg):",
+          static_cast<double>(qs.front()), static_cast<double>(qs[qs.size() / 20]),
+          static_cast<double>(qs[qs.size() / 2]));
+    for (const auto& x : all)
+      if (x.found && x.err >= 10)
+        std::printf(" q %.3f (%zu mics, err %.0f)", static_cast<double>(x.q), x.mics, x.err);
+    std::printf("\n");
+  } else {
+    print_calibration(
+        "the library's cue map (CueLocator) on the scoring seeds, every reported "
+        "frame (messages at 20 to -30 dB and diffuse noise alone):",
+        all, &CueSample::conf, true);
+    for (std::size_t mics : {2u, 4u, 8u}) {
+      std::vector<CueSample> sub;
+      for (const auto& x : all)
+        if (x.mics == mics) sub.push_back(x);
+      char title[96];
+      std::snprintf(title, sizeof title, "  %zu mics, the library's cue map:", mics);
+      print_calibration(title, sub, &CueSample::conf, true);
+    }
+    print_calibration("the broadband map (q0 = 0.27, k = 7) for comparison:", all,
+                      &CueSample::broadband_conf, true);
+  }
+  std::printf(
+      "\naccuracy (within N deg counts the frames the receiver reported):\n"
+      "| array | RT60 s | SNR dB | scenes | scenes with a frame | frames | within 5 deg | "
+      "within 10 deg | median deg | median q |\n|---|---|---|---|---|---|---|---|---|---|\n");
   for (std::size_t a = 0; a < 3; ++a)
     for (std::size_t ri = 0; ri < 3; ++ri)
       for (std::size_t si = 0; si < std::size(snrs); ++si) {
+        int n_scenes = 0, heard = 0;
+        for (const auto& x : scenes)
+          if (x.mics == arrays[a].geo.size() && x.ri == ri && x.si == si)
+            ++n_scenes, heard += x.decoded;
         Cell c;
-        int scenes = 0;
         std::vector<double> qs;
-        for (const auto& set : sets)
-          for (const auto& x : set)
-            if (x.mics == arrays[a].geo.size() && x.ri == ri && x.si == si) {
-              ++scenes;
-              if (!x.decoded) continue;
-              c.add(x.err);
-              if (x.found) qs.push_back(static_cast<double>(x.q));
-            }
+        for (const auto& x : samples)
+          if (x.mics == arrays[a].geo.size() && x.ri == ri && x.si == si) {
+            c.add(x.err);
+            if (x.found) qs.push_back(static_cast<double>(x.q));
+          }
         std::sort(qs.begin(), qs.end());
         const double q_med = qs.empty() ? NAN : qs[qs.size() / 2];
         if (c.n == 0) {
-          std::printf("| %s | %.1f | %.0f | %d | 0 | - | - | - | - |\n", arrays[a].name, rt60s[ri],
-                      snrs[si], scenes);
+          std::printf("| %s | %.1f | %.0f | %d | 0 | 0 | - | - | - | - |\n", arrays[a].name,
+                      rt60s[ri], snrs[si], n_scenes);
           continue;
         }
-        std::printf("| %s | %.1f | %.0f | %d | %d | %.0f %% | %.0f %% | %.1f | %.2f |\n",
-                    arrays[a].name, rt60s[ri], snrs[si], scenes, c.n, 100.0 * c.w5 / c.n,
+        std::printf("| %s | %.1f | %.0f | %d | %d | %d | %.0f %% | %.0f %% | %.1f | %.2f |\n",
+                    arrays[a].name, rt60s[ri], snrs[si], n_scenes, heard, c.n, 100.0 * c.w5 / c.n,
                     100.0 * c.w10 / c.n, c.median(), q_med);
       }
-  double q0 = 0, k = 0;
-  fit_logistic(sets[0], q0, k);
-  std::printf("\nlogistic fit on set 0, all cues (n = %zu): q0 = %.3f, k = %.1f\n", sets[0].size(),
-              q0, k);
-  for (std::size_t mics : {2u, 4u, 8u}) {
-    std::vector<CueSample> sub;
-    for (const auto& x : sets[0])
-      if (x.mics == mics) sub.push_back(x);
-    double a = 0, b = 0;
-    fit_logistic(sub, a, b);
-    std::printf("  %zu mics alone: q0 = %.3f, k = %.1f (n = %zu)\n", mics, a, b, sub.size());
-  }
-  double q1 = 0, q2 = 0, k1 = 0;
-  fit_cue_map(sets[0], q1, q2, k1);
+  int high = 0;
+  float cmax = 0;
+  for (const auto& x : noise_frames)
+    if (x.found) high += x.conf > 0.5f, cmax = std::max(cmax, x.conf);
   std::printf(
-      "cue map fit on set 0 (P = 1 / (1 + exp(-k s (q - q1 - q2 / s))), s = sqrt(mics - 1)): "
-      "q1 = %.4f, q2 = %.4f, k = %.2f; midpoints q0 = %.3f (2 mics), %.3f (4), %.3f (8)\n",
-      q1, q2, k1, q1 + q2, q1 + q2 / std::sqrt(3.0), q1 + q2 / std::sqrt(7.0));
-  std::vector<CueSample> refit = sets[1];
-  for (auto& x : refit)
-    x.conf =
-        x.found ? static_cast<float>(cue_map(static_cast<double>(x.q), x.mics, q1, q2, k1)) : 0.0f;
-  print_calibration("set 1 (out of sample), all cues, the set-0 cue-map fit applied to q:", refit,
-                    &CueSample::conf, false);
-  print_calibration(
-      "set 1 (out of sample), the library's cue map (CueLocator), all cues (messages at 20 to "
-      "-30 dB and diffuse noise alone):",
-      sets[1], &CueSample::conf, false);
-  print_calibration(
-      "set 1 (out of sample), the library's cue map, only cues from frames the receiver "
-      "reported (what listen --array sees):",
-      sets[1], &CueSample::conf, true);
-  for (std::size_t mics : {2u, 4u, 8u}) {
-    std::vector<CueSample> sub;
-    for (const auto& x : sets[1])
-      if (x.mics == mics) sub.push_back(x);
-    char title[96];
-    std::snprintf(title, sizeof title, "  set 1, %zu mics, all cues, the library's cue map:", mics);
-    print_calibration(title, sub, &CueSample::conf, false);
-  }
-  print_calibration("set 1, all cues, the broadband map (q0 = 0.27, k = 7) for comparison:",
-                    sets[1], &CueSample::broadband_conf, false);
-  Cell qn;
-  int high = 0, found = 0;
-  float qmax = 0, cmax = 0;
-  for (const auto& x : noise_only)
-    if (x.found)
-      ++found, high += x.conf > 0.5f, qmax = std::max(qmax, x.q), cmax = std::max(cmax, x.conf);
-  std::printf(
-      "\ndiffuse noise alone over the cue's span and tones (set 1, n = %zu): %d gave a bearing, %d "
-      "with confidence > 0.5, max q %.3f, max confidence %.3f\n",
-      noise_only.size(), found, high, static_cast<double>(qmax), static_cast<double>(cmax));
+      "\ndiffuse noise alone (%zu runs): the receiver reported %zu frames, %d with confidence > "
+      "0.5, max confidence %.3f\n",
+      noise_runs, noise_frames.size(), high, static_cast<double>(cmax));
   std::printf("cue sweep time %.0f s\n",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count());
   return 0;
@@ -446,7 +472,7 @@ int run_cue(int trials) {
 int main(int argc, char** argv) {
   int trials = 10;
   std::string estimator = "SRP-PHAT";
-  bool quick = false, verbose = false, two_only = false, cue = false;
+  bool quick = false, verbose = false, two_only = false, cue = false, fit = false;
   EstimatorConfig base;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--trials") && i + 1 < argc)
@@ -457,6 +483,9 @@ int main(int argc, char** argv) {
       quick = true;
     else if (!std::strcmp(argv[i], "--cue"))
       cue = true;
+    else if (!std::strcmp(argv[i], "--fit"))
+      fit = true;  // the fitting seeds, and print the fits
+
     else if (!std::strcmp(argv[i], "--verbose"))
       verbose = true;  // each two-source scene: truths and directions found
     else if (!std::strcmp(argv[i], "--two-sources-only"))
@@ -480,7 +509,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
       std::printf(
           "bench_direction [--trials N] [--estimator NAME] [--quick] [--verbose] "
-          "[--two-sources-only] [--cue] "
+          "[--two-sources-only] [--cue] [--fit (the fitting seeds)] "
           "[--onset-decay S] "
           "[--no-diffuse-weighting] [--secondary-peak-ratio R] [--clean-peak-z Z (0: ratio "
           "test alone)] [--clean-strong-peak-z Z] [--clean-peak-ratio R] [--room X,Y,Z (m, default "
@@ -488,7 +517,11 @@ int main(int argc, char** argv) {
       return 0;
     }
   }
-  if (cue) return run_cue(trials);
+  if (trials < 1 || trials > 50) {
+    std::fprintf(stderr, "bench_direction: --trials must be 1..50 (the seed ranges' size)\n");
+    return 2;
+  }
+  if (cue) return run_cue(trials, fit);
   const std::vector<ArrayCase> arrays = {{"2 mics 20 cm", ArrayGeometry::pair(0.2)},
                                          {"4 mics sq 15 cm", ArrayGeometry::square(0.15)},
                                          {"8 mics r 10 cm", ArrayGeometry::circle(8, 0.1)}};
@@ -519,6 +552,7 @@ int main(int argc, char** argv) {
       for (int s = 0; s < 3; ++s) {
         for (int t = 0; t < trials; ++t) {
           const std::uint64_t seed = 1000 * ri + 100 * static_cast<std::uint64_t>(s) +
+                                     (fit ? kFitTrial0 : kScoreTrial0) +
                                      static_cast<std::uint64_t>(t) + 7 + g_seed_offset;
           std::mt19937_64 rng(seed);
           const auto sig = signal_of(s, seed);
@@ -601,9 +635,10 @@ int main(int argc, char** argv) {
     auto est = make_estimator(estimator, ac.geo, cfg);
     int found = 0, total = 0;
     for (int t = 0; t < trials * 2; ++t) {
-      const std::uint64_t seed = 50000 + static_cast<std::uint64_t>(t) + g_seed_offset;
+      const std::uint64_t seed =
+          (fit ? kTwoFitSeeds : kTwoScoreSeeds) + static_cast<std::uint64_t>(t) + g_seed_offset;
       std::mt19937_64 rng(seed);
-      std::uniform_real_distribution<double> u(0, 1);
+      const auto u = [](std::mt19937_64& r) { return test::unit_uniform(r); };
       const Vec3 c{g_room.x / 2, g_room.y / 2, 1.2};
       const double a1 = (2 * u(rng) - 1) * std::numbers::pi;
       const double sep = deg_to_rad(30 + 150 * u(rng));

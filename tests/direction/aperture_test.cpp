@@ -30,8 +30,8 @@ ArrayGeometry array_of(std::size_t mics, double aperture_m) {
 
 /// The smallest error between az and the truth, allowing a linear array's mirror image.
 double error_deg(const ArrayGeometry& geo, double az) {
-  return rad_to_deg(std::min(angle_distance(az, kSourceAz_rad),
-                             angle_distance(geo.mirror(az), kSourceAz_rad)));
+  return rad_to_deg(
+      std::min(angle_distance(az, kSourceAz_rad), angle_distance(geo.mirror(az), kSourceAz_rad)));
 }
 
 struct Case {
@@ -39,9 +39,8 @@ struct Case {
   std::size_t sources;
   bool cue;  ///< through CueLocator at the tones of a tone sequence
 };
-constexpr Case kCases[] = {{"GCC-PHAT", 1, false},  {"SRP-PHAT", 1, false},
-                           {"SRP-PHAT", 2, false},  {"MUSIC", 1, false},
-                           {"NormMUSIC", 1, false}, {"SRP-PHAT", 1, true}};
+constexpr Case kCases[] = {{"GCC-PHAT", 1, false}, {"SRP-PHAT", 1, false},  {"SRP-PHAT", 2, false},
+                           {"MUSIC", 1, false},    {"NormMUSIC", 1, false}, {"SRP-PHAT", 1, true}};
 
 struct Rate {
   double rate_hz;
@@ -89,8 +88,7 @@ TEST(Aperture, EveryEstimatorRefusesOrLocatesAtEveryAperture) {
           SCOPED_TRACE(std::string(k.estimator) + (k.cue ? " cue" : "") + " sources " +
                        std::to_string(k.sources) + ", " + std::to_string(mics) + " mics, " +
                        std::to_string(aperture) + " m, " + std::to_string(r.rate_hz) + " Hz");
-          EstimatorConfig cfg =
-              k.cue ? CueLocator::default_config(r.rate_hz) : EstimatorConfig{};
+          EstimatorConfig cfg = k.cue ? CueLocator::default_config(r.rate_hz) : EstimatorConfig{};
           cfg.sample_rate_hz = r.rate_hz;
           cfg.frame_samples = r.frame;
           cfg.hop_samples = r.frame / 2;
@@ -111,9 +109,8 @@ TEST(Aperture, EveryEstimatorRefusesOrLocatesAtEveryAperture) {
           }
           ++accepted;
           EXPECT_LE(geo.aperture_m(), limit) << "accepted an array wider than the limit";
-          const audio::Buffer buf =
-              test::plane_wave(geo, k.cue ? melody : noise, kSourceAz_rad, r.rate_hz,
-                               speed_of_sound_m_s(20));
+          const audio::Buffer buf = test::plane_wave(geo, k.cue ? melody : noise, kSourceAz_rad,
+                                                     r.rate_hz, speed_of_sound_m_s(20));
           double az = 0;
           bool found = false;
           if (k.cue) {
@@ -196,8 +193,7 @@ TEST(Aperture, ArrayJsonRejectsNonFiniteDuplicateAndCoincidentMicrophones) {
       (void)ArrayGeometry::from_json(json);
       ADD_FAILURE() << "accepted " << json;
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)
-          << json << ": " << e.what();
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << json << ": " << e.what();
     }
   };
   rejects(R"({"mics": [[0, 0, 0], [NaN, 0, 0]]})", "not JSON");
