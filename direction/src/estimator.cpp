@@ -310,9 +310,13 @@ float confidence_from_quality(QualityKind kind, float q, std::size_t live_mics,
 float cue_confidence_from_quality(float q, std::size_t mics) noexcept {
   // P(error < 10 deg) = 1 / (1 + exp(-k s (q - q1 - q2 / s))), s = sqrt(mics - 1), the number of
   // independent microphone pairs' square root: diffuse noise's peak q over few bins falls as
-  // 1 / s and its spread narrows as 1 / s. Fitted by maximum likelihood on
-  // `bench_direction --cue --trials 20` (set 0; set 1 out of sample), docs/DIRECTION.md.
-  constexpr double q1 = 0.07, q2 = 0.35, k = 13;
+  // 1 / s and its spread narrows as 1 / s. Fitted by maximum likelihood on the cues of the
+  // frames phonemes' receiver reported (what listen --array sees; n = 697, 6 wrong) by
+  // `bench_direction --cue --fit --trials 20` (the fitting seeds); scored on the disjoint
+  // scoring seeds by `bench_direction --cue --trials 20`, docs/DIRECTION.md. (The map before,
+  // q1 0.07, q2 0.35, k 13, had been fitted with the true span standing in for cues where the
+  // receiver reported nothing.)
+  constexpr double q1 = 0.24, q2 = 0.0975, k = 10.5;
   const double s = std::sqrt(static_cast<double>(std::max<std::size_t>(mics, 2) - 1));
   const double z = k * s * (static_cast<double>(q) - q1 - q2 / s);
   return static_cast<float>(1.0 / (1.0 + std::exp(-z)));

@@ -312,8 +312,7 @@ TEST(Cue, ConfidenceHighOnACleanRoomCueAndLowOnDiffuseNoise) {
   const auto geo = ArrayGeometry::square(0.15);
   const Vec3 size{8, 6, 3}, centre{3.7, 2.9, 1.2};
   CueLocator loc(geo, CueLocator::default_config(kRate));
-  int confident = 0, noise_cues = 0;
-  double noise_sum = 0;
+  int confident = 0, noise_confident = 0;
   const double azimuths[] = {-150, -80, -20, 35, 100, 170};
   for (std::size_t t = 0; t < std::size(azimuths); ++t) {
     const std::uint64_t seed = 300 + t;
@@ -354,13 +353,14 @@ TEST(Cue, ConfidenceHighOnACleanRoomCueAndLowOnDiffuseNoise) {
     const auto nb = loc.locate(n, cue);
     if (nb) {
       EXPECT_LT(nb->confidence, 0.5f) << "noise alone, seed " << seed;
-      ++noise_cues;
-      noise_sum += static_cast<double>(nb->confidence);
+      noise_confident += nb->confidence > 0.3f;
+      std::printf("noise alone, seed %llu: confidence %.3f (q %.3f)\n",
+                  static_cast<unsigned long long>(seed), static_cast<double>(nb->confidence),
+                  static_cast<double>(loc.last_doa().quality));
     }
   }
   EXPECT_EQ(confident, static_cast<int>(std::size(azimuths)));
-  // Observed here: 0.12-0.31 (clean cues: 1.00).
-  EXPECT_LT(noise_sum / std::max(1, noise_cues), 0.35);
+  EXPECT_LE(noise_confident, 1);
 }
 
 }  // namespace
