@@ -296,10 +296,13 @@ float confidence_from_quality(QualityKind kind, float q, std::size_t live_mics,
                               bool mirrored) noexcept {
   // Logistic maps fitted to the benchmark's (quality, error < 10 deg) pairs, see
   // docs/DIRECTION.md ("Confidence"). Parameters: midpoint q0 and slope k.
-  // bench_direction --trials 10, SRP-PHAT with the onset and diffuse weightings, n = 1620 (the
-  // weighted quality runs higher than plain PHAT's, which had q0 = 0.19, k = 12)
-  double q0 = 0.27, k = 7;
-  // bench_direction --trials 10 --estimator NormMUSIC (onset weighting), n = 1620
+  // `bench_direction --fit --trials 10` (the fitting seeds, disjoint from the scoring seeds the
+  // docs quote), SRP-PHAT with the onset and diffuse weightings, n = 1620: q0 0.28, k 7 (0.27
+  // before the bench's draws were made portable; the weighted quality runs higher than plain
+  // PHAT's, which had q0 = 0.19, k = 12)
+  double q0 = 0.28, k = 7;
+  // bench_direction --trials 10 --estimator NormMUSIC (onset weighting), n = 1620, before the
+  // bench's draws were made portable (seeds t < 10: the fitting range); not refitted since
   if (kind == QualityKind::music) q0 = 0.25, k = 9;
   (void)live_mics;
   (void)mirrored;

@@ -317,7 +317,7 @@ int run_cue(int trials, bool fit) {
         const auto noise = audio::diffuse_noise(sc.mics, sc.clean.frames(), kRate, seed + 5);
         // Every frame the receiver reports in `sound` gives one sample: the cue's bearing, raw
         // quality and both confidence maps (the broadband one as docs/DIRECTION.md gives it:
-        // q0 0.27, k 7).
+        // q0 0.28, k 7).
         const auto hear = [&](const audio::Buffer& sound, std::size_t si,
                               std::vector<CueSample>& into) {
           std::size_t reported = 0;
@@ -335,7 +335,7 @@ int run_cue(int trials, bool fit) {
               x.q = d.quality;
               x.conf = ev->confidence;
               x.broadband_conf = static_cast<float>(
-                  1 / (1 + std::exp(-7 * (static_cast<double>(d.quality) - 0.27))));
+                  1 / (1 + std::exp(-7 * (static_cast<double>(d.quality) - 0.28))));
               x.err = error_deg(ac.geo, d, sc.truth);
             }
             into.push_back(x);
@@ -422,7 +422,7 @@ int run_cue(int trials, bool fit) {
       std::snprintf(title, sizeof title, "  %zu mics, the library's cue map:", mics);
       print_calibration(title, sub, &CueSample::conf, true);
     }
-    print_calibration("the broadband map (q0 = 0.27, k = 7) for comparison:", all,
+    print_calibration("the broadband map (q0 = 0.28, k = 7) for comparison:", all,
                       &CueSample::broadband_conf, true);
   }
   std::printf(
