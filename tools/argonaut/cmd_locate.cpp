@@ -5,7 +5,6 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -64,15 +63,15 @@ void write_svg(const std::string& path, const std::map<int, std::vector<Point>>&
 
 int run(const Options& opt) {
   using namespace argonaut::direction;
-  // A bad array file is a usage error (exit 2), like a bad option.
-  std::optional<ArrayGeometry> loaded;
+  // A missing or malformed array file is a usage error (exit 2), like a bad option: checked
+  // first, so that the load below cannot fail.
   try {
-    loaded.emplace(ArrayGeometry::from_json_file(opt.array));
+    (void)ArrayGeometry::from_json_file(opt.array);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "argonaut locate: %s\n", e.what());
     return kUsageError;
   }
-  const ArrayGeometry& geo = *loaded;
+  const ArrayGeometry geo = ArrayGeometry::from_json_file(opt.array);
   const audio::Buffer buf = audio::read_file(opt.input);
   if (buf.channels() != geo.size()) {
     std::fprintf(stderr, "argonaut locate: %s has %zu channels but %s describes %zu microphones\n",
