@@ -29,7 +29,13 @@ class Category final : public std::error_category {
 };
 std::string num(double v) {
   char b[32];
-  std::snprintf(b, sizeof b, "%.4g", v);
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+/// Metres to 3 significant digits, for messages.
+std::string metres(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
   return b;
 }
 }  // namespace
@@ -95,7 +101,7 @@ FrontEnd::FrontEnd(const ArrayGeometry& geo, const EstimatorConfig& cfg)
   const double max_aperture = max_aperture_m(n, cfg.sample_rate_hz, cfg.temperature_c);
   if (!(aperture <= max_aperture))
     throw std::invalid_argument(
-        "the array is " + num(aperture) + " m across, more than the " + num(max_aperture) +
+        "the array is " + metres(aperture) + " m across, more than the " + metres(max_aperture) +
         " m that frames of " + std::to_string(n) + " samples at " + num(cfg.sample_rate_hz) +
         " Hz allow (the delay across the array must stay within a quarter frame less 4 "
         "samples, " +

@@ -175,7 +175,7 @@ TEST(Aperture, RefusalNamesTheLimit) {
   } catch (const std::invalid_argument& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("100 m across"), std::string::npos) << m;
-    EXPECT_NE(m.find("1.802 m"), std::string::npos) << m;
+    EXPECT_NE(m.find("more than the 1.8 m"), std::string::npos) << m;
     EXPECT_NE(m.find("1024 samples"), std::string::npos) << m;
   }
   // The array of the issue, microphones at (+-1, 0) and (0, +-1): 2 m across, refused at
