@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -27,8 +28,15 @@ class Category final : public std::error_category {
   }
 };
 std::string num(double v) {
-  std::string s = std::to_string(v);
-  return s;
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+/// Metres to 3 significant digits, for messages.
+std::string metres(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
 }
 }  // namespace
 
@@ -87,6 +95,17 @@ FrontEnd::FrontEnd(const ArrayGeometry& geo, const EstimatorConfig& cfg)
   if (cfg.signal_dimension >= geo.size())
     throw std::invalid_argument("signal_dimension " + std::to_string(cfg.signal_dimension) +
                                 " must be below the microphone count");
+  // Every pair's lag buffer (and CLEAN's beam pattern, at twice the delay) must fit in one
+  // frame's inverse FFT without wrapping round: see max_aperture_m().
+  const double aperture = geo.aperture_m();
+  const double max_aperture = max_aperture_m(n, cfg.sample_rate_hz, cfg.temperature_c);
+  if (!(aperture <= max_aperture))
+    throw std::invalid_argument(
+        "the array is " + metres(aperture) + " m across, more than the " + metres(max_aperture) +
+        " m that frames of " + std::to_string(n) + " samples at " + num(cfg.sample_rate_hz) +
+        " Hz allow (the delay across the array must stay within a quarter frame less 4 "
+        "samples, " +
+        std::to_string(n / 4 - 4) + " samples)");
   const double bin_hz = cfg.sample_rate_hz / static_cast<double>(n);
   bin_lo = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(cfg.band_low_hz / bin_hz)));
   std::size_t bin_hi = std::min<std::size_t>(
@@ -283,10 +302,13 @@ float confidence_from_quality(QualityKind kind, float q, std::size_t live_mics,
                               bool mirrored) noexcept {
   // Logistic maps fitted to the benchmark's (quality, error < 10 deg) pairs, see
   // docs/DIRECTION.md ("Confidence"). Parameters: midpoint q0 and slope k.
-  // bench_direction --trials 10, SRP-PHAT with the onset and diffuse weightings, n = 1620 (the
-  // weighted quality runs higher than plain PHAT's, which had q0 = 0.19, k = 12)
-  double q0 = 0.27, k = 7;
-  // bench_direction --trials 10 --estimator NormMUSIC (onset weighting), n = 1620
+  // `bench_direction --fit --trials 10` (the fitting seeds, disjoint from the scoring seeds the
+  // docs quote), SRP-PHAT with the onset and diffuse weightings, n = 1620: q0 0.28, k 7 (0.27
+  // before the bench's draws were made portable; the weighted quality runs higher than plain
+  // PHAT's, which had q0 = 0.19, k = 12)
+  double q0 = 0.28, k = 7;
+  // bench_direction --trials 10 --estimator NormMUSIC (onset weighting), n = 1620, before the
+  // bench's draws were made portable (seeds t < 10: the fitting range); not refitted since
   if (kind == QualityKind::music) q0 = 0.25, k = 9;
   (void)live_mics;
   (void)mirrored;
@@ -297,15 +319,25 @@ float confidence_from_quality(QualityKind kind, float q, std::size_t live_mics,
 float cue_confidence_from_quality(float q, std::size_t mics) noexcept {
   // P(error < 10 deg) = 1 / (1 + exp(-k s (q - q1 - q2 / s))), s = sqrt(mics - 1), the number of
   // independent microphone pairs' square root: diffuse noise's peak q over few bins falls as
-  // 1 / s and its spread narrows as 1 / s. Fitted by maximum likelihood on
-  // `bench_direction --cue --trials 20` (set 0; set 1 out of sample), docs/DIRECTION.md.
-  constexpr double q1 = 0.07, q2 = 0.35, k = 13;
+  // 1 / s and its spread narrows as 1 / s. Fitted by maximum likelihood on the cues of the
+  // frames phonemes' receiver reported (what listen --array sees; n = 697, 6 wrong) by
+  // `bench_direction --cue --fit --trials 20` (the fitting seeds); scored on the disjoint
+  // scoring seeds by `bench_direction --cue --trials 20`, docs/DIRECTION.md. (The map before,
+  // q1 0.07, q2 0.35, k 13, had been fitted with the true span standing in for cues where the
+  // receiver reported nothing.)
+  constexpr double q1 = 0.24, q2 = 0.0975, k = 10.5;
   const double s = std::sqrt(static_cast<double>(std::max<std::size_t>(mics, 2) - 1));
   const double z = k * s * (static_cast<double>(q) - q1 - q2 / s);
   return static_cast<float>(1.0 / (1.0 + std::exp(-z)));
 }
 
 }  // namespace detail
+
+double max_aperture_m(std::size_t frame_samples, double sample_rate_hz, double temperature_c) {
+  const double c = speed_of_sound_m_s(temperature_c);
+  if (frame_samples < 32 || !(sample_rate_hz > 0)) return 0;
+  return static_cast<double>(frame_samples / 4 - 4) * c / sample_rate_hz;
+}
 
 Estimator::Estimator(const ArrayGeometry& geometry, const EstimatorConfig& config)
     : front_(std::make_unique<detail::FrontEnd>(geometry, config)) {}

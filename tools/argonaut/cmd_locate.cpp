@@ -5,6 +5,7 @@
 #include <deque>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,14 @@ void write_svg(const std::string& path, const std::map<int, std::vector<Point>>&
 
 int run(const Options& opt) {
   using namespace argonaut::direction;
+  // A missing or malformed array file is a usage error (exit 2), like a bad option: checked
+  // first, so that the load below cannot fail.
+  try {
+    (void)ArrayGeometry::from_json_file(opt.array);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "argonaut locate: %s\n", e.what());
+    return kUsageError;
+  }
   const ArrayGeometry geo = ArrayGeometry::from_json_file(opt.array);
   // Read block by block as the audio arrives (a file, or a stream on "-"): memory stays
   // constant but for the points kept for --svg.
@@ -61,7 +70,15 @@ int run(const Options& opt) {
   cfg.band_high_hz = std::min(6000.0, 0.45 * rate_hz);
   cfg.max_sources = std::clamp<std::size_t>(opt.sources, 1, kMaxSources);
   cfg.temperature_c = opt.temperature_c;
-  auto est = make_estimator(opt.estimator, geo, cfg);
+  // An estimator name or an array the estimator refuses (wider than max_aperture_m() for the
+  // frame length and rate) is a usage error too.
+  std::unique_ptr<Estimator> est;
+  try {
+    est = make_estimator(opt.estimator, geo, cfg);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "argonaut locate: %s: %s\n", opt.array.c_str(), e.what());
+    return kUsageError;
+  }
   Tracker tracker(geo);
   const bool robot = opt.frame == "robot";
 

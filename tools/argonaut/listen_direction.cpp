@@ -166,7 +166,8 @@ void add_listen_extras(CLI::App& cmd, ListenExtras& extras) {
     extras.hear_first_channel = true;  // the array's channels are one source's microphones
     state->geometry = std::make_unique<direction::ArrayGeometry>(
         direction::ArrayGeometry::from_json_file(state->array_path));
-    // Fail on a bad estimator name now, as a usage error, not per file.
+    // Fail on a bad estimator name, or an array wider than the 48 kHz frames allow
+    // (direction::max_aperture_m()), now, as a usage error, not per file.
     (void)direction::make_estimator(state->estimator, *state->geometry,
                                     direction::CueLocator::default_config(48000));
   };
