@@ -46,6 +46,7 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/argonautConfigVersi
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/argonautConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/argonautConfigVersion.cmake
+              cmake/FindFEC.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/argonaut)
 
 if(ARGONAUT_BUILD_FUZZERS)

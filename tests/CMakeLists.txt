@@ -23,6 +23,18 @@ function(argonaut_test name)
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endfunction()
 
+# argonaut_alloc_test(<name> SOURCES ... LIBS ...): a test that counts allocations with the
+# process-wide malloc replacement (support/alloc_hooks.hpp), which sees operator new and the
+# malloc calls inside libfec, FFTW and libsoxr. Label "alloc". It runs in every build except the
+# ASan one, where it is neither built nor registered: ASan's interceptors own malloc there.
+function(argonaut_alloc_test name)
+  if(ARGONAUT_SANITIZE)
+    return()
+  endif()
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  argonaut_test(${name} SOURCES ${ARG_SOURCES} LIBS ${ARG_LIBS} argonaut_alloc_hooks LABELS alloc)
+endfunction()
+
 # One folder per module, mirroring the module's headers.
 foreach(module support audio phonemes direction sensornet motion tools)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
@@ -30,10 +42,12 @@ foreach(module support audio phonemes direction sensornet motion tools)
   endif()
 endforeach()
 
-# find_package(argonaut) from another CMake project, against an install of this build tree.
+# find_package(argonaut) from another CMake project, against a relocated install of this build
+# tree: one consumer program per exported target (tests/consumer/run.cmake).
 if(NOT ARGONAUT_SANITIZE AND TARGET argonaut_phonemes)
   add_test(NAME consumer_find_package
     COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
-            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+            "-DGENERATOR=${CMAKE_GENERATOR}" -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
   set_tests_properties(consumer_find_package PROPERTIES LABELS "integration" TIMEOUT 600)
 endif()

@@ -93,13 +93,6 @@ ViterbiDecoder::~ViterbiDecoder() {
     delete_viterbi27(decoder_);
 }
 
-std::size_t ViterbiDecoder::heap_bytes() const noexcept {
-  // libfec keeps 64 (k=7) or 256 (k=9) states of decisions per bit plus two metric arrays.
-  const std::size_t bits = max_info_bytes_ * 8 + tail_bits(code_);
-  const std::size_t per_bit = is_k9(code_) ? 256 / 8 : 64 / 8;
-  return depunctured_.capacity() + bits * per_bit + 4096;
-}
-
 bool ViterbiDecoder::decode(std::span<const std::uint8_t> soft, std::size_t info_bytes,
                             std::span<std::uint8_t> out) noexcept {
   if (info_bytes > max_info_bytes_ || out.size() < info_bytes ||

@@ -33,7 +33,6 @@ class ViterbiDecoder {
   /// in channel (punctured) order. Writes info_bytes bytes to out. No allocation.
   bool decode(std::span<const std::uint8_t> soft, std::size_t info_bytes,
               std::span<std::uint8_t> out) noexcept;
-  [[nodiscard]] std::size_t heap_bytes() const noexcept;
 
  private:
   InnerCode code_;

@@ -56,7 +56,6 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
     chunk_out.resize(2 * static_cast<std::size_t>(std::ceil(static_cast<double>(kInputChunk) *
                                                             internal_rate_hz / rate)) +
                      64);
-    resampler_bytes = roomy ? 80 * 1024 : 104 * 1024;
   } else {
     chunk_in.resize(kInputChunk);
   }
@@ -262,32 +261,6 @@ void Receiver::Impl::flush(FrameSink& sink) noexcept {
   }
 }
 
-std::size_t Receiver::Impl::heap_bytes() const noexcept {
-  std::size_t bytes = sizeof(Impl);
-  bytes += (ring.size() + window_scratch.size() + hann.size() + spectra.size() +
-            median_scratch.size() + chunk_in.size() + chunk_out.size() + tone_gain.size() +
-            noise_scratch.size() + peak_curve.size()) *
-           sizeof(float);
-  bytes += nfft * sizeof(float) + (nfft / 2 + 1) * sizeof(fftwf_complex);
-  bytes += drift_grid.size() * sizeof(double) + lambda.size() * sizeof(double) +
-           s_lambda_.size() * sizeof(double);
-  for (const auto& s : slots)
-    bytes += s.amplitude.size() * sizeof(std::uint16_t) +
-             (s.amplitude_scale.size() + s.energy.size() + s.noise.size()) * sizeof(float) +
-             sizeof(Slot);
-  bytes += amplitude_scratch.size() * sizeof(float) +
-           (bank_coef.size() + bank_energy.size() + tail_scratch.size() + posterior.size() +
-            noise_of.size() + energy_of.size()) *
-               sizeof(double);
-  bytes += soft.size() + soft_deinterleaved.size() + bits_out.size() + reencoded_bits.capacity() +
-           hard.size() * sizeof(std::uint16_t) + reencoded.capacity() * sizeof(std::uint16_t);
-  if (viterbi) bytes += viterbi->heap_bytes();
-  if (rs) bytes += 2048;
-  bytes += resampler_bytes;  // libsoxr's state and the resampler's FIFO, measured with mallinfo2
-  bytes += 16 * 1024;        // FFTW plan
-  return bytes;
-}
-
 Receiver::Receiver(const Profile& profile, double input_rate_hz, const ReceiverOptions& options)
     : impl_(std::make_unique<Impl>(profile, input_rate_hz, options)) {
   impl_->s_lambda_.resize(8 * impl_->candidates);
@@ -307,9 +280,6 @@ const ReceiverCounters& Receiver::counters() const noexcept {
 }
 const Profile& Receiver::profile() const noexcept {
   return impl_->profile;
-}
-std::size_t Receiver::heap_size_bytes() const noexcept {
-  return impl_->heap_bytes();
 }
 
 std::vector<Frame> decode_buffer(const Profile& profile, const audio::Buffer& sound,

@@ -86,7 +86,6 @@ struct Receiver::Impl {
 
   // ---- input ---------------------------------------------------------------------------------
   std::unique_ptr<audio::Resampler> resampler;
-  std::size_t resampler_bytes = 0;
   std::vector<float> chunk_in, chunk_out;
   bool have_origin = false;
   std::int64_t input_origin = 0;  // input frame index of internal sample 0
@@ -331,8 +330,6 @@ struct Receiver::Impl {
     for (auto& s : slots) s.active = false;
     candidate.active = false;
   }
-
-  [[nodiscard]] std::size_t heap_bytes() const noexcept;
 };
 
 }  // namespace argonaut::phonemes

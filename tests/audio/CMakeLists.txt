@@ -3,6 +3,8 @@ argonaut_test(audio_test
           interferers_test.cpp ring_test.cpp
   LIBS argonaut::audio)
 argonaut_test(audio_live_test SOURCES live_test.cpp LIBS argonaut::audio)
+# Allocation counting with the malloc replacement (label alloc; not in the ASan build).
+argonaut_alloc_test(audio_alloc_test SOURCES nomalloc_test.cpp LIBS argonaut::audio)
 
 # Live loopback through a private PulseAudio null sink (integration; skipped with 77 when the
 # machine cannot run PulseAudio).

@@ -3,8 +3,6 @@
 #include <argonaut/audio/resample.hpp>
 
 #include <cmath>
-#include <cstdlib>
-#include <new>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -102,36 +100,4 @@ TEST(Resample, ImpulseStaysAtItsTime) {
   for (std::size_t i = 0; i < b.frames(); ++i)
     if (std::abs(b.channel[0][i]) > std::abs(b.channel[0][peak])) peak = i;
   EXPECT_EQ(peak, 8000u);
-}
-
-// Counts operator new calls on this thread while armed (a counting allocator, as in Eigen's
-// nomalloc test): the streaming resampler must not allocate after its constructor.
-namespace {
-thread_local bool g_count_allocs = false;
-thread_local std::size_t g_allocs = 0;
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_count_allocs) ++g_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-
-TEST(Resampler, ProcessAndFlushDoNotAllocate) {
-  Resampler r(48000, 16000);
-  std::vector<float> in(480, 0.25f), out(r.max_output(480));
-  g_allocs = 0;
-  g_count_allocs = true;
-  std::size_t total = 0;
-  for (int i = 0; i < 500; ++i) total += r.process(in, out);
-  total += r.flush(out);
-  g_count_allocs = false;
-  EXPECT_EQ(g_allocs, 0u);
-  EXPECT_GT(total, 500u * 160u - 200u);
 }

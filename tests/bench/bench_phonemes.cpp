@@ -1,18 +1,31 @@
 // bench-main: phonemes audio
 // The phoneme benchmark: message success through simulated channels (the targets),
 // false messages in long stretches of noise, speech and music, speed and memory.
-//   bench_phonemes [--trials N] [--section NAME[,NAME...]] [--seed S]
+//   bench_phonemes [--trials N] [--section NAME[,NAME...]] [--seed S] [--condition TEXT] [--fit]
 // Sections: noise room drift interference two false speed memory (default: all).
+// --condition runs only the conditions whose name contains TEXT.
 // A message counts only if recovered exactly; a wrong accepted message is reported loudly.
+//
+// Seeds are portable: a condition's trials come from mt19937_64 seeded with the bench seed and
+// the FNV-1a hash of the condition's name, and uniform numbers are drawn from the raw 64-bit
+// output, so that any standard library gives the same tables (std::hash and the <random>
+// distributions differ between libstdc++ and libc++; the noise inside audio::simulate is the
+// audio module's).
+//
+// Fitted constants and their seed ranges (the figures in docs are from the scoring range only):
+// - kReverberantKnownGainShare (phonemes/src/receiver_impl.hpp, 0.5) was chosen on the room
+//   section's "RT60 1.0 s, no direct path" rows, 40 trials, bench seed 1. Fitting range: bench
+//   seeds 1 to 999 with --fit. Scoring range: the room section by default adds kScoringSeedOffset
+//   to the bench seed (seeds 1000001 and up), which no fitting run uses.
 #include <malloc.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstring>
-#include <functional>
 #include <random>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <argonaut/audio/channel_sim.hpp>
@@ -26,6 +39,29 @@ namespace {
 int g_trials = 20;
 std::uint64_t g_seed = 1;
 long g_wrong = 0;  // wrong messages accepted: must stay 0
+std::string g_condition_filter;  // --condition: run only conditions whose name contains it
+
+// The room section scores with these seeds unless --fit asks for the fitting range.
+constexpr std::uint64_t kScoringSeedOffset = 1000000;
+constexpr std::uint64_t kMaxFittingSeed = 999;
+bool g_fit = false;
+std::uint64_t g_section_seed = 1;  // the seed of the section being run
+
+// FNV-1a, 64 bit: a hash that is the same on every platform and standard library.
+std::uint64_t fnv1a(std::string_view text) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (const char ch : text) {
+    h ^= static_cast<unsigned char>(ch);
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+
+// Uniform in [0, 1) from 53 bits of the generator (std::uniform_real_distribution's algorithm
+// differs between standard libraries).
+double unit(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * 0x1p-53;
+}
 
 std::string random_text(std::mt19937_64& rng, std::size_t n) {
   static const char kChars[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789";
@@ -35,9 +71,9 @@ std::string random_text(std::mt19937_64& rng, std::size_t n) {
 }
 
 audio::Vec3 random_point(std::mt19937_64& rng, const audio::Vec3& room, double margin) {
-  std::uniform_real_distribution<double> u(0, 1);
-  return {margin + u(rng) * (room.x - 2 * margin), margin + u(rng) * (room.y - 2 * margin),
-          0.3 + u(rng) * (room.z - 0.6)};
+  const double ux = unit(rng), uy = unit(rng), uz = unit(rng);  // in this order on every compiler
+  return {margin + ux * (room.x - 2 * margin), margin + uy * (room.y - 2 * margin),
+          0.3 + uz * (room.z - 0.6)};
 }
 
 struct Condition {
@@ -58,7 +94,7 @@ struct Condition {
 // Runs g_trials random 16-character messages through the condition; returns messages recovered.
 int run_condition(const Condition& c) {
   const Profile p = profile_by_name(c.profile);
-  std::mt19937_64 rng(g_seed * 7919 + std::hash<std::string>{}(c.name));
+  std::mt19937_64 rng(g_section_seed * 7919 + fnv1a(c.name));
   int ok = 0;
   for (int t = 0; t < g_trials; ++t) {
     Message m{static_cast<std::uint8_t>(rng() % 255), static_cast<std::uint8_t>(rng() % 255),
@@ -73,8 +109,8 @@ int run_condition(const Condition& c) {
     cfg.lead_in_s = 0.3 + 0.4 * static_cast<double>(rng() % 1000) / 1000.0;
     if (c.rt60_s) {
       audio::RoomConfig room;
-      std::uniform_real_distribution<double> u(0, 1);
-      room.size_m = {4 + 4 * u(rng), 3 + 4 * u(rng), 2.5 + u(rng)};
+      const double ux = unit(rng), uy = unit(rng), uz = unit(rng);
+      room.size_m = {4 + 4 * ux, 3 + 4 * uy, 2.5 + uz};
       room.rt60_s = *c.rt60_s;
       room.direct_path = c.direct_path;
       room.seed = rng();
@@ -136,6 +172,7 @@ int run_condition(const Condition& c) {
 }
 
 void row(const Condition& c) {
+  if (c.name.find(g_condition_filter) == std::string::npos) return;
   const auto t0 = std::chrono::steady_clock::now();
   const int ok = run_condition(c);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -174,7 +211,12 @@ void section_noise() {
 }
 
 void section_room() {
-  header("Rooms (random shoebox 4-8 x 3-7 x 2.5-3.5 m, source 1-4 m from the microphone)");
+  g_section_seed = g_fit ? g_seed : g_seed + kScoringSeedOffset;
+  std::printf("\nroom section: seed %llu (%s range)\n",
+              static_cast<unsigned long long>(g_section_seed), g_fit ? "fitting" : "scoring");
+  header(g_fit ? "Rooms, FITTING seeds (random shoebox 4-8 x 3-7 x 2.5-3.5 m, source 1-4 m from "
+                 "the microphone)"
+               : "Rooms (random shoebox 4-8 x 3-7 x 2.5-3.5 m, source 1-4 m from the microphone)");
   for (std::optional<double> snr :
        {std::optional<double>{}, std::optional<double>{0.0}, std::optional<double>{-8.0},
         std::optional<double>{-12.0}, std::optional<double>{-14.0}}) {
@@ -215,6 +257,7 @@ void section_room() {
     m.one_metre = true;
     row(m);
   }
+  g_section_seed = g_seed;
 }
 
 void section_drift() {
@@ -352,8 +395,10 @@ void section_speed() {
 
 void section_memory() {
   header("Memory: the receiver's own state");
+  std::printf("mallinfo2 counts blocks in glibc's per-thread cache as in use, so it may overstate;\n"
+              "ctest -R phonemes_alloc_test prints the exact figure (every malloc counted).\n\n");
   std::printf(
-      "| profile | input rate | heap_size_bytes() | measured (mallinfo2) |\n|---|---|---|---|\n");
+      "| profile | input rate | measured (mallinfo2 in-use bytes) |\n|---|---|---|\n");
   // FFTW's planner and libsoxr keep process-wide tables after their first use: build one
   // receiver first so that the figures are the receiver's own.
   { Receiver warm_up(profile_by_name("default"), 48000); }
@@ -362,7 +407,7 @@ void section_memory() {
       const auto before = mallinfo2();
       auto rx = std::make_unique<Receiver>(profile_by_name(name), rate);
       const auto after = mallinfo2();
-      std::printf("| %s | %.0f | %zu | %zu |\n", name.c_str(), rate, rx->heap_size_bytes(),
+      std::printf("| %s | %.0f | %zu |\n", name.c_str(), rate,
                   static_cast<std::size_t>(after.uordblks + after.hblkhd - before.uordblks -
                                            before.hblkhd));
     }
@@ -378,6 +423,10 @@ int main(int argc, char** argv) {
       g_trials = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc)
       g_seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (!std::strcmp(argv[i], "--condition") && i + 1 < argc)
+      g_condition_filter = argv[++i];
+    else if (!std::strcmp(argv[i], "--fit"))
+      g_fit = true;
     else if (!std::strcmp(argv[i], "--section") && i + 1 < argc) {
       std::string list = argv[++i];
       std::size_t start = 0;
@@ -390,10 +439,19 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: bench_phonemes [--trials N] [--seed S] [--section "
-                   "noise,room,drift,interference,two,false,speed,memory]\n");
+                   "noise,room,drift,interference,two,false,speed,memory] [--condition TEXT] "
+                   "[--fit]\n");
       return 2;
     }
   }
+  if (g_seed == 0 || g_seed > kMaxFittingSeed) {
+    std::fprintf(stderr, "bench_phonemes: --seed must be 1 to %llu (the room section adds %llu "
+                         "to score on seeds no fit used)\n",
+                 static_cast<unsigned long long>(kMaxFittingSeed),
+                 static_cast<unsigned long long>(kScoringSeedOffset));
+    return 2;
+  }
+  g_section_seed = g_seed;
   auto want = [&](const char* s) { return sections.empty() || sections.count(s); };
   std::printf("# bench_phonemes: %d trials per condition, seed %llu\n", g_trials,
               static_cast<unsigned long long>(g_seed));

@@ -1,6 +1,7 @@
 argonaut_test(direction_estimator_test SOURCES estimator_test.cpp LIBS argonaut::direction)
 argonaut_test(direction_misc_test SOURCES misc_test.cpp LIBS argonaut::direction)
-argonaut_test(direction_alloc_test SOURCES alloc_test.cpp LIBS argonaut::direction)
+# Allocation counting with the malloc replacement (label alloc; not in the ASan build).
+argonaut_alloc_test(direction_alloc_test SOURCES alloc_test.cpp LIBS argonaut::direction)
 # Room simulations need audio's implementation (ShoeboxRoom).
 if(TARGET argonaut_audio AND NOT ARGONAUT_DIRECTION_NO_ROOM_TESTS)
   get_target_property(_audio_type argonaut_audio TYPE)

@@ -1,40 +1,11 @@
-// No allocation per block: a counting global operator new around process(), locate() and the
-// tracker (libcanard's instrumented allocator, Eigen's nomalloc test).
+// No allocation per block: the process-wide malloc replacement (tests/support/alloc_hooks.hpp,
+// which also sees operator new and FFTW's own allocations) counts calls around process(),
+// locate() and the tracker (libcanard's instrumented allocator, Eigen's nomalloc test).
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
 #include "argonaut/direction.hpp"
+#include "alloc_hooks.hpp"
 #include "synth.hpp"
-
-namespace {
-std::atomic<std::size_t> g_allocs{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-// The array forms are left to the library: by default they call these scalar ones. GCC (at -O2
-// with sanitizers) inlines malloc into operator new and then warns that delete's free() does
-// not match "new": it does, both ends are these replacements.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 namespace argonaut::direction {
 namespace {
@@ -66,8 +37,7 @@ TEST(NoAllocation, ProcessLocateAndTrack) {
       sink.tracker = &tracker;
       std::vector<const float*> block_ptrs(geo.size());
       const float tones[3] = {1000, 2000, 3000};
-      g_allocs = 0;
-      g_counting = true;
+      const std::size_t calls_before = ::argonaut::test::allocation_calls();
       for (std::size_t pos = 0; pos + 300 <= buf.frames(); pos += 300) {
         for (std::size_t c = 0; c < geo.size(); ++c) block_ptrs[c] = ptrs[c] + pos;
         audio::BlockView v{std::span<const float* const>(block_ptrs), 300, 48000,
@@ -78,8 +48,7 @@ TEST(NoAllocation, ProcessLocateAndTrack) {
       (void)est->locate(whole, 1000, 20000);
       (void)est->locate(whole, 1000, 20000,
                         Band{.low_hz = 500, .high_hz = 4000, .tones_hz = tones});
-      g_counting = false;
-      EXPECT_EQ(g_allocs.load(), 0u) << name << " " << geo.size();
+      EXPECT_EQ(::argonaut::test::allocation_calls() - calls_before, 0u) << name << " " << geo.size();
       EXPECT_GT(sink.doas, 10u) << name << " " << geo.size();
       EXPECT_GT(sink.emitted, 5u) << name << " " << geo.size();
     }

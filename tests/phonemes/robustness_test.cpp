@@ -93,9 +93,3 @@ TEST(Robustness, CorruptedSymbolsAreNeverAcceptedAsAnotherMessage) {
   EXPECT_GT(exact, 0);
   EXPECT_GT(rejected, 0);
 }
-
-TEST(Robustness, HeapSizeIsReportedAndDefaultFitsItsBudget) {
-  const Receiver rx(profile_by_name("default"), 48000);
-  EXPECT_GT(rx.heap_size_bytes(), 10u * 1024);
-  EXPECT_LE(rx.heap_size_bytes(), 256u * 1024);
-}

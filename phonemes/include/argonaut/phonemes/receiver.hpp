@@ -42,8 +42,9 @@ struct ReceiverCounters {
   std::uint64_t overruns = 0;        ///< a frame's samples left the history before use
 };
 
-/// Streaming receiver for one profile. All memory is allocated in the constructor
-/// (heap_size_bytes() reports it); process() and flush() do not allocate, lock or block.
+/// Streaming receiver for one profile. All memory is allocated in the constructor (how much is
+/// measured, not self-reported: tests/phonemes/nomalloc_test.cpp counts every malloc, including
+/// libfec's, FFTW's and libsoxr's); process() and flush() do not allocate, lock or block.
 /// The same messages come out for any block size and any input rate whose Nyquist frequency
 /// clears the band.
 class Receiver {
@@ -64,8 +65,6 @@ class Receiver {
 
   [[nodiscard]] const ReceiverCounters& counters() const noexcept;
   [[nodiscard]] const Profile& profile() const noexcept;
-  /// Bytes the receiver allocated for its own state.
-  [[nodiscard]] std::size_t heap_size_bytes() const noexcept;
 
  private:
   struct Impl;

@@ -1,4 +1,4 @@
-// A program outside the project that finds argonaut with find_package and round-trips a message.
+// Consumer of argonaut::phonemes (with audio through it): round-trips a message (libfec).
 #include <argonaut/audio.hpp>
 #include <argonaut/phonemes.hpp>
 #include <cstdio>
@@ -13,9 +13,9 @@ int main() {
   const audio::Buffer sound = phonemes::synthesize(profile, message, 16000.0);
   const auto heard = phonemes::decode_buffer(profile, sound);
   if (heard.size() != 1 || !heard[0].ok || heard[0].text() != "consumer") {
-    std::fprintf(stderr, "consumer: round trip failed\n");
+    std::fprintf(stderr, "consumer_phonemes: round trip failed\n");
     return 1;
   }
-  std::puts("consumer: ok");
+  std::puts("consumer_phonemes: ok");
   return 0;
 }
