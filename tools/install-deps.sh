@@ -12,12 +12,15 @@ packages=(
   libfec-dev
   # sensornet/
   libboost1.81-dev libmodbus-dev libserial-dev socat
-  # sensornet/ CAN tests: Debian's kernel under qemu with a busybox initramfs (can_qemu.sh)
-  qemu-system-x86 busybox-static iproute2
+  # sensornet/ CAN tests: Debian's kernel under qemu with a busybox initramfs (can_qemu.sh).
+  # linux-image-amd64 puts the guest kernel in /boot and its CAN modules in /lib/modules, so
+  # the test fetches nothing; it is never booted on this machine.
+  qemu-system-x86 busybox-static iproute2 linux-image-amd64
   # tools/ and tests
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
-  # test-time signals and live-audio loopback
-  espeak-ng sox pulseaudio libasound2-plugins alsa-utils
+  # test-time signals and live-audio loopback (live_loopback.sh starts its own PulseAudio with
+  # a null sink and reaches it through the ALSA pulse plugin; pactl checks that it answers)
+  espeak-ng sox pulseaudio pulseaudio-utils libasound2-plugins alsa-utils
 )
 
 missing=()

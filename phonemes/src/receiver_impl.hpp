@@ -70,6 +70,8 @@ struct Receiver::Impl {
   // (bench_phonemes' room condition, 40 trials, RT60 1.0 s without a direct path: 25 -> 29 of 40
   // (default), 38 -> 40 (robust)). The first round takes the gains as exact: a spread model gives
   // up too much against a loud in-band interferer (tone sweep at SIR -15 dB: 19 -> 9 of 20).
+  // Those are fitting trials; bench_phonemes scores the room section on a disjoint seed range
+  // (its header comment), and docs/PHONEMES.md reports that range.
   static constexpr double kReverberantKnownGainShare = 0.5;
 
   // ---- configuration -------------------------------------------------------------------------

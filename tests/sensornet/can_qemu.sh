@@ -2,13 +2,16 @@
 # CAN on a real SocketCAN stack, with sensornet_can_socket (can_socket_run.cpp) as the program.
 #   can_qemu.sh RUNNER [FRAMES]        FRAMES = CAN frames per flat-out run (default 10000, CI)
 # Where the host kernel has vcan, runs directly on a vcan interface. Otherwise boots Debian's
-# stock kernel (linux-image-amd64's linux-image-6.1.0-*-amd64, fetched with apt-get download
-# into the build dir) under qemu-system-x86_64 (software emulation) with a small initramfs:
-# busybox-static, the CAN modules, iproute2's ip, the runner and their shared libraries. Inside:
-# flat-out and bus-off runs on vcan0, then on two emulated SJA1000 controllers (QEMU kvaser_pci)
-# on one QEMU can-bus (can0 -> can1). The guest prints "can_socket: ..." lines; this script
-# passes them on and fails unless every run says RESULT ok. Exits 77 (CTest: skipped) with the
-# reason when neither path is available. docs/SENSORNET.md "CAN tests" has the figures.
+# stock kernel (linux-image-amd64, installed by tools/install-deps.sh into /boot and
+# /lib/modules; nothing is downloaded at test time) under qemu-system-x86_64 (software
+# emulation) with a small initramfs: busybox-static, the CAN modules, iproute2's ip, the runner
+# and their shared libraries. Inside: flat-out and bus-off runs on vcan0, then on two emulated
+# SJA1000 controllers (QEMU kvaser_pci) on one QEMU can-bus (can0 -> can1). The guest prints
+# "can_socket: ..." lines; this script passes them on and fails unless every run says RESULT ok.
+# When neither path is available it exits 77 (CTest: skipped) with the reason, except under
+# CI=true, where a missing prerequisite is a failure (exit 1). ARGONAUT_CAN_KERNEL=<vmlinuz>
+# picks another kernel (its modules must be in /lib/modules/<version>).
+# docs/SENSORNET.md "CAN tests" has the figures.
 set -u
 runner=${1:?usage: can_qemu.sh RUNNER [FRAMES]}
 frames=${2:-10000}
@@ -16,6 +19,16 @@ runner=$(readlink -f "$runner")
 [ -x "$runner" ] || { echo "can_qemu: runner $runner not built"; exit 1; }
 work=${CAN_QEMU_DIR:-$(dirname "$runner")/can_qemu}
 mkdir -p "$work"
+
+# A missing prerequisite: skipped (77) on a developer's machine, a failure in CI.
+skip() {
+  if [ "${CI:-}" = true ]; then
+    echo "can_qemu: FAILED (CI=true: a skip is a failure): $*"
+    exit 1
+  fi
+  echo "can_qemu: SKIPPED: $*"
+  exit 77
+}
 
 check_results() {  # $1 = log, $2 = expected number of runs
   grep -a '^can_socket: ' "$1" | tr -d '\r'
@@ -37,27 +50,19 @@ if ip link add dev snvcan0 type vcan 2>/dev/null || { modprobe vcan 2>/dev/null 
 fi
 
 # 2. Otherwise under qemu.
-command -v qemu-system-x86_64 >/dev/null 2>&1 || {
-  echo "can_qemu: SKIPPED: host kernel has no SocketCAN (vcan) and qemu-system-x86 is not installed (tools/install-deps.sh)"
-  exit 77; }
-[ -x /bin/busybox ] && ! ldd /bin/busybox >/dev/null 2>&1 || {
-  echo "can_qemu: SKIPPED: no static /bin/busybox (install busybox-static, tools/install-deps.sh)"; exit 77; }
-iproute=$(command -v ip) || { echo "can_qemu: SKIPPED: iproute2's ip not found"; exit 77; }
+command -v qemu-system-x86_64 >/dev/null 2>&1 ||
+  skip "host kernel has no SocketCAN (vcan) and qemu-system-x86 is not installed (tools/install-deps.sh)"
+[ -x /bin/busybox ] && ! ldd /bin/busybox >/dev/null 2>&1 ||
+  skip "no static /bin/busybox (install busybox-static, tools/install-deps.sh)"
+iproute=$(command -v ip) || skip "iproute2's ip not found"
 
-kdir=$work/kernel
-vmlinuz=$(ls "$kdir"/boot/vmlinuz-* 2>/dev/null | head -n1)
-if [ -z "$vmlinuz" ]; then
-  pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
-  [ -n "$pkg" ] || { echo "can_qemu: SKIPPED: apt does not know linux-image-amd64"; exit 77; }
-  rm -rf "$kdir" && mkdir -p "$kdir"
-  ( cd "$work" && apt-get download "$pkg" >"$work/download.log" 2>&1 ) || {
-    echo "can_qemu: SKIPPED: apt-get download $pkg failed (see $work/download.log)"; exit 77; }
-  dpkg-deb -x "$work/$pkg"_*.deb "$kdir" && rm -f "$work/$pkg"_*.deb
-  vmlinuz=$(ls "$kdir"/boot/vmlinuz-* 2>/dev/null | head -n1)
-  [ -n "$vmlinuz" ] || { echo "can_qemu: SKIPPED: no vmlinuz in $pkg"; exit 77; }
-fi
+# The newest installed Debian kernel (linux-image-amd64 -> linux-image-6.1.0-*-amd64).
+vmlinuz=${ARGONAUT_CAN_KERNEL:-$(ls /boot/vmlinuz-*-amd64 2>/dev/null | sort -V | tail -n1)}
+[ -n "$vmlinuz" ] && [ -r "$vmlinuz" ] ||
+  skip "no Debian kernel in /boot (apt-get install linux-image-amd64, tools/install-deps.sh)"
 kver=${vmlinuz##*/vmlinuz-}
-mods=$kdir/lib/modules/$kver/kernel
+mods=/lib/modules/$kver/kernel
+[ -d "$mods" ] || skip "no modules for kernel $kver in /lib/modules"
 
 # The initramfs: rebuilt each run (the runner may have changed), in under a second.
 root=$work/initramfs
@@ -67,7 +72,7 @@ for m in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko driver
          drivers/net/can/sja1000/sja1000.ko drivers/net/can/sja1000/kvaser_pci.ko; do
   f=$mods/$m
   [ -f "$f" ] || f=$(ls "$f".* 2>/dev/null | head -n1)
-  [ -f "$f" ] || { echo "can_qemu: SKIPPED: module $m missing from $kver"; exit 77; }
+  [ -f "$f" ] || skip "module $m missing from $kver"
   case $f in
     *.xz) xz -dc "$f" >"$root/mod/$(basename "$m")" ;;
     *.zst) zstd -qdc "$f" >"$root/mod/$(basename "$m")" ;;

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -94,33 +95,57 @@ TEST(StreamLink, ResynchronisesAfterGarbageAndCountsIt) {
   ::close(p.master);
 }
 
+// 115200 baud 8N1 = 11520 bytes/s: the pacer must neither exceed it nor waste the line. It
+// makes up at most 10 ms of scheduling latency (PacedWriter's kCatchUp), so on a loaded machine
+// the line loses whatever time this thread was off the CPU for longer than that: the test
+// measures those stalls (gaps between its 1 ms polls) and holds the pacer to 95 % of the line
+// rate over the time it was scheduled. Upwards the bound is exact: the line-free clock starts at
+// most 10 ms in the past, never runs more than 3 ms ahead and only ever loses credit, so no
+// more than the line rate times (window + 13 ms) can arrive, plus one frame in flight.
+// docs/SENSORNET.md "Pacing".
 TEST(StreamLink, PacedLineMeetsBaudRate) {
-  boost::asio::io_context io;
-  Pty p = Pty::open();
-  SerialConfig sc;
-  sc.pace_baud = 115200;
-  StreamLink la(io, "m", p.master, sc), lb(io, "s", p.slave);
-  std::uint64_t rx_frames = 0;
-  lb.on_frame([&](std::span<const std::byte>) { ++rx_frames; });
-  la.start();
-  lb.start();
-  FrameHeader h;
-  std::array<std::byte, 32> payload{};
-  std::array<std::byte, kMaxFrameBytes> f{};
-  const std::size_t n = encode_frame(h, payload, f);
-  const auto t0 = Clock::now();
-  const auto window = 300ms;
-  while (Clock::now() - t0 < window) {
-    while (la.tx_queued_bytes() < 512 && la.push({f.data(), n}) == PushResult::accepted) {
+  constexpr double kLineBytesPerS = 11520;
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    boost::asio::io_context io;
+    Pty p = Pty::open();
+    SerialConfig sc;
+    sc.pace_baud = 115200;
+    StreamLink la(io, "m", p.master, sc), lb(io, "s", p.slave);
+    std::uint64_t rx_frames = 0;
+    lb.on_frame([&](std::span<const std::byte>) { ++rx_frames; });
+    la.start();
+    lb.start();
+    FrameHeader h;
+    std::array<std::byte, 32> payload{};
+    std::array<std::byte, kMaxFrameBytes> f{};
+    const std::size_t n = encode_frame(h, payload, f);
+    const auto t0 = Clock::now();
+    const auto window = 300ms;
+    auto last = t0;
+    std::chrono::duration<double> stalled{0};
+    while (Clock::now() - t0 < window) {
+      while (la.tx_queued_bytes() < 512 && la.push({f.data(), n}) == PushResult::accepted) {
+      }
+      io.run_for(1ms);
+      const auto now = Clock::now();
+      const auto beyond = (now - last) - 1ms - 10ms;  // past the poll and the pacer's catch-up
+      if (beyond > 0ms) stalled += beyond;
+      last = now;
     }
-    io.run_for(1ms);
+    const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double scheduled_s = secs - stalled.count();
+    const double bytes = static_cast<double>(lb.counters().bytes_rx);
+    std::printf("attempt %d: %.0f bytes in %.3f s, %.3f s of it stalled: %.1f %% of line rate "
+                "overall, %.1f %% while scheduled\n",
+                attempt, bytes, secs, stalled.count(), 100 * bytes / secs / kLineBytesPerS,
+                100 * bytes / scheduled_s / kLineBytesPerS);
+    if (scheduled_s < 0.5 * secs) continue;  // the machine took more than half the window
+    EXPECT_LE(bytes, kLineBytesPerS * (secs + 0.013) + static_cast<double>(n));
+    EXPECT_GT(bytes / scheduled_s, kLineBytesPerS * 0.95);
+    EXPECT_GT(rx_frames, 40u);
+    return;
   }
-  const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
-  const double rate = static_cast<double>(lb.counters().bytes_rx) / secs;
-  // 115200 baud 8N1 = 11520 bytes/s: the pacer must neither exceed it nor waste the line.
-  EXPECT_LT(rate, 11520 * 1.05);
-  EXPECT_GT(rate, 11520 * 0.85);  // loose: CI machines are shared; the bench reports the figure
-  EXPECT_GT(rx_frames, 40u);
+  FAIL() << "three 300 ms windows each lost more than half their time to the scheduler";
 }
 
 TEST(StreamLink, FaultInjectionSmallNoSilentLossNoCorruptionNoDuplicates) {
@@ -137,7 +162,12 @@ TEST(StreamLink, FaultInjectionSmallNoSilentLossNoCorruptionNoDuplicates) {
 }
 
 TEST(StreamLink, ReconnectsWhenSocatDiesAndReturns) {
-  if (!have_socat()) GTEST_SKIP() << "socat not installed";
+  if (!have_socat()) {
+    // tools/install-deps.sh installs socat; in CI (CI=true) a skip is a failure.
+    const char* ci = std::getenv("CI");
+    if (ci && std::string(ci) == "true") FAIL() << "socat not installed (CI=true: no skips)";
+    GTEST_SKIP() << "socat not installed";
+  }
   sensornet_test::UnplugRig rig("/tmp/sensornet_test_" + std::to_string(::getpid()));
   ASSERT_TRUE(rig.start());
   auto& io = rig.io;
