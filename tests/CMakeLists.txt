@@ -11,8 +11,9 @@ function(argonaut_test name)
   # Allocation-counting tests replace the global operator new/delete; GCC 12 then reports
   # -Wmismatched-new-delete on gtest's own `new TestClass` (a false positive, seen at -O1).
   target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-mismatched-new-delete>)
-  # Every test is a unit test (also run under ASan in CI) unless it says "integration".
-  if("integration" IN_LIST ARG_LABELS)
+  # Every test is a unit test (also run under ASan in CI) unless it says "integration" or
+  # "alloc" (argonaut_alloc_test: never in the ASan build).
+  if("integration" IN_LIST ARG_LABELS OR "alloc" IN_LIST ARG_LABELS)
     set(labels ${ARG_LABELS})
   else()
     set(labels unit ${ARG_LABELS})

@@ -17,6 +17,18 @@
 using namespace argonaut::motion;
 using Clock = std::chrono::steady_clock;
 
+namespace {
+// Uniform on [lo, hi) from 53 bits of mt19937 (the reference genrand_res53): the same numbers
+// with every standard library, which std::uniform_real_distribution does not promise.
+struct Uniform {
+  double lo, hi;
+  double operator()(std::mt19937& g) const {
+    const double a = static_cast<double>(g() >> 5), b = static_cast<double>(g() >> 6);
+    return lo + (hi - lo) * (a * 67108864.0 + b) / 9007199254740992.0;
+  }
+};
+}  // namespace
+
 // Thread CPU time per call: the machine is shared (2 cores, several builds), so wall-clock
 // figures include time spent descheduled; CPU time is what one core spends on the call.
 double cpu_now_us() {
@@ -40,7 +52,7 @@ int main(int argc, char** argv) {
   const bool speed_only = argc > 1 && std::strcmp(argv[1], "speed") == 0;
   // 1. accuracy sweep
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> ur(0.02, 0.2), ua(0.05, 0.5), uw(-50, 50), uT(0.01, 20);
+  const Uniform ur{0.02, 0.2}, ua{0.05, 0.5}, uw{-50, 50}, uT{0.01, 20};
   double worst_pos = 0, worst_th = 0;
   for (int i = 0; i < (speed_only ? 0 : 2000); ++i) {
     const DriveGeometry g{ur(rng), ua(rng)};
@@ -182,7 +194,7 @@ int main(int argc, char** argv) {
   }
   {  // 100 random scenes: three boxes (0.2-0.8 m) between (0,0,0) and (5,0,0), clearance 0.15 m
     std::mt19937 rs(3);
-    std::uniform_real_distribution<double> ux(0.8, 4.2), uy(-1.5, 1.5), us(0.2, 0.8);
+    const Uniform ux{0.8, 4.2}, uy{-1.5, 1.5}, us{0.2, 0.8};
     int count[5] = {0, 0, 0, 0, 0};
     double worst = 1e9, t_max = 0, t_sum = 0;
     for (int k = 0; k < 100; ++k) {
