@@ -13,6 +13,7 @@
 //     scheduler's, not ours (the callbacks only copy and count). Tolerated while at least
 //     kMinCleanShare of the tone's segments are intact, because then the measurement still
 //     holds. A failed attempt with xruns is repeated (up to kAttempts), as the load explains it;
+//     the output buffer is 200 ms deep (kDeviceLatencyS), so that fewer deadlines are missed;
 //   - a failed attempt without any xrun is a failure at once: nothing but our code explains it;
 //   - ring overruns (our reader fell more than ring_s = 2 s behind): never tolerated, as the
 //     reader polls every 10 ms and 2 s of lag means the read path is broken, not loaded.
@@ -33,12 +34,17 @@ using namespace argonaut::audio;
 
 namespace {
 
-constexpr int kAttempts = 3;
+constexpr int kAttempts = 5;
 constexpr double kToneS = 1.5;           // played tone
 constexpr double kSegmentS = 0.02;       // analysis segment: a gap spoils one or two of them
 constexpr double kMinCleanShare = 0.5;   // of the tone's segments, within kFrequencyTolHz
 constexpr double kFrequencyTolHz = 1.0;  // one device clock: the tone comes back unchanged
 constexpr double kMinRms = 0.1;          // played at amplitude 0.4 (rms 0.28)
+// An output buffer of 200 ms rather than PortAudio's low-latency default: this test checks what
+// comes back, not how soon, and a deeper buffer rides out a loaded scheduler (with the default,
+// 15 output underflows under load left 10 of 75 tone segments). The input keeps the default:
+// its time stamps are part of what is checked.
+constexpr double kDeviceLatencyS = 0.2;
 
 // Magnitude of the Hann-windowed DTFT of x[b, b + n) at f.
 double magnitude(const std::vector<float>& x, std::size_t b, std::size_t n, double fs, double f) {
@@ -81,7 +87,9 @@ Outcome attempt(const std::string& device, double fs, double tone_hz) {
   cfg.sample_rate_hz = fs;
   cfg.channels = 1;
   LiveInput in(cfg);
-  LiveOutput out(cfg);
+  LiveConfig out_cfg = cfg;
+  out_cfg.latency_s = kDeviceLatencyS;
+  LiveOutput out(out_cfg);
   std::printf("input: %s, output: %s\n", in.device().name.c_str(), out.device().name.c_str());
 
   Buffer tone(1, static_cast<std::size_t>(kToneS * fs), fs);

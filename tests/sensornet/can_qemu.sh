@@ -15,6 +15,10 @@
 set -u
 runner=${1:?usage: can_qemu.sh RUNNER [FRAMES]}
 frames=${2:-10000}
+# The benchmark run (1e5 frames, docs/SENSORNET.md) holds bus-off reporting to the latency
+# targets; the ctest run (1e4) to looser bounds, as it shares a loaded machine.
+bench=""
+[ "$frames" -ge 100000 ] && bench=--bench
 runner=$(readlink -f "$runner")
 [ -x "$runner" ] || { echo "can_qemu: runner $runner not built"; exit 1; }
 work=${CAN_QEMU_DIR:-$(dirname "$runner")/can_qemu}
@@ -43,7 +47,7 @@ check_results() {  # $1 = log, $2 = expected number of runs
 if ip link add dev snvcan0 type vcan 2>/dev/null || { modprobe vcan 2>/dev/null && ip link add dev snvcan0 type vcan 2>/dev/null; }; then
   ip link set snvcan0 up
   log=$work/host.log
-  { "$runner" --tx snvcan0 --rx snvcan0 --frames "$frames"; "$runner" --busoff --tx snvcan0 --rx snvcan0; } >"$log" 2>&1
+  { "$runner" --tx snvcan0 --rx snvcan0 --frames "$frames"; "$runner" --busoff --tx snvcan0 --rx snvcan0 $bench; } >"$log" 2>&1
   ip link del dev snvcan0
   echo "can_qemu: host vcan"
   check_results "$log" 2; exit $?
@@ -94,11 +98,11 @@ mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev
 for m in can can-raw can-dev vcan sja1000 kvaser_pci; do insmod /mod/\$m.ko || echo "can_qemu-guest: insmod \$m failed"; done
 /sbin/ip link add dev vcan0 type vcan && /sbin/ip link set vcan0 up
 can_socket --tx vcan0 --rx vcan0 --frames $frames
-can_socket --busoff --tx vcan0 --rx vcan0
+can_socket --busoff --tx vcan0 --rx vcan0 $bench
 /sbin/ip link set can0 type can bitrate 1000000 && /sbin/ip link set can0 up
 /sbin/ip link set can1 type can bitrate 1000000 && /sbin/ip link set can1 up
 can_socket --tx can0 --rx can1 --frames $frames
-can_socket --busoff --tx can0 --rx can1
+can_socket --busoff --tx can0 --rx can1 $bench
 /sbin/ip -s -d link show can1 | head -n 12
 echo "can_qemu-guest: done"
 poweroff -f

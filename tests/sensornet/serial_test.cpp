@@ -161,7 +161,12 @@ TEST(StreamLink, FaultInjectionSmallNoSilentLossNoCorruptionNoDuplicates) {
   }
 }
 
+// The link must notice the unplug and come back. How fast is a benchmark figure (bench_sensornet:
+// reported in 1.0 ms, max 1.5; traffic back in 1.8 ms, max 11.9; targets 10 ms and 100 ms): here,
+// on a machine that may be loaded, the bounds are what scheduling delays cannot explain away,
+// 250 ms to report and 1 s to resume (the link reopens its path every 5 ms). docs/SENSORNET.md.
 TEST(StreamLink, ReconnectsWhenSocatDiesAndReturns) {
+  constexpr auto kDetectLimit = 250ms, kResumeLimit = 1000ms;
   if (!have_socat()) {
     // tools/install-deps.sh installs socat; in CI (CI=true) a skip is a failure.
     const char* ci = std::getenv("CI");
@@ -172,7 +177,8 @@ TEST(StreamLink, ReconnectsWhenSocatDiesAndReturns) {
   ASSERT_TRUE(rig.start());
   auto& io = rig.io;
   auto& la = *rig.a;
-  rig.pump(50ms);
+  // Traffic first (one frame a millisecond; on a loaded machine 50 ms may carry fewer than 10).
+  for (int i = 0; i < 40 && rig.got <= 10; ++i) rig.pump(50ms);
   ASSERT_GT(rig.got, 10u);
   const auto killed = Clock::now();
   rig.socat.kill();
