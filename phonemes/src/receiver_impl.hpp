@@ -70,6 +70,8 @@ struct Receiver::Impl {
   // (bench_phonemes' room condition, 40 trials, RT60 1.0 s without a direct path: 25 -> 29 of 40
   // (default), 38 -> 40 (robust)). The first round takes the gains as exact: a spread model gives
   // up too much against a loud in-band interferer (tone sweep at SIR -15 dB: 19 -> 9 of 20).
+  // Those are fitting trials; bench_phonemes scores the room section on a disjoint seed range
+  // (its header comment), and docs/PHONEMES.md reports that range.
   static constexpr double kReverberantKnownGainShare = 0.5;
   // Frame::snr_db is clamped to this range: a frame with no measurable noise (a clean file, a
   // synthesised one) reports the cap, one with no measurable signal the floor.
@@ -91,7 +93,6 @@ struct Receiver::Impl {
 
   // ---- input ---------------------------------------------------------------------------------
   std::unique_ptr<audio::Resampler> resampler;
-  std::size_t resampler_bytes = 0;
   std::vector<float> chunk_in, chunk_out;
   bool have_origin = false;
   std::int64_t input_origin = 0;  // input frame index of internal sample 0
@@ -354,8 +355,6 @@ struct Receiver::Impl {
     for (auto& s : slots) s.active = false;
     candidate.active = false;
   }
-
-  [[nodiscard]] std::size_t heap_bytes() const noexcept;
 };
 
 }  // namespace argonaut::phonemes
