@@ -16,6 +16,8 @@ packages=(
   qemu-system-x86 busybox-static iproute2
   # tools/ and tests
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # the CLI tests (tests/tools/cli_test.py) and the valgrind check (tools/valgrind.sh)
+  python3 time valgrind
   # test-time signals and live-audio loopback
   espeak-ng sox pulseaudio libasound2-plugins alsa-utils
 )

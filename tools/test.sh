@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds argonaut and runs every test. Installs what it needs first (Debian 12, as root).
 #   bash tools/test.sh            release build, all tests (unit + integration)
-#   bash tools/test.sh --asan     ASan+UBSan build, unit tests
+#   bash tools/test.sh --asan     ASan+UBSan build (the CLI included), unit and CLI regression
+#                                 tests (labels unit|cli; not the long integration tests)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/install-deps.sh

@@ -26,7 +26,7 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
     throw std::invalid_argument("profile '" + profile.name + "' (band up to " +
                                 std::to_string(static_cast<int>(profile.band_high_hz())) +
                                 " Hz) needs an input rate of at least " +
-                                std::to_string(static_cast<int>(profile.min_sample_rate_hz())) +
+                                std::to_string(static_cast<int>(std::ceil(profile.min_sample_rate_hz()))) +
                                 " Hz, got " + std::to_string(rate));
   if (options.decode_slots < 1 || options.decode_slots > 8)
     throw std::invalid_argument("decode_slots must be in [1, 8]");

@@ -17,3 +17,24 @@ if(TARGET argonaut)
            --csv ${CMAKE_CURRENT_BINARY_DIR}/seek.csv --svg ${CMAKE_CURRENT_BINARY_DIR}/seek.svg)
   set_tests_properties(seek_fast PROPERTIES LABELS integration TIMEOUT 120)
 endif()
+# The program end to end (tests/tools/cli_test.py): every example of README.md and of every
+# --help, the exit codes of say/listen/locate/bus/phonemes, and seeded random options for every
+# command (exit 0/1/2 only, peak RSS <= 200 MB). Label "cli": also run by the ASan preset, there
+# without the full simulations among the examples and without the RSS bound (ASan's shadow memory).
+if(TARGET argonaut)
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  set(cli_test ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py
+      --argonaut $<TARGET_FILE:argonaut> --source-dir ${PROJECT_SOURCE_DIR})
+  if(ARGONAUT_SANITIZE)
+    set(cli_env ARGONAUT_TEST_TIME_SCALE=6)
+    add_test(NAME cli_examples COMMAND ${cli_test} examples --fast-only)
+    add_test(NAME cli_fuzz COMMAND ${cli_test} fuzz --seed 9 --runs 48 --rss-limit-mb 0 --budget-s 240)
+  else()
+    set(cli_env ARGONAUT_TEST_TIME_SCALE=1)
+    add_test(NAME cli_examples COMMAND ${cli_test} examples)
+    add_test(NAME cli_fuzz COMMAND ${cli_test} fuzz --seed 9 --runs 160 --rss-limit-mb 200 --budget-s 100)
+  endif()
+  add_test(NAME cli_e2e COMMAND ${cli_test} e2e)
+  set_tests_properties(cli_examples cli_fuzz cli_e2e PROPERTIES LABELS cli TIMEOUT 900
+                       ENVIRONMENT "${cli_env}")
+endif()

@@ -19,6 +19,8 @@ namespace {
 namespace sn = argonaut::sensornet;
 using json = nlohmann::json;
 
+constexpr double kMaxDurationS = 1e7;  ///< --duration limit (about 116 days)
+
 const char* kHelp =
     "Run a sensornet node, hub or bridge from a small JSON config.\n\n"
     "Example (node 2 on a serial line, telemetry on 127.0.0.1:5555):\n"
@@ -180,14 +182,13 @@ const Registrar reg{
               cmd->add_option("-c,--config", *config, "JSON config file")->required();
               cmd->add_flag("--monitor", *monitor, "print traffic and counters every second");
               cmd->add_option("--duration", *duration,
-                              "stop after this many seconds (0 = run until SIGINT)");
+                              "stop after this many seconds (0 = run until SIGINT)")
+                  ->check(finite_range(0, kMaxDurationS, "s"));
+              // Every failure after parsing is the config's or the line's: exit 1.
               cmd->callback([=, &exit_code] {
-                try {
-                  exit_code = run(*config, *monitor, *duration);
-                } catch (const std::exception& e) {
-                  std::fprintf(stderr, "argonaut bus: %s\n", e.what());
-                  exit_code = kInputError;
-                }
+                exit_code = run_guarded("bus", [&] {
+                  return reading_input([&] { return run(*config, *monitor, *duration); });
+                });
               });
             }}};
 }  // namespace

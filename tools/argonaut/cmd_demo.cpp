@@ -25,6 +25,8 @@ struct DemoOptions {
   bool quiet = false;
 };
 
+constexpr double kMaxDemoTimeS = 120;  ///< --max-time limit
+
 int run_demo(const DemoOptions& o) {
   const WorldConfig& w = o.world;
   std::filesystem::create_directories(o.out_dir);
@@ -131,33 +133,32 @@ const Registrar registrar{Command{
           "  argonaut demo --rt60 0.6 --snr 20 --seed 3 --out-dir out-hard");
       cmd->add_option("--seed", o->world.seed, "Seed of every random choice (room tail, noise)");
       cmd->add_option("--rt60", o->world.rt60_s, "Room reverberation time, s (0: free field)")
-          ->check(CLI::Range(0.0, 2.0));
-      cmd->add_option("--snr", o->world.snr_db, "White-noise SNR of A's call at 1 m, dB");
+          ->check(finite_range(0, 2, "s"));
+      cmd->add_option("--snr", o->world.snr_db, "White-noise SNR of A's call at 1 m, dB")
+          ->check(finite_range(-30, 100, "dB"));
       cmd->add_option("--out-dir,-o", o->out_dir, "Output directory");
       cmd->add_option("--stop", o->world.stop_distance_m, "Stop distance from A, m")
-          ->check(CLI::Range(0.2, 3.0));
+          ->check(finite_range(0.2, 3, "m"));
       cmd->add_option("--period", o->world.call_period_s, "A calls again after this many s")
-          ->check(CLI::Range(1.0, 30.0));
+          ->check(finite_range(1, 30, "s"));
       cmd->add_option("--profile,-p", o->world.profile, "Phoneme profile of A's call");
-      cmd->add_option("--caller", o->world.caller_x_m, "Robot A's x, m (y with --caller-y)");
-      cmd->add_option("--caller-y", o->world.caller_y_m, "Robot A's y, m");
-      cmd->add_option("--start-x", o->world.start.x_m, "Robot B's start x, m");
-      cmd->add_option("--start-y", o->world.start.y_m, "Robot B's start y, m");
-      cmd->add_option("--max-time", o->world.max_time_s, "Give up after this many simulated s");
+      // Positions inside the room (its floor spans [0, room_x_m] x [0, room_y_m]).
+      const auto in_x = finite_range(0, o->world.room_x_m, "m");
+      const auto in_y = finite_range(0, o->world.room_y_m, "m");
+      cmd->add_option("--caller", o->world.caller_x_m, "Robot A's x, m (y with --caller-y)")
+          ->check(in_x);
+      cmd->add_option("--caller-y", o->world.caller_y_m, "Robot A's y, m")->check(in_y);
+      cmd->add_option("--start-x", o->world.start.x_m, "Robot B's start x, m")->check(in_x);
+      cmd->add_option("--start-y", o->world.start.y_m, "Robot B's start y, m")->check(in_y);
+      // B's heard audio is kept for heard.wav (4 channels at 48 kHz, 0.77 MB per simulated
+      // second), so the time limit bounds the memory.
+      cmd->add_option("--max-time", o->world.max_time_s, "Give up after this many simulated s")
+          ->check(finite_range(1, kMaxDemoTimeS, "s"));
       cmd->add_flag("--fast", o->world.fast, "Bearings from a noisy model instead of audio");
       cmd->add_flag("--ranging", o->world.ranging, "Also range from the received level");
       cmd->add_flag("--quiet,-q", o->quiet, "Print only the verdict on failure");
-      cmd->callback([o, &exit_code] {
-        try {
-          exit_code = run_demo(*o);
-        } catch (const std::invalid_argument& e) {
-          std::fprintf(stderr, "argonaut demo: %s\n", e.what());
-          exit_code = kUsageError;
-        } catch (const std::exception& e) {
-          std::fprintf(stderr, "argonaut demo: %s\n", e.what());
-          exit_code = kInputError;
-        }
-      });
+      cmd->callback(
+          [o, &exit_code] { exit_code = run_guarded("demo", [&] { return run_demo(*o); }); });
     }}};
 
 }  // namespace

@@ -150,16 +150,10 @@ const Registrar registrar{Command{
       add_listen_extras(*cmd, options->extras);
       cmd->add_option("files", options->files, "Input files (- for standard input)")->required();
       cmd->callback([options, &exit_code] {
-        try {
+        exit_code = run_guarded("listen", [&] {
           if (options->extras.prepare) options->extras.prepare();
-          exit_code = run_listen(*options);
-        } catch (const std::invalid_argument& e) {
-          std::fprintf(stderr, "argonaut listen: %s\n", e.what());
-          exit_code = kUsageError;
-        } catch (const std::exception& e) {
-          std::fprintf(stderr, "argonaut listen: %s\n", e.what());
-          exit_code = kInputError;
-        }
+          return run_listen(*options);
+        });
       });
     }}};
 

@@ -62,8 +62,8 @@ void write_svg(const std::string& path, const std::map<int, std::vector<Point>>&
 
 int run(const Options& opt) {
   using namespace argonaut::direction;
-  const ArrayGeometry geo = ArrayGeometry::from_json_file(opt.array);
-  const audio::Buffer buf = audio::read_file(opt.input);
+  const ArrayGeometry geo = reading_input([&] { return ArrayGeometry::from_json_file(opt.array); });
+  const audio::Buffer buf = reading_input([&] { return audio::read_file(opt.input); });
   if (buf.channels() != geo.size()) {
     std::fprintf(stderr, "argonaut locate: %s has %zu channels but %s describes %zu microphones\n",
                  opt.input.c_str(), buf.channels(), opt.array.c_str(), geo.size());
@@ -76,7 +76,8 @@ int run(const Options& opt) {
   cfg.band_high_hz = std::min(6000.0, 0.45 * buf.sample_rate_hz);
   cfg.max_sources = std::clamp<std::size_t>(opt.sources, 1, kMaxSources);
   cfg.temperature_c = opt.temperature_c;
-  auto est = make_estimator(opt.estimator, geo, cfg);
+  // The name was checked when parsing; what is left to refuse is the array or the audio.
+  auto est = reading_input([&] { return make_estimator(opt.estimator, geo, cfg); });
   Tracker tracker(geo);
   const bool robot = opt.frame == "robot";
 
@@ -171,19 +172,16 @@ const Registrar registrar{Command{
       cmd->add_flag("--json", opt->json, "JSON lines instead of text");
       cmd->add_option("--svg", opt->svg, "write an SVG plot of the bearing tracks");
       cmd->add_option("--estimator", opt->estimator, "SRP-PHAT, GCC-PHAT, MUSIC or NormMUSIC")
+          ->check(kEstimatorNames)
           ->capture_default_str();
       cmd->add_option("--sources", opt->sources, "most sources per hop (1-8)")
+          ->check(CLI::Range(std::size_t{1}, direction::kMaxSources))
           ->capture_default_str();
       cmd->add_option("--temperature", opt->temperature_c, "air temperature, degC")
+          ->check(finite_range(-50, 60, "degC"))
           ->capture_default_str();
-      cmd->callback([opt, &exit_code] {
-        try {
-          exit_code = run(*opt);
-        } catch (const std::exception& e) {
-          std::fprintf(stderr, "argonaut locate: %s\n", e.what());
-          exit_code = kInputError;
-        }
-      });
+      cmd->callback(
+          [opt, &exit_code] { exit_code = run_guarded("locate", [&] { return run(*opt); }); });
     }}};
 
 }  // namespace

@@ -110,15 +110,7 @@ const Registrar registrar{Command{
           ->excludes(prof);
       cmd->add_option("--svg", options->svg, "Draw the set into this SVG file");
       cmd->callback([options, &exit_code] {
-        try {
-          exit_code = run_phonemes(*options);
-        } catch (const std::invalid_argument& e) {
-          std::fprintf(stderr, "argonaut phonemes: %s\n", e.what());
-          exit_code = kUsageError;
-        } catch (const std::exception& e) {
-          std::fprintf(stderr, "argonaut phonemes: %s\n", e.what());
-          exit_code = kInputError;
-        }
+        exit_code = run_guarded("phonemes", [&] { return run_phonemes(*options); });
       });
     }}};
 

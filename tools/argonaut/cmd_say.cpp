@@ -1,4 +1,5 @@
 // argonaut say: text to sound.
+#include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
@@ -23,8 +24,15 @@ struct SayOptions {
   std::string text;
 };
 
+constexpr double kMaxGapS = 10;  ///< --gap limit
+
 int run_say(const SayOptions& o) {
   const phonemes::Profile profile = resolve_profile(o.profile, o.alphabet);
+  // The same lowest rate as a receiver enforces, so that say never writes what listen refuses.
+  if (o.rate_hz < profile.min_sample_rate_hz())
+    throw UsageError("profile '" + profile.name + "' needs a sample rate of at least " +
+                     std::to_string(static_cast<int>(std::ceil(profile.min_sample_rate_hz()))) +
+                     " Hz, got --rate " + std::to_string(static_cast<int>(o.rate_hz)));
   const auto pieces = split_message(profile, o.text);
   audio::Buffer all(1, 0, o.rate_hz);
   for (std::size_t i = 0; i < pieces.size(); ++i) {
@@ -74,26 +82,21 @@ const Registrar registrar{Command{
       cmd->add_option("--from", options->from, "Sender address 0..255")->check(CLI::Range(0, 255));
       cmd->add_option("--to", options->to, "Receiver address 0..255 (255: everyone)")
           ->check(CLI::Range(0, 255));
-      cmd->add_option("--rate", options->rate_hz, "Output sample rate in Hz")
-          ->check(CLI::Range(8000.0, 384000.0));
+      cmd->add_option("--rate", options->rate_hz,
+                      "Output sample rate in Hz, at least the profile's lowest (default 13922, "
+                      "robust and letters below 8000)")
+          ->check(finite_range(8000, 384000, "Hz"));
       cmd->add_option("--format", options->format, "pcm8, pcm16, pcm24, pcm32 or float")
           ->check(CLI::IsMember({"pcm8", "pcm16", "pcm24", "pcm32", "float"}));
-      cmd->add_option("--gap", options->gap_s, "Silence between frames of a long text, seconds");
+      // Bounded so that the output (and the memory that holds it) grows with the text only.
+      cmd->add_option("--gap", options->gap_s, "Silence between frames of a long text, seconds")
+          ->check(finite_range(0, kMaxGapS, "s"));
       cmd->add_option("--out,-o", options->out,
                       "Output file (.wav or .flac), - for WAV on standard output")
           ->required();
       cmd->add_option("text", options->text, "The message (UTF-8)")->required();
-      cmd->callback([options, &exit_code] {
-        try {
-          exit_code = run_say(*options);
-        } catch (const std::invalid_argument& e) {
-          std::fprintf(stderr, "argonaut say: %s\n", e.what());
-          exit_code = kUsageError;
-        } catch (const std::exception& e) {
-          std::fprintf(stderr, "argonaut say: %s\n", e.what());
-          exit_code = kInputError;
-        }
-      });
+      cmd->callback(
+          [options, &exit_code] { exit_code = run_guarded("say", [&] { return run_say(*options); }); });
     }}};
 
 }  // namespace

@@ -16,6 +16,7 @@
 
 #include <argonaut/direction.hpp>
 
+#include "command.hpp"
 #include "listen_hooks.hpp"
 
 namespace argonaut::tools {
@@ -150,6 +151,7 @@ void add_listen_extras(CLI::App& cmd, ListenExtras& extras) {
                  "one channel per microphone)");
   cmd.add_option("--estimator", state->estimator,
                  "Bearing estimator with --array: SRP-PHAT, GCC-PHAT, MUSIC or NormMUSIC")
+      ->check(kEstimatorNames)
       ->capture_default_str();
   cmd.add_option("--bearing-frame", state->frame,
                  "Frame of bearing_deg: robot (array mounting pose applied) or array")
@@ -157,17 +159,22 @@ void add_listen_extras(CLI::App& cmd, ListenExtras& extras) {
       ->capture_default_str();
   cmd.add_option("--array-window", state->window_s,
                  "Seconds of audio kept for bearings (longer frames use their last part)")
-      ->check(CLI::Range(1.0, 600.0))
+      // At most a minute: the ring is allocated when the stream's length is unknown (stdin).
+      ->check(finite_range(1, 60, "s"))
       ->capture_default_str();
   cmd.add_option("--temperature", state->temperature_c, "Air temperature for --array, degC")
+      ->check(finite_range(-50, 60, "degC"))
       ->capture_default_str();
   extras.prepare = [state] {
     if (state->array_path.empty()) return;
-    state->geometry = std::make_unique<direction::ArrayGeometry>(
-        direction::ArrayGeometry::from_json_file(state->array_path));
-    // Fail on a bad estimator name now, as a usage error, not per file.
-    (void)direction::make_estimator(state->estimator, *state->geometry,
-                                    direction::CueLocator::default_config(48000));
+    // An unreadable or refused array file is an input error (exit 1); the estimator's name was
+    // checked when parsing.
+    reading_input([&] {
+      state->geometry = std::make_unique<direction::ArrayGeometry>(
+          direction::ArrayGeometry::from_json_file(state->array_path));
+      (void)direction::make_estimator(state->estimator, *state->geometry,
+                                      direction::CueLocator::default_config(48000));
+    });
   };
   extras.begin_file = [state](audio::FileReader& r) { state->begin(r); };
   extras.on_block = [state](const audio::BlockView& v) { state->block(v); };
