@@ -38,6 +38,10 @@ check listen hi.wav
 check listen --json --alphabet latin latin.wav
 check listen --json --array square.json room.wav
 check locate room.wav --array square.json --svg tracks.svg
+# the 2 m aperture, (+-1, 0), (0, +-1), once reported invalid reads in SrpPhat::estimate
+printf '{"mics": [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]}\n' >wide.json
+check locate room.wav --array wide.json
+check listen --json --array wide.json room.wav
 check plan --goal 2,1,1.57 --svg path.svg --csv path.csv
 check plan --goal 3,0,0 --obstacle '1,-0.5;2,-0.5;2,0.5;1,0.5' --clearance 0.2 --svg o.svg --csv o.csv
 [ "$status" -eq 0 ] && echo "valgrind: clean"
