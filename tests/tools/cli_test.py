@@ -467,7 +467,7 @@ def test_demo_seek_options(d):
     """Option checks of demo (and a quick --fast run): refused before anything is simulated."""
     for args in [["--max-time", "nan"], ["--max-time", "1e9"], ["--snr", "inf"],
                  ["--caller", "100"], ["--start-y", "-1"], ["--rt60", "nan"], ["--stop", "0"],
-                 ["--period", "inf"], ["--stop", "nan"], ["--seed", "x"],
+                 ["--period", "inf"], ["--stop", "nan"], ["--seed", "x"], ["--seed", "-1"],
                  ["--profile", "nosuch"]]:
         argo(d, "demo", "--fast", "--quiet", "--out-dir", "demo-bad", *args, code=2,
              timeout_s=60, what="(usage)")

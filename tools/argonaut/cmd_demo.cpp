@@ -131,7 +131,9 @@ const Registrar registrar{Command{
           "Examples:\n"
           "  argonaut demo --out-dir out\n"
           "  argonaut demo --rt60 0.6 --snr 20 --seed 3 --out-dir out-hard");
-      cmd->add_option("--seed", o->world.seed, "Seed of every random choice (room tail, noise)");
+      // (checked as a number first: CLI11 would read "-1" as 2^64 - 1)
+      cmd->add_option("--seed", o->world.seed, "Seed of every random choice (room tail, noise)")
+          ->check(finite_range(0, 18446744073709551615.0));
       cmd->add_option("--rt60", o->world.rt60_s, "Room reverberation time, s (0: free field)")
           ->check(finite_range(0, 2, "s"));
       cmd->add_option("--snr", o->world.snr_db, "White-noise SNR of A's call at 1 m, dB")
