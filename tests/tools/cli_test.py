@@ -266,7 +266,8 @@ def test_examples(source_dir, only_fast):
             if sh in seen:
                 continue
             seen.add(sh)
-            slow = re.match(r"argonaut (demo|seek)\b", sh) and "--fast" not in sh
+            slow = (re.match(r"argonaut (demo|seek)\b", sh) and "--fast" not in sh and
+                    "--help" not in sh)
             if only_fast and slow:
                 print(f"examples: {sh}  [left to the release build: a full simulation]")
                 continue
