@@ -18,6 +18,8 @@ packages=(
   qemu-system-x86 busybox-static iproute2 linux-image-amd64
   # tools/ and tests
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # the CLI tests (tests/tools/cli_test.py) and the valgrind check (tools/valgrind.sh)
+  python3 time valgrind
   # test-time signals and live-audio loopback (live_loopback.sh starts its own PulseAudio with
   # a null sink and reaches it through the ALSA pulse plugin; pactl checks that it answers)
   espeak-ng sox pulseaudio pulseaudio-utils libasound2-plugins alsa-utils

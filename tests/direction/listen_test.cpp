@@ -170,7 +170,9 @@ TEST_F(Listen, ChannelCountMismatchIsAClearError) {
 // Arrays the estimators cannot serve are refused with a usage error (exit 2) naming the limit,
 // by `listen --array` and by `locate`, never a crash (a 100 m array used to end in SIGSEGV, and
 // the (+-1, 0), (0, +-1) cross read freed memory); bad array files too.
-TEST_F(Listen, ArraysTooWideOrMalformedAreUsageErrors) {
+// An array file that cannot be used (too wide for the frames, malformed) is an input error
+// (exit 1, as every command treats its input files), with the reason; never a crash.
+TEST_F(Listen, ArraysTooWideOrMalformedAreInputErrors) {
   record(60, 0.0, "hi");
   const auto write = [&](const char* name, const char* json) {
     const std::string path = (dir_ / name).string();
@@ -184,10 +186,10 @@ TEST_F(Listen, ArraysTooWideOrMalformedAreUsageErrors) {
   for (const std::string& array : {wide, cross}) {
     const CliRun l =
         run(std::string(ARGONAUT_EXE) + " listen --json --array " + array + " " + wav_);
-    EXPECT_EQ(l.status, 2) << l.out;
+    EXPECT_EQ(l.status, 1) << l.out;
     EXPECT_NE(l.out.find("m across"), std::string::npos) << l.out;
     const CliRun k = run(std::string(ARGONAUT_EXE) + " locate " + wav_ + " --array " + array);
-    EXPECT_EQ(k.status, 2) << k.out;
+    EXPECT_EQ(k.status, 1) << k.out;
     EXPECT_NE(k.out.find("m across"), std::string::npos) << k.out;
   }
   for (const char* json : {"{\"mics\": [[0, 0, 0], [NaN, 0, 0], [1, 1, 0], [0, 1, 0]]}",
@@ -196,10 +198,10 @@ TEST_F(Listen, ArraysTooWideOrMalformedAreUsageErrors) {
                            "{\"mics\": [[0, 0, 0], [0.1, 0, 0], [0.1, 0, 0.0002], [0, 0.1, 0]]}"}) {
     const std::string bad = write("bad.json", json);
     const CliRun l = run(std::string(ARGONAUT_EXE) + " listen --json --array " + bad + " " + wav_);
-    EXPECT_EQ(l.status, 2) << json << ": " << l.out;
+    EXPECT_EQ(l.status, 1) << json << ": " << l.out;
     EXPECT_NE(l.out.find("bad.json"), std::string::npos) << l.out;
     const CliRun k = run(std::string(ARGONAUT_EXE) + " locate " + wav_ + " --array " + bad);
-    EXPECT_EQ(k.status, 2) << json << ": " << k.out;
+    EXPECT_EQ(k.status, 1) << json << ": " << k.out;
     EXPECT_NE(k.out.find("bad.json"), std::string::npos) << k.out;
   }
   // The square this fixture records with works in locate: a bearing near 60 degrees.

@@ -45,18 +45,11 @@ void write_svg(const std::string& path, const std::map<int, std::vector<Point>>&
 
 int run(const Options& opt) {
   using namespace argonaut::direction;
-  // A missing or malformed array file is a usage error (exit 2), like a bad option: checked
-  // first, so that the load below cannot fail.
-  try {
-    (void)ArrayGeometry::from_json_file(opt.array);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "argonaut locate: %s\n", e.what());
-    return kUsageError;
-  }
-  const ArrayGeometry geo = ArrayGeometry::from_json_file(opt.array);
+  // An array file that cannot be read or used is an input error (exit 1), like the audio.
+  const ArrayGeometry geo = reading_input([&] { return ArrayGeometry::from_json_file(opt.array); });
   // Read block by block as the audio arrives (a file, or a stream on "-"): memory stays
   // constant but for the points kept for --svg.
-  audio::FileReader reader(opt.input);
+  audio::FileReader reader = reading_input([&] { return audio::FileReader(opt.input); });
   const double rate_hz = reader.sample_rate_hz();
   if (reader.channels() != geo.size()) {
     std::fprintf(stderr, "argonaut locate: %s has %zu channels but %s describes %zu microphones\n",
@@ -70,15 +63,9 @@ int run(const Options& opt) {
   cfg.band_high_hz = std::min(6000.0, 0.45 * rate_hz);
   cfg.max_sources = std::clamp<std::size_t>(opt.sources, 1, kMaxSources);
   cfg.temperature_c = opt.temperature_c;
-  // An estimator name or an array the estimator refuses (wider than max_aperture_m() for the
-  // frame length and rate) is a usage error too.
-  std::unique_ptr<Estimator> est;
-  try {
-    est = make_estimator(opt.estimator, geo, cfg);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "argonaut locate: %s: %s\n", opt.array.c_str(), e.what());
-    return kUsageError;
-  }
+  // The name was checked when parsing; what is left to refuse is the array (wider than
+  // max_aperture_m() for the frame length and rate: exit 1, naming the limit).
+  auto est = reading_input([&] { return make_estimator(opt.estimator, geo, cfg); });
   Tracker tracker(geo);
   const bool robot = opt.frame == "robot";
 
@@ -192,19 +179,16 @@ const Registrar registrar{Command{
       cmd->add_flag("--json", opt->json, "JSON lines instead of text");
       cmd->add_option("--svg", opt->svg, "write an SVG plot of the bearing tracks");
       cmd->add_option("--estimator", opt->estimator, "SRP-PHAT, GCC-PHAT, MUSIC or NormMUSIC")
+          ->check(kEstimatorNames)
           ->capture_default_str();
       cmd->add_option("--sources", opt->sources, "most sources per hop (1-8)")
+          ->check(CLI::Range(std::size_t{1}, direction::kMaxSources))
           ->capture_default_str();
       cmd->add_option("--temperature", opt->temperature_c, "air temperature, degC")
+          ->check(finite_range(-50, 60, "degC"))
           ->capture_default_str();
-      cmd->callback([opt, &exit_code] {
-        try {
-          exit_code = run(*opt);
-        } catch (const std::exception& e) {
-          std::fprintf(stderr, "argonaut locate: %s\n", e.what());
-          exit_code = kInputError;
-        }
-      });
+      cmd->callback(
+          [opt, &exit_code] { exit_code = run_guarded("locate", [&] { return run(*opt); }); });
     }}};
 
 }  // namespace
