@@ -29,8 +29,13 @@ std::int64_t receiver_bytes(const std::string& profile, double rate_hz) {
   auto rx = std::make_unique<Receiver>(profile_by_name(profile), rate_hz);
   const std::int64_t during = ::argonaut::test::live_heap_bytes();
   rx.reset();
-  // Nothing kept (a few bytes less is possible: FFTW's planner may drop a cached table).
-  EXPECT_LE(::argonaut::test::live_heap_bytes(), before)
+  // Nothing kept but process-wide caches: with a resampler in the receiver, the libraries'
+  // tables still grow by a few hundred bytes now and then for further receivers (measured:
+  // ~30 bytes a receiver on average over 40 at 48 kHz, in steps of 32-480 bytes; valgrind
+  // finds nothing lost, all of it still reachable). A receiver that kept its own buffers
+  // would keep tens of kilobytes.
+  constexpr std::int64_t kLibraryCacheBytes = 1024;
+  EXPECT_LE(::argonaut::test::live_heap_bytes(), before + kLibraryCacheBytes)
       << profile << " at " << rate_hz << " Hz: the receiver did not give back its memory";
   return during - before;
 }
