@@ -30,12 +30,17 @@ struct Resampler::Impl {
   std::size_t head = 0, count = 0;
   std::size_t burst = 0;  // bound on samples soxr may produce beyond the input's share
   bool flushed = false;
+  std::size_t discard = 0;  // outputs of the priming silence still to drop (see the constructor)
 
   ~Impl() {
     if (soxr) soxr_delete(soxr);
   }
 
   void push(const float* data, std::size_t n) noexcept {
+    const std::size_t dropped = std::min(n, discard);
+    discard -= dropped;
+    data += dropped;
+    n -= dropped;
     for (std::size_t i = 0; i < n; ++i) {
       fifo[(head + count) % fifo.size()] = data[i];
       ++count;
@@ -91,6 +96,33 @@ Resampler::Resampler(double input_rate_hz, double output_rate_hz, ResampleQualit
   impl_->tmp.resize(kTmpOut + static_cast<std::size_t>(std::ceil(kChunkIn * ratio)) + 16);
   impl_->burst = detail::resampler_burst_bound(ratio);
   impl_->fifo.resize(impl_->burst + impl_->tmp.size() * 2);
+  prime(input_rate_hz, output_rate_hz);
+}
+
+// libsoxr grows its FIFOs with realloc during its first calls (up to a filter block and its
+// FIFO_MIN): to keep process() free of allocation from the first sample, a second of silence
+// goes through here, in the chunks process() uses, and its output is dropped. soxr is linear
+// and time-invariant, so after dropping exactly the outputs the silence makes (its duration at
+// the output rate: whole samples for whole-number rates), what follows is the output a fresh
+// resampler would give.
+void Resampler::prime(double input_rate_hz, double output_rate_hz) {
+  Impl& m = *impl_;
+  const auto n_in = static_cast<std::size_t>(std::llround(input_rate_hz));
+  const std::vector<float> silence(kChunkIn, 0.0f);
+  std::size_t produced_total = 0;
+  for (std::size_t pos = 0; pos < n_in;) {
+    const std::size_t n = std::min(kChunkIn, n_in - pos);
+    std::size_t produced = 0;
+    const std::size_t olen = m.tmp.size();
+    std::size_t idone = 0;
+    soxr_process(m.soxr, silence.data(), n, &idone, m.tmp.data(), olen, &produced);
+    produced_total += produced;
+    pos += idone;
+    if (idone == 0 && produced == 0) break;
+  }
+  const auto owed = static_cast<std::size_t>(
+      std::llround(static_cast<double>(n_in) * output_rate_hz / input_rate_hz));
+  m.discard = owed > produced_total ? owed - produced_total : 0;
 }
 
 Resampler::~Resampler() = default;

@@ -1,9 +1,7 @@
-// The streaming resampler does not allocate in steady state: the process-wide malloc
-// replacement (tests/support/alloc_hooks.hpp) counts every call, libsoxr's own included.
-// libsoxr grows its internal FIFOs with realloc during its first calls (up to its 16 KiB
-// FIFO_MIN and a filter block), which a counting operator new never saw: those start-up
-// allocations are counted and printed here, not hidden (a known defect of the real-time path,
-// reported in issue 9's infra notes); from the second second of input on, none is allowed.
+// The streaming resampler does not allocate after its constructor, from the first sample on:
+// the process-wide malloc replacement (tests/support/alloc_hooks.hpp) counts every call,
+// libsoxr's own included. (libsoxr grows its FIFOs with realloc during its first calls; the
+// constructor primes it with a second of silence whose output it drops, so that happens there.)
 #include <gtest/gtest.h>
 #include <argonaut/audio/resample.hpp>
 
@@ -21,8 +19,7 @@ TEST(Resampler, ProcessAndFlushDoNotAllocateInSteadyState) {
   std::size_t total = 0;
   for (int i = 0; i < 100; ++i) total += r.process(in, out);  // the first second
   const std::size_t startup = ::argonaut::test::allocation_calls() - start;
-  std::printf("libsoxr start-up: %zu allocation calls in the first second of input\n", startup);
-  RecordProperty("startup_allocations", static_cast<int>(startup));
+  EXPECT_EQ(startup, 0u) << "allocation calls in the first second of input";
   const std::size_t steady = ::argonaut::test::allocation_calls();  // after printing (it allocates)
   for (int i = 0; i < 400; ++i) total += r.process(in, out);
   total += r.flush(out);

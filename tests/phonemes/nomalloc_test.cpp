@@ -1,10 +1,8 @@
 // The receiver's allocations, counted by the process-wide malloc replacement
 // (tests/support/alloc_hooks.hpp), which sees operator new and every malloc inside libfec, FFTW
-// and libsoxr: process() and flush() make none in steady state, and what the constructor takes
-// is measured here (the receiver reports no figure of its own). At 48 kHz input the receiver's
-// libsoxr resampler grows its FIFOs with realloc during its first calls (tests/audio/
-// nomalloc_test.cpp): those are counted and printed, and the steady state starts after the
-// first second of input (silence; the message follows).
+// and libsoxr: process() and flush() make none, from the first sample on (the resampler primes
+// libsoxr in its constructor: tests/audio/nomalloc_test.cpp), and what the constructor takes is
+// measured here (the receiver reports no figure of its own).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -57,8 +55,8 @@ TEST(NoAllocation, ProcessAndFlushDoNotAllocateInSteadyState) {
     audio::BlockCutter cut(sound);
     const std::size_t start = ::argonaut::test::allocation_calls();
     for (int i = 0; i < 187; ++i) rx.process(*cut.next(256), sink);  // 0.997 s: start-up
-    std::printf("%s: %zu allocation calls in the first second (libsoxr start-up)\n",
-                name.c_str(), ::argonaut::test::allocation_calls() - start);
+    EXPECT_EQ(::argonaut::test::allocation_calls() - start, 0u)
+        << name << ": allocation calls in the first second of input";
     const std::size_t before = ::argonaut::test::allocation_calls();  // after printing
     while (const auto* v = cut.next(256)) rx.process(*v, sink);
     rx.flush(sink);

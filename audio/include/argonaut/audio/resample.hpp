@@ -36,6 +36,7 @@ class Resampler {
  private:
   double input_rate_hz_;
   double output_rate_hz_;
+  void prime(double input_rate_hz, double output_rate_hz);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
