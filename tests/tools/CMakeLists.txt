@@ -21,6 +21,9 @@ if(TARGET argonaut AND TARGET argonaut::direction)
   target_include_directories(tools_svg_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
   target_compile_definitions(tools_svg_test PRIVATE ARGONAUT_BIN="$<TARGET_FILE:argonaut>")
   add_dependencies(tools_svg_test argonaut)
+  # GCC 12 at -O1 with the sanitizers warns maybe-uninitialized inside libstdc++'s <regex>
+  # (std::function in its NFA states): a false positive in the library, not in this test.
+  target_compile_options(tools_svg_test PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 if(TARGET argonaut)
   # Never a wrong text: spliced, jammed and mixed multi-frame texts, wrong alphabets, binary.
