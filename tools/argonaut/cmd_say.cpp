@@ -31,9 +31,6 @@ struct SayOptions {
 constexpr double kMaxGapS = 10;  ///< --gap limit
 
 int run_say(const SayOptions& o) {
-  if (!(o.gap_s >= 0 && o.gap_s <= kMaxGapS))
-    throw std::invalid_argument("--gap must be between 0 and " + std::to_string(int(kMaxGapS)) +
-                                " s");
   // Refuse a name write_file cannot write before any work (it would otherwise be WAV data
   // under, say, an .mp3 name).
   if (!audio::container_for(o.out))
