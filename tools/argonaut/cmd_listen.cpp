@@ -13,6 +13,7 @@
 #include <argonaut/phonemes.hpp>
 
 #include "command.hpp"
+#include "file_source.hpp"
 #include "listen_hooks.hpp"
 #include "phoneme_cli.hpp"
 #include "text_escape.hpp"
@@ -264,10 +265,10 @@ class ChannelMerge {
 // --channel picks one.
 constexpr std::size_t kMaxListenChannels = 8;
 
-int listen_file(const ListenOptions& options, const std::vector<phonemes::Profile>& profiles,
-                const std::string& file) {
-  audio::FileReader reader(file);
-  const std::size_t channels = reader.channels();
+int listen_source(const ListenOptions& options, const std::vector<phonemes::Profile>& profiles,
+                  BlockSource& source) {
+  const std::string file = source.name();
+  const std::size_t channels = source.channels();
   // The channels listened to: --channel, else channel 0 under --array (the direction path
   // listens on the first microphone), else every channel up to the cap.
   std::vector<std::size_t> heard;
@@ -296,20 +297,20 @@ int listen_file(const ListenOptions& options, const std::vector<phonemes::Profil
     if (inner) inner(f, j);
   };
   Printer printer(o, file);
-  ChannelMerge merge(printer, current_channel, reader.sample_rate_hz(), heard.size() > 1);
+  ChannelMerge merge(printer, current_channel, source.sample_rate_hz(), heard.size() > 1);
   std::vector<std::unique_ptr<phonemes::Receiver>> receivers;
   std::vector<std::unique_ptr<ChannelMerge::Tap>> taps;
   for (const std::size_t c : heard)
     for (const auto& p : profiles) {
       phonemes::ReceiverOptions ro;
       ro.channel = c;
-      receivers.push_back(std::make_unique<phonemes::Receiver>(p, reader.sample_rate_hz(), ro));
+      receivers.push_back(std::make_unique<phonemes::Receiver>(p, source.sample_rate_hz(), ro));
       taps.push_back(std::make_unique<ChannelMerge::Tap>());
       taps.back()->merge = &merge;
       taps.back()->channel = c;
     }
-  if (o.extras.begin_file) o.extras.begin_file(reader);
-  while (const audio::BlockView* block = reader.read(4096)) {
+  if (o.extras.begin_file) o.extras.begin_file(source);
+  while (const audio::BlockView* block = source.next()) {
     if (o.extras.on_block) o.extras.on_block(*block);
     for (std::size_t i = 0; i < receivers.size(); ++i) receivers[i]->process(*block, *taps[i]);
     const std::int64_t read_to = block->first_frame + static_cast<std::int64_t>(block->frames);
@@ -320,9 +321,9 @@ int listen_file(const ListenOptions& options, const std::vector<phonemes::Profil
   merge.finish();
   printer.finish();
   // A cut file or stream: the messages before the cut were decoded; say what is missing.
-  if (reader.truncated())
+  if (const std::string warning = source.warning(); !warning.empty())
     std::fprintf(stderr, "argonaut listen: %s: warning: %s; messages after that are lost\n",
-                 file.c_str(), reader.warning().c_str());
+                 file.c_str(), warning.c_str());
   return kOk;
 }
 
@@ -342,7 +343,8 @@ int run_listen(const ListenOptions& o) {
   int code = kOk;
   for (const auto& file : o.files) {
     try {
-      listen_file(o, profiles, file);
+      FileSource source(file);
+      listen_source(o, profiles, source);
     } catch (const audio::FileError& e) {
       std::fprintf(stderr, "argonaut listen: %s\n", e.what());
       code = kInputError;

@@ -12,6 +12,7 @@
 #include "argonaut/audio/file.hpp"
 #include "argonaut/direction.hpp"
 #include "command.hpp"
+#include "file_source.hpp"
 #include "plots.hpp"
 
 namespace argonaut::tools {
@@ -49,11 +50,12 @@ int run(const Options& opt) {
   const ArrayGeometry geo = reading_input([&] { return ArrayGeometry::from_json_file(opt.array); });
   // Read block by block as the audio arrives (a file, or a stream on "-"): memory stays
   // constant but for the points kept for --svg.
-  audio::FileReader reader = reading_input([&] { return audio::FileReader(opt.input); });
-  const double rate_hz = reader.sample_rate_hz();
-  if (reader.channels() != geo.size()) {
+  auto reader = reading_input([&] { return std::make_unique<FileSource>(opt.input); });
+  BlockSource& source = *reader;
+  const double rate_hz = source.sample_rate_hz();
+  if (source.channels() != geo.size()) {
     std::fprintf(stderr, "argonaut locate: %s has %zu channels but %s describes %zu microphones\n",
-                 opt.input.c_str(), reader.channels(), opt.array.c_str(), geo.size());
+                 opt.input.c_str(), source.channels(), opt.array.c_str(), geo.size());
     return kInputError;
   }
   EstimatorConfig cfg;
@@ -112,7 +114,7 @@ int run(const Options& opt) {
   sink.json = opt.json;
   sink.keep_all = !opt.svg.empty();
   std::int64_t frames_read = 0;
-  while (const audio::BlockView* v = reader.read(4096)) {
+  while (const audio::BlockView* v = source.next()) {
     frames_read = v->first_frame + static_cast<std::int64_t>(v->frames);
     if (auto ec = est->process(*v, sink)) {
       std::fprintf(stderr, "argonaut locate: %s\n", ec.message().c_str());
@@ -151,9 +153,9 @@ int run(const Options& opt) {
   if (!opt.svg.empty())
     write_svg(opt.svg, sink.tracks, static_cast<double>(frames_read) / rate_hz, opt.frame);
   // A cut file or stream: the bearings before the cut were printed; say what is missing.
-  if (reader.truncated())
+  if (const std::string warning = source.warning(); !warning.empty())
     std::fprintf(stderr, "argonaut locate: %s: warning: %s; bearings after that are lost\n",
-                 opt.input.c_str(), reader.warning().c_str());
+                 opt.input.c_str(), warning.c_str());
   return kOk;
 }
 

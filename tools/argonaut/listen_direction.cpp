@@ -39,7 +39,7 @@ struct DirectionState {
   double rate_hz = 0;
   audio::Buffer scratch;  ///< the cue's span, unwrapped (grown to the longest span seen)
 
-  void begin(audio::FileReader& reader) {
+  void begin(const BlockSource& reader) {
     locator.reset();
     if (!geometry) return;
     if (reader.channels() != geometry->size())
@@ -53,7 +53,7 @@ struct DirectionState {
     if (rate_hz < 24000) cfg.frame_samples = 512;
     locator = std::make_unique<direction::CueLocator>(*geometry, cfg, estimator);
     capacity = static_cast<std::size_t>(std::ceil(window_s * rate_hz));
-    std::size_t known = reader.frames();
+    const auto known = static_cast<std::size_t>(reader.frames_hint());
     if (known > 0 && known < capacity) capacity = known;  // a short file fits whole
     ring.assign(geometry->size(), std::vector<float>(capacity, 0.0f));
     written = 0;
@@ -178,7 +178,7 @@ void add_listen_extras(CLI::App& cmd, ListenExtras& extras) {
                                       direction::CueLocator::default_config(48000));
     });
   };
-  extras.begin_file = [state](audio::FileReader& r) { state->begin(r); };
+  extras.begin_file = [state](const BlockSource& r) { state->begin(r); };
   extras.on_block = [state](const audio::BlockView& v) { state->block(v); };
   extras.annotate = [state](const phonemes::Frame& f, nlohmann::json& j) { state->annotate(f, j); };
   extras.annotate_text = false;

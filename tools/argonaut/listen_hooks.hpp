@@ -9,14 +9,15 @@
 #include <nlohmann/json.hpp>
 
 #include <argonaut/audio/block.hpp>
-#include <argonaut/audio/file.hpp>
 #include <argonaut/phonemes/frame.hpp>
+
+#include "block_source.hpp"
 
 namespace argonaut::tools {
 
 struct ListenExtras {
   std::function<void()> prepare;                                          ///< after parsing
-  std::function<void(audio::FileReader&)> begin_file;                     ///< each input
+  std::function<void(const BlockSource&)> begin_file;                     ///< each input
   std::function<void(const audio::BlockView&)> on_block;                  ///< every block read
   std::function<void(const phonemes::Frame&, nlohmann::json&)> annotate;  ///< each frame (JSON)
   bool annotate_text = false;
