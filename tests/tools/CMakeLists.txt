@@ -76,3 +76,8 @@ if(TARGET argonaut)
   set_tests_properties(cli_examples cli_fuzz cli_e2e PROPERTIES LABELS cli TIMEOUT 900
                        ENVIRONMENT "${cli_env}")
 endif()
+# The external-simulator protocol's codec (docs/EXTSIM.md).
+argonaut_test(tools_extsim_test SOURCES extsim_test.cpp
+  ${PROJECT_SOURCE_DIR}/tools/argonaut/extsim_protocol.cpp)
+target_include_directories(tools_extsim_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+target_compile_features(tools_extsim_test PRIVATE cxx_std_20)
