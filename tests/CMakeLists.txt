@@ -1,9 +1,16 @@
 find_package(GTest CONFIG REQUIRED)
+# Integration tests (label "integration": real peers, long scenes) are built and registered
+# unless this is OFF, as in the asan preset, which runs only the unit and CLI tests.
+option(ARGONAUT_BUILD_INTEGRATION_TESTS "Build the integration tests" ON)
 include(GoogleTest)
 
 # argonaut_test(<name> SOURCES ... LIBS ...): one GoogleTest executable, registered with CTest.
 function(argonaut_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  # The sanitizer build runs only the unit and CLI tests: it does not build the others.
+  if("integration" IN_LIST ARG_LABELS AND NOT ARGONAUT_BUILD_INTEGRATION_TESTS)
+    return()
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main ${ARG_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)

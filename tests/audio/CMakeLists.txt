@@ -6,6 +6,7 @@ argonaut_test(audio_live_test SOURCES live_test.cpp LIBS argonaut::audio)
 # Allocation counting with the malloc replacement (label alloc; not in the ASan build).
 argonaut_alloc_test(audio_alloc_test SOURCES nomalloc_test.cpp LIBS argonaut::audio)
 
+if(ARGONAUT_BUILD_INTEGRATION_TESTS)
 # Live loopback through a private PulseAudio null sink (integration; skipped with 77 when the
 # machine cannot run PulseAudio).
 add_executable(audio_live_loopback live_loopback.cpp)
@@ -15,3 +16,4 @@ add_test(NAME audio_live_loopback
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_loopback.sh $<TARGET_FILE:audio_live_loopback>)
 set_tests_properties(audio_live_loopback PROPERTIES LABELS "integration" SKIP_RETURN_CODE 77
                      TIMEOUT 120)
+endif()

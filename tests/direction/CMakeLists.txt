@@ -11,7 +11,7 @@ if(TARGET argonaut_audio AND NOT ARGONAUT_DIRECTION_NO_ROOM_TESTS)
 endif()
 # End to end through the CLI: `argonaut listen --array` on a simulated room recording of a
 # phoneme message (integration: it runs the program, and not under ASan).
-if(TARGET argonaut AND TARGET argonaut::phonemes AND TARGET argonaut_audio)
+if(ARGONAUT_BUILD_INTEGRATION_TESTS AND TARGET argonaut AND TARGET argonaut::phonemes AND TARGET argonaut_audio)
   find_package(nlohmann_json CONFIG REQUIRED)
   argonaut_test(direction_listen_test SOURCES listen_test.cpp
                 LIBS argonaut::direction argonaut::phonemes nlohmann_json::nlohmann_json

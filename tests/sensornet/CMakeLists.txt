@@ -10,6 +10,7 @@ sensornet_test(sensornet_modbus_test modbus_test.cpp)
 target_link_libraries(sensornet_modbus_test PRIVATE PkgConfig::MODBUS_TEST)
 sensornet_test(sensornet_star_test star_test.cpp)
 sensornet_test(sensornet_can_test can_test.cpp)
+if(ARGONAUT_BUILD_INTEGRATION_TESTS)
 # The SocketCAN runner used by can_qemu.sh (inside the qemu guest, or directly on a host with vcan).
 add_executable(sensornet_can_socket can_socket_run.cpp)
 target_link_libraries(sensornet_can_socket PRIVATE argonaut::sensornet)
@@ -18,3 +19,4 @@ argonaut_warnings(sensornet_can_socket)
 add_test(NAME sensornet_can_qemu
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/can_qemu.sh $<TARGET_FILE:sensornet_can_socket> 10000)
 set_tests_properties(sensornet_can_qemu PROPERTIES LABELS "integration;sensornet" SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()

@@ -12,7 +12,7 @@ if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut
     LIBS argonaut::phonemes argonaut::direction argonaut::sensornet)
   target_include_directories(tools_hearing_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
 endif()
-if(TARGET argonaut AND TARGET argonaut::direction)
+if(ARGONAUT_BUILD_INTEGRATION_TESTS AND TARGET argonaut AND TARGET argonaut::direction)
   # Every SVG the CLI writes: well-formed (xmllint) with ticks, axis labels and a legend.
   argonaut_test(tools_svg_test
     SOURCES svg_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/svg.cpp
