@@ -28,3 +28,8 @@ foreach(source ${bench_sources})
     argonaut_warnings(${name})
   endif()
 endforeach()
+# The cue bench uses the composition root's frame-to-Cue conversion (header-only), so it measures
+# the cue that listen --array, demo and the robot build.
+if(TARGET bench_direction)
+  target_include_directories(bench_direction PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+endif()

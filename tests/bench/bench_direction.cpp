@@ -34,6 +34,7 @@
 #include "argonaut/phonemes/profile.hpp"
 #include "argonaut/phonemes/receiver.hpp"
 #include "argonaut/phonemes/synth.hpp"
+#include "frame_cue.hpp"  // tools/argonaut: the frame-to-Cue conversion listen and demo ship
 
 using namespace argonaut;
 using namespace argonaut::direction;
@@ -253,23 +254,6 @@ void print_calibration(const char* title, const std::vector<CueSample>& xs, floa
   }
 }
 
-/// The cue from a frame the receiver reported, exactly as listen --array builds it
-/// (tools/argonaut/listen_direction.cpp): span, band, the profile's tones x (1 + drift).
-Cue cue_of(const phonemes::Profile& profile, const phonemes::Frame& f) {
-  Cue c;
-  c.first_frame = f.first_frame;
-  c.end_frame = f.end_frame;
-  c.sample_rate_hz = f.sample_rate_hz > 0 ? f.sample_rate_hz : kRate;
-  c.band_low_hz = f.band_low_hz;
-  c.band_high_hz = std::min(f.band_high_hz, 0.5 * kRate);
-  const double scale = 1.0 + static_cast<double>(f.drift);
-  for (std::size_t k = 0; k < profile.tone_count && c.tone_count < Cue::kMaxTones; ++k) {
-    const double hz = profile.tone_hz(k) * scale;
-    if (hz > 0 && hz < 0.5 * kRate) c.tones_hz[c.tone_count++] = static_cast<float>(hz);
-  }
-  return c;
-}
-
 // The cue path's seed ranges (disjoint): `--cue --fit` fits the cue confidence map on the
 // fitting seeds and prints it; `--cue` scores the library's map on the scoring seeds. Seed of
 // array a, RT60 index ri, trial t: base + 1000 ri + t + g_seed_offset, t < trials <= 1000.
@@ -329,7 +313,7 @@ int run_cue(int trials, bool fit) {
             x.decoded = true;
             x.ok = f.ok;
             ++reported;
-            if (const auto ev = loc.locate(sound, cue_of(profile, f))) {
+            if (const auto ev = loc.locate(sound, tools::cue_from_frame(f, kRate))) {
               const Doa& d = loc.last_doa();
               x.found = true;
               x.q = d.quality;

@@ -9,6 +9,7 @@ endif()
 if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut::motion)
   argonaut_test(tools_hearing_test
     SOURCES hearing_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/hearing_node.cpp
+            ${PROJECT_SOURCE_DIR}/tools/argonaut/hearing_pipeline.cpp
     LIBS argonaut::phonemes argonaut::direction argonaut::sensornet)
   target_include_directories(tools_hearing_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
 endif()

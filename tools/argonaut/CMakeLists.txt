@@ -5,7 +5,8 @@ find_package(nlohmann_json CONFIG REQUIRED)
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 if(TARGET argonaut::direction)
   # listen --array, and the hearing node / simulated world behind `demo` and `seek`
-  set(listen_extras listen_direction.cpp hearing_node.cpp seek_world.cpp world_svg.cpp)
+  set(listen_extras listen_direction.cpp hearing_pipeline.cpp hearing_node.cpp seek_world.cpp
+      world_svg.cpp)
 else()
   set(listen_extras listen_plain.cpp)
 endif()

@@ -7,67 +7,6 @@
 
 namespace argonaut::tools {
 
-direction::Cue cue_from_frame(const phonemes::Frame& f) noexcept {
-  direction::Cue cue;
-  cue.first_frame = f.first_frame;
-  cue.end_frame = f.end_frame;
-  cue.sample_rate_hz = f.sample_rate_hz;
-  cue.band_low_hz = f.band_low_hz;
-  cue.band_high_hz = f.band_high_hz;
-  if (f.profile) {
-    const double scale = 1.0 + static_cast<double>(f.drift);
-    const std::size_t n = std::min(f.profile->tone_count, direction::Cue::kMaxTones);
-    for (std::size_t k = 0; k < n; ++k)
-      cue.tones_hz[k] = static_cast<float>(f.profile->tone_hz(k) * scale);
-    cue.tone_count = n;
-  }
-  return cue;
-}
-
-void AudioHistory::reset(std::size_t channels, double rate_hz) {
-  rate_hz_ = rate_hz;
-  first_frame_ = 0;
-  channel_.assign(channels, {});
-}
-
-void AudioHistory::append(const audio::BlockView& block) {
-  if (channel_.size() != block.channels() || rate_hz_ != block.sample_rate_hz)
-    reset(block.channels(), block.sample_rate_hz);
-  const auto stored = static_cast<std::int64_t>(channel_.empty() ? 0 : channel_[0].size());
-  if (channel_.empty()) return;
-  if (first_frame_ + stored != block.first_frame) {  // a gap: start over at this block
-    for (auto& c : channel_) c.clear();
-    first_frame_ = block.first_frame;
-  }
-  for (std::size_t c = 0; c < channel_.size(); ++c)
-    channel_[c].insert(channel_[c].end(), block.channel[c], block.channel[c] + block.frames);
-  const auto keep = static_cast<std::size_t>(seconds_ * rate_hz_);
-  if (channel_[0].size() > 2 * keep) {
-    const std::size_t drop = channel_[0].size() - keep;
-    for (auto& c : channel_) c.erase(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(drop));
-    first_frame_ += static_cast<std::int64_t>(drop);
-  }
-}
-
-bool AudioHistory::covers(std::int64_t first, std::int64_t end) const noexcept {
-  if (channel_.empty()) return false;
-  const auto stored = static_cast<std::int64_t>(channel_[0].size());
-  return end > first && first < first_frame_ + stored && end > first_frame_;
-}
-
-std::optional<direction::BearingEvent> AudioHistory::locate(direction::CueLocator& locator,
-                                                            const direction::Cue& cue) const {
-  if (!covers(cue.first_frame, cue.end_frame)) return std::nullopt;
-  std::vector<const float*> ptr;
-  for (const auto& c : channel_) ptr.push_back(c.data());
-  audio::BlockView v;
-  v.channel = std::span<const float* const>(ptr.data(), ptr.size());
-  v.frames = channel_[0].size();
-  v.sample_rate_hz = rate_hz_;
-  v.first_frame = first_frame_;
-  return locator.locate(v, cue);
-}
-
 namespace {
 std::uint16_t s16(double v) noexcept {
   const double c = std::clamp(std::round(v), -32768.0, 32767.0);
@@ -121,13 +60,14 @@ void fill_hearing_registers(std::span<std::uint16_t> regs,
 }
 
 HearingNode::HearingNode(const phonemes::Profile& profile, double rate_hz,
-                         const direction::ArrayGeometry& geometry, std::uint8_t address)
-    : receiver_(std::make_unique<phonemes::Receiver>(profile, rate_hz)),
-      locator_(geometry, direction::CueLocator::default_config(rate_hz)),
-      address_(address) {
-  history_.reset(geometry.size(), rate_hz);
+                         const direction::ArrayGeometry& geometry, std::uint8_t address,
+                         SecondsClock clock)
+    : pipeline_(profile, rate_hz, geometry,
+                HearingConfig{.address = address, .locate = LocateFrames::addressed},
+                std::move(clock)) {
   latest_.reserve(hearing_map::kSlots + 1);
   fill_hearing_registers(bank_.input(), {}, nullptr, 0, 0, 0);
+  pipeline_.on_heard = [this](const HeardEvent& ev) { heard(ev); };
 }
 
 void HearingNode::attach_bus(sensornet::Node& node, sensornet::Address dst) {
@@ -136,12 +76,11 @@ void HearingNode::attach_bus(sensornet::Node& node, sensornet::Address dst) {
 }
 
 void HearingNode::process(const audio::BlockView& block) {
-  history_.append(block);
-  receiver_->process(block, *this);
+  pipeline_.process(block);
 }
 
 void HearingNode::flush() {
-  receiver_->flush(*this);
+  pipeline_.flush();
 }
 
 void HearingNode::update_registers(double now_s) {
@@ -149,10 +88,11 @@ void HearingNode::update_registers(double now_s) {
                          bearing_count_, message_count_);
 }
 
-void HearingNode::on_frame(const phonemes::Frame& f) {
+void HearingNode::heard(const HeardEvent& ev) {
+  const phonemes::Frame& f = ev.frame;
   HeardReport r;
   r.frame = f;
-  r.for_us = f.ok && (f.to == address_ || f.to == phonemes::kBroadcast);
+  r.for_us = ev.for_us;
   if (f.ok) {
     const std::size_t n = phonemes::encode(f, buf_);
     last_message_ = phonemes::decode(std::span<const std::byte>(buf_.data(), n));
@@ -163,11 +103,9 @@ void HearingNode::on_frame(const phonemes::Frame& f) {
       if (!r.message_error) r.message_bytes = n;
     }
   }
-  if (r.for_us) {
-    const direction::Cue cue = cue_from_frame(f);
-    r.bearing = history_.locate(locator_, cue);
+  if (ev.for_us) {
+    r.bearing = ev.where.bearing;
     if (r.bearing) {
-      r.bearing->track = f.from;  // one track per sender address
       latest_.insert(latest_.begin(), *r.bearing);
       if (latest_.size() > hearing_map::kSlots) latest_.pop_back();
       ++bearing_count_;
@@ -180,7 +118,7 @@ void HearingNode::on_frame(const phonemes::Frame& f) {
       }
     }
   }
-  update_registers(f.end_s());
+  update_registers(ev.heard_s);
   if (on_heard) on_heard(r);
 }
 

@@ -1,17 +1,18 @@
 // The hearing node of a robot (DESIGN.md section 2, composed in tools/): microphone-array audio
-// in; phonemes' streaming receiver decodes messages; direction's CueLocator finds each sender's
-// bearing over exactly the message's span and tones; both events go out on the sensor network
-// encoded by their module's wire.hpp, and the hearing module's Modbus register map is kept up to
-// date (docs/DEMO.md lists it register by register).
+// into the hearing pipeline (hearing_pipeline.hpp: phonemes' streaming receiver decodes
+// messages, direction's CueLocator finds each sender's bearing over exactly the message's span
+// and tones, as listen --array does); both events go out on the sensor network encoded by their
+// module's wire.hpp, and the hearing module's Modbus register map is kept up to date
+// (docs/DEMO.md lists it register by register).
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
-#include <memory>
 #include <optional>
 #include <span>
+#include <system_error>
 #include <vector>
 
 #include <argonaut/audio/block.hpp>
@@ -21,33 +22,13 @@
 #include <argonaut/sensornet/modbus.hpp>
 #include <argonaut/sensornet/node.hpp>
 
+#include "hearing_pipeline.hpp"
+
 namespace argonaut::tools {
 
 /// Sensor-network subjects of the hearing node's events.
 inline constexpr std::uint16_t kSubjectBearing = 0x0201;  ///< direction::encode(BearingEvent)
 inline constexpr std::uint16_t kSubjectHeard = 0x0202;    ///< phonemes::encode(Frame)
-
-/// The cue direction needs for a decoded frame: its span, band and the profile's tone grid
-/// (scaled by the measured drift), so the bearing uses exactly the message's tones.
-[[nodiscard]] direction::Cue cue_from_frame(const phonemes::Frame& frame) noexcept;
-
-/// The last `seconds` of multichannel audio, so a bearing can be estimated over a message's
-/// span once the receiver has finished decoding it. Allocates while growing (not RT).
-class AudioHistory {
- public:
-  explicit AudioHistory(double seconds) : seconds_(seconds) {}
-  void reset(std::size_t channels, double rate_hz);
-  void append(const audio::BlockView& block);
-  [[nodiscard]] bool covers(std::int64_t first, std::int64_t end) const noexcept;
-  [[nodiscard]] std::optional<direction::BearingEvent> locate(direction::CueLocator& locator,
-                                                              const direction::Cue& cue) const;
-
- private:
-  double seconds_;
-  double rate_hz_ = 0;
-  std::int64_t first_frame_ = 0;
-  std::vector<std::vector<float>> channel_;
-};
 
 // ---------------------------------------------------------------------------------------------
 // The hearing module's Modbus register map (input registers, function 0x04), version 1.
@@ -100,8 +81,10 @@ struct HeardReport {
 class HearingNode final : public phonemes::FrameSink {
  public:
   /// `address`: this robot's phoneme address; frames to it or to broadcast are acted on.
+  /// `clock`: the robot's clock for register ages (HearingPipeline; default the stream clock).
   HearingNode(const phonemes::Profile& profile, double rate_hz,
-              const direction::ArrayGeometry& geometry, std::uint8_t address);
+              const direction::ArrayGeometry& geometry, std::uint8_t address,
+              SecondsClock clock = {});
   /// Events go out on this node to `dst` (setup-time; optional).
   void attach_bus(sensornet::Node& node, sensornet::Address dst);
   /// One block of the array's audio (every channel; the receiver listens to channel 0).
@@ -110,17 +93,20 @@ class HearingNode final : public phonemes::FrameSink {
   /// Refreshes the register bank's input registers (ages against now_s).
   void update_registers(double now_s);
   [[nodiscard]] sensornet::RegisterBank& registers() noexcept { return bank_; }
-  [[nodiscard]] const phonemes::Receiver& receiver() const noexcept { return *receiver_; }
+  [[nodiscard]] const phonemes::Receiver& receiver() const noexcept {
+    return *pipeline_.receiver();
+  }
+  [[nodiscard]] HearingPipeline& pipeline() noexcept { return pipeline_; }
 
   std::function<void(const HeardReport&)> on_heard;
 
-  void on_frame(const phonemes::Frame& frame) override;
+  /// A frame decoded elsewhere on the same stream: handled as the node's own receiver's.
+  void on_frame(const phonemes::Frame& frame) override { pipeline_.on_frame(frame); }
 
  private:
-  std::unique_ptr<phonemes::Receiver> receiver_;
-  direction::CueLocator locator_;
-  AudioHistory history_{20.0};
-  std::uint8_t address_;
+  void heard(const HeardEvent& ev);
+
+  HearingPipeline pipeline_;
   sensornet::Node* bus_ = nullptr;
   sensornet::Address dst_{};
   sensornet::RegisterBank bank_{0, hearing_map::kSize};

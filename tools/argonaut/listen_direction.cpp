@@ -2,10 +2,14 @@
 // (DESIGN.md section 2: phonemes' detection reaches direction as a Cue, estimated over exactly
 // the frame's span and tones, from the same multichannel audio).
 //
-// Memory: a ring holding the last `--array-window` seconds (default 20 s) of every channel. A
-// frame is reported when its last symbol has been read, so its whole span is in the ring unless
-// its airtime (plus the receiver's latency) exceeds the window; then only the overlap (its end)
-// is used, and a frame entirely older than the ring gets "bearing_deg": null.
+// The bearings come from the hearing pipeline (hearing_pipeline.hpp) that demo, seek and the
+// robot run: the same cue and locator for the same frame.
+//
+// Memory: a ring holding the last `--array-window` seconds (default 20 s) of every channel (no
+// longer than the file). A frame is reported when its last symbol has been read, so its whole
+// span is in the ring unless its airtime (plus the receiver's latency) exceeds the window; then
+// only the overlap (its end) is used ("bearing_partial": true), and a frame entirely older than
+// the ring gets "bearing_deg": null.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +21,7 @@
 #include <argonaut/direction.hpp>
 
 #include "command.hpp"
+#include "hearing_pipeline.hpp"
 #include "listen_hooks.hpp"
 
 namespace argonaut::tools {
@@ -30,104 +35,37 @@ struct DirectionState {
   double temperature_c = 20;
 
   std::unique_ptr<direction::ArrayGeometry> geometry;
-  std::unique_ptr<direction::CueLocator> locator;
-  // Ring of the last `capacity` frames of every channel; written_ frames seen in total.
-  std::vector<std::vector<float>> ring;
-  std::size_t capacity = 0;
-  std::int64_t first_frame = 0;  ///< stream index of the first frame read
-  std::int64_t written = 0;      ///< frames appended
-  double rate_hz = 0;
-  audio::Buffer scratch;  ///< the cue's span, unwrapped (grown to the longest span seen)
+  // The hearing pipeline without a receiver (listen runs its own): the history ring, the
+  // frame-to-Cue conversion and the CueLocator that demo, seek and the robot use.
+  std::unique_ptr<HearingPipeline> pipeline;
 
-  void begin(const BlockSource& reader) {
-    locator.reset();
+  void begin(const BlockSource& source) {
+    pipeline.reset();
     if (!geometry) return;
-    if (reader.channels() != geometry->size())
-      throw std::invalid_argument("the audio has " + std::to_string(reader.channels()) +
+    if (source.channels() != geometry->size())
+      throw std::invalid_argument("the audio has " + std::to_string(source.channels()) +
                                   " channel(s) but the array " + array_path + " describes " +
                                   std::to_string(geometry->size()) +
                                   " microphones (one channel per microphone, in the same order)");
-    rate_hz = reader.sample_rate_hz();
-    direction::EstimatorConfig cfg = direction::CueLocator::default_config(rate_hz);
+    HearingConfig cfg;
+    cfg.locate = LocateFrames::every;
+    cfg.estimator = estimator;
     cfg.temperature_c = temperature_c;
-    if (rate_hz < 24000) cfg.frame_samples = 512;
-    locator = std::make_unique<direction::CueLocator>(*geometry, cfg, estimator);
-    capacity = static_cast<std::size_t>(std::ceil(window_s * rate_hz));
-    const auto known = static_cast<std::size_t>(reader.frames_hint());
-    if (known > 0 && known < capacity) capacity = known;  // a short file fits whole
-    ring.assign(geometry->size(), std::vector<float>(capacity, 0.0f));
-    written = 0;
-    first_frame = -1;
+    cfg.history_s = window_s;
+    cfg.frames_hint = source.frames_hint();
+    pipeline = std::make_unique<HearingPipeline>(source.sample_rate_hz(), *geometry, cfg);
   }
 
   void block(const audio::BlockView& v) {
-    if (!locator) return;
-    if (first_frame < 0) first_frame = v.first_frame - written;
-    for (std::size_t c = 0; c < ring.size(); ++c) {
-      const float* src = v.channel[c];
-      std::size_t n = v.frames, off = 0;
-      if (n > capacity) {  // only the newest `capacity` frames matter
-        off = n - capacity;
-      }
-      std::size_t pos = static_cast<std::size_t>((written + static_cast<std::int64_t>(off)) %
-                                                  static_cast<std::int64_t>(capacity));
-      for (std::size_t i = off; i < n;) {
-        const std::size_t run = std::min(n - i, capacity - pos);
-        std::copy(src + i, src + i + run, ring[c].begin() + static_cast<std::ptrdiff_t>(pos));
-        i += run;
-        pos = (pos + run) % capacity;
-      }
-    }
-    written += static_cast<std::int64_t>(v.frames);
+    if (pipeline) pipeline->process(v);
   }
 
   void annotate(const phonemes::Frame& f, nlohmann::json& j) {
-    if (!locator) return;
-    direction::Cue cue;
-    cue.first_frame = f.first_frame;
-    cue.end_frame = f.end_frame;
-    cue.sample_rate_hz = f.sample_rate_hz > 0 ? f.sample_rate_hz : rate_hz;
-    cue.band_low_hz = f.band_low_hz;
-    cue.band_high_hz = std::min(f.band_high_hz, 0.5 * rate_hz);
-    if (f.profile) {
-      const double scale = 1.0 + static_cast<double>(f.drift);
-      for (std::size_t k = 0; k < f.profile->tone_count && cue.tone_count < direction::Cue::kMaxTones;
-           ++k) {
-        const double hz = f.profile->tone_hz(k) * scale;
-        if (hz > 0 && hz < 0.5 * rate_hz) cue.tones_hz[cue.tone_count++] = static_cast<float>(hz);
-      }
-    }
+    if (!pipeline) return;
     j["bearing_frame"] = frame;
-    // The ring holds stream frames [held0, held1).
-    const std::int64_t held1 = first_frame + written;
-    const std::int64_t held0 = held1 - std::min<std::int64_t>(written, static_cast<std::int64_t>(capacity));
-    const std::int64_t b = std::max(cue.first_frame, held0), e = std::min(cue.end_frame, held1);
-    std::optional<direction::BearingEvent> ev;
-    if (e > b) {
-      const std::size_t n = static_cast<std::size_t>(e - b);
-      if (scratch.channels() != ring.size() || scratch.frames() < n)
-        scratch = audio::Buffer(ring.size(), n, rate_hz);
-      for (std::size_t c = 0; c < ring.size(); ++c) {
-        std::size_t pos = static_cast<std::size_t>((b - first_frame) % static_cast<std::int64_t>(capacity));
-        for (std::size_t i = 0; i < n;) {
-          const std::size_t run = std::min(n - i, capacity - pos);
-          std::copy(ring[c].begin() + static_cast<std::ptrdiff_t>(pos),
-                    ring[c].begin() + static_cast<std::ptrdiff_t>(pos + run),
-                    scratch.channel[c].begin() + static_cast<std::ptrdiff_t>(i));
-          i += run;
-          pos = (pos + run) % capacity;
-        }
-      }
-      const float* ptrs[direction::kMaxMics] = {};
-      for (std::size_t c = 0; c < ring.size(); ++c) ptrs[c] = scratch.channel[c].data();
-      audio::BlockView view;
-      view.channel = std::span<const float* const>(ptrs, ring.size());
-      view.frames = n;
-      view.sample_rate_hz = rate_hz;
-      view.first_frame = b;
-      ev = locator->locate(view, cue);
-      if (b > cue.first_frame) j["bearing_partial"] = true;  // the frame outlasted the window
-    }
+    const Located where = pipeline->locate(f);
+    if (where.partial) j["bearing_partial"] = true;  // the frame outlasted the window
+    const std::optional<direction::BearingEvent>& ev = where.bearing;
     if (!ev) {
       j["bearing_deg"] = nullptr;
       j["bearing_confidence"] = 0.0;

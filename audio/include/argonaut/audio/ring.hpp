@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <vector>
 
@@ -111,6 +112,91 @@ class PlanarRing {
   std::vector<std::vector<float>> data_;
   alignas(64) std::atomic<std::uint64_t> write_{0};
   alignas(64) std::atomic<std::uint64_t> read_{0};
+};
+
+/// Fixed-capacity planar history of the newest frames of one stream, numbered by the stream's
+/// sample clock, read back by span (the audio a bearing is estimated over once a message has
+/// been decoded). Single-threaded. The capacity is exact (not rounded up) and allocated in the
+/// constructor, uninitialised: memory pages are touched only as frames arrive, so a history
+/// longer than its stream costs what the stream holds. write() and read() are real-time safe.
+class HistoryRing {
+ public:
+  /// @throws std::invalid_argument if either argument is 0.
+  HistoryRing(std::size_t channels, std::size_t capacity_frames) : capacity_(capacity_frames) {
+    if (channels == 0 || capacity_frames == 0)
+      throw std::invalid_argument("HistoryRing: channels and capacity must be > 0");
+    data_.reserve(channels);
+    for (std::size_t c = 0; c < channels; ++c)
+      data_.push_back(std::make_unique_for_overwrite<float[]>(capacity_frames));
+  }
+
+  [[nodiscard]] std::size_t channels() const noexcept { return data_.size(); }
+  [[nodiscard]] std::size_t capacity() const noexcept { return capacity_; }
+  /// Stream frames [begin_frame(), end_frame()) are held (empty when equal).
+  [[nodiscard]] std::int64_t begin_frame() const noexcept {
+    return end_ - static_cast<std::int64_t>(held_);
+  }
+  [[nodiscard]] std::int64_t end_frame() const noexcept { return end_; }
+  [[nodiscard]] std::size_t held() const noexcept { return held_; }
+
+  /// Forgets everything held; the next write may start at any stream frame.
+  void clear() noexcept {
+    held_ = 0;
+    end_ = 0;
+  }
+
+  /// Appends `frames` frames starting at stream frame `first_frame`, channel c from src[c]
+  /// (channels() pointers). A block that does not follow the held frames (a gap or a step
+  /// back in the stream clock) clears the history first, so no span is ever read across a
+  /// discontinuity. Only the newest capacity() frames are kept.
+  void write(const float* const* src, std::size_t frames, std::int64_t first_frame) noexcept {
+    if (held_ > 0 && first_frame != end_) held_ = 0;
+    std::size_t skip = 0;
+    if (frames > capacity_) skip = frames - capacity_;  // only the newest capacity_ matter
+    const std::int64_t start = first_frame + static_cast<std::int64_t>(skip);
+    for (std::size_t c = 0; c < data_.size(); ++c) {
+      float* dst = data_[c].get();
+      std::size_t pos = slot(start);
+      for (std::size_t i = skip; i < frames;) {
+        const std::size_t run = std::min(frames - i, capacity_ - pos);
+        std::copy(src[c] + i, src[c] + i + run, dst + pos);
+        i += run;
+        pos = pos + run == capacity_ ? 0 : pos + run;
+      }
+    }
+    end_ = first_frame + static_cast<std::int64_t>(frames);
+    held_ = std::min(capacity_, held_ + frames);
+  }
+
+  /// Copies stream frames [first, end) into dst[c][0, end - first) for every channel. Returns
+  /// false and copies nothing unless the whole span is held (and end > first).
+  bool read(std::int64_t first, std::int64_t end, float* const* dst) const noexcept {
+    if (!(end > first && first >= begin_frame() && end <= end_)) return false;
+    const auto n = static_cast<std::size_t>(end - first);
+    for (std::size_t c = 0; c < data_.size(); ++c) {
+      const float* src = data_[c].get();
+      std::size_t pos = slot(first);
+      for (std::size_t i = 0; i < n;) {
+        const std::size_t run = std::min(n - i, capacity_ - pos);
+        std::copy(src + pos, src + pos + run, dst[c] + i);
+        i += run;
+        pos = pos + run == capacity_ ? 0 : pos + run;
+      }
+    }
+    return true;
+  }
+
+ private:
+  // Where stream frame f lives: frames keep their slot (f mod capacity) for their lifetime.
+  [[nodiscard]] std::size_t slot(std::int64_t f) const noexcept {
+    const auto cap = static_cast<std::int64_t>(capacity_);
+    return static_cast<std::size_t>(((f % cap) + cap) % cap);
+  }
+
+  std::size_t capacity_;
+  std::vector<std::unique_ptr<float[]>> data_;
+  std::size_t held_ = 0;
+  std::int64_t end_ = 0;
 };
 
 }  // namespace argonaut::audio
