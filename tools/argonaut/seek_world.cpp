@@ -78,334 +78,448 @@ void validate(const WorldConfig& c) {
 
 }  // namespace
 
-WorldResult run_world(const WorldConfig& cfg,
-                      const std::function<void(const std::string&)>& log_fn) {
-  validate(cfg);
-  const auto wall0 = std::chrono::steady_clock::now();
-  auto log = [&](const std::string& s) {
-    if (log_fn) log_fn(s);
-  };
-  WorldResult res;
-  const double fs = cfg.rate_hz;
-  const phonemes::Profile profile = phonemes::profile_by_name(cfg.profile);
-  direction::ArrayGeometry geo = direction::ArrayGeometry::square(cfg.array_side_m);
+namespace {
 
-  audio::RoomConfig rc;
-  rc.size_m = {cfg.room_x_m, cfg.room_y_m, cfg.room_z_m};
-  rc.rt60_s = cfg.rt60_s;
-  rc.seed = cfg.seed;
-  const audio::ShoeboxRoom room(rc);
-  const audio::Vec3 speaker{cfg.caller_x_m, cfg.caller_y_m, cfg.speaker_height_m};
+// The world in named steps: the scene (constructor), A's call schedule (call_if_due), B's ears
+// for one control period (hear), one control tick of B's motion node and the plant (control),
+// and the judge (judge_stop while running, finish at the end). run_world strings them together;
+// the order of every step (and so of every random draw) is the one the results depend on.
+class World {
+ public:
+  World(const WorldConfig& cfg, const std::function<void(const std::string&)>& log_fn)
+      : cfg_(cfg), log_fn_(log_fn), fs_(cfg.rate_hz), profile_(phonemes::profile_by_name(cfg.profile)),
+        geo_(direction::ArrayGeometry::square(cfg.array_side_m)), room_(room_config(cfg)),
+        speaker_{cfg.caller_x_m, cfg.caller_y_m, cfg.speaker_height_m} {
+    set_up_call();
+    calibrate_level();
+    set_up_bus();
+    set_up_seeking();
+    subscribe_motion();
+    hear_frames();
+    set_up_plant();
+  }
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
 
-  phonemes::Message msg;
-  msg.from = static_cast<std::uint8_t>(cfg.from);
-  msg.to = static_cast<std::uint8_t>(cfg.to);
-  msg.text = cfg.text;
-  const audio::Buffer call = phonemes::synthesize(profile, msg, fs);
-  const double airtime = call.duration_s();
-  const double noise_sigma = std::sqrt(
-      audio::noise_variance_for_snr(audio::active_power(call.channel[0], fs), cfg.snr_db));
+  /// One control period k: false once the world is over (time limit or the judge's verdict).
+  bool tick(long k) {
+    now_ = static_cast<double>(k) * static_cast<double>(hop_) / fs_;
+    if (now_ > cfg_.max_time_s) {
+      timed_out_ = true;
+      return false;
+    }
+    call_if_due();
+    hear();
+    io_.poll();
+    io_.restart();
+    return control();
+  }
+
+  WorldResult finish(std::chrono::steady_clock::time_point wall0);
+
+ private:
+  static audio::RoomConfig room_config(const WorldConfig& c) {
+    audio::RoomConfig rc;
+    rc.size_m = {c.room_x_m, c.room_y_m, c.room_z_m};
+    rc.rt60_s = c.rt60_s;
+    rc.seed = c.seed;
+    return rc;
+  }
+
+  void log(const std::string& s) const {
+    if (log_fn_) log_fn_(s);
+  }
+  double dist_to_a(const motion::Pose& p) const {
+    return std::hypot(cfg_.caller_x_m - p.x_m, cfg_.caller_y_m - p.y_m);
+  }
+  static motion::Pose pose_at(const std::vector<std::pair<double, motion::Pose>>& hist,
+                              double t) {
+    auto it = std::lower_bound(hist.begin(), hist.end(), t,
+                               [](const auto& a, double x) { return a.first < x; });
+    if (it == hist.end()) return hist.back().second;
+    return it->second;
+  }
+
+  // ---- the scene ------------------------------------------------------------------------
+  void set_up_call() {
+    phonemes::Message msg;
+    msg.from = static_cast<std::uint8_t>(cfg_.from);
+    msg.to = static_cast<std::uint8_t>(cfg_.to);
+    msg.text = cfg_.text;
+    call_ = phonemes::synthesize(profile_, msg, fs_);
+    airtime_ = call_.duration_s();
+    noise_sigma_ = std::sqrt(
+        audio::noise_variance_for_snr(audio::active_power(call_.channel[0], fs_), cfg_.snr_db));
+  }
 
   // B's calibration of A's voice: the level its array measures 1 m from A in the open (robots
   // of one team know each other's speaker level), so each bearing's level gives a rough range.
-  double level_1m_db = 0;
-  {
-    const motion::Pose at{speaker.x, speaker.y - 1.0, kPi / 2};
-    const audio::Buffer b = room.render(call, speaker, mic_positions(geo, at, cfg.mic_height_m));
+  void calibrate_level() {
+    const motion::Pose at{speaker_.x, speaker_.y - 1.0, kPi / 2};
+    const audio::Buffer b =
+        room_.render(call_, speaker_, mic_positions(geo_, at, cfg_.mic_height_m));
     direction::Cue cue;
     cue.first_frame = 0;
     cue.end_frame = static_cast<std::int64_t>(b.frames());
-    cue.sample_rate_hz = fs;
-    cue.band_low_hz = profile.band_low_hz();
-    cue.band_high_hz = profile.band_high_hz();
-    if (auto e = direction::locate_cue(b, cue, geo)) level_1m_db = e->level_db;
+    cue.sample_rate_hz = fs_;
+    cue.band_low_hz = profile_.band_low_hz();
+    cue.band_high_hz = profile_.band_high_hz();
+    if (auto e = direction::locate_cue(b, cue, geo_)) level_1m_db_ = e->level_db;
   }
 
   // B's on-board network: hearing node (1) -> motion-control node (2) over a loopback link.
-  boost::asio::io_context io;
-  auto links = sensornet::LoopbackLink::make_pair(io, 64, "B-onboard");
-  sensornet::NodeConfig hcfg;
-  hcfg.address = sensornet::Address::node(1);
-  hcfg.heartbeat_period = std::chrono::milliseconds(0);
-  hcfg.stale_after = std::chrono::microseconds(5'000'000);
-  sensornet::NodeConfig mcfg = hcfg;
-  mcfg.address = sensornet::Address::node(2);
-  sensornet::Node hearing_bus(io, hcfg), motion_bus(io, mcfg);
-  hearing_bus.add_link(*links.first);
-  motion_bus.add_link(*links.second);
-  hearing_bus.start();
-  motion_bus.start();
+  void set_up_bus() {
+    links_ = sensornet::LoopbackLink::make_pair(io_, 64, "B-onboard");
+    sensornet::NodeConfig hcfg;
+    hcfg.address = sensornet::Address::node(1);
+    hcfg.heartbeat_period = std::chrono::milliseconds(0);
+    hcfg.stale_after = std::chrono::microseconds(5'000'000);
+    sensornet::NodeConfig mcfg = hcfg;
+    mcfg.address = sensornet::Address::node(2);
+    motion_address_ = mcfg.address;
+    hearing_bus_ = std::make_unique<sensornet::Node>(io_, hcfg);
+    motion_bus_ = std::make_unique<sensornet::Node>(io_, mcfg);
+    hearing_bus_->add_link(*links_.first);
+    motion_bus_->add_link(*links_.second);
+    hearing_bus_->start();
+    motion_bus_->start();
+    // The hearing node's clock is the simulation's: register ages in simulated seconds.
+    hearing_ = std::make_unique<HearingNode>(profile_, fs_, geo_,
+                                             static_cast<std::uint8_t>(cfg_.to),
+                                             [this] { return now_; });
+    hearing_->attach_bus(*hearing_bus_, motion_address_);
+  }
 
-  HearingNode hearing(profile, fs, geo, static_cast<std::uint8_t>(cfg.to));
-  hearing.attach_bus(hearing_bus, mcfg.address);
+  void set_up_seeking() {
+    sc_.geometry = {0.05, 0.15};
+    sc_.limits = {20};
+    sc_.cruise_m_s = 0.3;
+    sc_.stop_distance_m = cfg_.stop_distance_m;
+    sc_.max_age_s = airtime_ + 1.5;  // a call's bearing is known only once the call has ended
+    if (cfg_.ranging) sc_.source_level_db = level_1m_db_;
+    seeker_ = std::make_unique<motion::SoundSeeking>(sc_);
+    dt_ = sc_.control_period_s;
+    hop_ = static_cast<std::size_t>(std::lround(dt_ * fs_));
+  }
 
-  motion::SeekingConfig sc;
-  sc.geometry = {0.05, 0.15};
-  sc.limits = {20};
-  sc.cruise_m_s = 0.3;
-  sc.stop_distance_m = cfg.stop_distance_m;
-  sc.max_age_s = airtime + 1.5;  // a call's bearing is known only once the call has ended
-  if (cfg.ranging) sc.source_level_db = level_1m_db;
-  auto seeker = std::make_unique<motion::SoundSeeking>(sc);
-  int restarts = 0;
-  int quiet_bearings_while_stopped = 0;
-  unsigned replans_before_restart = 0;  // re-plans of the seekers replaced by restarts  // bearings heard after stopping that gave no restart
-  const double dt = sc.control_period_s;
-  const auto hop = static_cast<std::size_t>(std::lround(dt * fs));
+  // The motion node's side of the bus: messages are logged, bearings drive the seeker.
+  void subscribe_motion() {
+    motion_bus_->subscribe(kSubjectHeard, [this](const sensornet::Delivery& d,
+                                                 std::span<const std::byte> payload) {
+      const auto m = phonemes::decode(payload);
+      count_bus(d, payload);
+      if (!m) {
+        log("bus: undecodable message payload dropped");
+        return;
+      }
+      log(format("bus: message -> motion (%zu bytes, %lld us): '%.*s' from %u", payload.size(),
+                 static_cast<long long>(d.age.count()), static_cast<int>(m->length),
+                 m->text_bytes.data(), m->from));
+    });
+    motion_bus_->subscribe(kSubjectBearing, [this](const sensornet::Delivery& d,
+                                                   std::span<const std::byte> payload) {
+      const auto ev = direction::decode(payload);
+      count_bus(d, payload);
+      if (!ev) {
+        log("bus: undecodable bearing payload dropped");
+        return;
+      }
+      log(format("bus: bearing event -> motion (%zu bytes, %lld us)", payload.size(),
+                 static_cast<long long>(d.age.count())));
+      bearing_to_motion(*ev);
+    });
+  }
 
-  // the closed loop: commands -> wheels (right radius off by radius_error) -> truth; odometry
-  // from the wheel angles with the nominal geometry
-  motion::Pose truth = cfg.start;
-  motion::Odometry odo(sc.geometry, cfg.start);
-  double phi_l = 0, phi_r = 0;
-  std::vector<std::pair<double, motion::Pose>> odo_hist{{0.0, cfg.start}};
-  auto odo_at = [&](double t) {
-    auto it = std::lower_bound(odo_hist.begin(), odo_hist.end(), t,
-                               [](const auto& a, double x) { return a.first < x; });
-    if (it == odo_hist.end()) return odo_hist.back().second;
-    return it->second;
-  };
-  auto truth_hist = std::vector<std::pair<double, motion::Pose>>{{0.0, cfg.start}};
-  auto truth_at = [&](double t) {
-    auto it = std::lower_bound(truth_hist.begin(), truth_hist.end(), t,
-                               [](const auto& a, double x) { return a.first < x; });
-    if (it == truth_hist.end()) return truth_hist.back().second;
-    return it->second;
-  };
-  double now = 0;
-  auto dist_to_a = [&](const motion::Pose& p) {
-    return std::hypot(cfg.caller_x_m - p.x_m, cfg.caller_y_m - p.y_m);
-  };
+  void count_bus(const sensornet::Delivery& d, std::span<const std::byte> payload) {
+    res_.bus_frames += 1;
+    res_.bus_bytes += payload.size();
+    res_.bus_max_latency_us =
+        std::max(res_.bus_max_latency_us, static_cast<double>(d.age.count()));
+  }
 
-  std::vector<double> said_at;
-  motion_bus.subscribe(kSubjectHeard, [&](const sensornet::Delivery& d,
-                                          std::span<const std::byte> payload) {
-    const auto m = phonemes::decode(payload);
-    res.bus_frames += 1;
-    res.bus_bytes += payload.size();
-    res.bus_max_latency_us = std::max(res.bus_max_latency_us, static_cast<double>(d.age.count()));
-    if (!m) {
-      log("bus: undecodable message payload dropped");
-      return;
-    }
-    log(format("bus: message -> motion (%zu bytes, %lld us): '%.*s' from %u", payload.size(),
-               static_cast<long long>(d.age.count()), static_cast<int>(m->length),
-               m->text_bytes.data(), m->from));
-  });
-  unsigned replans_seen = 0;
-  motion_bus.subscribe(kSubjectBearing, [&](const sensornet::Delivery& d,
-                                            std::span<const std::byte> payload) {
-    const auto ev = direction::decode(payload);
-    res.bus_frames += 1;
-    res.bus_bytes += payload.size();
-    res.bus_max_latency_us = std::max(res.bus_max_latency_us, static_cast<double>(d.age.count()));
-    if (!ev) {
-      log("bus: undecodable bearing payload dropped");
-      return;
-    }
-    log(format("bus: bearing event -> motion (%zu bytes, %lld us)", payload.size(),
-               static_cast<long long>(d.age.count())));
-    const motion::Pose at = odo_at(ev->time_s());
-    if (seeker->phase() == motion::SeekPhase::arrived) {
+  void bearing_to_motion(const direction::BearingEvent& ev) {
+    const motion::Pose at = pose_at(odo_hist_, ev.time_s());
+    if (seeker_->phase() == motion::SeekPhase::arrived) {
       // B stopped, yet A still calls: if A sounds farther than the stand-off (range from the
       // received level, calibrated 1 m from A in this room), seek again from here.
-      const double range = std::pow(10.0, (level_1m_db - ev->level_db) / 20.0);
-      if (range > cfg.stop_distance_m + 0.4) {
-        ++restarts;
+      const double range = std::pow(10.0, (level_1m_db_ - ev.level_db) / 20.0);
+      if (range > cfg_.stop_distance_m + 0.4) {
         log(format("t=%.2f s motion: A still calls, about %.1f m away by its level: seeking again",
-                   now, range));
-        replans_before_restart += seeker->counters().replans;
-        seeker = std::make_unique<motion::SoundSeeking>(sc);
-        replans_seen = 0;
+                   now_, range));
+        replans_before_restart_ += seeker_->counters().replans;
+        seeker_ = std::make_unique<motion::SoundSeeking>(sc_);
+        replans_seen_ = 0;
       } else {
-        ++quiet_bearings_while_stopped;
+        ++quiet_bearings_while_stopped_;
       }
     }
-    (void)seeker->update(*ev, at, now);
-    const motion::Pose tr = truth_at(ev->time_s());
+    (void)seeker_->update(ev, at, now_);
+    const motion::Pose tr = pose_at(truth_hist_, ev.time_s());
     const double true_az = motion::wrap_angle_rad(
-        std::atan2(cfg.caller_y_m - tr.y_m, cfg.caller_x_m - tr.x_m) - tr.theta_rad);
-    res.bearing_log.push_back({now, ev->time_s(), deg(ev->azimuth_robot_rad),
-                               static_cast<double>(ev->confidence), deg(true_az), tr});
-    ++res.bearings;
-    if (seeker->counters().replans != replans_seen) {
-      replans_seen = seeker->counters().replans;
-      if (auto e = seeker->source_estimate())
-        log(format("t=%.2f s motion: caller estimated at (%.2f, %.2f) m; new path, %.2f s", now,
-                   e->x_m, e->y_m, seeker->plan().duration_s()));
+        std::atan2(cfg_.caller_y_m - tr.y_m, cfg_.caller_x_m - tr.x_m) - tr.theta_rad);
+    res_.bearing_log.push_back({now_, ev.time_s(), deg(ev.azimuth_robot_rad),
+                                static_cast<double>(ev.confidence), deg(true_az), tr});
+    ++res_.bearings;
+    if (seeker_->counters().replans != replans_seen_) {
+      replans_seen_ = seeker_->counters().replans;
+      if (auto e = seeker_->source_estimate())
+        log(format("t=%.2f s motion: caller estimated at (%.2f, %.2f) m; new path, %.2f s", now_,
+                   e->x_m, e->y_m, seeker_->plan().duration_s()));
     }
-  });
+  }
 
-  hearing.on_heard = [&](const HeardReport& r) {
-    const phonemes::Frame& f = r.frame;
-    if (!f.ok) {
-      ++res.messages_damaged;
-      log(format("t=%.2f s B heard a damaged frame (SNR %.1f dB): ignored", now,
-                 static_cast<double>(f.snr_db)));
-      return;
-    }
-    ++res.messages_ok;
-    const std::string text(f.text());
-    const double said = said_at.empty() ? 0 : said_at.back();
-    res.messages.push_back({said, now, text, f.from, f.to, static_cast<double>(f.snr_db), true});
-    if (!r.for_us) {
-      log(format("t=%.2f s B heard '%s' from %u to %u: not for B", now, text.c_str(), f.from,
-                 f.to));
-      return;
-    }
-    res.decoded = true;
-    if (r.bearing)
-      log(format("t=%.2f s B heard '%s' from %u, SNR %.1f dB; bearing %.1f deg (conf %.2f)", now,
-                 text.c_str(), f.from, static_cast<double>(f.snr_db),
-                 deg(r.bearing->azimuth_robot_rad), static_cast<double>(r.bearing->confidence)));
-    else
-      log(format("t=%.2f s B heard '%s' from %u, SNR %.1f dB; no bearing", now, text.c_str(),
-                 f.from, static_cast<double>(f.snr_db)));
-  };
-
-  audio::Buffer& tl = res.heard;
-  tl = audio::Buffer(geo.size(), 0, fs);
-  std::mt19937_64 rng(cfg.seed * 7919 + 1);
-  std::normal_distribution<float> gauss(0.0f, static_cast<float>(noise_sigma));
-  // (a standard deviation of 0 is outside normal_distribution's domain: take 1e-9 deg)
-  std::normal_distribution<double> bearing_noise(0.0,
-                                                 std::max(cfg.fast_noise_deg, 1e-9) * kPi / 180);
-  std::vector<const float*> ptr(geo.size());
-  std::size_t fed = 0;
-  std::vector<double> fast_due;  // --fast: calls whose bearing is due at the call's end
-  double next_call = cfg.first_call_s, next_progress = 0;
-  motion::WheelCommand cmd{};
-  const double r_left = sc.geometry.wheel_radius_m;
-  const double r_right = sc.geometry.wheel_radius_m * (1 + cfg.radius_error);
-  const double a = sc.geometry.half_track_m;
-  bool stopped = false;
-  double stopped_at = 0;
-  bool timed_out = false;
-
-  for (long k = 0;; ++k) {
-    now = static_cast<double>(k) * static_cast<double>(hop) / fs;
-    if (now > cfg.max_time_s) {
-      timed_out = true;
-      break;
-    }
-    if (now >= next_call && (cfg.max_calls == 0 || res.calls < cfg.max_calls)) {
-      ++res.calls;
-      said_at.push_back(now);
-      log(format("t=%.2f s robot A says '%s' (from %d to %d, %.2f s of tones); B is %.2f m away",
-                 now, cfg.text.c_str(), cfg.from, cfg.to, airtime, dist_to_a(truth)));
-      if (!cfg.fast) {
-        const audio::Buffer heard =
-            room.render(call, speaker, mic_positions(geo, truth, cfg.mic_height_m));
-        audio::mix_into(tl, heard, static_cast<std::size_t>(std::llround(now * fs)));
-      } else {
-        fast_due.push_back(now);
+  // What B's hearing node reports for each frame (the log; the bus carries the events).
+  void hear_frames() {
+    hearing_->on_heard = [this](const HeardReport& r) {
+      const phonemes::Frame& f = r.frame;
+      if (!f.ok) {
+        ++res_.messages_damaged;
+        log(format("t=%.2f s B heard a damaged frame (SNR %.1f dB): ignored", now_,
+                   static_cast<double>(f.snr_db)));
+        return;
       }
-      next_call += cfg.call_period_s;
+      ++res_.messages_ok;
+      const std::string text(f.text());
+      const double said = said_at_.empty() ? 0 : said_at_.back();
+      res_.messages.push_back(
+          {said, now_, text, f.from, f.to, static_cast<double>(f.snr_db), true});
+      if (!r.for_us) {
+        log(format("t=%.2f s B heard '%s' from %u to %u: not for B", now_, text.c_str(), f.from,
+                   f.to));
+        return;
+      }
+      res_.decoded = true;
+      if (r.bearing)
+        log(format("t=%.2f s B heard '%s' from %u, SNR %.1f dB; bearing %.1f deg (conf %.2f)",
+                   now_, text.c_str(), f.from, static_cast<double>(f.snr_db),
+                   deg(r.bearing->azimuth_robot_rad), static_cast<double>(r.bearing->confidence)));
+      else
+        log(format("t=%.2f s B heard '%s' from %u, SNR %.1f dB; no bearing", now_, text.c_str(),
+                   f.from, static_cast<double>(f.snr_db)));
+    };
+  }
+
+  // The closed loop: commands -> wheels (right radius off by radius_error) -> truth; odometry
+  // from the wheel angles with the nominal geometry.
+  void set_up_plant() {
+    truth_ = cfg_.start;
+    odo_ = std::make_unique<motion::Odometry>(sc_.geometry, cfg_.start);
+    odo_hist_ = {{0.0, cfg_.start}};
+    truth_hist_ = {{0.0, cfg_.start}};
+    res_.heard = audio::Buffer(geo_.size(), 0, fs_);
+    rng_.seed(cfg_.seed * 7919 + 1);
+    gauss_ = std::normal_distribution<float>(0.0f, static_cast<float>(noise_sigma_));
+    // (a standard deviation of 0 is outside normal_distribution's domain: take 1e-9 deg)
+    bearing_noise_ =
+        std::normal_distribution<double>(0.0, std::max(cfg_.fast_noise_deg, 1e-9) * kPi / 180);
+    ptr_.resize(geo_.size());
+    next_call_ = cfg_.first_call_s;
+    r_left_ = sc_.geometry.wheel_radius_m;
+    r_right_ = sc_.geometry.wheel_radius_m * (1 + cfg_.radius_error);
+    half_track_ = sc_.geometry.half_track_m;
+  }
+
+  // ---- the call schedule: A calls every call_period_s from first_call_s -------------------
+  void call_if_due() {
+    if (!(now_ >= next_call_ && (cfg_.max_calls == 0 || res_.calls < cfg_.max_calls))) return;
+    ++res_.calls;
+    said_at_.push_back(now_);
+    log(format("t=%.2f s robot A says '%s' (from %d to %d, %.2f s of tones); B is %.2f m away",
+               now_, cfg_.text.c_str(), cfg_.from, cfg_.to, airtime_, dist_to_a(truth_)));
+    if (!cfg_.fast) {
+      // Rendered from B's pose as A starts the call, mixed into the microphones' timeline.
+      const audio::Buffer heard =
+          room_.render(call_, speaker_, mic_positions(geo_, truth_, cfg_.mic_height_m));
+      audio::mix_into(res_.heard, heard, static_cast<std::size_t>(std::llround(now_ * fs_)));
+    } else {
+      fast_due_.push_back(now_);
     }
-    if (!cfg.fast) {
-      const std::size_t need = fed + hop;
+    next_call_ += cfg_.call_period_s;
+  }
+
+  // ---- B's ears for one control period: the microphones' next hop (with the room's noise)
+  // into the hearing node, or with --fast the bearing model for every call that has ended.
+  void hear() {
+    if (!cfg_.fast) {
+      audio::Buffer& tl = res_.heard;
+      const std::size_t need = fed_ + hop_;
       if (tl.frames() < need)
         for (auto& c : tl.channel) c.resize(need, 0.0f);
       for (auto& c : tl.channel)
-        for (std::size_t i = fed; i < need; ++i) c[i] += gauss(rng);
-      for (std::size_t c = 0; c < ptr.size(); ++c) ptr[c] = tl.channel[c].data() + fed;
+        for (std::size_t i = fed_; i < need; ++i) c[i] += gauss_(rng_);
+      for (std::size_t c = 0; c < ptr_.size(); ++c) ptr_[c] = tl.channel[c].data() + fed_;
       audio::BlockView v;
-      v.channel = std::span<const float* const>(ptr.data(), ptr.size());
-      v.frames = hop;
-      v.sample_rate_hz = fs;
-      v.first_frame = static_cast<std::int64_t>(fed);
-      fed = need;
-      hearing.process(v);
-    } else {
-      while (!fast_due.empty() && now >= fast_due.front() + airtime) {
-        const double t_ev = fast_due.front();
-        fast_due.erase(fast_due.begin());
-        const motion::Pose tr = truth_at(t_ev);
-        direction::BearingEvent ev;
-        ev.sample_rate_hz = fs;
-        ev.first_frame = static_cast<std::int64_t>(std::llround(t_ev * fs));
-        const double az =
-            std::atan2(cfg.caller_y_m - tr.y_m, cfg.caller_x_m - tr.x_m) - tr.theta_rad;
-        ev.azimuth_robot_rad = static_cast<float>(motion::wrap_angle_rad(az + bearing_noise(rng)));
-        ev.azimuth_array_rad = ev.azimuth_robot_rad;
-        ev.confidence = 0.9f;
-        ev.track = static_cast<std::uint8_t>(cfg.from);
-        ev.level_db = static_cast<float>(level_1m_db - 20 * std::log10(dist_to_a(tr)));
-        res.decoded = true;
-        log(format("t=%.2f s B's bearing model: %.1f deg (noise %.1f deg)", now,
-                   deg(ev.azimuth_robot_rad), cfg.fast_noise_deg));
-        std::array<std::byte, direction::kBearingWireSize> b{};
-        const std::size_t n = direction::encode(ev, b);
-        (void)hearing_bus.publish(kSubjectBearing, std::span<const std::byte>(b.data(), n),
-                                  sensornet::PublishOptions{.dst = mcfg.address});
-      }
+      v.channel = std::span<const float* const>(ptr_.data(), ptr_.size());
+      v.frames = hop_;
+      v.sample_rate_hz = fs_;
+      v.first_frame = static_cast<std::int64_t>(fed_);
+      fed_ = need;
+      hearing_->process(v);
+      return;
     }
-    io.poll();
-    io.restart();
+    while (!fast_due_.empty() && now_ >= fast_due_.front() + airtime_) {
+      const double t_ev = fast_due_.front();
+      fast_due_.erase(fast_due_.begin());
+      const motion::Pose tr = pose_at(truth_hist_, t_ev);
+      direction::BearingEvent ev;
+      ev.sample_rate_hz = fs_;
+      ev.first_frame = static_cast<std::int64_t>(std::llround(t_ev * fs_));
+      const double az =
+          std::atan2(cfg_.caller_y_m - tr.y_m, cfg_.caller_x_m - tr.x_m) - tr.theta_rad;
+      ev.azimuth_robot_rad = static_cast<float>(motion::wrap_angle_rad(az + bearing_noise_(rng_)));
+      ev.azimuth_array_rad = ev.azimuth_robot_rad;
+      ev.confidence = 0.9f;
+      ev.track = static_cast<std::uint8_t>(cfg_.from);
+      ev.level_db = static_cast<float>(level_1m_db_ - 20 * std::log10(dist_to_a(tr)));
+      res_.decoded = true;
+      log(format("t=%.2f s B's bearing model: %.1f deg (noise %.1f deg)", now_,
+                 deg(ev.azimuth_robot_rad), cfg_.fast_noise_deg));
+      std::array<std::byte, direction::kBearingWireSize> b{};
+      const std::size_t n = direction::encode(ev, b);
+      (void)hearing_bus_->publish(kSubjectBearing, std::span<const std::byte>(b.data(), n),
+                                  sensornet::PublishOptions{.dst = motion_address_});
+    }
+  }
 
-    cmd = seeker->step(odo.pose(), now);
-    res.path.push_back({now, truth, odo.pose(), cmd.wheels.left_rad_s, cmd.wheels.right_rad_s,
-                        static_cast<int>(seeker->phase())});
-    if (now >= next_progress && seeker->phase() != motion::SeekPhase::waiting && !stopped) {
-      const motion::BodyVelocity bv = motion::forward_kinematics(sc.geometry, cmd.wheels);
-      log(format("t=%.2f s B drives: %.2f m to go (%.2f m from A), v %.2f m/s", now,
-                 std::max(0.0, dist_to_a(truth) - cfg.stop_distance_m), dist_to_a(truth),
+  // ---- one control tick: the seeker's command, the judge, then the plant ------------------
+  bool control() {
+    const motion::WheelCommand cmd = seeker_->step(odo_->pose(), now_);
+    res_.path.push_back({now_, truth_, odo_->pose(), cmd.wheels.left_rad_s,
+                         cmd.wheels.right_rad_s, static_cast<int>(seeker_->phase())});
+    if (now_ >= next_progress_ && seeker_->phase() != motion::SeekPhase::waiting && !stopped_) {
+      const motion::BodyVelocity bv = motion::forward_kinematics(sc_.geometry, cmd.wheels);
+      log(format("t=%.2f s B drives: %.2f m to go (%.2f m from A), v %.2f m/s", now_,
+                 std::max(0.0, dist_to_a(truth_) - cfg_.stop_distance_m), dist_to_a(truth_),
                  bv.v_m_s));
-      next_progress = now + 2.0;
+      next_progress_ = now_ + 2.0;
     }
-    if (cmd.stop && !stopped) {
-      stopped = true;
-      stopped_at = now;
-      quiet_bearings_while_stopped = 0;
-      log(format("t=%.2f s B stops %.2f m from A (stop distance %.2f m); listening for A", now,
-                 dist_to_a(truth), cfg.stop_distance_m));
-    } else if (!cmd.stop && stopped) {
-      stopped = false;
+    if (cmd.stop && !stopped_) {
+      stopped_ = true;
+      stopped_at_ = now_;
+      quiet_bearings_while_stopped_ = 0;
+      log(format("t=%.2f s B stops %.2f m from A (stop distance %.2f m); listening for A", now_,
+                 dist_to_a(truth_), cfg_.stop_distance_m));
+    } else if (!cmd.stop && stopped_) {
+      stopped_ = false;
     }
-    // arrived: stopped, and the next call heard out without a reason to move again
-    if (stopped && now > stopped_at + cfg.call_period_s + airtime + 0.5) {
-      // the simulation's judge: B must really be near A, not just believe it
-      res.arrived = std::abs(dist_to_a(truth) - cfg.stop_distance_m) <= cfg.arrival_tolerance_m;
-      res.time_s = stopped_at;
-      log(format(res.arrived ? "t=%.2f s B arrived %.2f m from A"
-                             : "t=%.2f s B gave up %.2f m from A: not there",
-                 stopped_at, dist_to_a(truth)));
-      break;
-    }
-    // plant
+    if (judge_stop()) return false;
+    step_plant(cmd);
+    return true;
+  }
+
+  void step_plant(const motion::WheelCommand& cmd) {
     const double wl = cmd.wheels.left_rad_s, wr = cmd.wheels.right_rad_s;
-    truth = motion::integrate_constant({1.0, a}, truth, {r_left * wl, r_right * wr}, dt);
-    phi_l += wl * dt;
-    phi_r += wr * dt;
-    odo.update(phi_l, phi_r);
-    odo_hist.push_back({now + dt, odo.pose()});
-    truth_hist.push_back({now + dt, truth});
+    truth_ = motion::integrate_constant({1.0, half_track_}, truth_,
+                                        {r_left_ * wl, r_right_ * wr}, dt_);
+    phi_l_ += wl * dt_;
+    phi_r_ += wr * dt_;
+    odo_->update(phi_l_, phi_r_);
+    odo_hist_.push_back({now_ + dt_, odo_->pose()});
+    truth_hist_.push_back({now_ + dt_, truth_});
   }
-  if (!cfg.fast) hearing.flush();
+
+  // ---- the judge, on the true pose: B must really be near A, not just believe it ----------
+  bool near_enough() const {
+    return std::abs(dist_to_a(truth_) - cfg_.stop_distance_m) <= cfg_.arrival_tolerance_m;
+  }
+
+  // Arrived: stopped, and the next call heard out without a reason to move again.
+  bool judge_stop() {
+    if (!(stopped_ && now_ > stopped_at_ + cfg_.call_period_s + airtime_ + 0.5)) return false;
+    res_.arrived = near_enough();
+    res_.time_s = stopped_at_;
+    log(format(res_.arrived ? "t=%.2f s B arrived %.2f m from A"
+                            : "t=%.2f s B gave up %.2f m from A: not there",
+               stopped_at_, dist_to_a(truth_)));
+    return true;
+  }
+
   // The time limit fell inside the confirmation wait: B has stopped and A's calls heard since
-  // gave no reason to move again. Judge on the true pose, as above.
-  if (timed_out && stopped && quiet_bearings_while_stopped > 0) {
-    res.arrived = std::abs(dist_to_a(truth) - cfg.stop_distance_m) <= cfg.arrival_tolerance_m;
-    res.time_s = stopped_at;
-    log(format(res.arrived ? "t=%.2f s time limit: B stopped at t=%.2f s, %.2f m from A, and A's "
-                             "calls since gave no reason to move: arrived"
-                           : "t=%.2f s time limit: B stopped at t=%.2f s, %.2f m from A: not there",
-               now, stopped_at, dist_to_a(truth)));
+  // gave no reason to move again. Judged on the true pose, as above.
+  void judge_time_limit() {
+    if (!(timed_out_ && stopped_ && quiet_bearings_while_stopped_ > 0)) return;
+    res_.arrived = near_enough();
+    res_.time_s = stopped_at_;
+    log(format(res_.arrived ? "t=%.2f s time limit: B stopped at t=%.2f s, %.2f m from A, and A's "
+                              "calls since gave no reason to move: arrived"
+                            : "t=%.2f s time limit: B stopped at t=%.2f s, %.2f m from A: not there",
+               now_, stopped_at_, dist_to_a(truth_)));
   }
-  if (!res.arrived) res.time_s = now;
-  res.final_distance_m = dist_to_a(truth);
-  if (auto e = seeker->source_estimate()) {
-    res.estimate_x_m = e->x_m;
-    res.estimate_y_m = e->y_m;
+
+  const WorldConfig& cfg_;
+  const std::function<void(const std::string&)>& log_fn_;
+  WorldResult res_;
+  const double fs_;
+  const phonemes::Profile profile_;
+  const direction::ArrayGeometry geo_;
+  const audio::ShoeboxRoom room_;
+  const audio::Vec3 speaker_;
+  audio::Buffer call_;
+  double airtime_ = 0, noise_sigma_ = 0, level_1m_db_ = 0;
+
+  boost::asio::io_context io_;
+  std::pair<std::unique_ptr<sensornet::LoopbackLink>, std::unique_ptr<sensornet::LoopbackLink>>
+      links_;
+  sensornet::Address motion_address_{};
+  std::unique_ptr<sensornet::Node> hearing_bus_, motion_bus_;
+  std::unique_ptr<HearingNode> hearing_;
+
+  motion::SeekingConfig sc_;
+  std::unique_ptr<motion::SoundSeeking> seeker_;
+  int quiet_bearings_while_stopped_ = 0;  // bearings heard after stopping that gave no restart
+  unsigned replans_before_restart_ = 0;   // re-plans of the seekers replaced by restarts
+  unsigned replans_seen_ = 0;
+  double dt_ = 0;
+  std::size_t hop_ = 0;
+
+  motion::Pose truth_{};
+  std::unique_ptr<motion::Odometry> odo_;
+  double phi_l_ = 0, phi_r_ = 0;
+  std::vector<std::pair<double, motion::Pose>> odo_hist_, truth_hist_;
+  double now_ = 0;
+  std::vector<double> said_at_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<float> gauss_;
+  std::normal_distribution<double> bearing_noise_;
+  std::vector<const float*> ptr_;
+  std::size_t fed_ = 0;
+  std::vector<double> fast_due_;  // --fast: calls whose bearing is due at the call's end
+  double next_call_ = 0, next_progress_ = 0;
+  double r_left_ = 0, r_right_ = 0, half_track_ = 0;
+  bool stopped_ = false;
+  double stopped_at_ = 0;
+  bool timed_out_ = false;
+};
+
+WorldResult World::finish(std::chrono::steady_clock::time_point wall0) {
+  if (!cfg_.fast) hearing_->flush();
+  judge_time_limit();
+  if (!res_.arrived) res_.time_s = now_;
+  res_.final_distance_m = dist_to_a(truth_);
+  if (auto e = seeker_->source_estimate()) {
+    res_.estimate_x_m = e->x_m;
+    res_.estimate_y_m = e->y_m;
   }
-  res.replans = replans_before_restart + seeker->counters().replans;
-  const auto& sc_c = seeker->counters();
-  res.rejected_bearings = sc_c.stale + sc_c.low_confidence + sc_c.contradictory;
-  if (!cfg.keep_audio || cfg.fast) res.heard = audio::Buffer();
-  hearing_bus.stop();
-  motion_bus.stop();
-  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  return res;
+  res_.replans = replans_before_restart_ + seeker_->counters().replans;
+  const auto& sc_c = seeker_->counters();
+  res_.rejected_bearings = sc_c.stale + sc_c.low_confidence + sc_c.contradictory;
+  if (!cfg_.keep_audio || cfg_.fast) res_.heard = audio::Buffer();
+  hearing_bus_->stop();
+  motion_bus_->stop();
+  res_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return std::move(res_);
+}
+
+}  // namespace
+
+WorldResult run_world(const WorldConfig& cfg,
+                      const std::function<void(const std::string&)>& log_fn) {
+  validate(cfg);
+  const auto wall0 = std::chrono::steady_clock::now();  // for WorldResult::wall_s only
+  auto world = std::make_unique<World>(cfg, log_fn);
+  for (long k = 0; world->tick(k); ++k) {
+  }
+  return world->finish(wall0);
 }
 
 // write_world_svg: world_svg.cpp
