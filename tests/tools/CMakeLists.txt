@@ -12,6 +12,21 @@ if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut
             ${PROJECT_SOURCE_DIR}/tools/argonaut/hearing_pipeline.cpp
     LIBS argonaut::phonemes argonaut::direction argonaut::sensornet)
   target_include_directories(tools_hearing_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  # The one hearing pipeline: history ring, frame-to-Cue, listen's and the node's paths agree.
+  argonaut_test(tools_hearing_pipeline_test
+    SOURCES hearing_pipeline_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/hearing_node.cpp
+            ${PROJECT_SOURCE_DIR}/tools/argonaut/hearing_pipeline.cpp
+    LIBS argonaut::audio argonaut::phonemes argonaut::direction argonaut::sensornet)
+  target_include_directories(tools_hearing_pipeline_test PRIVATE
+                             ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  # Its steady state allocates nothing (malloc counted; not in the ASan build).
+  argonaut_alloc_test(tools_pipeline_alloc_test
+    SOURCES pipeline_alloc_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/hearing_pipeline.cpp
+    LIBS argonaut::audio argonaut::phonemes argonaut::direction)
+  if(TARGET tools_pipeline_alloc_test)
+    target_include_directories(tools_pipeline_alloc_test PRIVATE
+                               ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  endif()
 endif()
 if(TARGET argonaut AND TARGET argonaut::direction)
   # Every SVG the CLI writes: well-formed (xmllint) with ticks, axis labels and a legend.
