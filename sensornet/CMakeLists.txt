@@ -4,7 +4,7 @@ find_package(Boost 1.81 REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
 argonaut_module(sensornet SOURCES
-  src/core.cpp src/loopback.cpp src/node.cpp src/serial.cpp src/fault.cpp src/modbus.cpp src/star.cpp src/can.cpp)
+  src/clock.cpp src/core.cpp src/loopback.cpp src/node.cpp src/serial.cpp src/fault.cpp src/modbus.cpp src/star.cpp src/can.cpp)
 # Asio types (io_context, stream_descriptor, steady_timer) appear in the public headers.
 target_link_libraries(argonaut_sensornet PUBLIC Boost::headers Threads::Threads
                                          PRIVATE PkgConfig::MODBUS util)

@@ -78,7 +78,7 @@ ModbusRtuSlave::ModbusRtuSlave(boost::asio::io_context& io, const ModbusConfig& 
       bank_(bank),
       sd_(io),
       silence_(io),
-      writer_(io, 4096, config.pace_baud),
+      writer_(io, 4096, config.pace_baud, config.clock),
       t35_(modbus_t35(config.pace_baud ? config.pace_baud : config.baud)) {
   if (config.unit == 0 || config.unit > 247)
     throw std::invalid_argument("modbus slave: unit id must be 1..247, got " +
@@ -251,7 +251,7 @@ void ModbusRtuSlave::handle(std::span<const std::byte> q) {
 
 // ---------------------------------------------------------------------------------------------
 ModbusRtuMaster::ModbusRtuMaster(boost::asio::io_context& io, const ModbusConfig& config)
-    : config_(config), sd_(io), timeout_(io), writer_(io, 4096, config.pace_baud) {
+    : config_(config), sd_(io), timeout_(io), writer_(io, 4096, config.pace_baud, config.clock) {
   sd_.assign(open_port(config));
   writer_.attach(&sd_);
 }

@@ -20,11 +20,15 @@ std::uint32_t age_us(Clock::time_point now, Clock::time_point t) {
 }  // namespace
 
 Node::Node(boost::asio::io_context& io, const NodeConfig& config)
-    : config_(config), timer_(io), pending_(config.max_pending), sources_(kMaxSources) {
+    : config_(config),
+      clock_(config.clock ? config.clock : &steady_time()),
+      timer_(io),
+      pending_(config.max_pending),
+      sources_(kMaxSources) {
   if (config.address.is_broadcast())
     throw std::invalid_argument("Node: address must not be broadcast (*)");
   if (config.max_pending == 0) throw std::invalid_argument("Node: max_pending must be >= 1");
-  if (config.tick.count() <= 0) throw std::invalid_argument("Node: tick must be > 0");
+  if (config.tick.count() < 0) throw std::invalid_argument("Node: tick must be >= 0");
 }
 
 Node::~Node() {
@@ -47,8 +51,8 @@ void Node::subscribe_all(Subscriber s) {
 void Node::start() {
   if (running_) return;
   running_ = true;
-  next_heartbeat_ = Clock::now();
-  schedule_tick();
+  next_heartbeat_ = clock_->now();
+  if (config_.tick.count() > 0) schedule_tick();
 }
 
 void Node::stop() {
@@ -90,7 +94,7 @@ std::error_code Node::publish(std::uint16_t subject, std::span<const std::byte> 
                               const PublishOptions& o) noexcept {
   if (payload.size() > kMaxPayloadBytes) return errc::payload_too_large;
   if (o.reliable && (o.dst.is_broadcast() || o.dst == config_.address)) return errc::bad_address;
-  const Clock::time_point now = Clock::now();
+  const Clock::time_point now = clock_->now();
   const Clock::time_point t = o.event_time == Clock::time_point{} ? now : o.event_time;
   FrameHeader h;
   h.kind = Kind::data;
@@ -203,7 +207,7 @@ void Node::handle_frame(Link& link, std::span<const std::byte> frame) {
   }
   const FrameHeader& h = v.header;
   if (h.src == config_.address) return;  // our own frame echoed on a shared bus
-  const Clock::time_point now = Clock::now();
+  const Clock::time_point now = clock_->now();
   Source* s = source(h.src);
   s->last_heard = now;
   s->link = &link;
@@ -329,13 +333,13 @@ void Node::schedule_tick() {
   timer_.expires_after(config_.tick);
   timer_.async_wait([this](const boost::system::error_code& ec) {
     if (ec || !running_) return;
-    tick();
+    poll(clock_->now());
     schedule_tick();
   });
 }
 
-void Node::tick() {
-  const Clock::time_point now = Clock::now();
+void Node::poll(Clock::time_point now) {
+  if (!running_) return;
   if (pending_count_ > 0) {
     for (auto& p : pending_) {
       if (!p.used || now < p.next_try) continue;

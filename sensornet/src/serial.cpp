@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
+#include <type_traits>
 
 #include <boost/asio/post.hpp>
 
@@ -95,14 +96,63 @@ int open_serial(const std::string& path, std::uint32_t baud, bool rs485, Rs485Mo
   return fd;
 }
 
-PacedWriter::PacedWriter(boost::asio::io_context& io, std::size_t capacity, std::uint32_t pace_baud)
-    : timer_(io), ring_(capacity), pace_baud_(pace_baud) {}
+static_assert(std::is_same_v<Clock::duration, std::chrono::nanoseconds>,
+              "LinePacer counts nanoseconds");
+
+LinePacer::LinePacer(std::uint32_t baud) : baud_(baud) {
+  if (baud == 0) throw std::invalid_argument("LinePacer: baud must be > 0");
+}
+
+Clock::duration LinePacer::line_time(std::uint64_t bytes) const noexcept {
+  // 10 bits a byte; exact to the nanosecond below ~1.8e9 bytes (the sum fits in 64 bits).
+  return std::chrono::nanoseconds((bytes * 10 * 1'000'000'000ull + baud_ - 1) / baud_);
+}
+
+Clock::time_point LinePacer::line_free() const noexcept {
+  return anchor_ + std::chrono::nanoseconds((bits_ * 1'000'000'000ull + baud_ - 1) / baud_);
+}
+
+void LinePacer::restart_if_idle(Clock::time_point now) noexcept {
+  if (line_free() < now) reset(now);
+}
+
+LinePacer::Grant LinePacer::grant(Clock::time_point now, std::size_t want) noexcept {
+  if (line_free() < now - kCatchUp) reset(now - kCatchUp);
+  const auto ahead = line_free() - now;
+  if (ahead >= kAhead) return {0, ahead - kAhead + line_time(1)};
+  // Whole bytes that fit before the line is kAhead in front of now (at most 13 ms of them, so
+  // the product stays far inside 64 bits).
+  const auto room_ns = static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(kAhead - ahead).count());
+  const std::uint64_t room = room_ns * baud_ / (10 * 1'000'000'000ull);
+  const std::size_t n = std::min<std::size_t>(want, std::max<std::uint64_t>(1, room));
+  bits_ += 10 * static_cast<std::uint64_t>(n);
+  while (bits_ >= baud_) {  // a whole second of line time: exact, and bits_ stays small
+    bits_ -= baud_;
+    anchor_ += std::chrono::seconds(1);
+  }
+  return {n, Clock::duration{0}};
+}
+
+void LinePacer::refund(std::size_t bytes) noexcept {
+  const std::uint64_t bits = 10 * static_cast<std::uint64_t>(bytes);
+  while (bits_ < bits) {
+    bits_ += baud_;
+    anchor_ -= std::chrono::seconds(1);
+  }
+  bits_ -= bits;
+}
+
+PacedWriter::PacedWriter(boost::asio::io_context& io, std::size_t capacity, std::uint32_t pace_baud,
+                         const TimeSource* clock)
+    : timer_(io), ring_(capacity), pace_baud_(pace_baud), clock_(clock ? clock : &steady_time()) {
+  if (pace_baud > 0) pacer_.emplace(pace_baud);
+}
 
 bool PacedWriter::write(std::span<const std::byte> a, std::span<const std::byte> b) noexcept {
   const std::size_t n = a.size() + b.size();
   if (n > ring_.size() - count_) return false;
-  if (count_ == 0 && !busy_ && line_free_ < std::chrono::steady_clock::now())
-    line_free_ = std::chrono::steady_clock::now();  // an idle line saves no credit
+  if (pacer_ && count_ == 0 && !busy_) pacer_->restart_if_idle(clock_->now());
   for (auto part : {a, b}) {
     for (std::size_t i = 0; i < part.size();) {
       const std::size_t tail = (head_ + count_) % ring_.size();
@@ -129,40 +179,29 @@ void PacedWriter::kick() noexcept {
 
 void PacedWriter::do_write() noexcept {
   std::size_t n = std::min(count_, ring_.size() - head_);
-  if (pace_baud_ > 0) {
-    // Emulated line: `line_free_` is when the last queued byte would have left a real UART.
-    // The writer may run at most kAhead in front of it, so the long-term rate is exact and no
-    // byte leaves more than kAhead early.
-    using namespace std::chrono;
-    constexpr auto kAhead = microseconds(3000);
-    constexpr auto kCatchUp = microseconds(10000);  // scheduling latency the line may make up for
-    const auto now = steady_clock::now();
-    const double rate = pace_baud_ / 10.0;  // bytes per second, 8N1
-    if (line_free_ < now - kCatchUp) line_free_ = now - kCatchUp;
-    const auto ahead = line_free_ - now;
-    if (ahead >= kAhead) {
+  if (pacer_) {
+    const LinePacer::Grant g = pacer_->grant(clock_->now(), n);
+    if (g.bytes == 0) {
       busy_ = true;
-      timer_.expires_after(ahead - kAhead +
-                           duration_cast<steady_clock::duration>(duration<double>(1.0 / rate)));
+      timer_.expires_after(g.wait);
       timer_.async_wait([this](const boost::system::error_code& ec) {
         busy_ = false;
         if (!ec) kick();
       });
       return;
     }
-    const double room = duration<double>(kAhead - ahead).count() * rate;
-    n = std::min(n, std::max<std::size_t>(1, static_cast<std::size_t>(room)));
-    line_free_ +=
-        duration_cast<steady_clock::duration>(duration<double>(static_cast<double>(n) / rate));
+    n = g.bytes;
   }
   busy_ = true;
   sd_->async_write_some(boost::asio::buffer(ring_.data() + head_, n),
-                        [this](const boost::system::error_code& ec, std::size_t written) {
+                        [this, n](const boost::system::error_code& ec, std::size_t written) {
                           busy_ = false;
                           if (ec) {
                             if (on_error) on_error(ec);
                             return;
                           }
+                          // A short write: the bytes left over were not on the line.
+                          if (pacer_ && written < n) pacer_->refund(n - written);
                           bytes_written += written;
                           head_ = (head_ + written) % ring_.size();
                           count_ -= written;
@@ -181,7 +220,7 @@ StreamLink::StreamLink(boost::asio::io_context& io, std::string name, const Seri
       config_(config),
       sd_(io),
       reconnect_timer_(io),
-      writer_(io, config.tx_queue_bytes, config.pace_baud) {
+      writer_(io, config.tx_queue_bytes, config.pace_baud, config.clock) {
   if (config_.path.empty()) throw std::invalid_argument("StreamLink: empty device path");
   if (config_.tx_queue_bytes < 2 * kMaxFrameBytes)
     throw std::invalid_argument("StreamLink: tx_queue_bytes must be >= 2 * kMaxFrameBytes");
@@ -195,7 +234,8 @@ StreamLink::StreamLink(boost::asio::io_context& io, std::string name, int fd,
       config_(config),
       sd_(io),
       reconnect_timer_(io),
-      writer_(io, std::max(config.tx_queue_bytes, 2 * kMaxFrameBytes), config.pace_baud),
+      writer_(io, std::max(config.tx_queue_bytes, 2 * kMaxFrameBytes), config.pace_baud,
+              config.clock),
       adopted_fd_(fd) {
   config_.path.clear();
   writer_.attach(&sd_);

@@ -2,6 +2,7 @@
 // publish/subscribe over one Boost.Asio io_context.
 #pragma once
 
+#include "argonaut/sensornet/clock.hpp"
 #include "argonaut/sensornet/cobs.hpp"
 #include "argonaut/sensornet/crc.hpp"
 #include "argonaut/sensornet/errc.hpp"

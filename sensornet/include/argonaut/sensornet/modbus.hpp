@@ -50,6 +50,7 @@ struct ModbusConfig {
   bool rs485 = false;           ///< request TIOCSRS485
   std::uint8_t unit = 1;        ///< slave: own unit id (1..247)
   std::chrono::microseconds response_timeout{200'000};  ///< master
+  const TimeSource* clock = nullptr;  ///< paces the writes; must outlive the port; nullptr = steady
 };
 
 struct ModbusCounters {

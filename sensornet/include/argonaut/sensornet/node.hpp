@@ -11,6 +11,11 @@
 // cannot forward a frame answers Kind::cut; an unreliable frame cut that way is reported failed
 // at once, a reliable one keeps retrying. Heartbeats go out on every link each
 // `heartbeat_period`; a peer not heard for `liveness_timeout` is reported dead.
+//
+// Time: the node reads NodeConfig::clock (clock.hpp) and nothing else. Its periodic work
+// (retries, heartbeats, liveness) is poll(now); with `tick` > 0 an Asio timer calls
+// poll(clock->now()) every `tick` of real time, with `tick` == 0 the owner calls poll() (a
+// lockstep simulator, a test on a ManualClock), as libcanard's caller passes `now` in.
 #pragma once
 
 #include <array>
@@ -25,20 +30,20 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/steady_timer.hpp>
 
+#include "argonaut/sensornet/clock.hpp"
 #include "argonaut/sensornet/frame.hpp"
 #include "argonaut/sensornet/link.hpp"
 
 namespace argonaut::sensornet {
-
-using Clock = std::chrono::steady_clock;
 
 struct NodeConfig {
   Address address = Address::node(1);
   std::chrono::milliseconds heartbeat_period{100};  ///< 0 disables heartbeats
   std::chrono::milliseconds liveness_timeout{350};  ///< peer declared dead after this silence
   std::chrono::microseconds stale_after{500'000};   ///< deliveries older than this are `stale`
-  std::chrono::microseconds tick{2'000};            ///< retry/heartbeat scan period
-  std::size_t max_pending = 64;                     ///< reliable frames awaiting an ack
+  std::chrono::microseconds tick{2'000};  ///< real-time poll() period; 0 = the owner calls poll()
+  std::size_t max_pending = 64;           ///< reliable frames awaiting an ack
+  const TimeSource* clock = nullptr;      ///< must outlive the node; nullptr = steady_time()
 };
 
 struct PublishOptions {
@@ -46,7 +51,7 @@ struct PublishOptions {
   bool reliable = false;  ///< needs a unicast dst
   std::uint8_t max_retries = 5;
   std::chrono::microseconds ack_timeout{20'000};
-  Clock::time_point event_time{};  ///< default (epoch): now
+  Clock::time_point event_time{};  ///< on NodeConfig::clock; default (epoch): now
 };
 
 /// What a subscriber learns besides the payload.
@@ -92,7 +97,7 @@ class Node {
   /// Sees every valid frame received (monitor, telemetry, bridges); called before delivery.
   using FrameTap = std::function<void(Link& link, const FrameView& frame)>;
 
-  /// @throws std::invalid_argument on a broadcast address or max_pending == 0.
+  /// @throws std::invalid_argument on a broadcast address, max_pending == 0 or tick < 0.
   Node(boost::asio::io_context& io, const NodeConfig& config);
   ~Node();
   Node(const Node&) = delete;
@@ -107,8 +112,17 @@ class Node {
   void on_link_state(LinkStateHandler h) { on_link_state_ = std::move(h); }
   void on_frame(FrameTap h) { tap_ = std::move(h); }
 
+  /// start() arms the heartbeat (the first goes out at the first poll) and, with tick > 0, the
+  /// timer; stop() cancels it. Frames are received whether started or not.
   void start();
   void stop();
+
+  /// The periodic work at time `now` (from NodeConfig::clock): retransmits every reliable frame
+  /// whose ack is due (now >= sent + ack_timeout) or reports it failed when its retries are
+  /// spent, sends the heartbeat when due (now >= last + heartbeat_period), and reports dead each
+  /// peer silent for more than liveness_timeout. Does nothing unless started. RT-safe (no
+  /// allocation); the failure and peer handlers are called from here.
+  void poll(Clock::time_point now);
 
   /// Publishes one event. RT-safe: no allocation, no blocking.
   /// Errors: errc::payload_too_large, errc::bad_address (reliable to broadcast),
@@ -153,11 +167,11 @@ class Node {
   Link* route(Address dst) const noexcept;
   std::error_code send(const FrameHeader& h, std::span<const std::byte> payload,
                        Link* only) noexcept;
-  void tick();
   void schedule_tick();
   void fail(Pending& p, FailReason reason);
 
   NodeConfig config_;
+  const TimeSource* clock_;
   boost::asio::steady_timer timer_;
   std::vector<Link*> links_;
   std::vector<std::pair<std::uint16_t, Subscriber>> subscribers_;

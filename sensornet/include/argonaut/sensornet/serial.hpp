@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -14,6 +15,7 @@
 #include <boost/asio/posix/stream_descriptor.hpp>
 #include <boost/asio/steady_timer.hpp>
 
+#include "argonaut/sensornet/clock.hpp"
 #include "argonaut/sensornet/cobs.hpp"
 #include "argonaut/sensornet/frame.hpp"
 #include "argonaut/sensornet/link.hpp"
@@ -31,6 +33,7 @@ struct SerialConfig {
   bool rs485 = false;  ///< request the kernel's RS-485 mode (TIOCSRS485)
   std::size_t tx_queue_bytes = 64 * 1024;
   std::chrono::milliseconds reconnect_period{5};  ///< retry period while the path is gone
+  const TimeSource* clock = nullptr;  ///< paces the writes; must outlive the link; nullptr = steady
 };
 
 namespace detail {
@@ -40,10 +43,51 @@ int open_serial(const std::string& path, std::uint32_t baud, bool rs485, Rs485Mo
                 std::error_code& ec) noexcept;
 bool configure_tty(int fd, std::uint32_t baud, std::error_code& ec) noexcept;
 
-/// Writes bytes from a preallocated ring to a descriptor, optionally paced at `pace_baud`.
+/// The arithmetic of an emulated 8N1 line (10 bits a byte at `baud`), exact in integer time:
+/// line_free() is when the last byte granted so far would have left a real UART. A writer may
+/// run at most kAhead in front of it, so no byte leaves more than kAhead early and the long-term
+/// rate is exact; a line found more than kCatchUp behind (the writer was not scheduled) is
+/// moved up to now - kCatchUp, so it makes up at most kCatchUp of lost time, and an idle line
+/// saves no credit at all (restart_if_idle). docs/SENSORNET.md "Pacing".
+class LinePacer {
+ public:
+  static constexpr std::chrono::microseconds kAhead{3000};
+  static constexpr std::chrono::microseconds kCatchUp{10000};
+  struct Grant {
+    std::size_t bytes = 0;    ///< write this many now; 0: wait first
+    Clock::duration wait{0};  ///< when bytes == 0: ask again after this long
+  };
+  /// @throws std::invalid_argument if baud == 0.
+  explicit LinePacer(std::uint32_t baud);
+  /// Called when bytes arrive at an empty, idle writer: a line free before `now` restarts at now.
+  void restart_if_idle(Clock::time_point now) noexcept;
+  /// How many of `want` (>= 1) bytes may be written at `now`; those are charged to the line.
+  /// While the line is less than kAhead ahead of now, at least one byte is granted; otherwise
+  /// none, with wait = line_free - now - kAhead + line_time(1).
+  [[nodiscard]] Grant grant(Clock::time_point now, std::size_t want) noexcept;
+  /// Gives back `bytes` of the last grant that were not written (a short write).
+  void refund(std::size_t bytes) noexcept;
+  [[nodiscard]] Clock::time_point line_free() const noexcept;
+  /// Exactly 10 * bytes / baud seconds, rounded up to the clock's nanosecond.
+  [[nodiscard]] Clock::duration line_time(std::uint64_t bytes) const noexcept;
+
+ private:
+  void reset(Clock::time_point t) noexcept {
+    anchor_ = t;
+    bits_ = 0;
+  }
+  std::uint32_t baud_;
+  Clock::time_point anchor_{};  // line_free = anchor_ + bits_ / baud_ seconds
+  std::uint64_t bits_ = 0;      // kept below baud_ (whole seconds move into anchor_)
+};
+
+/// Writes bytes from a preallocated ring to a descriptor, optionally paced at `pace_baud` against
+/// `clock` (nullptr = steady_time()). An Asio timer waits out the pacing in real time and then
+/// asks the clock again, so on a ManualClock the bytes go out as the clock is advanced.
 class PacedWriter {
  public:
-  PacedWriter(boost::asio::io_context& io, std::size_t capacity_bytes, std::uint32_t pace_baud);
+  PacedWriter(boost::asio::io_context& io, std::size_t capacity_bytes, std::uint32_t pace_baud,
+              const TimeSource* clock = nullptr);
   void attach(boost::asio::posix::stream_descriptor* sd) noexcept { sd_ = sd; }
   /// Queues `n` bytes; false if they do not fit (nothing queued).
   bool write(std::span<const std::byte> a, std::span<const std::byte> b = {}) noexcept;
@@ -65,7 +109,8 @@ class PacedWriter {
   std::size_t head_ = 0, count_ = 0;
   bool busy_ = false;
   std::uint32_t pace_baud_;
-  std::chrono::steady_clock::time_point line_free_{};
+  const TimeSource* clock_;
+  std::optional<LinePacer> pacer_;  // set when pace_baud > 0
 };
 }  // namespace detail
 
