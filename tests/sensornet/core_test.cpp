@@ -5,25 +5,20 @@
 #include <random>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "argonaut/sensornet.hpp"
+#include "manual_time.hpp"
 
 using namespace argonaut::sensornet;
 using namespace std::chrono_literals;
+using sensornet_test::manual_config;
+using sensornet_test::settle;
 
 namespace {
 std::span<const std::byte> bytes(const std::string& s) {
   return {reinterpret_cast<const std::byte*>(s.data()), s.size()};
-}
-template <class Pred>
-bool run_until(boost::asio::io_context& io, Pred pred, std::chrono::milliseconds limit = 2000ms) {
-  const auto end = Clock::now() + limit;
-  while (!pred() && Clock::now() < end) {
-    io.run_for(1ms);
-    if (io.stopped()) io.restart();
-  }
-  return pred();
 }
 }  // namespace
 
@@ -117,14 +112,15 @@ TEST(Address, ParseAndRelations) {
   EXPECT_EQ(Address::parse("4.5.6.7")->to_string(), "4.5.6.7");
 }
 
+// The Node tests below run on a ManualClock with no timer (manual_time.hpp): every time
+// decision (age, stale, retry, failure, heartbeat, liveness) is asserted at its exact boundary.
 TEST(Node, PubSubOverLoopbackWithAge) {
   boost::asio::io_context io;
+  ManualClock clock;
   auto [la, lb] = LoopbackLink::make_pair(io);
-  NodeConfig ca, cb;
-  ca.address = Address::node(1);
-  cb.address = Address::node(2);
+  NodeConfig cb = manual_config(Address::node(2), clock);
   cb.stale_after = 5ms;
-  Node a(io, ca), b(io, cb);
+  Node a(io, manual_config(Address::node(1), clock)), b(io, cb);
   a.add_link(*la);
   b.add_link(*lb);
   std::vector<std::string> got;
@@ -137,26 +133,72 @@ TEST(Node, PubSubOverLoopbackWithAge) {
   b.start();
   ASSERT_FALSE(a.publish(7, bytes("fresh")));
   PublishOptions old;
-  old.event_time = Clock::now() - 50ms;
+  old.event_time = clock.now() - 50ms;
   ASSERT_FALSE(a.publish(7, bytes("old"), old));
   ASSERT_FALSE(a.publish(8, bytes("other subject")));
-  ASSERT_TRUE(run_until(io, [&] { return got.size() == 2; }));
+  clock.advance(1h);  // the transport adds no age: it is the sender's, taken at send time
+  settle(io);
+  ASSERT_EQ(got.size(), 2u);
   EXPECT_EQ(got[0], "fresh");
+  EXPECT_EQ(meta[0].age, 0us);
   EXPECT_FALSE(meta[0].stale);
   EXPECT_EQ(got[1], "old");
+  EXPECT_EQ(meta[1].age, 50ms);
   EXPECT_TRUE(meta[1].stale);
-  EXPECT_GE(meta[1].age, 50ms);
   EXPECT_EQ(meta[1].src, Address::node(1));
-  EXPECT_TRUE(run_until(io, [&] { return b.counters().no_subscriber == 1; }));
+  EXPECT_EQ(b.counters().no_subscriber, 1u);
+  EXPECT_EQ(b.counters().stale, 1u);
+}
+
+TEST(Node, StaleExactlyAfterStaleAfterAndRetransmissionsRecomputeTheAge) {
+  boost::asio::io_context io;
+  ManualClock clock;
+  auto [la, lb] = LoopbackLink::make_pair(io);
+  NodeConfig cb = manual_config(Address::node(2), clock);
+  cb.stale_after = 5ms;
+  Node a(io, manual_config(Address::node(1), clock)), b(io, cb);
+  a.add_link(*la);
+  b.add_link(*lb);
+  std::vector<Delivery> got;
+  b.subscribe(7, [&](const Delivery& d, std::span<const std::byte>) { got.push_back(d); });
+  a.start();
+  b.start();
+  PublishOptions o;
+  o.event_time = clock.now() - 5ms;  // age == stale_after: not stale
+  ASSERT_FALSE(a.publish(7, bytes("at"), o));
+  o.event_time = clock.now() - 5001us;  // one microsecond (the wire's resolution) more: stale
+  ASSERT_FALSE(a.publish(7, bytes("past"), o));
+  settle(io);
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0].age, 5ms);
+  EXPECT_FALSE(got[0].stale);
+  EXPECT_EQ(got[1].age, 5001us);
+  EXPECT_TRUE(got[1].stale);
+  // A reliable event sent into a cut cable is queued; each retransmission carries the age at
+  // its own send time, so the copy that finally arrives 3 ms late is 3 ms old.
+  la->set_up(false);
+  PublishOptions r;
+  r.dst = Address::node(2);
+  r.reliable = true;
+  r.ack_timeout = 3ms;
+  ASSERT_FALSE(a.publish(7, bytes("late"), r));
+  EXPECT_EQ(a.pending(), 1u);
+  la->set_up(true);
+  clock.advance(3ms);
+  a.poll(clock.now());
+  settle(io);
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[2].age, 3ms);
+  EXPECT_FALSE(got[2].stale);
+  EXPECT_EQ(a.pending(), 0u);  // acked
+  EXPECT_EQ(a.counters().retries, 1u);
 }
 
 TEST(Node, ReliableAckAndDeliveryFailed) {
   boost::asio::io_context io;
+  ManualClock clock;
   auto [la, lb] = LoopbackLink::make_pair(io);
-  NodeConfig ca, cb;
-  ca.address = Address::node(1);
-  cb.address = Address::node(2);
-  Node a(io, ca), b(io, cb);
+  Node a(io, manual_config(Address::node(1), clock)), b(io, manual_config(Address::node(2), clock));
   a.add_link(*la);
   b.add_link(*lb);
   int got = 0;
@@ -171,16 +213,27 @@ TEST(Node, ReliableAckAndDeliveryFailed) {
   o.ack_timeout = 5ms;
   o.max_retries = 3;
   ASSERT_FALSE(a.publish(1, bytes("x"), o));
-  ASSERT_TRUE(run_until(io, [&] { return a.pending() == 0; }));
+  EXPECT_EQ(a.pending(), 1u);
+  settle(io);  // delivered and acked before any time passes
+  EXPECT_EQ(a.pending(), 0u);
   EXPECT_EQ(got, 1);
+  EXPECT_EQ(a.counters().acks_rx, 1u);
+  clock.advance(1s);
+  a.poll(clock.now());  // nothing left to retry
+  EXPECT_EQ(a.counters().retries, 0u);
   EXPECT_TRUE(failed.empty());
   // To an absent node: retries exhausted, then reported once.
   o.dst = Address::node(9);
   ASSERT_FALSE(a.publish(1, bytes("y"), o));
-  ASSERT_TRUE(run_until(io, [&] { return failed.size() == 1; }));
+  for (int i = 0; i < 4; ++i) {
+    clock.advance(5ms);
+    a.poll(clock.now());
+  }
+  ASSERT_EQ(failed.size(), 1u);
   EXPECT_EQ(failed[0].dst, Address::node(9));
   EXPECT_EQ(failed[0].reason, FailReason::retries_exhausted);
   EXPECT_EQ(a.counters().retries, 3u);
+  EXPECT_EQ(a.pending(), 0u);
   // Reliable to broadcast is refused with a clear error.
   PublishOptions bad;
   bad.reliable = true;
@@ -189,12 +242,157 @@ TEST(Node, ReliableAckAndDeliveryFailed) {
   EXPECT_EQ(a.publish(1, big), errc::payload_too_large);
 }
 
+// Retransmission k (1..max_retries) goes out exactly at publish + k * ack_timeout, not a
+// nanosecond before; the failure is reported exactly at publish + (max_retries + 1) * ack_timeout.
+TEST(Node, RetriesExactlyAtAckTimeoutBoundaries) {
+  boost::asio::io_context io;
+  ManualClock clock;
+  auto [la, lb] = LoopbackLink::make_pair(io);
+  Node a(io, manual_config(Address::node(1), clock));
+  a.add_link(*la);
+  std::vector<std::uint16_t> wire_seqs;  // every copy that reached the far end of the cable
+  lb->on_frame([&](std::span<const std::byte> f) {
+    FrameView v;
+    ASSERT_FALSE(decode_frame(f, v));
+    wire_seqs.push_back(v.header.seq);
+  });
+  std::vector<std::pair<DeliveryFailure, Clock::time_point>> failed;
+  a.on_delivery_failed([&](const DeliveryFailure& f) { failed.emplace_back(f, clock.now()); });
+  a.start();
+  constexpr auto kAck = 20ms;
+  constexpr std::uint8_t kRetries = 3;
+  PublishOptions o;
+  o.dst = Address::node(9);  // nobody answers
+  o.reliable = true;
+  o.ack_timeout = kAck;
+  o.max_retries = kRetries;
+  const Clock::time_point t0 = clock.now();
+  ASSERT_FALSE(a.publish(4, bytes("r"), o));
+  settle(io);
+  ASSERT_EQ(wire_seqs.size(), 1u);
+  for (std::uint8_t k = 1; k <= kRetries; ++k) {
+    a.poll(t0 + k * kAck - 1ns);
+    settle(io);
+    EXPECT_EQ(a.counters().retries, k - 1u) << "retry " << int{k} << " went out early";
+    a.poll(t0 + k * kAck);
+    settle(io);
+    EXPECT_EQ(a.counters().retries, k) << "retry " << int{k} << " missed its boundary";
+    ASSERT_EQ(wire_seqs.size(), k + 1u);
+    EXPECT_EQ(wire_seqs.back(), wire_seqs.front());  // the same frame, same sequence number
+  }
+  a.poll(t0 + (kRetries + 1) * kAck - 1ns);
+  EXPECT_TRUE(failed.empty());
+  EXPECT_EQ(a.pending(), 1u);
+  clock.set(t0 + (kRetries + 1) * kAck);
+  a.poll(clock.now());
+  ASSERT_EQ(failed.size(), 1u);
+  EXPECT_EQ(failed[0].first.reason, FailReason::retries_exhausted);
+  EXPECT_EQ(failed[0].second, t0 + (kRetries + 1) * kAck);
+  EXPECT_EQ(a.pending(), 0u);
+  settle(io);
+  EXPECT_EQ(wire_seqs.size(), kRetries + 1u);  // no copy after the failure
+  EXPECT_EQ(la->counters().timeouts, kRetries + 1u);
+  EXPECT_EQ(la->counters().delivery_failed, 1u);
+  // Polling late does not send a burst: one overdue retry, the next one a timeout after it.
+  ASSERT_FALSE(a.publish(4, bytes("s"), o));
+  const Clock::time_point t1 = clock.now();
+  a.poll(t1 + 10 * kAck);
+  a.poll(t1 + 10 * kAck);
+  EXPECT_EQ(a.counters().retries, kRetries + 1u);
+  a.poll(t1 + 11 * kAck - 1ns);
+  EXPECT_EQ(a.counters().retries, kRetries + 1u);
+  a.poll(t1 + 11 * kAck);
+  EXPECT_EQ(a.counters().retries, kRetries + 2u);
+}
+
+TEST(Node, HeartbeatsExactlyEveryPeriodAndPollDoesNothingWhenStopped) {
+  boost::asio::io_context io;
+  ManualClock clock;
+  auto [la, lb] = LoopbackLink::make_pair(io);
+  NodeConfig ca = manual_config(Address::node(1), clock);
+  ca.heartbeat_period = 10ms;
+  Node a(io, ca);
+  a.add_link(*la);
+  int heartbeats = 0;
+  lb->on_frame([&](std::span<const std::byte> f) {
+    FrameView v;
+    ASSERT_FALSE(decode_frame(f, v));
+    if (v.header.kind == Kind::heartbeat) ++heartbeats;
+  });
+  const Clock::time_point t0 = clock.now();
+  a.poll(t0);  // not started
+  settle(io);
+  EXPECT_EQ(heartbeats, 0);
+  a.start();
+  a.poll(t0);  // the first heartbeat goes out at the first poll
+  a.poll(t0 + 10ms - 1ns);
+  settle(io);
+  EXPECT_EQ(heartbeats, 1);
+  a.poll(t0 + 10ms);
+  a.poll(t0 + 10ms);
+  settle(io);
+  EXPECT_EQ(heartbeats, 2);
+  a.poll(t0 + 20ms - 1ns);
+  settle(io);
+  EXPECT_EQ(heartbeats, 2);
+  a.poll(t0 + 20ms);
+  settle(io);
+  EXPECT_EQ(heartbeats, 3);
+  a.stop();
+  a.poll(t0 + 1s);
+  settle(io);
+  EXPECT_EQ(heartbeats, 3);
+}
+
+// A peer heard at t is alive through t + liveness_timeout and reported dead (once) just after.
+TEST(Node, PeerDeclaredDeadExactlyAfterLivenessTimeout) {
+  boost::asio::io_context io;
+  ManualClock clock;
+  auto [la, lb] = LoopbackLink::make_pair(io);
+  NodeConfig cb = manual_config(Address::node(2), clock);
+  cb.liveness_timeout = 40ms;
+  Node a(io, manual_config(Address::node(1), clock)), b(io, cb);
+  a.add_link(*la);
+  b.add_link(*lb);
+  std::vector<std::tuple<Address, bool, Clock::time_point>> peers;
+  b.on_peer([&](Address p, bool alive) { peers.emplace_back(p, alive, clock.now()); });
+  a.start();
+  b.start();
+  const Clock::time_point t0 = clock.now();
+  ASSERT_FALSE(a.publish(1, bytes("hello")));  // any frame makes the sender heard
+  settle(io);
+  ASSERT_EQ(peers.size(), 1u);
+  EXPECT_EQ(peers[0], std::make_tuple(Address::node(1), true, t0));
+  EXPECT_TRUE(b.peer_alive(Address::node(1)));
+  clock.set(t0 + 40ms);
+  b.poll(clock.now());
+  EXPECT_EQ(peers.size(), 1u);
+  EXPECT_TRUE(b.peer_alive(Address::node(1)));
+  clock.set(t0 + 40ms + 1ns);
+  b.poll(clock.now());
+  ASSERT_EQ(peers.size(), 2u);
+  EXPECT_EQ(peers[1], std::make_tuple(Address::node(1), false, t0 + 40ms + 1ns));
+  EXPECT_FALSE(b.peer_alive(Address::node(1)));
+  b.poll(t0 + 1s);
+  EXPECT_EQ(peers.size(), 2u);  // reported once
+  // Heard again: alive again, and the timeout counts from the new frame.
+  clock.set(t0 + 2s);
+  ASSERT_FALSE(a.publish(1, bytes("back")));
+  settle(io);
+  ASSERT_EQ(peers.size(), 3u);
+  EXPECT_TRUE(std::get<1>(peers[2]));
+  b.poll(t0 + 2s + 40ms);
+  EXPECT_TRUE(b.peer_alive(Address::node(1)));
+  b.poll(t0 + 2s + 40ms + 1ns);
+  EXPECT_FALSE(b.peer_alive(Address::node(1)));
+}
+
 TEST(Node, DuplicatesSuppressedAndLivenessReported) {
   boost::asio::io_context io;
+  ManualClock clock;
   auto [la, lb] = LoopbackLink::make_pair(io);
-  NodeConfig ca, cb;
-  ca.address = Address::node(1);
-  cb.address = Address::node(2);
+  NodeConfig ca = manual_config(Address::node(1), clock);
+  NodeConfig cb = manual_config(Address::node(2), clock);
   ca.heartbeat_period = 10ms;
   cb.heartbeat_period = 10ms;
   cb.liveness_timeout = 40ms;
@@ -207,6 +405,14 @@ TEST(Node, DuplicatesSuppressedAndLivenessReported) {
   b.on_peer([&](Address p, bool alive) { peers.emplace_back(p, alive); });
   a.start();
   b.start();
+  auto step = [&](Clock::duration d) {  // both nodes' periodic work, one millisecond at a time
+    for (auto end = clock.now() + d; clock.now() < end;) {
+      clock.advance(1ms);
+      a.poll(clock.now());
+      b.poll(clock.now());
+      settle(io);
+    }
+  };
   // Hand-made duplicates: the same frame pushed three times.
   FrameHeader h;
   h.src = Address::node(1);
@@ -216,18 +422,32 @@ TEST(Node, DuplicatesSuppressedAndLivenessReported) {
   std::array<std::byte, kMaxFrameBytes> buf{};
   const std::size_t n = encode_frame(h, bytes("d"), buf);
   for (int i = 0; i < 3; ++i) ASSERT_EQ(la->push({buf.data(), n}), PushResult::accepted);
-  ASSERT_TRUE(run_until(io, [&] { return b.counters().duplicates == 2; }));
+  settle(io);
+  EXPECT_EQ(b.counters().duplicates, 2u);
   EXPECT_EQ(got, 1);
   EXPECT_TRUE(b.peer_alive(Address::node(1)));
-  // Cut the cable: the peer is reported dead after the liveness timeout.
-  const auto t0 = Clock::now();
+  // Heartbeats every 10 ms keep the peer alive well past the 40 ms timeout.
+  step(200ms);
+  EXPECT_TRUE(b.peer_alive(Address::node(1)));
+  ASSERT_EQ(peers.size(), 1u);
+  // a's heartbeats went out at t0 + 1 ms + k * 10 ms, the last one before the cut at t0 + 191 ms,
+  // so at 1 ms steps the peer is reported dead at t0 + 232 ms, the first step past 191 + 40.
   la->set_up(false);
-  ASSERT_TRUE(run_until(io, [&] { return !peers.empty() && !peers.back().second; }));
-  EXPECT_LT(Clock::now() - t0, 200ms);
+  step(31ms);
+  EXPECT_TRUE(b.peer_alive(Address::node(1)));
+  ASSERT_EQ(peers.size(), 1u);
+  step(1ms);
+  ASSERT_EQ(peers.size(), 2u);
+  EXPECT_FALSE(peers.back().second);
   la->set_up(true);
-  ASSERT_TRUE(run_until(io, [&] { return peers.back().second; }));
+  step(8ms);  // the heartbeats of 201..231 ms were refused by the cut link; the next is at 241
+  EXPECT_EQ(peers.size(), 2u);
+  step(1ms);
+  ASSERT_EQ(peers.size(), 3u);
+  EXPECT_TRUE(peers.back().second);
   EXPECT_EQ(a.publish(1, bytes("after"), {}), std::error_code{});
-  ASSERT_TRUE(run_until(io, [&] { return got == 2; }));
+  settle(io);
+  EXPECT_EQ(got, 2);
 }
 
 TEST(Node, BackPressureIsTryAgainLater) {
