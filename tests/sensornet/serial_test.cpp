@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <signal.h>
+#include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <random>
 #include <string>
 
 #include "fault_run.hpp"
@@ -31,7 +33,155 @@ bool run_until(boost::asio::io_context& io, Pred pred,
   return pred();
 }
 
+// Everything a saturated writer may write at `now` (the grants it gets until it must wait).
+std::size_t grant_all(detail::LinePacer& p, Clock::time_point now) {
+  std::size_t total = 0;
+  for (;;) {
+    const auto g = p.grant(now, 4096);
+    if (g.bytes == 0) return total;
+    total += g.bytes;
+  }
+}
+
 }  // namespace
+
+// The emulated line's arithmetic (detail::LinePacer) on exact times: 8N1 = 10 bits a byte, no
+// floating point. The wall-clock behaviour over a kernel pty is PacedLineMeetsBaudRate below.
+TEST(LinePacer, LineTimeIsExactlyTenBitsPerByte) {
+  const detail::LinePacer p115(115200), p9600(9600);
+  EXPECT_EQ(p115.line_time(1), 86806ns);     // 86 805.6 ns, rounded up
+  EXPECT_EQ(p115.line_time(26), 2256945ns);  // an empty frame on the wire: 2 256 944.4 ns
+  EXPECT_EQ(p115.line_time(11520), 1s);
+  EXPECT_EQ(p115.line_time(115200), 10s);
+  EXPECT_EQ(p9600.line_time(1), 1041667ns);
+  EXPECT_EQ(p9600.line_time(8), 8333334ns);
+  EXPECT_EQ(p9600.line_time(960), 1s);
+  EXPECT_THROW(detail::LinePacer(0), std::invalid_argument);
+}
+
+// Byte k (1-based) of a saturated writer that started on an idle line at t0 may be written at t
+// exactly when t > t0 + line_time(k - 1) - kAhead: never earlier, and not a nanosecond later.
+TEST(LinePacer, ByteKLeavesExactlyKAheadBeforeItsLineSlot) {
+  constexpr auto kAhead = detail::LinePacer::kAhead;
+  for (const std::uint32_t baud : {9600u, 115200u, 1000000u}) {
+    for (const std::size_t k : {1u, 2u, 35u, 36u, 1000u, 11557u, 20000u}) {
+      detail::LinePacer p(baud);
+      const Clock::time_point t0{10s};
+      p.restart_if_idle(t0);
+      const Clock::time_point slot = t0 + p.line_time(k - 1) - kAhead;
+      std::size_t total = 0;
+      for (Clock::time_point t = t0; t < slot; t += 10ms) total += grant_all(p, t);  // keeps up
+      total += grant_all(p, slot);
+      ASSERT_EQ(total, k - 1) << "baud " << baud << " byte " << k << " early";
+      total += grant_all(p, slot + 1ns);
+      ASSERT_EQ(total, k) << "baud " << baud << " byte " << k << " late";
+    }
+  }
+}
+
+// Over 10 s of irregular polling (steps up to 13 ms, the most the line makes up), the bytes
+// written by t are exactly min{B : line_time(B) >= t - t0 + kAhead}: at t0 + 10 s, 10 s of line
+// (115 200 bytes) plus the 3 ms (35 bytes) the writer may run ahead.
+TEST(LinePacer, SaturatedWriterRunsAtExactlyTheLineRate) {
+  constexpr auto kAhead = detail::LinePacer::kAhead;
+  detail::LinePacer p(115200);
+  const Clock::time_point t0{10s};
+  p.restart_if_idle(t0);
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<std::int64_t> step_ns(0, 13'000'000);
+  std::size_t total = grant_all(p, t0);
+  EXPECT_EQ(total, 35u);
+  for (Clock::time_point t = t0; t < t0 + 10s;) {
+    t = std::min(t + std::chrono::nanoseconds(step_ns(rng)), t0 + 10s);
+    total += grant_all(p, t);
+    ASSERT_GE(p.line_time(total), t - t0 + kAhead);
+    ASSERT_LT(p.line_time(total - 1), t - t0 + kAhead);
+  }
+  EXPECT_EQ(total, 115235u);
+  EXPECT_EQ(p.line_free(), t0 + p.line_time(115235));
+}
+
+// A writer that was not scheduled for a second makes up exactly kCatchUp (10 ms) of it, plus
+// kAhead: 13 ms of line = 150 bytes at 115200 baud; the rest of the second is lost.
+TEST(LinePacer, LateWriterMakesUpExactlyKCatchUp) {
+  detail::LinePacer p(115200);
+  const Clock::time_point t0{10s};
+  p.restart_if_idle(t0);
+  EXPECT_EQ(grant_all(p, t0), 35u);
+  const Clock::time_point late = t0 + 1s;
+  EXPECT_EQ(p.line_time(149), 12934028ns);  // < 13 ms
+  EXPECT_EQ(grant_all(p, late), 150u);
+  EXPECT_EQ(p.line_free(), late - detail::LinePacer::kCatchUp + p.line_time(150));
+}
+
+TEST(LinePacer, IdleLineSavesNoCreditAndShortWritesAreRefunded) {
+  detail::LinePacer p(115200);
+  const Clock::time_point t0{10s};
+  p.restart_if_idle(t0);
+  EXPECT_EQ(grant_all(p, t0), 35u);
+  p.restart_if_idle(t0 + 1ms);  // still sending: nothing changes
+  EXPECT_EQ(p.line_free(), t0 + p.line_time(35));
+  p.restart_if_idle(t0 + 1s);  // idle since: the line starts afresh, no burst for the idle time
+  EXPECT_EQ(p.line_free(), t0 + 1s);
+  EXPECT_EQ(grant_all(p, t0 + 1s), 35u);
+  p.refund(5);  // a short write: 5 of those bytes never left
+  EXPECT_EQ(p.line_free(), t0 + 1s + p.line_time(30));
+  // Across a whole second of line time (where the pacer carries seconds into its anchor).
+  detail::LinePacer q(9600);
+  q.restart_if_idle(t0);
+  std::size_t total = 0;
+  for (Clock::time_point t = t0; t <= t0 + 1s; t += 10ms) total += grant_all(q, t);
+  EXPECT_EQ(total, 963u);  // min{B : line_time(B) >= 1.003 s}
+  q.refund(5);
+  EXPECT_EQ(q.line_free(), t0 + q.line_time(958));
+}
+
+// The PacedWriter over a kernel pty on a ManualClock: the bytes on the wire follow the clock
+// exactly (35 at t0, 150 after 10 ms, ...) however long the io_context runs meanwhile.
+TEST(PacedWriter, OnAManualClockBytesLeaveExactlyAsTheClockAdvances) {
+  boost::asio::io_context io;
+  ManualClock clock;
+  Pty p = Pty::open();
+  boost::asio::posix::stream_descriptor sd(io, p.master);
+  detail::PacedWriter w(io, 4096, 115200, &clock);
+  w.attach(&sd);
+  detail::LinePacer model(115200);
+  const Clock::time_point t0 = clock.now();
+  auto expected = [&](Clock::time_point t) {  // min{B : line_time(B) >= t - t0 + kAhead}
+    std::size_t b = 0;
+    while (model.line_time(b) < t - t0 + detail::LinePacer::kAhead) ++b;
+    return std::min<std::size_t>(b, 1000);
+  };
+  std::vector<std::byte> out(1000);
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = static_cast<std::byte>(i * 7 + 1);
+  ASSERT_TRUE(w.write(out));
+  std::vector<std::byte> in;
+  auto read_slave = [&] {
+    std::array<std::byte, 4096> buf{};
+    for (;;) {
+      pollfd pfd{p.slave, POLLIN, 0};
+      if (::poll(&pfd, 1, 0) != 1) return;
+      const ssize_t n = ::read(p.slave, buf.data(), buf.size());
+      if (n <= 0) return;
+      in.insert(in.end(), buf.begin(), buf.begin() + n);
+    }
+  };
+  for (int step = 0; w.bytes_written < out.size(); ++step) {
+    ASSERT_LT(step, 200);
+    const std::size_t want = expected(clock.now());
+    ASSERT_TRUE(run_until(io, [&] { return w.bytes_written >= want; })) << "step " << step;
+    io.run_for(2ms);  // time passes on the wall, not on the clock: nothing more may leave
+    EXPECT_EQ(w.bytes_written, want) << "step " << step;
+    read_slave();
+    clock.advance(step == 0 ? 10ms : 13ms);
+  }
+  for (int i = 0; i < 100 && in.size() < out.size(); ++i) {
+    io.run_for(1ms);
+    read_slave();
+  }
+  EXPECT_EQ(in, out);
+  ::close(p.slave);
+}
 
 TEST(StreamLink, OpenptyRoundTripInOrder) {
   boost::asio::io_context io;
@@ -96,7 +246,7 @@ TEST(StreamLink, ResynchronisesAfterGarbageAndCountsIt) {
 }
 
 // 115200 baud 8N1 = 11520 bytes/s: the pacer must neither exceed it nor waste the line. It
-// makes up at most 10 ms of scheduling latency (PacedWriter's kCatchUp), so on a loaded machine
+// makes up at most 10 ms of scheduling latency (LinePacer::kCatchUp), so on a loaded machine
 // the line loses whatever time this thread was off the CPU for longer than that: the test
 // measures those stalls (gaps between its 1 ms polls) and holds the pacer to 95 % of the line
 // rate over the time it was scheduled. Upwards the bound is exact: the line-free clock starts at

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include "argonaut/sensornet.hpp"
+#include "manual_time.hpp"
 
 using namespace argonaut::sensornet;
 using namespace std::chrono_literals;
+using sensornet_test::manual_config;
+using sensornet_test::settle;
 
 namespace {
 template <class Pred>
@@ -20,8 +23,11 @@ Address A(const char* s) {
 using Pair = std::pair<std::unique_ptr<LoopbackLink>, std::unique_ptr<LoopbackLink>>;
 }  // namespace
 
+// Routing over loopback links with the nodes on a ManualClock: no retry happens unless the test
+// steps past an ack timeout, so every forwarding counter below is exact.
 TEST(Star, MultiLevelRoutingAcrossLevelsAndCutFrames) {
   boost::asio::io_context io;
+  ManualClock clock;
   Hub root({A("root")}), h1({A("1")}), h2({A("2")});
   Pair r1 = LoopbackLink::make_pair(io), r2 = LoopbackLink::make_pair(io);
   Pair l11 = LoopbackLink::make_pair(io), l12 = LoopbackLink::make_pair(io),
@@ -33,14 +39,8 @@ TEST(Star, MultiLevelRoutingAcrossLevelsAndCutFrames) {
   h1.add_child(1, *l11.first);
   h1.add_child(2, *l12.first);
   h2.add_child(1, *l21.first);
-  NodeConfig c;
-  c.heartbeat_period = 0ms;
-  c.address = A("1.1");
-  Node n11(io, c);
-  c.address = A("1.2");
-  Node n12(io, c);
-  c.address = A("2.1");
-  Node n21(io, c);
+  Node n11(io, manual_config(A("1.1"), clock)), n12(io, manual_config(A("1.2"), clock)),
+      n21(io, manual_config(A("2.1"), clock));
   n11.add_link(*l11.second);
   n12.add_link(*l12.second);
   n21.add_link(*l21.second);
@@ -50,6 +50,11 @@ TEST(Star, MultiLevelRoutingAcrossLevelsAndCutFrames) {
   std::vector<DeliveryFailure> failed;
   n11.on_delivery_failed([&](const DeliveryFailure& f) { failed.push_back(f); });
   for (Node* n : {&n11, &n12, &n21}) n->start();
+  auto step = [&](Clock::duration d) {
+    clock.advance(d);
+    for (Node* n : {&n11, &n12, &n21}) n->poll(clock.now());
+    settle(io);
+  };
   const std::byte x{42};
   PublishOptions o;
   o.dst = A("2.1");
@@ -60,57 +65,69 @@ TEST(Star, MultiLevelRoutingAcrossLevelsAndCutFrames) {
   PublishOptions sib;
   sib.dst = A("1.2");
   ASSERT_FALSE(n11.publish(9, {&x, 1}, sib));  // sibling: through h1 only
-  ASSERT_TRUE(
-      run_until(io, [&] { return at21.size() == 1 && at12.size() == 1 && n11.pending() == 0; }));
+  settle(io);
+  ASSERT_EQ(at21.size(), 1u);
+  ASSERT_EQ(at12.size(), 1u);
+  EXPECT_EQ(n11.pending(), 0u);
   EXPECT_EQ(at21[0], A("1.1"));
   EXPECT_EQ(h1.counters().forwarded, 3u);  // 1.1->up, ->1.2, the ack coming back down
   EXPECT_EQ(root.counters().forwarded, 2u);
+  EXPECT_EQ(n11.counters().retries, 0u);
   EXPECT_TRUE(failed.empty());
   // Broadcast reaches every leaf once.
   ASSERT_FALSE(n21.publish(9, {&x, 1}));
-  ASSERT_TRUE(run_until(io, [&] { return at12.size() == 2; }));
+  settle(io);
+  EXPECT_EQ(at12.size(), 2u);
   // Cut the link to 2.1: an unreliable frame is marked cut and reported at once.
   l21.first->set_up(false);
   PublishOptions u;
   u.dst = A("2.1");
   ASSERT_FALSE(n11.publish(9, {&x, 1}, u));
-  ASSERT_TRUE(run_until(io, [&] { return failed.size() == 1; }));
+  settle(io);
+  ASSERT_EQ(failed.size(), 1u);
   EXPECT_EQ(failed[0].reason, FailReason::cut);
   EXPECT_EQ(failed[0].dst, A("2.1"));
   EXPECT_EQ(h2.counters().cut, 1u);
-  // A reliable one keeps retrying, then fails with reason `cut`.
+  // A reliable one keeps retrying (2 retries, each cut again), then fails with reason `cut`
+  // exactly at the third ack timeout.
   ASSERT_FALSE(n11.publish(9, {&x, 1}, o));
-  ASSERT_TRUE(run_until(io, [&] { return failed.size() == 2; }));
+  settle(io);
+  step(5ms);
+  step(5ms);
+  step(5ms - 1ns);
+  EXPECT_EQ(failed.size(), 1u);
+  EXPECT_EQ(n11.counters().retries, 2u);
+  EXPECT_EQ(h2.counters().cut, 4u);  // the first copy and both retries
+  step(1ns);
+  ASSERT_EQ(failed.size(), 2u);
   EXPECT_EQ(failed[1].reason, FailReason::cut);
   EXPECT_EQ(at21.size(), 1u);  // nothing was delivered through the cut
   // An address outside any subtree: no route, cut at the root.
   PublishOptions nowhere;
   nowhere.dst = A("7.7");
   ASSERT_FALSE(n11.publish(9, {&x, 1}, nowhere));
-  ASSERT_TRUE(run_until(io, [&] { return failed.size() == 3; }));
+  settle(io);
+  ASSERT_EQ(failed.size(), 3u);
   EXPECT_EQ(root.counters().cut, 1u);
   // The link returns: traffic flows again.
   l21.first->set_up(true);
   ASSERT_FALSE(n11.publish(9, {&x, 1}, o));
-  ASSERT_TRUE(run_until(io, [&] { return at21.size() == 2; }));
+  settle(io);
+  EXPECT_EQ(at21.size(), 2u);
+  EXPECT_EQ(n11.pending(), 0u);
 }
 
 TEST(Star, SingleLevelWithCentralCore) {
   boost::asio::io_context io;
+  ManualClock clock;
   Hub hub({A("root")});
   Pair core = LoopbackLink::make_pair(io), p1 = LoopbackLink::make_pair(io),
        p2 = LoopbackLink::make_pair(io);
   hub.add_local(*core.first);
   hub.add_child(1, *p1.first);
   hub.add_child(2, *p2.first);
-  NodeConfig c;
-  c.heartbeat_period = 0ms;
-  c.address = A("root");
-  Node central(io, c);
-  c.address = A("1");
-  Node s1(io, c);
-  c.address = A("2");
-  Node s2(io, c);
+  Node central(io, manual_config(A("root"), clock)), s1(io, manual_config(A("1"), clock)),
+      s2(io, manual_config(A("2"), clock));
   central.add_link(*core.second);
   s1.add_link(*p1.second);
   s2.add_link(*p2.second);
@@ -128,8 +145,12 @@ TEST(Star, SingleLevelWithCentralCore) {
     ASSERT_FALSE(s1.publish(1, {&x, 1}, to_core));
     ASSERT_FALSE(s1.publish(1, {&x, 1}, to_s2));
   }
-  ASSERT_TRUE(run_until(io, [&] { return at_core == 10 && at_s2 == 10 && s1.pending() == 0; }));
+  settle(io);
+  EXPECT_EQ(at_core, 10);
+  EXPECT_EQ(at_s2, 10);
+  EXPECT_EQ(s1.pending(), 0u);
   EXPECT_EQ(hub.counters().local, 10u);
+  EXPECT_EQ(hub.counters().forwarded, 30u);  // 10 to s2, 20 acks back to s1
 }
 
 TEST(Star, BadHubConfigurationIsRefused) {
