@@ -174,6 +174,7 @@ void TelemetryServer::accept() {
                                            (std::to_integer<unsigned>(v.payload[i + 1]) << 8)));
           raw->all = raw->subjects.empty();
           raw->subscribed = true;
+          ++counters_.subscriptions;
         });
         clients_.push_back(std::move(c));
         raw->link.start();

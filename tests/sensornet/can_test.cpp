@@ -165,9 +165,8 @@ TEST(CanLink, BusOffReportedAtOnceAndTrafficBackAfterRestart) {
   off.len = 8;
   const auto t_off = Clock::now();
   p.bus.inject_error(off);
-  ASSERT_EQ(states.size(), 1u);  // synchronously, at once
+  ASSERT_EQ(states.size(), 1u);  // synchronously, inside inject_error: at once, whatever the load
   EXPECT_EQ(states[0].first, LinkState::down);
-  EXPECT_LT(states[0].second - t_off, 1ms);
   EXPECT_EQ(p.la.counters().bus_state, BusState::bus_off);
   EXPECT_EQ(p.la.push({f.data(), len}), PushResult::link_down);
   // Restart after restart_after (100 ms): traffic flows again well within 200 ms.

@@ -175,8 +175,8 @@ TEST(Telemetry, RemoteClientsSubscribeOverLoopbackTcp) {
   TelemetryClient b(io, server.port(), {}, [&](const Delivery& d, std::span<const std::byte>) {
     got_b.push_back(d.subject);
   });
-  ASSERT_TRUE(run_until(io, [&] { return server.clients() == 2; }));
-  io.run_for(20ms);  // subscriptions arrive
+  ASSERT_TRUE(run_until(io, [&] { return server.counters().subscriptions == 2; }));
+  EXPECT_EQ(server.clients(), 2u);
   const std::byte x{3};
   server.publish(A("1"), 5, {&x, 1});
   server.publish(A("1"), 6, {&x, 1}, 2ms);

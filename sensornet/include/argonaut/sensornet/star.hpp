@@ -71,6 +71,7 @@ struct TelemetryCounters {
   std::uint64_t forwarded = 0;
   std::uint64_t dropped = 0;  ///< a slow client's queue was full: counted, never blocks the robot
   std::uint64_t bad_requests = 0;
+  std::uint64_t subscriptions = 0;  ///< subscribe requests taken (a client may resubscribe)
 };
 
 class TelemetryServer {
