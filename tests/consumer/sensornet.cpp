@@ -1,4 +1,5 @@
-// Consumer of argonaut::sensornet alone: COBS and CRC (Boost.Asio headers come with the target).
+// Consumer of argonaut::sensornet alone: COBS, CRC and a node on a ManualClock (Boost.Asio headers
+// come with the target).
 #include <argonaut/sensornet.hpp>
 
 #include <array>
@@ -16,6 +17,17 @@ int main() {
   boost::asio::io_context io;
   auto [a, b] = LoopbackLink::make_pair(io);
   if (!a || !b) return 1;
+  // The clock seam: a node on a ManualClock, stepped by poll() (steady_time() is the default).
+  ManualClock clock;
+  NodeConfig c;
+  c.tick = std::chrono::microseconds{0};
+  c.clock = &clock;
+  Node node(io, c);
+  node.add_link(*a);
+  node.start();
+  clock.advance(std::chrono::seconds(1));
+  node.poll(clock.now());  // sends the first heartbeat
+  if (a->counters().frames_tx != 1 || steady_time().now() == Clock::time_point{}) return 1;
   std::puts("consumer_sensornet: ok");
   return 0;
 }
