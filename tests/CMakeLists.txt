@@ -25,10 +25,14 @@ function(argonaut_test name)
   else()
     set(labels unit ${ARG_LABELS})
   endif()
-  # gtest_discover_tests flattens PROPERTIES, so a list value needs its ';' escaped.
-  string(REPLACE ";" "\\;" labels "${labels}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}"
-                       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  # Labels are set after discovery: gtest_discover_tests(PROPERTIES LABELS "a;b") keeps only
+  # the first label (CMake 3.25 re-splits the list when it writes the test file), so a file
+  # included after its own sets every label on the tests it found (${name}_TESTS).
+  set(label_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  file(WRITE ${label_file}
+       "if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${labels}\")\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${label_file})
 endfunction()
 
 # argonaut_alloc_test(<name> SOURCES ... LIBS ...): a test that counts allocations with the
