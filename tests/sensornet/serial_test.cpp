@@ -335,7 +335,7 @@ TEST(StreamLink, ReconnectsWhenSocatDiesAndReturns) {
   ASSERT_TRUE(run_until(
       io, [&] { return rig.down_at != Clock::time_point{}; }, 1000ms));
   const auto detect = rig.down_at - killed;
-  EXPECT_LT(detect, 10ms) << "unplug detection took "
+  EXPECT_LT(detect, kDetectLimit) << "unplug detection took "
                           << std::chrono::duration_cast<std::chrono::microseconds>(detect).count()
                           << " us";
   EXPECT_EQ(la.state(), LinkState::down);
@@ -347,7 +347,7 @@ TEST(StreamLink, ReconnectsWhenSocatDiesAndReturns) {
   while (rig.got == before && Clock::now() < end) rig.pump(1ms);
   ASSERT_GT(rig.got, before);
   const auto resume = rig.delivered_at - back;
-  EXPECT_LT(resume, 100ms) << "resume took "
+  EXPECT_LT(resume, kResumeLimit) << "resume took "
                            << std::chrono::duration_cast<std::chrono::microseconds>(resume).count()
                            << " us";
   EXPECT_GE(la.counters().reconnects, 1u);
