@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <array>
+#include <climits>
 #include <cmath>
 #include <thread>
 
@@ -43,6 +45,8 @@ DeviceInfo info_of(PaDeviceIndex i) {
   out.max_input_channels = d->maxInputChannels;
   out.max_output_channels = d->maxOutputChannels;
   out.default_rate_hz = d->defaultSampleRate;
+  out.default_input = i == Pa_GetDefaultInputDevice();
+  out.default_output = i == Pa_GetDefaultOutputDevice();
   return out;
 }
 
@@ -53,10 +57,17 @@ std::vector<DeviceInfo> devices_now() {
   return out;
 }
 
+bool usable(const DeviceInfo& d, bool input) {
+  return input ? d.max_input_channels > 0 : d.max_output_channels > 0;
+}
+
 std::optional<DeviceInfo> find_now(std::string_view name, bool input) {
-  auto usable = [input](const DeviceInfo& d) {
-    return input ? d.max_input_channels > 0 : d.max_output_channels > 0;
-  };
+  if (const auto index = parse_device_index(name)) {
+    if (*index >= Pa_GetDeviceCount()) return std::nullopt;
+    DeviceInfo d = info_of(*index);
+    if (!usable(d, input)) return std::nullopt;
+    return d;
+  }
   if (name.empty()) {
     const PaDeviceIndex i = input ? Pa_GetDefaultInputDevice() : Pa_GetDefaultOutputDevice();
     if (i == paNoDevice) return std::nullopt;
@@ -65,10 +76,29 @@ std::optional<DeviceInfo> find_now(std::string_view name, bool input) {
   const std::string want = lower(name);
   const auto all = devices_now();
   for (const auto& d : all)
-    if (usable(d) && lower(d.name) == want) return d;
+    if (usable(d, input) && lower(d.name) == want) return d;
   for (const auto& d : all)
-    if (usable(d) && lower(d.name).find(want) != std::string::npos) return d;
+    if (usable(d, input) && lower(d.name).find(want) != std::string::npos) return d;
   return std::nullopt;
+}
+
+// find_now, or a DeviceError that says why nothing was selected.
+DeviceInfo select_now(std::string_view spec, bool input, const char* who) {
+  if (auto d = find_now(spec, input)) return *d;
+  const char* side = input ? "input" : "output";
+  const std::string prefix = std::string(who) + ": ";
+  if (const auto index = parse_device_index(spec)) {
+    const PaDeviceIndex n = Pa_GetDeviceCount();
+    if (*index >= n)
+      throw DeviceError(prefix + "no device with index " + std::string(spec) + " (PortAudio sees " +
+                        std::to_string(std::max<PaDeviceIndex>(n, 0)) + " device(s)" +
+                        (n > 0 ? ", 0-" + std::to_string(n - 1) : std::string()) + ")");
+    const DeviceInfo d = info_of(*index);
+    throw DeviceError(prefix + "device " + std::to_string(*index) + " \"" + d.name + "\" has no " +
+                      side + " channels");
+  }
+  if (spec.empty()) throw DeviceError(prefix + "there is no default " + side + " device");
+  throw DeviceError(prefix + "no " + side + " device matches \"" + std::string(spec) + "\"");
 }
 
 void check_config(const LiveConfig& c) {
@@ -148,7 +178,7 @@ struct TimeAnchor {
 
 struct AtomicCounters {
   std::atomic<std::uint64_t> callbacks{0}, input_overflows{0}, input_underflows{0},
-      output_underflows{0}, output_overflows{0}, ring_overruns{0};
+      output_underflows{0}, output_overflows{0}, ring_overruns{0}, ring_overrun_events{0};
 
   void flags(PaStreamCallbackFlags f) noexcept {
     callbacks.fetch_add(1, std::memory_order_relaxed);
@@ -165,6 +195,7 @@ struct AtomicCounters {
     c.output_underflows = output_underflows.load(std::memory_order_relaxed);
     c.output_overflows = output_overflows.load(std::memory_order_relaxed);
     c.ring_overruns = ring_overruns.load(std::memory_order_relaxed);
+    c.ring_overrun_events = ring_overrun_events.load(std::memory_order_relaxed);
     return c;
   }
 };
@@ -174,6 +205,21 @@ std::size_t ring_frames(const LiveConfig& c) {
 }
 
 }  // namespace
+
+std::optional<int> parse_device_index(std::string_view spec) noexcept {
+  if (spec.empty()) return std::nullopt;
+  long long value = 0;
+  for (const char c : spec) {
+    if (c < '0' || c > '9') return std::nullopt;
+    value = std::min<long long>(value * 10 + (c - '0'), INT_MAX);
+  }
+  return static_cast<int>(value);
+}
+
+DeviceInfo select_device(std::string_view spec, bool input) {
+  PaSession session;
+  return select_now(spec, input, "audio");
+}
 
 std::vector<DeviceInfo> list_devices() {
   PaSession session;
@@ -187,6 +233,41 @@ std::optional<DeviceInfo> find_device(std::string_view name_substring, bool inpu
 
 // ---- LiveInput --------------------------------------------------------------------------------
 
+// Where the ring dropped frames: `frames` frames of the device's stream are missing just before
+// ring frame `ring_pos`. A fixed single-producer single-consumer queue: the callback pushes, the
+// reader pops, neither allocates nor locks.
+struct Gap {
+  std::uint64_t ring_pos = 0;
+  std::uint64_t frames = 0;
+};
+
+struct GapQueue {
+  static constexpr std::uint32_t kSize = 64;  // a power of two
+  std::array<Gap, kSize> slots{};
+  std::atomic<std::uint32_t> write{0}, read{0};
+
+  bool push(const Gap& g) noexcept {  // producer
+    const std::uint32_t w = write.load(std::memory_order_relaxed);
+    if (w - read.load(std::memory_order_acquire) == kSize) return false;
+    slots[w & (kSize - 1)] = g;
+    write.store(w + 1, std::memory_order_release);
+    return true;
+  }
+  const Gap* front() const noexcept {  // consumer
+    const std::uint32_t r = read.load(std::memory_order_relaxed);
+    if (write.load(std::memory_order_acquire) == r) return nullptr;
+    return &slots[r & (kSize - 1)];
+  }
+  void pop() noexcept { read.store(read.load(std::memory_order_relaxed) + 1, std::memory_order_release); }
+  std::uint64_t queued_frames() const noexcept {  // consumer
+    std::uint64_t sum = 0;
+    const std::uint32_t w = write.load(std::memory_order_acquire);
+    for (std::uint32_t r = read.load(std::memory_order_relaxed); r != w; ++r)
+      sum += slots[r & (kSize - 1)].frames;
+    return sum;
+  }
+};
+
 struct LiveInput::Impl {
   PaSession session;
   LiveConfig config;
@@ -195,12 +276,18 @@ struct LiveInput::Impl {
   PlanarRing ring;
   AtomicCounters counters;
   TimeAnchor anchor;
+  GapQueue gaps;
   std::atomic<std::int64_t> callback_frames{0};  // frames delivered by the device so far
+  // Callback side: the run of dropped frames being counted, not yet pushed. Pushed before the
+  // ring takes another frame, so that the reader sees a gap before the frames after it.
+  Gap open_gap{};
   // Worker side.
   std::vector<std::vector<float>> block;
   std::vector<float*> write_ptrs;
   std::vector<const float*> read_ptrs;
   BlockView view{};
+  std::int64_t stream_next = 0;     // stream index of the next frame read() hands out
+  std::uint64_t silence_left = 0;   // frames of a dropped run still to hand out as silence
 
   Impl(const LiveConfig& c, DeviceInfo d)
       : config(c),
@@ -210,6 +297,15 @@ struct LiveInput::Impl {
         write_ptrs(c.channels),
         read_ptrs(c.channels) {}
 
+  void drop(std::size_t frames) noexcept {  // callback side
+    if (open_gap.frames == 0) {
+      open_gap.ring_pos = ring.written();
+      counters.ring_overrun_events.fetch_add(1, std::memory_order_relaxed);
+    }
+    open_gap.frames += frames;
+    counters.ring_overruns.fetch_add(frames, std::memory_order_relaxed);
+  }
+
   static int callback(const void* input, void* /*output*/, unsigned long frames,
                       const PaStreamCallbackTimeInfo* time, PaStreamCallbackFlags flags,
                       void* user) {
@@ -218,21 +314,68 @@ struct LiveInput::Impl {
     const std::int64_t first = self->callback_frames.load(std::memory_order_relaxed);
     if (time) self->anchor.publish(first, time->inputBufferAdcTime);
     const std::size_t n = static_cast<std::size_t>(frames);
+    // A pending gap goes into the queue before any frame after it; while it cannot (the ring is
+    // still full, or 64 gaps wait unread) the whole buffer joins it, so positions stay exact.
+    if (self->open_gap.frames > 0) {
+      if (self->ring.writable() > 0 && self->gaps.push(self->open_gap)) {
+        self->open_gap = Gap{};
+      } else {
+        self->drop(n);
+        self->callback_frames.store(first + static_cast<std::int64_t>(n), std::memory_order_relaxed);
+        return paContinue;
+      }
+    }
     const std::size_t wrote =
         self->ring.write_interleaved(static_cast<const float*>(input), self->config.channels, n);
-    if (wrote < n) self->counters.ring_overruns.fetch_add(n - wrote, std::memory_order_relaxed);
+    if (wrote < n) self->drop(n - wrote);
     self->callback_frames.store(first + static_cast<std::int64_t>(n), std::memory_order_relaxed);
     return paContinue;
+  }
+
+  // Frames read() can hand out now. The ring is read before the gap queue: a gap is pushed
+  // before the frames after it, so every gap among the frames counted here is seen.
+  std::uint64_t ready() const noexcept {
+    const std::uint64_t in_ring = ring.readable();
+    return in_ring + silence_left + gaps.queued_frames();
+  }
+
+  // Fills block[.][0, n) from the ring and the silence of dropped runs, in stream order.
+  void fill(std::size_t n) noexcept {
+    std::size_t filled = 0;
+    while (filled < n) {
+      if (silence_left > 0) {
+        const std::size_t k = static_cast<std::size_t>(std::min<std::uint64_t>(silence_left, n - filled));
+        for (auto& ch : block) std::fill(ch.begin() + static_cast<std::ptrdiff_t>(filled),
+                                         ch.begin() + static_cast<std::ptrdiff_t>(filled + k), 0.0f);
+        silence_left -= k;
+        filled += k;
+        continue;
+      }
+      const std::uint64_t in_ring = ring.readable();
+      const std::uint64_t at = ring.consumed();
+      std::uint64_t limit = in_ring;
+      if (const Gap* g = gaps.front()) {
+        if (g->ring_pos <= at) {
+          silence_left = g->frames;
+          gaps.pop();
+          continue;
+        }
+        limit = std::min<std::uint64_t>(limit, g->ring_pos - at);
+      }
+      const std::size_t k = static_cast<std::size_t>(std::min<std::uint64_t>(limit, n - filled));
+      if (k == 0) break;  // not reached: ready() >= n was checked
+      for (std::size_t c = 0; c < block.size(); ++c) write_ptrs[c] = block[c].data() + filled;
+      filled += ring.read_planar(write_ptrs.data(), k);
+    }
   }
 };
 
 LiveInput::LiveInput(const LiveConfig& config) {
   check_config(config);
   PaSession probe;
-  const auto dev = find_now(config.device, true);
-  if (!dev) throw DeviceError("LiveInput: no input device matches \"" + config.device + "\"");
-  impl_ = std::make_unique<Impl>(config, *dev);
-  impl_->stream = open_stream(*dev, config, true, &Impl::callback, impl_.get(), "LiveInput");
+  const DeviceInfo dev = select_now(config.device, true, "LiveInput");
+  impl_ = std::make_unique<Impl>(config, dev);
+  impl_->stream = open_stream(dev, config, true, &Impl::callback, impl_.get(), "LiveInput");
 }
 
 LiveInput::~LiveInput() {
@@ -250,6 +393,10 @@ void LiveInput::stop() noexcept {
   if (impl_->stream && Pa_IsStreamActive(impl_->stream) == 1) Pa_StopStream(impl_->stream);
 }
 
+bool LiveInput::running() const noexcept {
+  return impl_->stream && Pa_IsStreamActive(impl_->stream) == 1;
+}
+
 const BlockView* LiveInput::read(std::size_t hop_frames, std::chrono::milliseconds timeout) {
   Impl& m = *impl_;
   if (hop_frames == 0 || hop_frames > m.block.front().size())
@@ -259,22 +406,17 @@ const BlockView* LiveInput::read(std::size_t hop_frames, std::chrono::millisecon
   const auto nap = std::chrono::microseconds(std::clamp<std::int64_t>(
       static_cast<std::int64_t>(2.5e5 * static_cast<double>(hop_frames) / m.config.sample_rate_hz),
       200, 5000));
-  while (m.ring.readable() < hop_frames) {
+  while (m.ready() < hop_frames) {
     if (std::chrono::steady_clock::now() >= deadline) return nullptr;
     std::this_thread::sleep_for(nap);
   }
-  const auto first = static_cast<std::int64_t>(m.ring.consumed());
-  for (std::size_t c = 0; c < m.block.size(); ++c) m.write_ptrs[c] = m.block[c].data();
-  m.ring.read_planar(m.write_ptrs.data(), hop_frames);
+  m.fill(hop_frames);
   for (std::size_t c = 0; c < m.block.size(); ++c) m.read_ptrs[c] = m.block[c].data();
   m.view.channel = std::span<const float* const>(m.read_ptrs.data(), m.read_ptrs.size());
   m.view.frames = hop_frames;
   m.view.sample_rate_hz = m.config.sample_rate_hz;
-  // Ring frames dropped by overruns are not in the ring: the block's index in the device's
-  // stream is its ring index plus the frames dropped so far (exact while no overrun is in it).
-  const auto dropped =
-      static_cast<std::int64_t>(m.counters.ring_overruns.load(std::memory_order_relaxed));
-  m.view.first_frame = first + dropped;
+  m.view.first_frame = m.stream_next;
+  m.stream_next += static_cast<std::int64_t>(hop_frames);
   std::int64_t anchor_frame = 0;
   double anchor_time = 0;
   m.view.has_t0 = false;
@@ -294,7 +436,7 @@ const BlockView* LiveInput::read(std::size_t hop_frames, std::chrono::millisecon
 }
 
 std::size_t LiveInput::available() const noexcept {
-  return impl_->ring.readable();
+  return static_cast<std::size_t>(impl_->ready());
 }
 LiveCounters LiveInput::counters() const noexcept {
   return impl_->counters.snapshot();
@@ -344,10 +486,9 @@ struct LiveOutput::Impl {
 LiveOutput::LiveOutput(const LiveConfig& config) {
   check_config(config);
   PaSession probe;
-  const auto dev = find_now(config.device, false);
-  if (!dev) throw DeviceError("LiveOutput: no output device matches \"" + config.device + "\"");
-  impl_ = std::make_unique<Impl>(config, *dev);
-  impl_->stream = open_stream(*dev, config, false, &Impl::callback, impl_.get(), "LiveOutput");
+  const DeviceInfo dev = select_now(config.device, false, "LiveOutput");
+  impl_ = std::make_unique<Impl>(config, dev);
+  impl_->stream = open_stream(dev, config, false, &Impl::callback, impl_.get(), "LiveOutput");
 }
 
 LiveOutput::~LiveOutput() {

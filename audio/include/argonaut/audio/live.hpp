@@ -32,18 +32,31 @@ struct DeviceInfo {
   int max_input_channels = 0;
   int max_output_channels = 0;
   double default_rate_hz = 0;
+  bool default_input = false;   ///< PortAudio's default input device
+  bool default_output = false;  ///< PortAudio's default output device
 };
 
 /// Every device PortAudio sees. @throws DeviceError if PortAudio cannot initialise.
 [[nodiscard]] std::vector<DeviceInfo> list_devices();
 
-/// The first device whose name contains `name_substring` (case-insensitive) and that has input
-/// (input == true) or output channels; an exact name match wins over a substring match. An
-/// empty substring gives the default device. std::nullopt when none matches.
-[[nodiscard]] std::optional<DeviceInfo> find_device(std::string_view name_substring, bool input);
+/// A device spec that is all ASCII digits ("0", "12") names a PortAudio device index: its
+/// value (INT_MAX when it does not fit an int, so that it names no device). Anything else
+/// (empty, a sign, a space, a letter) is a name: std::nullopt. No PortAudio call.
+[[nodiscard]] std::optional<int> parse_device_index(std::string_view spec) noexcept;
+
+/// `spec` all digits: the device with that index, if it has input (input == true) or output
+/// channels. Otherwise the first device whose name contains `spec` (case-insensitive) and that
+/// has them; an exact name match wins over a substring match. An empty spec gives the default
+/// device. std::nullopt when none matches.
+[[nodiscard]] std::optional<DeviceInfo> find_device(std::string_view spec, bool input);
+
+/// As find_device, but a spec that selects nothing throws DeviceError saying why: no device with
+/// that index (and the valid range), the device has no input/output channels, or no name
+/// matches. @throws DeviceError (also if PortAudio cannot initialise).
+[[nodiscard]] DeviceInfo select_device(std::string_view spec, bool input);
 
 struct LiveConfig {
-  std::string device;                 ///< name substring; empty: the default device
+  std::string device;                 ///< index or name substring (find_device); empty: default
   std::size_t channels = 1;           ///< >= 1
   double sample_rate_hz = 48000;      ///< > 0
   std::size_t frames_per_buffer = 0;  ///< device buffer; 0 lets PortAudio choose
@@ -59,6 +72,7 @@ struct LiveCounters {
   std::uint64_t output_underflows = 0;  ///< paOutputUnderflow, or the ring ran dry mid-play
   std::uint64_t output_overflows = 0;   ///< paOutputOverflow
   std::uint64_t ring_overruns = 0;      ///< frames dropped because the reader fell behind
+  std::uint64_t ring_overrun_events = 0;  ///< separate runs of such dropped frames
 };
 
 /// Captures from an input device. The callback deinterleaves into the ring; read() cuts hops.
@@ -77,11 +91,19 @@ class LiveInput {
   /// one block: first_frame counts frames since start(), t0 is the ADC time of the first frame
   /// (from PortAudio's inputBufferAdcTime, mapped to steady_clock), has_t0 true. nullptr on
   /// timeout. The view is valid until the next read(). Worker-side, not for the callback.
+  /// Frames the ring dropped because the reader fell behind (counters().ring_overruns) come
+  /// back as silence in their place, so blocks stay contiguous and first_frame stays on the
+  /// device's sample clock. (A device overflow loses frames PortAudio does not count: after one,
+  /// first_frame lags the device clock by what was lost; counters().input_overflows.)
   /// @throws std::invalid_argument if hop_frames is 0 or more than half the ring.
   const BlockView* read(std::size_t hop_frames,
                         std::chrono::milliseconds timeout = std::chrono::milliseconds(1000));
 
+  /// Frames read() can hand out now without waiting (ring frames plus silence for drops).
   [[nodiscard]] std::size_t available() const noexcept;
+  /// True while the stream runs: false before start(), after stop(), and once PortAudio ended
+  /// it (a device error, a device gone); the reader then stops waiting and says so.
+  [[nodiscard]] bool running() const noexcept;
   [[nodiscard]] LiveCounters counters() const noexcept;
   [[nodiscard]] double sample_rate_hz() const noexcept;
   [[nodiscard]] std::size_t channels() const noexcept;
