@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -14,7 +15,9 @@
 
 #include "command.hpp"
 #include "file_source.hpp"
+#include "interrupt.hpp"
 #include "listen_hooks.hpp"
+#include "live_source.hpp"
 #include "phoneme_cli.hpp"
 #include "text_escape.hpp"
 
@@ -27,6 +30,8 @@ struct ListenOptions {
   bool json = false;
   int channel = -1;  ///< --channel: the only channel listened to; -1: every channel
   std::vector<std::string> files;
+  LiveOptions live;        ///< --live and its companions
+  std::string array_path;  ///< --array (read from the extras' option): the default --channels
   ListenExtras extras;
 };
 
@@ -265,8 +270,10 @@ class ChannelMerge {
 // --channel picks one.
 constexpr std::size_t kMaxListenChannels = 8;
 
+// `report_counters`: a device or a stream, whose anomalies are the point (--json ends with
+// their object); a file has none.
 int listen_source(const ListenOptions& options, const std::vector<phonemes::Profile>& profiles,
-                  BlockSource& source) {
+                  BlockSource& source, bool report_counters) {
   const std::string file = source.name();
   const std::size_t channels = source.channels();
   // The channels listened to: --channel, else channel 0 under --array (the direction path
@@ -310,21 +317,58 @@ int listen_source(const ListenOptions& options, const std::vector<phonemes::Prof
       taps.back()->channel = c;
     }
   if (o.extras.begin_file) o.extras.begin_file(source);
+  CounterReport report("listen", source);
   while (const audio::BlockView* block = source.next()) {
     if (o.extras.on_block) o.extras.on_block(*block);
     for (std::size_t i = 0; i < receivers.size(); ++i) receivers[i]->process(*block, *taps[i]);
     const std::int64_t read_to = block->first_frame + static_cast<std::int64_t>(block->frames);
     merge.advance(read_to);
     printer.advance(static_cast<double>(read_to) / block->sample_rate_hz);
+    report.poll(read_to);
   }
+  // The end of the input, --seconds, or Ctrl-C: the frame still in the receivers is decoded.
   for (std::size_t i = 0; i < receivers.size(); ++i) receivers[i]->flush(*taps[i]);
   merge.finish();
   printer.finish();
+  if (report_counters) {
+    report.finish();
+    if (o.json) {
+      std::puts(report.json().dump().c_str());
+      std::fflush(stdout);
+    }
+  }
   // A cut file or stream: the messages before the cut were decoded; say what is missing.
   if (const std::string warning = source.warning(); !warning.empty())
     std::fprintf(stderr, "argonaut listen: %s: warning: %s; messages after that are lost\n",
                  file.c_str(), warning.c_str());
   return kOk;
+}
+
+// The microphones an array file describes ({"mics": [...]}); the file was read and checked by
+// the --array extras already, so this only counts.
+std::size_t array_microphones(const std::string& path) {
+  std::ifstream in(path);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_object() && j.contains("mics") && j["mics"].is_array() && !j["mics"].empty())
+    return j["mics"].size();
+  throw InputError("--array " + path + ": no \"mics\" list to take the channel count from");
+}
+
+int listen_live(const ListenOptions& o, const std::vector<phonemes::Profile>& profiles) {
+  const std::size_t channels = o.live.channels > 0        ? o.live.channels
+                               : !o.array_path.empty() ? array_microphones(o.array_path)
+                                                       : 1;
+  install_stop_handler();
+  LiveSource source(o.live, channels);
+  std::fprintf(stderr, "argonaut listen: listening on %s (%.0f Hz, %zu channel(s)); %s\n",
+               source.name().c_str(), source.sample_rate_hz(), source.channels(),
+               o.live.seconds > 0 ? "stops after --seconds or Ctrl-C" : "Ctrl-C stops");
+  try {
+    return listen_source(o, profiles, source, true);
+  } catch (const std::invalid_argument& e) {
+    // A refused combination (--channel past the device's channels): an input error, exit 1.
+    throw InputError(source.name() + ": " + e.what());
+  }
 }
 
 int run_listen(const ListenOptions& o) {
@@ -340,11 +384,12 @@ int run_listen(const ListenOptions& o) {
       start = comma + 1;
     }
   }
+  if (o.live.live) return listen_live(o, profiles);
   int code = kOk;
   for (const auto& file : o.files) {
     try {
       FileSource source(file);
-      listen_source(o, profiles, source);
+      listen_source(o, profiles, source, source.is_stream());
     } catch (const audio::FileError& e) {
       std::fprintf(stderr, "argonaut listen: %s\n", e.what());
       code = kInputError;
@@ -377,7 +422,14 @@ const Registrar registrar{Command{
           "Examples:\n"
           "  argonaut listen hello.wav\n"
           "  argonaut listen --json --profile default,default@1 room.wav   (two bands at once)\n"
-          "  argonaut say --out - hi | argonaut listen -");
+          "  argonaut say --out - hi | argonaut listen -\n"
+          "Live (--live: a microphone through PortAudio, `argonaut devices` lists them):\n"
+          "  listen --live [--device D] [--rate HZ] [--channels N] [--array A.json] [--json]\n"
+          "Each message is printed as it is decoded; Ctrl-C (or --seconds S of audio) stops:\n"
+          "the frame being heard is decoded, the device closed, exit 0. Device overflows and\n"
+          "underflows go to standard error as they happen and at the end; with --json (also\n"
+          "for standard input) the last line is {\"source\", \"overflows\", \"underflows\",\n"
+          "\"frames_lost\"}. A device that cannot be opened or fails: exit 1.");
       cmd->add_option("--profile,-p", options->profiles,
                       "Profile(s) to listen for; several as a comma list or repeated option");
       cmd->add_option("--alphabet,-a", options->alphabet, "Letter mode with this alphabet");
@@ -387,9 +439,19 @@ const Registrar registrar{Command{
                       "channel (up to 8), each message printed once")
           ->check(CLI::Range(0, 1023));
       add_listen_extras(*cmd, options->extras);
-      cmd->add_option("files", options->files, "Input files (- for standard input)")->required();
-      cmd->callback([options, &exit_code] {
+      add_live_options(*cmd, options->live);
+      cmd->add_option("files", options->files, "Input files (- for standard input); none with --live");
+      cmd->callback([options, cmd, &exit_code] {
         exit_code = run_guarded("listen", [&] {
+          if (options->live.live && !options->files.empty())
+            throw UsageError("--live reads a device: give no input files with it");
+          if (!options->live.live && options->files.empty())
+            throw UsageError("give input files (- for standard input), or --live");
+          if (!options->live.live)
+            for (const char* name : {"--device", "--rate", "--channels", "--seconds"})
+              if (cmd->count(name) > 0) throw UsageError(std::string(name) + " needs --live");
+          if (const CLI::Option* array = cmd->get_option_no_throw("--array"))
+            if (array->count() > 0) options->array_path = array->as<std::string>();
           if (options->extras.prepare) options->extras.prepare();
           return run_listen(*options);
         });

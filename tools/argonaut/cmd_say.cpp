@@ -7,9 +7,11 @@
 #include <stdexcept>
 
 #include <argonaut/audio/file.hpp>
+#include <argonaut/audio/live.hpp>
 #include <argonaut/phonemes.hpp>
 
 #include "command.hpp"
+#include "live_source.hpp"
 #include "phoneme_cli.hpp"
 
 namespace argonaut::tools {
@@ -22,6 +24,8 @@ struct SayOptions {
   int to = phonemes::kBroadcast;
   double rate_hz = 48000;
   std::string out;
+  bool play = false;   ///< --play: on the speaker (LiveOutput)
+  std::string device;  ///< --device for --play
   std::string format = "pcm16";
   double gap_s = 0.2;
   int message_id = -1;  ///< -1: a random one
@@ -29,11 +33,43 @@ struct SayOptions {
 };
 
 constexpr double kMaxGapS = 10;  ///< --gap limit
+/// The speaker's buffer (PortAudio's suggested latency) for --play: a message is not a
+/// conversation turn to the millisecond, and a deep buffer rides out a busy machine without
+/// output underflows (gaps in the sound that would damage the frames).
+constexpr double kPlayLatencyS = 0.2;
+
+// Opens the speaker: one channel, or two when the device takes no mono stream (many hw:
+// devices); the mono sound goes to every channel. @throws audio::DeviceError.
+std::unique_ptr<audio::LiveOutput> open_speaker(const SayOptions& o) {
+  audio::LiveConfig c;
+  c.device = o.device;
+  c.channels = 1;
+  c.sample_rate_hz = o.rate_hz;
+  c.latency_s = kPlayLatencyS;
+  try {
+    try {
+      return std::make_unique<audio::LiveOutput>(c);
+    } catch (const audio::DeviceError&) {
+      const auto d = audio::find_device(o.device, false);
+      if (!d || d->max_output_channels < 2) throw;
+      c.channels = 2;
+      return std::make_unique<audio::LiveOutput>(c);
+    }
+  } catch (const audio::DeviceError& e) {
+    throw audio::DeviceError(device_hint(e.what()));
+  }
+}
+
+void write_sound(const SayOptions& o, const phonemes::Profile& profile,
+                 const std::vector<phonemes::Message>& frames, audio::SampleFormat format,
+                 std::size_t gap, std::size_t total);
 
 int run_say(const SayOptions& o) {
+  if (o.out.empty() && !o.play)
+    throw UsageError("say writes --out FILE, plays with --play, or both: neither was given");
   // Refuse a name write_file cannot write before any work (it would otherwise be WAV data
   // under, say, an .mp3 name).
-  if (!audio::container_for(o.out))
+  if (!o.out.empty() && !audio::container_for(o.out))
     throw std::invalid_argument("--out " + o.out +
                                 ": cannot write this kind of file; say writes .wav, .flac or - "
                                 "(WAV on standard output)");
@@ -63,6 +99,39 @@ int run_say(const SayOptions& o) {
   std::size_t total = 0;
   for (std::size_t i = 0; i < frames.size(); ++i)
     total += (i > 0 ? gap : 0) + phonemes::synthesized_frames(profile, frames[i], o.rate_hz);
+  // The speaker first: a device that cannot be opened fails the command before any output.
+  std::unique_ptr<audio::LiveOutput> speaker;
+  if (o.play) speaker = open_speaker(o);
+  if (!o.out.empty()) write_sound(o, profile, frames, format, gap, total);
+  if (speaker) {
+    // A frame at a time (the gap before it, then its sound): memory stays that of one frame.
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      audio::Buffer sound = phonemes::synthesize(profile, frames[i], o.rate_hz);
+      if (i > 0)
+        sound.channel[0].insert(sound.channel[0].begin(), gap, 0.0f);
+      try {
+        speaker->play(sound);
+      } catch (const audio::DeviceError& e) {
+        throw audio::DeviceError(device_hint(e.what()));
+      }
+    }
+    const audio::LiveCounters c = speaker->counters();
+    if (c.output_underflows > 0 || c.output_overflows > 0)
+      std::fprintf(stderr,
+                   "argonaut say: warning: %llu output underflow(s) on device \"%s\": the sound "
+                   "played with gaps (the machine was too busy), frames may be damaged\n",
+                   static_cast<unsigned long long>(c.output_underflows + c.output_overflows),
+                   speaker->device().name.c_str());
+    std::fprintf(stderr, "argonaut say: %zu frame(s), %.2f s at %.0f Hz, profile %s -> device %s\n",
+                 frames.size(), static_cast<double>(total) / o.rate_hz, o.rate_hz,
+                 profile.name.c_str(), speaker->device().name.c_str());
+  }
+  return kOk;
+}
+
+void write_sound(const SayOptions& o, const phonemes::Profile& profile,
+                 const std::vector<phonemes::Message>& frames, audio::SampleFormat format,
+                 std::size_t gap, std::size_t total) {
   audio::FileWriter writer(o.out, 1, o.rate_hz, format, total);
   const std::vector<float> silence(std::min<std::size_t>(gap, 65536), 0.0f);
   for (std::size_t i = 0; i < frames.size(); ++i) {
@@ -81,13 +150,13 @@ int run_say(const SayOptions& o) {
     std::fprintf(stderr, "argonaut say: %zu frame(s), %.2f s at %.0f Hz, profile %s -> %s\n",
                  frames.size(), static_cast<double>(total) / o.rate_hz, o.rate_hz,
                  profile.name.c_str(), o.out.c_str());
-  return kOk;
 }
 
 const Registrar registrar{Command{
     "say", 10, [](CLI::App& app, int& exit_code) {
       auto options = std::make_shared<SayOptions>();
-      auto* cmd = app.add_subcommand("say", "Say a message: text to tonal phonemes, as a WAV file");
+      auto* cmd = app.add_subcommand(
+          "say", "Say a message: text to tonal phonemes, as a WAV file or on the speaker");
       cmd->footer(
           "Examples:\n"
           "  argonaut say --out hello.wav \"hello robot\"\n"
@@ -95,9 +164,13 @@ const Registrar registrar{Command{
           "here\"\n"
           "  argonaut say --alphabet russian --out privet.wav \"ПРИВЕТ\"     (letter mode)\n"
           "  argonaut say --out - \"hi\" | aplay\n"
+          "  say --play \"hello robot\"   (on the speaker; --device picks one)\n"
           "Text longer than one frame carries is split into up to 255 frames that carry one\n"
           "message id and their place (index of count): a receiver prints the text only when\n"
-          "all of them arrived. At most 11220 bytes (default), 15300 (robust), 16320 letters.");
+          "all of them arrived. At most 11220 bytes (default), 15300 (robust), 16320 letters.\n"
+          "Exit status: 0 (output underflows while playing are reported on standard error),\n"
+          "1 when the file cannot be written or the device cannot be opened or fails, 2 on a\n"
+          "usage error (neither --out nor --play).");
       cmd->add_option("--profile,-p", options->profile,
                       "Profile: default, robust, letters[:ALPHABET], with @1..@3 for another band");
       cmd->add_option(
@@ -119,8 +192,13 @@ const Registrar registrar{Command{
                       "Id carried by the frames of a multi-frame text, 0..65535 (default: random)")
           ->check(CLI::Range(0, 65535));
       cmd->add_option("--out,-o", options->out,
-                      "Output file (.wav or .flac), - for WAV on standard output")
-          ->required();
+                      "Output file (.wav or .flac), - for WAV on standard output");
+      cmd->add_flag("--play", options->play,
+                    "Play on the speaker (PortAudio's default output, or --device); with --out "
+                    "the file is written as well");
+      cmd->add_option("--device", options->device,
+                      "With --play: the output device, by index or by name (a case-insensitive "
+                      "substring); `argonaut devices` lists them");
       cmd->add_option("text", options->text, "The message (UTF-8)")->required();
       cmd->callback(
           [options, &exit_code] { exit_code = run_guarded("say", [&] { return run_say(*options); }); });
