@@ -13,6 +13,8 @@
 #include "argonaut/direction.hpp"
 #include "command.hpp"
 #include "file_source.hpp"
+#include "interrupt.hpp"
+#include "live_source.hpp"
 #include "plots.hpp"
 
 namespace argonaut::tools {
@@ -27,6 +29,7 @@ struct Options {
   bool json = false;
   std::size_t sources = 2;
   double temperature_c = 20;
+  LiveOptions live;
 };
 
 struct Point {
@@ -50,12 +53,26 @@ int run(const Options& opt) {
   const ArrayGeometry geo = reading_input([&] { return ArrayGeometry::from_json_file(opt.array); });
   // Read block by block as the audio arrives (a file, or a stream on "-"): memory stays
   // constant but for the points kept for --svg.
-  auto reader = reading_input([&] { return std::make_unique<FileSource>(opt.input); });
+  // --live: the array's microphones from a device, one channel each unless --channels says.
+  std::unique_ptr<BlockSource> reader;
+  bool report_counters = opt.live.live;  // a device or a stream: its anomalies are reported
+  if (opt.live.live) {
+    install_stop_handler();
+    reader = std::make_unique<LiveSource>(opt.live,
+                                          opt.live.channels > 0 ? opt.live.channels : geo.size());
+    std::fprintf(stderr, "argonaut locate: listening on %s (%.0f Hz, %zu channel(s)); %s\n",
+                 reader->name().c_str(), reader->sample_rate_hz(), reader->channels(),
+                 opt.live.seconds > 0 ? "stops after --seconds or Ctrl-C" : "Ctrl-C stops");
+  } else {
+    auto file = reading_input([&] { return std::make_unique<FileSource>(opt.input); });
+    report_counters = file->is_stream();
+    reader = std::move(file);
+  }
   BlockSource& source = *reader;
   const double rate_hz = source.sample_rate_hz();
   if (source.channels() != geo.size()) {
     std::fprintf(stderr, "argonaut locate: %s has %zu channels but %s describes %zu microphones\n",
-                 opt.input.c_str(), source.channels(), opt.array.c_str(), geo.size());
+                 source.name().c_str(), source.channels(), opt.array.c_str(), geo.size());
     return kInputError;
   }
   EstimatorConfig cfg;
@@ -80,7 +97,7 @@ int run(const Options& opt) {
   };
   struct Sink final : DoaSink {
     Tracker* tracker;
-    bool robot, json, keep_all;
+    bool robot, json, keep_all, flush;
     std::map<int, std::vector<Point>> tracks;
     std::map<int, TrackSummary> summary;
     BearingEvent ev[kMaxSources];
@@ -106,6 +123,7 @@ int run(const Options& opt) {
           std::printf("t=%.3f s  track %d  azimuth %7.2f deg  confidence %.2f%s\n", t, ev[i].track,
                       az, static_cast<double>(ev[i].confidence),
                       ev[i].mirrored ? "  mirrored" : "");
+        if (flush) std::fflush(stdout);  // a device or a pipe: each bearing as it comes
       }
     }
   } sink;
@@ -113,6 +131,8 @@ int run(const Options& opt) {
   sink.robot = robot;
   sink.json = opt.json;
   sink.keep_all = !opt.svg.empty();
+  sink.flush = report_counters;
+  CounterReport report("locate", source);
   std::int64_t frames_read = 0;
   while (const audio::BlockView* v = source.next()) {
     frames_read = v->first_frame + static_cast<std::int64_t>(v->frames);
@@ -120,7 +140,9 @@ int run(const Options& opt) {
       std::fprintf(stderr, "argonaut locate: %s\n", ec.message().c_str());
       return kInputError;
     }
+    report.poll(frames_read);
   }
+  if (report_counters) report.finish();
   // Final azimuths: every track with at least 5 events, most confident first; its azimuth is
   // the confidence-weighted circular mean of its last second of events.
   struct Final {
@@ -143,8 +165,14 @@ int run(const Options& opt) {
     std::printf("{\"final_azimuths_deg\": [");
     for (std::size_t i = 0; i < finals.size(); ++i)
       std::printf("%s%.2f", i ? ", " : "", finals[i].az_deg);
-    std::printf("], \"frame\": \"%s\", \"estimator\": \"%s\"}\n", opt.frame.c_str(),
+    std::printf("], \"frame\": \"%s\", \"estimator\": \"%s\"", opt.frame.c_str(),
                 std::string(est->name()).c_str());
+    if (report_counters) {  // the source's anomalies, in the same last object
+      const nlohmann::json c = report.json();
+      for (auto it = c.begin(); it != c.end(); ++it)
+        std::printf(", \"%s\": %s", it.key().c_str(), it.value().dump().c_str());
+    }
+    std::printf("}\n");
   } else {
     for (std::size_t i = 0; i < finals.size(); ++i)
       std::printf("%s%.1f", i ? " " : "", finals[i].az_deg);
@@ -155,7 +183,7 @@ int run(const Options& opt) {
   // A cut file or stream: the bearings before the cut were printed; say what is missing.
   if (const std::string warning = source.warning(); !warning.empty())
     std::fprintf(stderr, "argonaut locate: %s: warning: %s; bearings after that are lost\n",
-                 opt.input.c_str(), warning.c_str());
+                 source.name().c_str(), warning.c_str());
   return kOk;
 }
 
@@ -171,9 +199,13 @@ const Registrar registrar{Command{
           "per line, the\nlast one {\"final_azimuths_deg\": [...]}).\n\n"
           "Example: argonaut locate room.wav --array square.json --frame robot --svg tracks.svg\n"
           "Array file: {\"mics\": [[x, y, z], ...], \"mount\": {\"x_m\": 0, \"y_m\": 0, "
-          "\"yaw_deg\": 0}}\n(metres, x forward, y left, z up; channel order = mic order)");
-      cmd->add_option("FILE", opt->input, "multichannel WAV or FLAC, - for standard input")
-          ->required();
+          "\"yaw_deg\": 0}}\n(metres, x forward, y left, z up; channel order = mic order)\n"
+          "Live: locate --live --array A.json [--device D] [--rate HZ] [--seconds S] prints\n"
+          "bearings as they come from the array's device (one channel per microphone) until\n"
+          "Ctrl-C or --seconds; then the final line, exit 0. With a device or standard input,\n"
+          "the final JSON object also holds source, overflows, underflows and frames_lost.");
+      cmd->add_option("FILE", opt->input,
+                      "multichannel WAV or FLAC, - for standard input; none with --live");
       cmd->add_option("--array", opt->array, "array geometry JSON file")->required();
       cmd->add_option("--frame", opt->frame, "azimuth frame: array or robot (mount applied)")
           ->check(CLI::IsMember({"array", "robot"}))
@@ -189,8 +221,19 @@ const Registrar registrar{Command{
       cmd->add_option("--temperature", opt->temperature_c, "air temperature, degC")
           ->check(finite_range(-50, 60, "degC"))
           ->capture_default_str();
-      cmd->callback(
-          [opt, &exit_code] { exit_code = run_guarded("locate", [&] { return run(*opt); }); });
+      add_live_options(*cmd, opt->live);
+      cmd->callback([opt, cmd, &exit_code] {
+        exit_code = run_guarded("locate", [&] {
+          if (opt->live.live && !opt->input.empty())
+            throw UsageError("--live reads a device: give no input file with it");
+          if (!opt->live.live && opt->input.empty())
+            throw UsageError("give an input file (- for standard input), or --live");
+          if (!opt->live.live)
+            for (const char* name : {"--device", "--rate", "--channels", "--seconds"})
+              if (cmd->count(name) > 0) throw UsageError(std::string(name) + " needs --live");
+          return run(*opt);
+        });
+      });
     }}};
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "command.hpp"
 #include "interrupt.hpp"
@@ -52,6 +53,9 @@ LiveSource::LiveSource(const LiveOptions& options, std::size_t channels) {
   }
   if (options.seconds > 0)
     limit_frames_ = std::max<std::int64_t>(1, std::llround(options.seconds * options.rate_hz));
+  // Audio flows once the first block is in: a device may take a second or more to deliver
+  // (the ALSA pulse plugin does), and callers announce "listening" only when it really is.
+  first_ = next();
 }
 
 LiveSource::~LiveSource() {
@@ -60,6 +64,7 @@ LiveSource::~LiveSource() {
 
 const audio::BlockView* LiveSource::next() {
   using std::chrono::milliseconds;
+  if (first_) return std::exchange(first_, nullptr);
   std::size_t want = kHopFrames;
   if (limit_frames_ > 0) {
     if (delivered_ >= limit_frames_) return nullptr;

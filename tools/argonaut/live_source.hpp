@@ -38,15 +38,18 @@ class LiveSource final : public BlockSource {
   /// 1024 frames: 21 ms at 48 kHz. The receivers and the direction path take any block size;
   /// a hop this short keeps the printing latency at the decoder's own.
   static constexpr std::size_t kHopFrames = 1024;
-  /// The device's input buffer (PortAudio's suggested latency): deep enough to ride out a
-  /// loaded scheduler without input overflows, far below a frame's airtime.
-  static constexpr double kDeviceLatencyS = 0.1;
+  /// The device's input buffer (PortAudio's suggested latency); 0: the device's default low
+  /// latency. Not deeper: through the ALSA pulse plugin a suggested 100 ms gave captures with
+  /// repeated and missing periods (stretched, undecodable frames) and no overflow reported;
+  /// the ring (kRingS) is what absorbs a busy reader.
+  static constexpr double kDeviceLatencyS = 0;
   /// The ring between the callback and this reader: the reader may fall this far behind (a
   /// slow receiver, a busy machine) before frames are dropped (then counted, and replaced by
   /// silence so that the numbering stays on the device clock).
   static constexpr double kRingS = 4.0;
 
-  /// Opens and starts the device. @throws audio::DeviceError naming the device on failure.
+  /// Opens and starts the device, and returns once its first block is in (audio flows), or a
+  /// stop was requested. @throws audio::DeviceError naming the device on failure.
   LiveSource(const LiveOptions& options, std::size_t channels);
   ~LiveSource() override;
 
@@ -72,6 +75,7 @@ class LiveSource final : public BlockSource {
   std::int64_t limit_frames_ = 0;  ///< 0: no limit
   std::int64_t delivered_ = 0;
   bool stopping_ = false;
+  const audio::BlockView* first_ = nullptr;  ///< read by the constructor, handed out first
 };
 
 /// Reports a source's anomalies, never silently: a line on standard error when they grow (at
