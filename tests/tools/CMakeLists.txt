@@ -30,6 +30,13 @@ if(TARGET argonaut)
   add_test(NAME cli_trust COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trust_cli_test.sh
            $<TARGET_FILE:argonaut>)
   set_tests_properties(cli_trust PROPERTIES LABELS "cli" TIMEOUT 300)
+  # Live audio in the CLI through a private PulseAudio null sink: devices, --device, say --play
+  # into listen --live, Ctrl-C, pipes into listen - (77 only when PulseAudio is not installed).
+  # No leak check: PortAudio's dlopened ALSA/JACK plugins leak from an "<unknown module>".
+  add_test(NAME cli_live COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_cli_test.sh
+           $<TARGET_FILE:argonaut>)
+  set_tests_properties(cli_live PROPERTIES LABELS "cli" TIMEOUT 180 SKIP_RETURN_CODE 77
+                       ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   # The CLI on real users' inputs: streams, cut files, endless stdin, stereo (runs the binary).
   argonaut_test(listen_input_test SOURCES listen_input_test.cpp
     LIBS argonaut::audio argonaut::phonemes)

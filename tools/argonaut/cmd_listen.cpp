@@ -430,8 +430,11 @@ const Registrar registrar{Command{
           "underflows go to standard error as they happen and at the end; with --json (also\n"
           "for standard input) the last line is {\"source\", \"overflows\", \"underflows\",\n"
           "\"frames_lost\"}. A device that cannot be opened or fails: exit 1.");
+      // One value per occurrence: the input files are not a required positional any more (none
+      // with --live), so a greedy --profile would swallow them.
       cmd->add_option("--profile,-p", options->profiles,
-                      "Profile(s) to listen for; several as a comma list or repeated option");
+                      "Profile(s) to listen for; several as a comma list or repeated option")
+          ->allow_extra_args(false);
       cmd->add_option("--alphabet,-a", options->alphabet, "Letter mode with this alphabet");
       cmd->add_flag("--json", options->json, "One JSON object per line");
       cmd->add_option("--channel", options->channel,

@@ -38,11 +38,12 @@ class LiveSource final : public BlockSource {
   /// 1024 frames: 21 ms at 48 kHz. The receivers and the direction path take any block size;
   /// a hop this short keeps the printing latency at the decoder's own.
   static constexpr std::size_t kHopFrames = 1024;
-  /// The device's input buffer (PortAudio's suggested latency); 0: the device's default low
-  /// latency. Not deeper: through the ALSA pulse plugin a suggested 100 ms gave captures with
-  /// repeated and missing periods (stretched, undecodable frames) and no overflow reported;
-  /// the ring (kRingS) is what absorbs a busy reader.
-  static constexpr double kDeviceLatencyS = 0;
+  /// The device's input buffer (PortAudio's suggested latency): deep enough to ride out a
+  /// loaded scheduler without input overflows, far below a frame's airtime. (Capturing a
+  /// PulseAudio sink's monitor needs the sink loaded with norewinds=1: its rewinds re-deliver
+  /// audio already captured when a stream starts playing, which a deep buffer makes long enough
+  /// to damage frames. A microphone has no rewinds. docs/AUDIO.md.)
+  static constexpr double kDeviceLatencyS = 0.1;
   /// The ring between the callback and this reader: the reader may fall this far behind (a
   /// slow receiver, a busy machine) before frames are dropped (then counted, and replaced by
   /// silence so that the numbering stays on the device clock).

@@ -1,0 +1,251 @@
+#!/usr/bin/env bash
+# Live audio in the CLI, end to end, through a private PulseAudio daemon with a null sink (set up
+# as tests/audio/live_loopback.sh does): `say --play` plays into the sink, `listen --live` hears
+# its monitor through PortAudio's ALSA "pulse"/"default" device.
+#   live_cli_test.sh <argonaut>
+# Checks: `devices` lists the pulse device; --device 99999 exits 1 naming the index; three
+# messages played are all decoded by one `listen --live --json --seconds N`, with 0 overflows,
+# underflows and lost frames; SIGINT stops `listen --live` with exit 0 after the message still in
+# the receiver and the final counters object; a WAV through `cat` and `sox` into `listen -`, and
+# `arecord` from the device into `listen -`, give the messages of the file (same texts, same
+# times within one hop).
+#
+# A loaded machine (both cores busy) can make the device threads miss deadlines: PortAudio then
+# reports overflows (listen) or output underflows (say), and a message played across one may be
+# damaged. Such an attempt is repeated (up to kAttempts); a failure without any xrun reported
+# fails at once, since nothing but our code explains it.
+# Exit 77 (skipped) only when PulseAudio, pactl or the ALSA pulse plugin is not installed: a
+# daemon that is installed but will not start is a failure (in CI a skip is a failure anyway).
+set -u
+argonaut=${1:?usage: live_cli_test.sh <argonaut>}
+kAttempts=3
+
+skip() { echo "SKIP: $*"; exit 77; }
+command -v pulseaudio >/dev/null 2>&1 || skip "pulseaudio is not installed"
+command -v pactl >/dev/null 2>&1 || skip "pactl is not installed"
+plugin=$(ls /usr/lib/*/alsa-lib/libasound_module_pcm_pulse.so /usr/lib/alsa-lib/libasound_module_pcm_pulse.so 2>/dev/null | head -n1)
+[ -n "$plugin" ] || skip "the ALSA pulse plugin (libasound2-plugins) is not installed"
+for tool in sox arecord python3; do
+  command -v $tool >/dev/null 2>&1 || { echo "FAIL: $tool is not installed (tools/install-deps.sh)"; exit 1; }
+done
+
+work=$(mktemp -d "${TMPDIR:-/tmp}/argonaut_live_cli.XXXXXX")
+export PULSE_RUNTIME_PATH=$work/run XDG_RUNTIME_DIR=$work/run HOME=$work
+# PortAudio's JACK host API would otherwise try to start a JACK server.
+export JACK_NO_START_SERVER=1
+mkdir -p "$PULSE_RUNTIME_PATH"
+chmod 700 "$PULSE_RUNTIME_PATH"
+# norewinds=1: a sink that rewinds (to mix a new stream in at once) re-renders audio its
+# monitor has already delivered, so a capture of the monitor hears a stretch of sound twice when
+# a stream starts; a microphone never does that. (Seen: the first message after arecord or a
+# 100 ms-buffered listen --live started came back undecodable.)
+cat > "$work/argonaut.pa" <<'PA'
+load-module module-native-protocol-unix
+load-module module-null-sink sink_name=argonaut_null rate=48000 channels=1 norewinds=1
+set-default-sink argonaut_null
+set-default-source argonaut_null.monitor
+PA
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
+  if [ -f "$PULSE_RUNTIME_PATH/pid" ]; then
+    pid=$(cat "$PULSE_RUNTIME_PATH/pid")
+    kill "$pid" 2>/dev/null
+    for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+  fi
+  rm -rf "$work"
+}
+trap cleanup EXIT
+pulseaudio -D --exit-idle-time=-1 -n -F "$work/argonaut.pa" --use-pid-file=yes \
+  --log-target="file:$work/pulse.log" >/dev/null 2>&1 || {
+  tail -n 5 "$work/pulse.log" 2>/dev/null
+  echo "FAIL: pulseaudio is installed but would not start"; exit 1
+}
+for _ in $(seq 100); do pactl info >/dev/null 2>&1 && break; sleep 0.1; done
+pactl info >/dev/null 2>&1 || { echo "FAIL: pulseaudio started but does not answer"; exit 1; }
+export PULSE_SINK=argonaut_null PULSE_SOURCE=argonaut_null.monitor
+cd "$work" || exit 1
+
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+pass() { echo "ok: $*"; }
+# PortAudio's probing notes (ALSA, JACK) are not ours: left out of what is shown.
+show_err() { grep -v -i -e '^ALSA lib' -e 'jack' -e '^Cannot connect' "$1" | tail -n 8; }
+
+# Waits (up to 30 s) until `listen`/`locate` says it is listening (audio flows), or it exited.
+wait_listening() {  # pid stderr-file
+  for _ in $(seq 600); do
+    grep -q "listening on" "$2" && return 0
+    kill -0 "$1" 2>/dev/null || return 1
+    sleep 0.05
+  done
+  return 1
+}
+
+# ---- devices ---------------------------------------------------------------------------------
+"$argonaut" devices > devices.txt 2> devices.err
+rc=$?
+if [ $rc -eq 0 ] && grep -qE '^ +[0-9]+  pulse ' devices.txt; then
+  pass "devices lists the pulse device"
+else
+  fail "devices (exit $rc) does not list pulse:"; cat devices.txt; show_err devices.err
+fi
+"$argonaut" devices --json > devices.json 2>/dev/null
+python3 - devices.json <<'PY' && pass "devices --json: pulse with input and output channels" || fail "devices --json"
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+p = [r for r in rows if r["name"] == "pulse"]
+assert p and p[0]["input_channels"] > 0 and p[0]["output_channels"] > 0, rows
+assert all(set(r) >= {"index", "name", "host_api", "input_channels", "output_channels",
+                      "default_rate_hz"} for r in rows)
+PY
+
+# ---- --device 99999: exit 1 with a message naming it ----------------------------------------
+for cmd in "listen --live --seconds 1" "say --play hi" "locate --live --seconds 1 --array pair.json"; do
+  echo '{"mics": [[0, 0.1, 0], [0, -0.1, 0]]}' > pair.json
+  # shellcheck disable=SC2086
+  "$argonaut" $cmd --device 99999 > /dev/null 2> bad.err
+  rc=$?
+  if [ $rc -eq 1 ] && grep -q "no device with index 99999" bad.err; then
+    pass "$cmd --device 99999: exit 1, named"
+  else
+    fail "$cmd --device 99999: exit $rc"; show_err bad.err
+  fi
+done
+"$argonaut" listen --live --device no-such-device-xyz --seconds 1 > /dev/null 2> bad.err
+rc=$?
+{ [ $rc -eq 1 ] && grep -q 'no input device matches "no-such-device-xyz"' bad.err; } &&
+  pass "--device NAME that matches nothing: exit 1, named" || { fail "--device NAME: exit $rc"; show_err bad.err; }
+"$argonaut" listen --live x.wav > /dev/null 2>&1
+rc=$?
+[ $rc -eq 2 ] && pass "--live with a file: exit 2" || fail "--live with a file: exit $rc"
+
+# ---- three messages played, all decoded, no overflow ----------------------------------------
+texts=("first live message" "second live message" "third live message")
+# Checks listen --json output ($1), say's stderr ($2): prints "ok", "xrun" or "fail: why".
+check_live() {
+  python3 - "$1" "$2" "$3" "${@:4}" <<'PY'
+import json, sys
+out, say_err, need_last = sys.argv[1], sys.argv[2], sys.argv[3] == "last"
+want = sys.argv[4:]
+lines = [json.loads(l) for l in open(out) if l.strip()]
+if not lines or "overflows" not in lines[-1]:
+    print("fail: no final counters object"); sys.exit()
+c = lines[-1]
+heard = [l.get("text") for l in lines[:-1] if l.get("ok")]
+xrun = c["overflows"] or c["underflows"] or c["frames_lost"] or "underflow" in open(say_err).read()
+if heard == want and not xrun:
+    print("ok")
+elif xrun:
+    print(f"xrun: heard {heard}, counters {c}")
+else:
+    print(f"fail: heard {heard}, wanted {want}; counters {c}")
+PY
+}
+result=""
+for attempt in $(seq $kAttempts); do
+  : > say.err
+  "$argonaut" listen --live --json --seconds 14 > live.out 2> live.err &
+  lp=$!; pids+=("$lp")
+  if ! wait_listening $lp live.err; then
+    wait $lp; fail "listen --live did not start (exit $?)"; show_err live.err; break
+  fi
+  for t in "${texts[@]}"; do "$argonaut" say --play "$t" 2>> say.err || echo "say exit $?" >> say.err; done
+  wait $lp
+  rc=$?
+  result=$(check_live live.out say.err last "${texts[@]}")
+  [ $rc -eq 0 ] || result="fail: listen exit $rc"
+  echo "attempt $attempt: $result"
+  case $result in ok*|fail*) break ;; esac
+done
+case $result in
+  ok*) pass "3 messages played, 3 decoded by listen --live --seconds 14, 0 overflows" ;;
+  *) fail "3 messages: $result"; show_err live.err; show_err say.err ;;
+esac
+
+# ---- SIGINT: exit 0, the message in the receiver decoded, counters printed ------------------
+for attempt in $(seq $kAttempts); do
+  : > say.err
+  "$argonaut" listen --live --json > int.out 2> int.err &
+  lp=$!; pids+=("$lp")
+  if ! wait_listening $lp int.err; then
+    wait $lp; fail "listen --live did not start (exit $?)"; show_err int.err; break
+  fi
+  "$argonaut" say --play "stop right after me" 2>> say.err
+  # At once: the end of the frame is still in the receiver (or on its way), and Ctrl-C must
+  # not lose it.
+  kill -INT $lp
+  wait $lp
+  rc=$?
+  result=$(check_live int.out say.err last "stop right after me")
+  [ $rc -eq 0 ] || result="fail: listen exit $rc after SIGINT"
+  echo "attempt $attempt: $result"
+  case $result in ok*|fail*) break ;; esac
+done
+case $result in
+  ok*) pass "SIGINT: exit 0, the message decoded, final counters object" ;;
+  *) fail "SIGINT: $result"; show_err int.err ;;
+esac
+
+# ---- a WAV through a pipe decodes like the file ---------------------------------------------
+"$argonaut" say --out a.wav "piped one" 2>/dev/null
+"$argonaut" say --out b.wav --profile robust "piped two" 2>/dev/null
+sox a.wav b.wav two.wav 2>/dev/null
+profiles="--profile=default,robust"
+# shellcheck disable=SC2086
+"$argonaut" listen --json $profiles two.wav > file.out 2>/dev/null
+cat two.wav | "$argonaut" listen --json $profiles - > cat.out 2>/dev/null
+sox two.wav -t wav - 2>/dev/null | "$argonaut" listen --json $profiles - > sox.out 2>/dev/null
+same_messages() {  # reference, candidate, hop seconds
+  python3 - "$@" <<'PY'
+import json, sys
+ref = [json.loads(l) for l in open(sys.argv[1])]
+got = [json.loads(l) for l in open(sys.argv[2])]
+hop = float(sys.argv[3])
+if not got or got[-1].get("source") != "-" or got[-1]["overflows"] != 0:
+    print(f"no final counters object for -: {got[-1:]}"); sys.exit(1)
+got = got[:-1]
+key = lambda m: (m.get("text"), m["from"], m["profile"])
+if [key(m) for m in ref] != [key(m) for m in got] or len(ref) != 2:
+    print(f"messages differ: {[key(m) for m in ref]} vs {[key(m) for m in got]}"); sys.exit(1)
+for r, g in zip(ref, got):
+    if abs(r["start_s"] - g["start_s"]) > hop or abs(r["end_s"] - g["end_s"]) > hop:
+        print(f"times differ by more than {hop} s: {r} vs {g}"); sys.exit(1)
+PY
+}
+same_messages file.out cat.out 0 && pass "cat two.wav | listen -: the file's messages, same times" ||
+  fail "cat | listen -"
+same_messages file.out sox.out 0 && pass "sox two.wav -t wav - | listen -: the file's messages, same times" ||
+  fail "sox | listen -"
+
+# ---- arecord from the device into listen - --------------------------------------------------
+# The live form of the pipe: arecord captures the monitor while say --play plays the file's
+# messages; listen - must print both, at the times they were played (one hop = 4096 frames).
+for attempt in $(seq $kAttempts); do
+  : > say.err
+  rm -f arec.wav
+  arecord -q -D pulse -f FLOAT_LE -r 48000 -c 1 -t wav -d 10 2> arecord.err | tee arec.wav |
+    "$argonaut" listen --json $profiles - > arec.out 2> arec.err &
+  ap=$!; pids+=("$ap")
+  # The capture takes a second or more to start: play once audio flows (0.1 s of it is in).
+  for _ in $(seq 600); do
+    [ "$(stat -c %s arec.wav 2>/dev/null || echo 0)" -gt 19200 ] && break
+    sleep 0.05
+  done
+  "$argonaut" say --play "piped one" 2>> say.err
+  "$argonaut" say --play --profile robust "piped two" 2>> say.err
+  wait $ap
+  result=$(check_live arec.out say.err last "piped one" "piped two")
+  echo "attempt $attempt: $result"
+  case $result in ok*|fail*) break ;; esac
+done
+case $result in
+  ok*) pass "arecord | listen -: both messages" ;;
+  *) fail "arecord | listen -: $result"; show_err arec.err; show_err arecord.err ;;
+esac
+
+if [ $failures -ne 0 ]; then
+  echo "$failures check(s) failed"
+  exit 1
+fi
+echo "PASS"
