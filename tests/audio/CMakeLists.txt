@@ -15,3 +15,13 @@ add_test(NAME audio_live_loopback
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_loopback.sh $<TARGET_FILE:audio_live_loopback>)
 set_tests_properties(audio_live_loopback PROPERTIES LABELS "integration" SKIP_RETURN_CODE 77
                      TIMEOUT 120)
+
+# Ring overruns keep the sample clock: the dropped frames come back as silence in place, and the
+# blocks after them are stamped at their capture time (same runner and daemon as the loopback).
+add_executable(audio_live_overrun live_overrun.cpp)
+target_link_libraries(audio_live_overrun PRIVATE argonaut::audio Threads::Threads)
+argonaut_warnings(audio_live_overrun)
+add_test(NAME audio_live_overrun
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_loopback.sh $<TARGET_FILE:audio_live_overrun>)
+set_tests_properties(audio_live_overrun PROPERTIES LABELS "integration" SKIP_RETURN_CODE 77
+                     TIMEOUT 120)
