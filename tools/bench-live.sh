@@ -11,12 +11,13 @@
 #       warnings, and listen's CPU time and peak RSS.
 #       Target (issue 10): 100 played, 100 decoded, 0 overflows, over 10 minutes.
 #
-#   tools/bench-live.sh stdin [--minutes M] [--every S] [--argonaut BIN]
+#   tools/bench-live.sh stdin [--minutes M] [--every S] [--speed X] [--argonaut BIN]
 #       A WAV stream of M minutes (default 60) of numbered messages (sox repeating a one-minute
 #       chunk written by `argonaut say`) piped into `argonaut listen --json -`, with listen's
-#       RSS sampled from /proc every S seconds (default 5). The stream is not paced: an hour of
-#       audio goes through as fast as listen decodes it (the memory question does not depend on
-#       the pace). Prints decoded / expected and the RSS samples (first, max, last).
+#       RSS sampled from /proc every S seconds (default 5). By default the stream is not paced:
+#       an hour of audio goes through as fast as listen decodes it (about 5 s here); --speed X
+#       paces it at X times real time (1: a real hour), so that RSS is sampled along the way.
+#       Prints decoded / expected and the RSS samples (first, max, last).
 #       Target (issue 10): RSS constant over a 1-hour stream.
 #
 # Short forms for a quick check: `loopback --messages 20 --seconds 120`, `stdin --minutes 5`.
@@ -29,12 +30,14 @@ messages=100
 seconds=600
 minutes=60
 every=5
+speed=0
 while [ $# -gt 0 ]; do
   case $1 in
     --messages) messages=$2; shift 2 ;;
     --seconds) seconds=$2; shift 2 ;;
     --minutes) minutes=$2; shift 2 ;;
     --every) every=$2; shift 2 ;;
+    --speed) speed=$2; shift 2 ;;
     --argonaut) argonaut=$2; shift 2 ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
@@ -128,7 +131,24 @@ stdin)
   sox "${parts[@]}" chunk.wav 2>/dev/null
   chunk_s=$(soxi -D chunk.wav)
   repeats=$(echo "($total_s / $chunk_s + 0.5) / 1" | bc)
-  sox chunk.wav -t wav - repeat $((repeats - 1)) 2>/dev/null |
+  # The pacer: passes the stream on at `speed` times its byte rate (0: as fast as it comes).
+  cat > pace.py <<'PY'
+import sys, time
+speed, rate = float(sys.argv[1]), float(sys.argv[2])
+inp, out = sys.stdin.buffer, sys.stdout.buffer
+t0, sent = time.monotonic(), 0
+while True:
+    b = inp.read(65536)
+    if not b:
+        break
+    out.write(b); out.flush(); sent += len(b)
+    if speed > 0:
+        ahead = sent / (rate * speed) - (time.monotonic() - t0)
+        if ahead > 0:
+            time.sleep(ahead)
+PY
+  byte_rate=$(( $(soxi -r chunk.wav) * $(soxi -c chunk.wav) * 2 ))
+  sox chunk.wav -b 16 -t wav - repeat $((repeats - 1)) 2>/dev/null | python3 pace.py "$speed" "$byte_rate" |
     /usr/bin/time -f "%U %S %M" -o listen.time "$argonaut" listen --json - > stream.out 2> stream.err &
   tp=$!  # /usr/bin/time, the last command of the pipeline; listen is its child
   pids+=("$tp")
