@@ -8,7 +8,7 @@
 # underflows and lost frames; SIGINT stops `listen --live` with exit 0 after the message still in
 # the receiver and the final counters object; a WAV through `cat` and `sox` into `listen -`, and
 # `arecord` from the device into `listen -`, give the messages of the file (same texts, same
-# times within one hop).
+# times within one hop); the sound server dying under `listen --live` is exit 1 with the reason.
 #
 # A loaded machine (both cores busy) can make the device threads miss deadlines: PortAudio then
 # reports overflows (listen) or output underflows (say), and a message played across one may be
@@ -243,6 +243,25 @@ case $result in
   ok*) pass "arecord | listen -: both messages" ;;
   *) fail "arecord | listen -: $result"; show_err arec.err; show_err arecord.err ;;
 esac
+
+# ---- the device goes away: exit 1 with the reason, not a hang --------------------------------
+# Last, as it ends the daemon.
+"$argonaut" listen --live --json > gone.out 2> gone.err &
+lp=$!; pids+=("$lp")
+if wait_listening $lp gone.err; then
+  kill "$(cat "$PULSE_RUNTIME_PATH/pid")"
+  for _ in $(seq 200); do kill -0 $lp 2>/dev/null || break; sleep 0.05; done
+  if kill -0 $lp 2>/dev/null; then
+    fail "listen --live still runs 10 s after the sound server died"; kill -INT $lp
+  fi
+  wait $lp
+  rc=$?
+  { [ $rc -eq 1 ] && grep -q "the device stopped delivering audio" gone.err; } &&
+    pass "the sound server dies: exit 1, the reason on stderr" ||
+    { fail "sound server gone: exit $rc"; show_err gone.err; }
+else
+  fail "listen --live did not start"; show_err gone.err
+fi
 
 if [ $failures -ne 0 ]; then
   echo "$failures check(s) failed"
