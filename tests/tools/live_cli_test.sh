@@ -187,6 +187,44 @@ case $result in
   *) fail "SIGINT: $result"; show_err int.err ;;
 esac
 
+# ---- an array: listen --live --array (channels default to its microphones), locate --live ----
+# The null sink is mono, so both "microphones" hear the same signal: the bearing is whatever a
+# zero delay gives; what is checked is the wiring (two channels, a bearing, the counters).
+for attempt in $(seq $kAttempts); do
+  : > say.err
+  "$argonaut" listen --live --json --array pair.json --seconds 6 > arr.out 2> arr.err &
+  lp=$!; pids+=("$lp")
+  "$argonaut" locate --live --json --array pair.json --seconds 6 > loc.out 2> loc.err &
+  cp=$!; pids+=("$cp")
+  wait_listening $lp arr.err && wait_listening $cp loc.err
+  "$argonaut" say --play "where am i" 2>> say.err
+  wait $lp; rl=$?
+  wait $cp; rc=$?
+  result=$(check_live arr.out say.err last "where am i")
+  if [ $rl -ne 0 ] || [ $rc -ne 0 ]; then result="fail: listen exit $rl, locate exit $rc"; fi
+  case $result in
+    ok*)
+      python3 - arr.out loc.out arr.err <<'PY' || result="fail: array output"
+import json, sys
+msg = json.loads(open(sys.argv[1]).readline())
+assert msg["bearing_deg"] is not None and msg["channel"] == 0, msg
+assert "2 channel(s)" in open(sys.argv[3]).read()
+loc = [json.loads(l) for l in open(sys.argv[2]) if l.strip()]
+assert len(loc) >= 5 and all("azimuth_deg" in l for l in loc[:-1]), loc[:3]
+last = loc[-1]
+assert "final_azimuths_deg" in last and last["overflows"] == 0 and last["frames_lost"] == 0, last
+assert last["source"].startswith("live:"), last
+PY
+      ;;
+  esac
+  echo "attempt $attempt: $result"
+  case $result in ok*|fail*) break ;; esac
+done
+case $result in
+  ok*) pass "listen --live --array: 2 channels, a bearing; locate --live: bearings, final object with counters" ;;
+  *) fail "array: $result"; show_err arr.err; show_err loc.err ;;
+esac
+
 # ---- a WAV through a pipe decodes like the file ---------------------------------------------
 "$argonaut" say --out a.wav "piped one" 2>/dev/null
 "$argonaut" say --out b.wav --profile robust "piped two" 2>/dev/null
