@@ -176,6 +176,10 @@ if rows:
     print(f"RSS samples {len(rows)} over {rows[-1][0]} s wall: first {kb[0] / 1024:.1f} MB, "
           f"max {max(kb) / 1024:.1f} MB, last {kb[-1] / 1024:.1f} MB; peak (time) "
           f"{int(peak) / 1024:.1f} MB; CPU {float(u) + float(s):.1f} s")
+    # After start-up (the first tenth of the run): constant memory means min == max here.
+    steady = [r[1] for r in rows if r[0] >= rows[-1][0] / 10] or kb
+    print(f"RSS after the first tenth: min {min(steady) / 1024:.2f} MB, max {max(steady) / 1024:.2f} MB "
+          f"({len(steady)} samples)")
 PY
   ;;
 *)
