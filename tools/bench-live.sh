@@ -2,7 +2,7 @@
 # Live-audio benchmarks of issue 10 (not in ctest; docs/AUDIO.md "Live audio in the CLI" quotes
 # the figures with these commands).
 #
-#   tools/bench-live.sh loopback [--messages N] [--seconds S] [--argonaut BIN]
+#   tools/bench-live.sh loopback [--messages N] [--seconds S] [--argonaut BIN] [--keep DIR]
 #       N messages (default 100) played one after another with `argonaut say --play` into a
 #       private PulseAudio null sink, spread over S seconds (default 600), and decoded by ONE
 #       `argonaut listen --live --json --seconds S+10` on the sink's monitor. Prints messages
@@ -20,6 +20,8 @@
 #       Prints decoded / expected and the RSS samples (first, max, last).
 #       Target (issue 10): RSS constant over a 1-hour stream.
 #
+# --keep DIR copies the run's files (listen's output, say's and listen's standard error, the
+# PulseAudio log) to DIR.
 # Short forms for a quick check: `loopback --messages 20 --seconds 120`, `stdin --minutes 5`.
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -31,6 +33,7 @@ seconds=600
 minutes=60
 every=5
 speed=0
+keep=""
 while [ $# -gt 0 ]; do
   case $1 in
     --messages) messages=$2; shift 2 ;;
@@ -38,6 +41,7 @@ while [ $# -gt 0 ]; do
     --minutes) minutes=$2; shift 2 ;;
     --every) every=$2; shift 2 ;;
     --speed) speed=$2; shift 2 ;;
+    --keep) keep=$2; shift 2 ;;
     --argonaut) argonaut=$2; shift 2 ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
@@ -48,6 +52,7 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/argonaut_bench_live.XXXXXX")
 pids=()
 cleanup() {
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
+  if [ -n "$keep" ]; then mkdir -p "$keep" && cp "$work"/*.out "$work"/*.err "$work"/*.log "$keep"/ 2>/dev/null; fi
   if [ -f "$work/run/pid" ]; then
     pid=$(cat "$work/run/pid")
     kill "$pid" 2>/dev/null
