@@ -150,7 +150,9 @@ for attempt in $(seq $kAttempts); do
   if ! wait_listening $lp live.err; then
     wait $lp; fail "listen --live did not start (exit $?)"; show_err live.err; break
   fi
-  for t in "${texts[@]}"; do "$argonaut" say --play "$t" 2>> say.err || echo "say exit $?" >> say.err; done
+  # The first one also written with --out: the file holds what was played.
+  "$argonaut" say --play --out played1.wav "${texts[0]}" 2>> say.err || echo "say exit $?" >> say.err
+  for t in "${texts[@]:1}"; do "$argonaut" say --play "$t" 2>> say.err || echo "say exit $?" >> say.err; done
   wait $lp
   rc=$?
   result=$(check_live live.out say.err last "${texts[@]}")
@@ -158,6 +160,8 @@ for attempt in $(seq $kAttempts); do
   echo "attempt $attempt: $result"
   case $result in ok*|fail*) break ;; esac
 done
+[ "$("$argonaut" listen played1.wav 2>/dev/null)" = "${texts[0]}" ] &&
+  pass "say --play --out: the file holds the message played" || fail "say --play --out: the file"
 case $result in
   ok*) pass "3 messages played, 3 decoded by listen --live --seconds 14, 0 overflows" ;;
   *) fail "3 messages: $result"; show_err live.err; show_err say.err ;;
