@@ -19,3 +19,12 @@ foreach(module audio phonemes direction direction_events sensornet motion)
 endforeach()
 argonaut_warnings(argonaut)
 install(TARGETS argonaut RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The wheel-motor drivers (issue 10): `modbus` on sensornet's RTU master, `sim` for the simulator.
+# A library of their own, so that the tests link exactly what the program runs.
+if(TARGET argonaut::sensornet AND TARGET argonaut::motion)
+  add_library(argonaut_tools_motor STATIC motor_modbus.cpp motor_sim.cpp)
+  target_include_directories(argonaut_tools_motor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(argonaut_tools_motor PUBLIC argonaut::sensornet argonaut::motion)
+  argonaut_warnings(argonaut_tools_motor)
+  target_link_libraries(argonaut PRIVATE argonaut_tools_motor)
+endif()

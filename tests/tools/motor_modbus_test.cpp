@@ -1,0 +1,336 @@
+// ModbusMotorDriver against motor_slave (libmodbus playing a pair of wheel-hub drives) over socat
+// pty pairs, in real time. Margins are for a loaded machine; what must be exact (register values,
+// the driver's angle against the slave's counter at rest) is compared exactly.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+
+#include "motor_test_rig.hpp"
+
+using namespace motor_test;
+using argonaut::motion::WheelLimits;
+using argonaut::motion::WheelSpeeds;
+using argonaut::sensornet::ModbusConfig;
+using argonaut::tools::ModbusMotorDriver;
+using argonaut::tools::ModbusWriteFunction;
+
+namespace {
+
+struct Rig {
+  explicit Rig(const std::string& name, std::vector<std::string> slave_args)
+      : dir("/tmp/motor_modbus_" + std::to_string(::getpid()) + "_" + name),
+        socat(dir),
+        slave(dir + "/a", dir + "/status", std::move(slave_args)) {
+    ok = socat.start() && slave.start();
+  }
+  ~Rig() {
+    slave.kill();
+    socat.kill();
+    std::filesystem::remove_all(dir);
+  }
+  [[nodiscard]] ModbusConfig port() const {
+    ModbusConfig c;
+    c.path = dir + "/b";
+    c.baud = 115200;
+    return c;
+  }
+  std::string dir;
+  sensornet_test::Socat socat;
+  Slave slave;
+  bool ok = false;
+};
+
+WheelLimits limits() {
+  WheelLimits l;
+  l.max_rad_s = 20;
+  return l;
+}
+
+constexpr double kDual16RadPerCount = kTwoPi / 4096;
+
+// The driver's angle at rest equals the slave's counter, direction applied, to the count.
+void expect_angles_match(const argonaut::tools::EncoderReading& r,
+                         const std::map<std::string, double>& s, double start_counts,
+                         double rad_per_count, int left_dir, int right_dir) {
+  EXPECT_NEAR(r.left_rad, left_dir * counts_between(start_counts, s.at("counts_l")) * rad_per_count,
+              1.01 * rad_per_count);
+  EXPECT_NEAR(r.right_rad,
+              right_dir * counts_between(start_counts, s.at("counts_r")) * rad_per_count,
+              1.01 * rad_per_count);
+}
+
+}  // namespace
+
+TEST(MotorModbus, Dual16SetpointsEnableStopAndEncoders) {
+  Rig rig("dual16", {"--map", "dual16", "--unit", "3", "--watchdog-ms", "300"});
+  ASSERT_TRUE(rig.ok);
+  boost::asio::io_context io;
+  ModbusMotorDriver driver(io, rig.port(), dual16(3), limits());
+  const Clock clock;
+  // Idle: the driver enables the drive and reads the encoders.
+  run_loop(io, driver, clock, 0.3, [](double) {});
+  auto s = rig.slave.status();
+  EXPECT_EQ(s["enabled"], 1);
+  ASSERT_TRUE(driver.encoders());
+  EXPECT_EQ(driver.encoders()->left_rad, 0);
+  // 5 rad/s forward on both wheels: 47.746 rpm, 477 units of 0.1 rpm; the right one mirrored.
+  const double t_go = clock.now_s();
+  run_loop(io, driver, clock, 1.0, [&](double) { driver.command({5, 5}); });
+  s = rig.slave.status();
+  EXPECT_DOUBLE_EQ(s["sp_rpm_l"], 47.7);
+  EXPECT_DOUBLE_EQ(s["sp_rpm_r"], -47.7);
+  EXPECT_NEAR(s["rpm_l"], 47.7, 1e-6);  // the 80 ms ramp is long over
+  EXPECT_EQ(s["trips"], 0);
+  const double t_stop = clock.now_s();
+  driver.stop();
+  run_loop(io, driver, clock, 0.6, [](double) {});
+  s = rig.slave.status();
+  EXPECT_EQ(s["enabled"], 0);  // stop_value 2 (quick stop) in the control register
+  EXPECT_EQ(s["sp_rpm_l"], 0);
+  EXPECT_EQ(s["rpm_l"], 0);
+  EXPECT_EQ(s["rpm_r"], 0);
+  const auto r = driver.encoders();
+  ASSERT_TRUE(r);
+  expect_angles_match(*r, s, 0, kDual16RadPerCount, 1, -1);
+  // The ramps up and down cancel: angle = speed x commanded time, give or take the delivery
+  // latency of the two commands (0.25 rad = 50 ms at 5 rad/s, for a loaded machine).
+  const double expected = 47.7 / 60 * kTwoPi * (t_stop - t_go);
+  EXPECT_NEAR(r->left_rad, expected, 0.25);
+  EXPECT_NEAR(r->right_rad, expected, 0.25);
+  EXPECT_GT(r->left_rad, 4.0);
+  // Moving again after the stop re-enables the drive first.
+  run_loop(io, driver, clock, 0.4, [&](double) { driver.command({-3, 2}); });
+  s = rig.slave.status();
+  EXPECT_EQ(s["enabled"], 1);
+  EXPECT_DOUBLE_EQ(s["sp_rpm_l"], -28.6);  // -3 rad/s = -28.648 rpm
+  EXPECT_DOUBLE_EQ(s["sp_rpm_r"], -19.1);  // +2 rad/s, mirrored
+  driver.stop();
+  run_loop(io, driver, clock, 0.2, [](double) {});
+  const auto c = driver.counters();
+  EXPECT_GT(c.commands_sent, 50u);
+  EXPECT_EQ(c.commands_failed, 0u);
+  EXPECT_EQ(c.reads_failed, 0u);
+  EXPECT_GT(c.readings, 50u);  // 2.5 s at 20 ms, halved for a loaded machine
+  EXPECT_EQ(c.stops, 2u);
+  EXPECT_GE(driver.modbus_counters().control_writes, 4u);  // enable, stop, enable, stop
+  EXPECT_EQ(driver.fault(), "");
+  EXPECT_EQ(driver.bus_counters().timeouts, 0u);
+}
+
+TEST(MotorModbus, Pair32TwoUnitsLowWordFirstAcrossTheCounterWrap) {
+  // Counters start 3600 counts below 2^31: both wrap within the run.
+  const double start = 2147480047;
+  Rig rig("pair32", {"--map", "pair32", "--unit", "5", "--cpr", "16384", "--encoder-start",
+                     "2147480047"});
+  ASSERT_TRUE(rig.ok);
+  boost::asio::io_context io;
+  ModbusMotorDriver driver(io, rig.port(), pair32(5, 16384), limits());
+  const Clock clock;
+  const double t_go = clock.now_s();
+  run_loop(io, driver, clock, 1.2, [&](double) { driver.command({3, -2}); });
+  auto s = rig.slave.status();
+  EXPECT_DOUBLE_EQ(s["sp_rpm_l"], 28.65);  // 3 rad/s in 0.01 rpm
+  EXPECT_DOUBLE_EQ(s["sp_rpm_r"], 19.10);  // -2 rad/s on the mirrored motor
+  const double t_stop = clock.now_s();
+  driver.stop();
+  run_loop(io, driver, clock, 0.5, [](double) {});
+  s = rig.slave.status();
+  EXPECT_EQ(s["rpm_l"], 0);
+  EXPECT_EQ(s["rpm_r"], 0);
+  const auto r = driver.encoders();
+  ASSERT_TRUE(r);
+  expect_angles_match(*r, s, start, kTwoPi / 16384, 1, -1);
+  EXPECT_NEAR(r->left_rad, 28.65 / 60 * kTwoPi * (t_stop - t_go), 0.25);
+  EXPECT_NEAR(r->right_rad, -19.10 / 60 * kTwoPi * (t_stop - t_go), 0.25);
+  EXPECT_EQ(driver.modbus_counters().encoder_wraps, 2u);
+  EXPECT_EQ(driver.modbus_counters().encoder_resets, 0u);
+  EXPECT_EQ(driver.fault(), "");
+  EXPECT_EQ(driver.counters().commands_failed, 0u);
+}
+
+TEST(MotorModbus, Fc06WritesEachWheelOnItsOwn) {
+  Rig rig("fc06", {"--map", "dual16", "--unit", "7"});
+  ASSERT_TRUE(rig.ok);
+  boost::asio::io_context io;
+  auto map = dual16(7);
+  map.write_function = ModbusWriteFunction::write_single;
+  ModbusMotorDriver driver(io, rig.port(), map, limits());
+  const Clock clock;
+  run_loop(io, driver, clock, 0.4, [&](double) { driver.command({1.5, -4}); });
+  const auto s = rig.slave.status();
+  EXPECT_EQ(s.at("enabled"), 1);
+  EXPECT_DOUBLE_EQ(s.at("sp_rpm_l"), 14.3);  // 1.5 rad/s = 14.324 rpm
+  EXPECT_DOUBLE_EQ(s.at("sp_rpm_r"), 38.2);  // -4 rad/s mirrored = 38.197 rpm
+  EXPECT_EQ(s.at("fed_l"), 1);
+  EXPECT_EQ(s.at("fed_r"), 1);
+  // one FC06 write per wheel and set-point, each counted (one may still be in flight)
+  EXPECT_NEAR(s.at("writes"),
+              static_cast<double>(driver.counters().commands_sent +
+                                  driver.modbus_counters().control_writes),
+              1.0);
+  EXPECT_GT(driver.counters().commands_sent, 20u);
+  EXPECT_EQ(driver.counters().commands_failed, 0u);
+  EXPECT_EQ(driver.fault(), "");
+}
+
+TEST(MotorModbus, KilledDriverProcessLetsTheDriveWatchdogStopTheWheels) {
+  constexpr double kWatchdogS = 0.3;
+  Rig rig("kill", {"--map", "dual16", "--unit", "2", "--watchdog-ms", "300"});
+  ASSERT_TRUE(rig.ok);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {  // the robot runtime: drives forward until killed
+    boost::asio::io_context io;
+    ModbusMotorDriver driver(io, rig.port(), dual16(2), limits());
+    const Clock clock;
+    run_loop(io, driver, clock, 60, [&](double) { driver.command({6, 6}); });
+    ::_exit(0);
+  }
+  const double rpm6 = 57.3;  // 6 rad/s = 57.296 rpm, in 0.1 rpm
+  const double up = wait_status(
+      rig.slave, [&](const auto& s) { return s.at("rpm_l") == rpm6 && s.at("rpm_r") == -rpm6; },
+      10.0);
+  EXPECT_GE(up, 0) << "the wheels never reached speed";
+  ::usleep(500000);  // half a second at speed: the set-point writes keep the watchdog fed
+  EXPECT_EQ(rig.slave.status().at("trips"), 0);
+  const Clock since_kill;
+  ::kill(child, SIGKILL);
+  ::waitpid(child, nullptr, 0);
+  const double stopped = wait_status(
+      rig.slave, [](const auto& s) { return s.at("rpm_l") == 0 && s.at("rpm_r") == 0; }, 10.0);
+  ASSERT_GE(stopped, 0) << "the wheels never stopped";
+  const auto s = rig.slave.status();
+  EXPECT_EQ(s.at("trips"), 2);  // one watchdog per motor
+  // On the slave's clock: W after the last write, then the ramp down (57.3 rpm at 600 rpm/s).
+  const double ramp_s = rpm6 / 600;
+  EXPECT_NEAR(s.at("stop_gap_ms"), 1000 * (kWatchdogS + ramp_s), 1.0);
+  // On the wall clock: the last write was at most one control period before the kill; 1 s of
+  // margin for a loaded machine (the status file is rewritten every 20 ms).
+  EXPECT_LT(stopped, kWatchdogS + ramp_s + 0.02 + 1.0);
+  EXPECT_GT(since_kill.now_s(), kWatchdogS);
+}
+
+TEST(MotorModbus, CommandTimeoutZeroesTheWheelsFromTheDriver) {
+  Rig rig("timeout", {"--map", "dual16", "--unit", "4", "--watchdog-ms", "300"});
+  ASSERT_TRUE(rig.ok);
+  boost::asio::io_context io;
+  auto map = dual16(4);
+  map.command_timeout_s = 0.25;
+  ModbusMotorDriver driver(io, rig.port(), map, limits());
+  const Clock clock;
+  run_loop(io, driver, clock, 0.5, [&](double) { driver.command({4, 4}); });
+  EXPECT_NE(rig.slave.status().at("rpm_l"), 0);
+  // The motion node stops commanding but the runtime keeps polling: the driver itself writes
+  // zeros after its command timeout, and keeps refreshing them (the drive's watchdog stays fed).
+  run_loop(io, driver, clock, 0.8, [](double) {});
+  const auto s = rig.slave.status();
+  EXPECT_EQ(s.at("sp_rpm_l"), 0);
+  EXPECT_EQ(s.at("rpm_l"), 0);
+  EXPECT_EQ(s.at("rpm_r"), 0);
+  EXPECT_EQ(s.at("trips"), 0);
+  EXPECT_EQ(s.at("fed_l"), 1);
+  EXPECT_EQ(driver.modbus_counters().command_timeouts, 1u);
+  EXPECT_EQ(driver.fault(), "");
+}
+
+TEST(MotorModbus, SilentDriveFaultsAndClearsAndAPowerCycleIsRebased) {
+  Rig rig("silent", {"--map", "dual16", "--unit", "9", "--encoder-start", "1000000"});
+  ASSERT_TRUE(rig.ok);
+  boost::asio::io_context io;
+  auto map = dual16(9);
+  map.failures_before_fault = 3;
+  ModbusMotorDriver driver(io, rig.port(), map, limits());
+  const Clock clock;
+  auto forward = [&](double) { driver.command({5, 5}); };
+  run_loop(io, driver, clock, 0.5, forward);
+  ASSERT_EQ(driver.fault(), "");
+  const auto readings_before = driver.counters().readings;
+  // The drive goes deaf: after 3 failed requests (50 ms timeout each) fault() says why.
+  rig.slave.signal(SIGSTOP);
+  double fault_at = -1;
+  const double t_deaf = clock.now_s();
+  run_loop(io, driver, clock, 1.0, [&](double t) {
+    forward(t);
+    if (fault_at < 0 && !driver.fault().empty()) fault_at = t - t_deaf;
+  });
+  ASSERT_GE(fault_at, 0) << "no fault while the drive was silent";
+  EXPECT_LT(fault_at, 0.8);  // 3 x 50 ms of timeouts, with margin for a loaded machine
+  EXPECT_NE(driver.fault().find("unit 9"), std::string::npos) << driver.fault();
+  EXPECT_NE(driver.fault().find("timeout"), std::string::npos) << driver.fault();
+  EXPECT_GT(driver.counters().reads_failed, 0u);
+  EXPECT_EQ(driver.modbus_counters().faults, 1u);
+  // It answers again: the first success clears the fault, the drive is re-enabled and driven.
+  rig.slave.signal(SIGCONT);
+  double clear_at = -1;
+  const double t_back = clock.now_s();
+  run_loop(io, driver, clock, 1.0, [&](double t) {
+    forward(t);
+    if (clear_at < 0 && driver.fault().empty()) clear_at = t - t_back;
+  });
+  ASSERT_GE(clear_at, 0) << "the fault did not clear: " << driver.fault();
+  EXPECT_EQ(driver.modbus_counters().recoveries, 1u);
+  EXPECT_GT(driver.counters().readings, readings_before);
+  auto s = rig.slave.status();
+  EXPECT_EQ(s.at("fed_l"), 1);
+  EXPECT_NEAR(s.at("rpm_l"), 47.7, 1e-6);
+  // A power cycle: counters restart at 0 (a jump of -1e6 counts) and the drive comes up
+  // disabled. The driver re-bases (the angle carries on) and sends enable and set-points again.
+  const double before = driver.encoders()->left_rad;
+  rig.slave.signal(SIGHUP);
+  double max_jump = 0, last = before;
+  run_loop(io, driver, clock, 1.0, [&](double t) {
+    forward(t);
+    const double a = driver.encoders()->left_rad;
+    max_jump = std::max(max_jump, std::abs(a - last));
+    last = a;
+  });
+  EXPECT_EQ(driver.modbus_counters().encoder_resets, 2u);  // both wheels' counters
+  EXPECT_LT(max_jump, 0.5);  // 5 rad/s x 20 ms = 0.1 rad per period; never a 1e6-count leap
+  EXPECT_GT(last, before + 2.0);  // and it kept moving: about 1 s at 5 rad/s after re-enabling
+  s = rig.slave.status();
+  EXPECT_EQ(s.at("resets"), 1);
+  EXPECT_EQ(s.at("enabled"), 1);
+  EXPECT_NEAR(s.at("rpm_l"), 47.7, 1e-6);
+  EXPECT_EQ(driver.fault(), "");
+}
+
+TEST(MotorModbus, GarbageOnTheLineIsCountedAndNeverFatal) {
+  // The slave glues 3 junk bytes before every 3rd answer and mangles every 7th read answer;
+  // the test writes junk towards the slave through a second descriptor on the driver's end.
+  Rig rig("garbage", {"--map", "dual16", "--unit", "6", "--noise-every", "3", "--drop-every",
+                      "7"});
+  ASSERT_TRUE(rig.ok);
+  boost::asio::io_context io;
+  ModbusMotorDriver driver(io, rig.port(), dual16(6), limits());
+  const int junk_fd = ::open((rig.dir + "/b").c_str(), O_WRONLY | O_NOCTTY | O_NONBLOCK);
+  ASSERT_GE(junk_fd, 0);
+  const Clock clock;
+  std::uint32_t lcg = 12345;
+  int tick = 0;
+  run_loop(io, driver, clock, 2.0, [&](double) {
+    driver.command({2, 2});
+    if (++tick % 5 == 0) {
+      std::uint8_t junk[7];
+      for (auto& b : junk) {
+        lcg = lcg * 1664525u + 1013904223u;
+        b = static_cast<std::uint8_t>(lcg >> 24);
+      }
+      ASSERT_EQ(::write(junk_fd, junk, sizeof junk), static_cast<ssize_t>(sizeof junk));
+    }
+  });
+  ::close(junk_fd);
+  driver.stop();
+  run_loop(io, driver, clock, 1.0, [](double) {});  // a clean second: at rest, read back
+  const auto s = rig.slave.status();
+  EXPECT_GT(s.at("garbage"), 0);   // the slave skipped the junk it received
+  EXPECT_GT(s.at("noise"), 0);
+  EXPECT_GT(s.at("dropped"), 0);
+  EXPECT_GT(driver.bus_counters().resyncs, 0u);  // the master scanned past the glued junk
+  EXPECT_GT(driver.counters().reads_failed, 0u);  // the mangled answers timed out
+  EXPECT_EQ(driver.fault(), "");
+  EXPECT_EQ(s.at("rpm_l"), 0);
+  const auto r = driver.encoders();
+  ASSERT_TRUE(r);
+  expect_angles_match(*r, s, 0, kDual16RadPerCount, 1, -1);
+  EXPECT_GT(r->left_rad, 3.0);  // about 2 s at 2 rad/s
+}
