@@ -19,6 +19,7 @@
 #include <vector>
 
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/steady_timer.hpp>
 
 #include "../sensornet/socat.hpp"
 #include "motor_modbus.hpp"
@@ -128,16 +129,37 @@ class Clock {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
 
-/// The control loop a robot runs: poll every period, the io_context in between.
+/// The control loop a robot runs: a timer on the io_context calls tick(now) and poll(now) every
+/// period, so the driver runs inside the io_context's handlers (where Asio recycles its handler
+/// memory), as it does in the runtime.
+template <class Driver, class Tick>
+struct LoopStep {
+  boost::asio::steady_timer* timer;
+  Driver* driver;
+  const Clock* clock;
+  Tick* tick;
+  double end_s, period_s;
+  void operator()(const boost::system::error_code& ec) const {
+    if (ec || clock->now_s() >= end_s) return;
+    (*tick)(clock->now_s());
+    driver->poll(clock->now_s());
+    timer->expires_after(std::chrono::microseconds(static_cast<long>(period_s * 1e6)));
+    timer->async_wait(*this);
+  }
+};
+
 template <class Driver, class Tick>
 void run_loop(boost::asio::io_context& io, Driver& driver, const Clock& clock, double seconds,
               Tick&& tick, double period_s = 0.02) {
-  const double end = clock.now_s() + seconds;
-  while (clock.now_s() < end) {
-    tick(clock.now_s());
-    driver.poll(clock.now_s());
-    io.run_for(std::chrono::microseconds(static_cast<long>(period_s * 1e6)));
-  }
+  boost::asio::steady_timer timer(io);
+  auto t = tick;
+  const LoopStep<Driver, decltype(t)> step{&timer, &driver, &clock, &t, clock.now_s() + seconds,
+                                           period_s};
+  timer.expires_after(std::chrono::seconds(0));
+  timer.async_wait(step);
+  io.run_for(std::chrono::microseconds(static_cast<long>(seconds * 1e6)));
+  timer.cancel();
+  io.poll();  // the cancelled wait's handler, so that nothing of this loop outlives it
 }
 
 /// Polls `pred` (on the slave's status) every 10 ms for up to `limit_s`; returns the seconds

@@ -382,25 +382,36 @@ void ModbusMotorDriver::done(std::error_code ec, std::span<const std::uint16_t> 
       round_started_ = false;
     }
   }
-  succeeded();
+  succeeded(op);
   pump();  // chain the next due request without waiting for the next poll()
 }
 
-void ModbusMotorDriver::failed(Op op, std::error_code ec) noexcept {
-  ++consecutive_failures_;
-  last_error_ = ec;
-  last_error_op_ = op;
-  last_error_unit_ = op_unit_;
-  last_error_address_ = op_address_;
-  if (consecutive_failures_ == map_.failures_before_fault) ++extra_.faults;
+bool ModbusMotorDriver::faulty() const noexcept {
+  return failures_[0].count >= map_.failures_before_fault ||
+         failures_[1].count >= map_.failures_before_fault;
 }
 
-void ModbusMotorDriver::succeeded() noexcept {
-  if (consecutive_failures_ >= map_.failures_before_fault) {
+// Writes and reads are counted apart: drives that take set-points but whose encoders cannot be
+// read (or the other way round) are just as untrustworthy, and one kind's successes must not
+// hide the other's failures.
+void ModbusMotorDriver::failed(Op op, std::error_code ec) noexcept {
+  const bool was = faulty();
+  Failures& f = failures_[op == Op::encoder ? 1 : 0];
+  ++f.count;
+  f.ec = ec;
+  f.op = op;
+  f.unit = op_unit_;
+  f.address = op_address_;
+  if (!was && faulty()) ++extra_.faults;
+}
+
+void ModbusMotorDriver::succeeded(Op op) noexcept {
+  const bool was = faulty();
+  failures_[op == Op::encoder ? 1 : 0].count = 0;
+  if (was && !faulty()) {
     ++extra_.recoveries;
     resend_state();  // the drives may have restarted while unreachable
   }
-  consecutive_failures_ = 0;
 }
 
 void ModbusMotorDriver::resend_state() noexcept {
@@ -416,14 +427,15 @@ std::optional<EncoderReading> ModbusMotorDriver::encoders() const noexcept {
 }
 
 std::string ModbusMotorDriver::fault() const {
-  if (consecutive_failures_ < map_.failures_before_fault) return {};
-  const char* what = last_error_op_ == Op::control    ? "control write"
-                     : last_error_op_ == Op::setpoint ? "set-point write"
-                                                      : "encoder read";
-  return "motor drive: " + std::to_string(consecutive_failures_) +
-         " consecutive failed requests; last: " + what + " to unit " +
-         std::to_string(last_error_unit_) + " register " + std::to_string(last_error_address_) +
-         ": " + last_error_.message();
+  if (!faulty()) return {};
+  const Failures& f = failures_[0].count >= map_.failures_before_fault ? failures_[0] : failures_[1];
+  const char* what = f.op == Op::control    ? "control write"
+                     : f.op == Op::setpoint ? "set-point write"
+                                            : "encoder read";
+  return "motor drive: " + std::to_string(f.count) + " consecutive failed " +
+         (f.op == Op::encoder ? "reads" : "writes") + "; last: " + what + " to unit " +
+         std::to_string(f.unit) + " register " + std::to_string(f.address) + ": " +
+         f.ec.message();
 }
 
 }  // namespace argonaut::tools

@@ -54,7 +54,7 @@ struct ModbusMotorMap {
   double refresh_period_s = 0.1;    ///< set-point re-sent at least this often (feeds the drive's watchdog)
   double command_timeout_s = 0.3;   ///< no command() for this long: the driver writes zeros itself
   double response_timeout_s = 0.05; ///< per Modbus request (overrides the port's)
-  unsigned failures_before_fault = 3;  ///< consecutive failed requests that raise fault()
+  unsigned failures_before_fault = 3;  ///< consecutive failed writes, or reads, that raise fault()
   /// @throws std::invalid_argument naming the field (e.g. "motor map: right.unit must be 1..247").
   void validate() const;
 };
@@ -147,7 +147,7 @@ class ModbusMotorDriver final : public MotorDriver {
   void send_encoder(std::size_t i) noexcept;
   void done(std::error_code ec, std::span<const std::uint16_t> regs) noexcept;
   void failed(Op op, std::error_code ec) noexcept;
-  void succeeded() noexcept;
+  void succeeded(Op op) noexcept;
   void resend_state() noexcept;  // control value and set-points again, before anything else
 
   ModbusMotorMap map_;
@@ -173,11 +173,15 @@ class ModbusMotorDriver final : public MotorDriver {
   std::uint8_t op_unit_ = 0;
   std::array<EncoderUnwrapper, 2> unwrap_{};
   std::optional<EncoderReading> reading_;
-  unsigned consecutive_failures_ = 0;
-  std::error_code last_error_;
-  Op last_error_op_ = Op::none;
-  std::uint8_t last_error_unit_ = 0;
-  std::uint16_t last_error_address_ = 0;
+  struct Failures {  // consecutive failures of one kind: [0] writes, [1] encoder reads
+    unsigned count = 0;
+    std::error_code ec;
+    Op op = Op::none;
+    std::uint8_t unit = 0;
+    std::uint16_t address = 0;
+  };
+  std::array<Failures, 2> failures_{};
+  [[nodiscard]] bool faulty() const noexcept;
   MotorDriverCounters counters_;
   ModbusMotorCounters extra_;
 };
