@@ -32,6 +32,10 @@ using argonaut::tools::WordOrder;
 
 constexpr double kTwoPi = 2 * std::numbers::pi;
 inline double rpm_of(double rad_s) { return rad_s * 60 / kTwoPi; }
+/// A loaded machine (a build on both cores) can keep any of the three processes of a round trip
+/// (driver, socat, slave) off the CPU for tens of milliseconds: the tests give the master 0.5 s
+/// where a robot would give 50 ms, and the played watchdog 1 s, unless timeouts are the subject.
+constexpr double kTestResponseTimeoutS = 0.5;
 
 /// motor_slave's "dual16" map: one unit, 16-bit 0.1 rpm set-points, control register, FC03
 /// encoders high word first, 4096 counts per turn, right motor mirrored.
@@ -47,6 +51,7 @@ inline ModbusMotorMap dual16(std::uint8_t unit) {
   m.encoder_function = ModbusReadFunction::holding;
   m.encoder_word_order = WordOrder::high_first;
   m.counts_per_rev = 4096;
+  m.response_timeout_s = kTestResponseTimeoutS;
   return m;
 }
 
@@ -62,6 +67,7 @@ inline ModbusMotorMap pair32(std::uint8_t unit, double cpr) {
   m.encoder_function = ModbusReadFunction::input;
   m.encoder_word_order = WordOrder::low_first;
   m.counts_per_rev = cpr;
+  m.response_timeout_s = kTestResponseTimeoutS;
   return m;
 }
 
