@@ -1,5 +1,29 @@
 # Tests of the composition root (tools/argonaut): the hearing node's wire and register map, and
 # the demo end to end.
+
+# The wheel-motor drivers (tools/argonaut/motor_*): the sim driver and the Modbus driver's pure
+# parts (unit), and the Modbus driver against motor_slave, a libmodbus slave that plays a pair of
+# wheel-hub drives with a command watchdog, over socat pty pairs (integration).
+if(TARGET argonaut_tools_motor)
+  pkg_check_modules(MOTOR_MODBUS REQUIRED IMPORTED_TARGET libmodbus)
+  add_executable(motor_slave motor_slave.c)
+  target_link_libraries(motor_slave PRIVATE PkgConfig::MOTOR_MODBUS m)
+  target_compile_options(motor_slave PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                         $<$<BOOL:${ARGONAUT_WERROR}>:-Werror>)
+  argonaut_test(tools_motor_unit_test SOURCES motor_unit_test.cpp LIBS argonaut_tools_motor)
+  argonaut_test(tools_motor_modbus_test SOURCES motor_modbus_test.cpp LIBS argonaut_tools_motor
+                LABELS integration)
+  if(TARGET tools_motor_modbus_test)  # not made when integration tests are off
+    target_compile_definitions(tools_motor_modbus_test PRIVATE
+                               MOTOR_SLAVE="$<TARGET_FILE:motor_slave>")
+    add_dependencies(tools_motor_modbus_test motor_slave)
+  endif()
+  argonaut_alloc_test(tools_motor_alloc_test SOURCES motor_alloc_test.cpp LIBS argonaut_tools_motor)
+  if(TARGET tools_motor_alloc_test)
+    target_compile_definitions(tools_motor_alloc_test PRIVATE MOTOR_SLAVE="$<TARGET_FILE:motor_slave>")
+    add_dependencies(tools_motor_alloc_test motor_slave)
+  endif()
+endif()
 if(TARGET argonaut::phonemes)
   argonaut_test(phonemes_wire_test SOURCES phonemes_wire_test.cpp LIBS argonaut::phonemes)
   argonaut_test(tools_text_escape_test SOURCES text_escape_test.cpp)
@@ -75,24 +99,4 @@ if(TARGET argonaut)
   add_test(NAME cli_e2e COMMAND ${cli_test} e2e)
   set_tests_properties(cli_examples cli_fuzz cli_e2e PROPERTIES LABELS cli TIMEOUT 900
                        ENVIRONMENT "${cli_env}")
-endif()
-# The wheel-motor drivers (tools/argonaut/motor_*): the sim driver and the Modbus driver's pure
-# parts (unit), and the Modbus driver against motor_slave, a libmodbus slave that plays a pair of
-# wheel-hub drives with a command watchdog, over socat pty pairs (integration).
-if(TARGET argonaut_tools_motor)
-  pkg_check_modules(MOTOR_MODBUS REQUIRED IMPORTED_TARGET libmodbus)
-  add_executable(motor_slave motor_slave.c)
-  target_link_libraries(motor_slave PRIVATE PkgConfig::MOTOR_MODBUS m)
-  target_compile_options(motor_slave PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-                         $<$<BOOL:${ARGONAUT_WERROR}>:-Werror>)
-  argonaut_test(tools_motor_unit_test SOURCES motor_unit_test.cpp LIBS argonaut_tools_motor)
-  argonaut_test(tools_motor_modbus_test SOURCES motor_modbus_test.cpp LIBS argonaut_tools_motor
-                LABELS integration)
-  target_compile_definitions(tools_motor_modbus_test PRIVATE MOTOR_SLAVE="$<TARGET_FILE:motor_slave>")
-  add_dependencies(tools_motor_modbus_test motor_slave)
-  argonaut_alloc_test(tools_motor_alloc_test SOURCES motor_alloc_test.cpp LIBS argonaut_tools_motor)
-  if(TARGET tools_motor_alloc_test)
-    target_compile_definitions(tools_motor_alloc_test PRIVATE MOTOR_SLAVE="$<TARGET_FILE:motor_slave>")
-    add_dependencies(tools_motor_alloc_test motor_slave)
-  endif()
 endif()
