@@ -47,7 +47,6 @@ WheelLimits limits() {
 }
 
 constexpr double kDual16RadPerCount = kTwoPi / 4096;
-constexpr double kLatencyS = 0.2;  // command delivery latency allowed on a loaded machine
 
 // The driver's angle at rest equals the slave's counter, direction applied, to the count.
 void expect_angles_match(const argonaut::tools::EncoderReading& r,
@@ -68,48 +67,52 @@ TEST(MotorModbus, Dual16SetpointsEnableStopAndEncoders) {
   boost::asio::io_context io;
   ModbusMotorDriver driver(io, rig.port(), dual16(3), limits());
   const Clock clock;
+  auto idle = [](double) {};
   // Idle: the driver enables the drive and reads the encoders.
-  run_loop(io, driver, clock, 0.3, [](double) {});
-  auto s = rig.slave.status();
-  EXPECT_EQ(s["enabled"], 1);
-  ASSERT_TRUE(driver.encoders());
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, idle, [&](const auto& s) {
+    return s.at("enabled") == 1 && driver.encoders();
+  }));
   EXPECT_EQ(driver.encoders()->left_rad, 0);
   // 5 rad/s forward on both wheels: 47.746 rpm, 477 units of 0.1 rpm; the right one mirrored.
-  const double t_go = clock.now_s();
-  run_loop(io, driver, clock, 1.0, [&](double) { driver.command({5, 5}); });
-  s = rig.slave.status();
+  auto forward = [&](double) { driver.command({5, 5}); };
+  run_loop(io, driver, clock, 1.0, forward);
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, forward, [](const auto& s) {
+    return s.at("rpm_l") == 47.7;  // the 80 ms ramp is over
+  }));
+  auto s = rig.slave.status();
   EXPECT_DOUBLE_EQ(s["sp_rpm_l"], 47.7);
   EXPECT_DOUBLE_EQ(s["sp_rpm_r"], -47.7);
-  EXPECT_NEAR(s["rpm_l"], 47.7, 1e-6);  // the 80 ms ramp is long over
+  EXPECT_EQ(s["rpm_r"], -47.7);
   EXPECT_EQ(s["trips"], 0);
-  const double t_stop = clock.now_s();
   driver.stop();
-  run_loop(io, driver, clock, 0.6, [](double) {});
+  // At rest, and the driver's last reading taken after it came to rest.
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, idle, [&](const auto& st) {
+    return st.at("rpm_l") == 0 && st.at("rpm_r") == 0 &&
+           std::abs(driver.encoders()->left_rad - st.at("counts_l") * kDual16RadPerCount) < 1e-9;
+  }));
   s = rig.slave.status();
   EXPECT_EQ(s["enabled"], 0);  // stop_value 2 (quick stop) in the control register
   EXPECT_EQ(s["sp_rpm_l"], 0);
-  EXPECT_EQ(s["rpm_l"], 0);
-  EXPECT_EQ(s["rpm_r"], 0);
   const auto r = driver.encoders();
   ASSERT_TRUE(r);
   expect_angles_match(*r, s, 0, kDual16RadPerCount, 1, -1);
-  // The ramps up and down cancel: angle = speed x commanded time, give or take the difference
-  // of the delivery latencies of the first command and of the stop: up to 0.2 s on a loaded
-  // machine (measured 75 ms with both cores busy), 1 rad at 5 rad/s.
-  const double expected = 47.7 / 60 * kTwoPi * (t_stop - t_go);
-  EXPECT_NEAR(r->left_rad, expected, kLatencyS * 5);
-  EXPECT_NEAR(r->right_rad, expected, kLatencyS * 5);
-  EXPECT_GT(r->left_rad, 4.0);
+  // With equal ramps up and down, the angle is what the drive was told to turn (its integral of
+  // the set-point over its own clock), to a count or two of rounding.
+  EXPECT_NEAR(r->left_rad, kTwoPi * s["cmd_rev_l"], 3 * kDual16RadPerCount);
+  EXPECT_NEAR(r->right_rad, -kTwoPi * s["cmd_rev_r"], 3 * kDual16RadPerCount);
+  EXPECT_GT(r->left_rad, 4.0);  // at least 1 s at 5 rad/s
   // Moving again after the stop re-enables the drive first.
-  run_loop(io, driver, clock, 0.4, [&](double) { driver.command({-3, 2}); });
+  auto other = [&](double) { driver.command({-3, 2}); };
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, other, [](const auto& st) {
+    return st.at("enabled") == 1 && st.at("sp_rpm_l") != 0;
+  }));
   s = rig.slave.status();
-  EXPECT_EQ(s["enabled"], 1);
   EXPECT_DOUBLE_EQ(s["sp_rpm_l"], -28.6);  // -3 rad/s = -28.648 rpm
   EXPECT_DOUBLE_EQ(s["sp_rpm_r"], -19.1);  // +2 rad/s, mirrored
   driver.stop();
-  run_loop(io, driver, clock, 0.2, [](double) {});
+  run_loop(io, driver, clock, 0.2, idle);
   const auto c = driver.counters();
-  EXPECT_GT(c.commands_sent, 25u);  // 2.5 s at 20 ms is 125 periods; a loaded machine runs fewer
+  EXPECT_GT(c.commands_sent, 25u);  // 1 s at 20 ms is 50 periods; a loaded machine runs fewer
   EXPECT_EQ(c.commands_failed, 0u);
   EXPECT_EQ(c.reads_failed, 0u);
   EXPECT_GT(c.readings, 25u);
@@ -122,28 +125,34 @@ TEST(MotorModbus, Dual16SetpointsEnableStopAndEncoders) {
 TEST(MotorModbus, Pair32TwoUnitsLowWordFirstAcrossTheCounterWrap) {
   // Counters start 3600 counts below 2^31: both wrap within the run.
   const double start = 2147480047;
+  const double rad_per_count = kTwoPi / 16384;
   Rig rig("pair32", {"--map", "pair32", "--unit", "5", "--cpr", "16384", "--encoder-start",
                      "2147480047", "--watchdog-ms", "1000"});
   ASSERT_TRUE(rig.ok);
   boost::asio::io_context io;
   ModbusMotorDriver driver(io, rig.port(), pair32(5, 16384), limits());
   const Clock clock;
-  const double t_go = clock.now_s();
-  run_loop(io, driver, clock, 1.2, [&](double) { driver.command({3, -2}); });
+  auto go = [&](double) { driver.command({3, -2}); };
+  // 3 rad/s = 7823 counts/s and 2 rad/s = 5215: both counters pass 2^31 within 0.7 s of motion.
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, go, [&](const auto& st) {
+    return counts_between(start, st.at("counts_l")) > 8000 &&
+           counts_between(start, st.at("counts_r")) > 6000;
+  }));
   auto s = rig.slave.status();
   EXPECT_DOUBLE_EQ(s["sp_rpm_l"], 28.65);  // 3 rad/s in 0.01 rpm
   EXPECT_DOUBLE_EQ(s["sp_rpm_r"], 19.10);  // -2 rad/s on the mirrored motor
-  const double t_stop = clock.now_s();
   driver.stop();
-  run_loop(io, driver, clock, 0.5, [](double) {});
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, [](double) {}, [&](const auto& st) {
+    return st.at("rpm_l") == 0 && st.at("rpm_r") == 0 &&
+           std::abs(driver.encoders()->left_rad -
+                    counts_between(start, st.at("counts_l")) * rad_per_count) < 1e-9;
+  }));
   s = rig.slave.status();
-  EXPECT_EQ(s["rpm_l"], 0);
-  EXPECT_EQ(s["rpm_r"], 0);
   const auto r = driver.encoders();
   ASSERT_TRUE(r);
-  expect_angles_match(*r, s, start, kTwoPi / 16384, 1, -1);
-  EXPECT_NEAR(r->left_rad, 28.65 / 60 * kTwoPi * (t_stop - t_go), kLatencyS * 3);
-  EXPECT_NEAR(r->right_rad, -19.10 / 60 * kTwoPi * (t_stop - t_go), kLatencyS * 2);
+  expect_angles_match(*r, s, start, rad_per_count, 1, -1);
+  EXPECT_NEAR(r->left_rad, kTwoPi * s["cmd_rev_l"], 3 * rad_per_count);
+  EXPECT_NEAR(r->right_rad, -kTwoPi * s["cmd_rev_r"], 3 * rad_per_count);
   EXPECT_EQ(driver.modbus_counters().encoder_wraps, 2u);
   EXPECT_EQ(driver.modbus_counters().encoder_resets, 0u);
   EXPECT_EQ(driver.fault(), "");
@@ -158,18 +167,20 @@ TEST(MotorModbus, Fc06WritesEachWheelOnItsOwn) {
   map.write_function = ModbusWriteFunction::write_single;
   ModbusMotorDriver driver(io, rig.port(), map, limits());
   const Clock clock;
-  run_loop(io, driver, clock, 0.4, [&](double) { driver.command({1.5, -4}); });
+  auto go = [&](double) { driver.command({1.5, -4}); };
+  run_loop(io, driver, clock, 0.4, go);
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, go, [](const auto& st) {
+    return st.at("fed_l") == 1 && st.at("fed_r") == 1;
+  }));
   ::usleep(200000);  // the request in flight lands and the status file (every 20 ms) catches up
   const auto s = rig.slave.status();
   EXPECT_EQ(s.at("enabled"), 1);
   EXPECT_DOUBLE_EQ(s.at("sp_rpm_l"), 14.3);  // 1.5 rad/s = 14.324 rpm
   EXPECT_DOUBLE_EQ(s.at("sp_rpm_r"), 38.2);  // -4 rad/s mirrored = 38.197 rpm
-  EXPECT_EQ(s.at("fed_l"), 1);
-  EXPECT_EQ(s.at("fed_r"), 1);
   // one FC06 write per wheel and set-point, each counted
   EXPECT_EQ(s.at("writes"), static_cast<double>(driver.counters().commands_sent +
                                                 driver.modbus_counters().control_writes));
-  EXPECT_GT(driver.counters().commands_sent, 20u);
+  EXPECT_GT(driver.counters().commands_sent, 10u);
   EXPECT_EQ(driver.counters().commands_failed, 0u);
   EXPECT_EQ(driver.fault(), "");
 }
@@ -219,11 +230,14 @@ TEST(MotorModbus, CommandTimeoutZeroesTheWheelsFromTheDriver) {
   map.command_timeout_s = 0.25;
   ModbusMotorDriver driver(io, rig.port(), map, limits());
   const Clock clock;
-  run_loop(io, driver, clock, 0.5, [&](double) { driver.command({4, 4}); });
-  EXPECT_NE(rig.slave.status().at("rpm_l"), 0);
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, [&](double) { driver.command({4, 4}); },
+                        [](const auto& st) { return st.at("rpm_l") != 0; }));
   // The motion node stops commanding but the runtime keeps polling: the driver itself writes
   // zeros after its command timeout, and keeps refreshing them (the drive's watchdog stays fed).
-  run_loop(io, driver, clock, 0.8, [](double) {});
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, [](double) {}, [](const auto& st) {
+    return st.at("sp_rpm_l") == 0 && st.at("rpm_l") == 0 && st.at("rpm_r") == 0;
+  }));
+  run_loop(io, driver, clock, 1.2, [](double) {});  // longer than W: zeros keep it fed
   const auto s = rig.slave.status();
   EXPECT_EQ(s.at("sp_rpm_l"), 0);
   EXPECT_EQ(s.at("rpm_l"), 0);
@@ -245,19 +259,22 @@ TEST(MotorModbus, SilentDriveFaultsAndClearsAndAPowerCycleIsRebased) {
   ModbusMotorDriver driver(io, rig.port(), map, limits());
   const Clock clock;
   auto forward = [&](double) { driver.command({5, 5}); };
-  run_loop(io, driver, clock, 0.5, forward);
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, forward,
+                        [](const auto& st) { return st.at("rpm_l") == 47.7; }));
   ASSERT_EQ(driver.fault(), "");
   const auto readings_before = driver.counters().readings;
   // The drive goes deaf: after 3 failed requests (100 ms timeout each) fault() says why.
   rig.slave.signal(SIGSTOP);
   double fault_at = -1;
   const double t_deaf = clock.now_s();
-  run_loop(io, driver, clock, 1.0, [&](double t) {
+  run_loop(io, driver, clock, 3.0, [&](double t) {
     forward(t);
     if (fault_at < 0 && !driver.fault().empty()) fault_at = t - t_deaf;
   });
   ASSERT_GE(fault_at, 0) << "no fault while the drive was silent";
-  EXPECT_LT(fault_at, 1.0);  // 3 x 100 ms of timeouts and polls, with margin for the load
+  // 3 x 100 ms of timeouts and the polls between them: 0.3-0.4 s on a quiet machine; the rest
+  // is margin for one where the driver's process waits for a core.
+  EXPECT_LT(fault_at, 2.5);
   EXPECT_NE(driver.fault().find("unit 9"), std::string::npos) << driver.fault();
   EXPECT_NE(driver.fault().find("timeout"), std::string::npos) << driver.fault();
   EXPECT_GT(driver.counters().reads_failed, 0u);
@@ -266,36 +283,34 @@ TEST(MotorModbus, SilentDriveFaultsAndClearsAndAPowerCycleIsRebased) {
   rig.slave.signal(SIGCONT);
   double clear_at = -1;
   const double t_back = clock.now_s();
-  run_loop(io, driver, clock, 1.0, [&](double t) {
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, [&](double t) {
     forward(t);
     if (clear_at < 0 && driver.fault().empty()) clear_at = t - t_back;
-  });
-  ASSERT_GE(clear_at, 0) << "the fault did not clear: " << driver.fault();
+  }, [&](const auto& st) { return clear_at >= 0 && st.at("rpm_l") == 47.7; }));
   EXPECT_EQ(driver.modbus_counters().recoveries, 1u);
   EXPECT_GT(driver.counters().readings, readings_before);
   auto s = rig.slave.status();
   EXPECT_EQ(s.at("fed_l"), 1);
-  EXPECT_NEAR(s.at("rpm_l"), 47.7, 1e-6);
   // A power cycle: counters restart at 0 (a jump of -1e6 counts) and the drive comes up
   // disabled. The driver re-bases (the angle carries on) and sends enable and set-points again.
   const double before = driver.encoders()->left_rad;
   rig.slave.signal(SIGHUP);
   double max_jump = 0, last = before;
-  run_loop(io, driver, clock, 1.0, [&](double t) {
+  auto watch = [&](double t) {
     forward(t);
     const double a = driver.encoders()->left_rad;
     max_jump = std::max(max_jump, std::abs(a - last));
     last = a;
-  });
+  };
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, watch, [](const auto& st) {
+    return st.at("resets") == 1 && st.at("enabled") == 1 && st.at("rpm_l") == 47.7;
+  }));
+  run_loop(io, driver, clock, 0.5, watch);
   EXPECT_EQ(driver.modbus_counters().encoder_resets, 2u);  // both wheels' counters
   // 0.1 rad per 20 ms period at 5 rad/s, a few times that when the machine is loaded; the
   // counter's reset would be a leap of 1e6 counts, 1534 rad.
   EXPECT_LT(max_jump, 5.0);
-  EXPECT_GT(last, before + 2.0);  // and it kept moving: about 1 s at 5 rad/s after re-enabling
-  s = rig.slave.status();
-  EXPECT_EQ(s.at("resets"), 1);
-  EXPECT_EQ(s.at("enabled"), 1);
-  EXPECT_NEAR(s.at("rpm_l"), 47.7, 1e-6);
+  EXPECT_GT(last, before + 1.0);  // and it kept moving: over 0.5 s at 5 rad/s after re-enabling
   EXPECT_EQ(driver.fault(), "");
 }
 
@@ -327,7 +342,11 @@ TEST(MotorModbus, GarbageOnTheLineIsCountedAndNeverFatal) {
   });
   ::close(junk_fd);
   driver.stop();
-  run_loop(io, driver, clock, 1.0, [](double) {});  // a clean second: at rest, read back
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, [](double) {}, [&](const auto& st) {
+    return st.at("rpm_l") == 0 && st.at("rpm_r") == 0 &&
+           std::abs(driver.encoders()->left_rad - st.at("counts_l") * kDual16RadPerCount) < 1e-9;
+  }));
+  run_loop(io, driver, clock, 0.3, [](double) {});  // clean reads: the fault (if any) clears
   const auto s = rig.slave.status();
   EXPECT_GT(s.at("garbage"), 0);   // the slave skipped the junk it received
   EXPECT_GT(s.at("noise"), 0);

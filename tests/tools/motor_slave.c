@@ -23,9 +23,11 @@
  * Status: one line per second on stdout, one on SIGUSR1, and the same line rewritten into
  * --status FILE (atomically, by rename) at most every 20 ms:
  *   t_s= enabled= sp_rpm_l= sp_rpm_r= rpm_l= rpm_r= counts_l= counts_r= fed_l= fed_r= trips=
- *   stop_gap_ms= writes= reads= garbage= other_unit= noise= dropped= resets=
+ *   stop_gap_ms= writes= reads= garbage= other_unit= noise= dropped= resets= cmd_rev_l= cmd_rev_r=
  * (stop_gap_ms: from the last set-point write to both motors standing still, after the latest
- * watchdog trip; garbage: bytes skipped that did not start a valid frame.)
+ * watchdog trip; garbage: bytes skipped that did not start a valid frame; cmd_rev: the integral
+ * of the speed each motor was told to run, in revolutions: with equal ramps up and down, what
+ * its counter turns once it is at rest again.)
  * Signals: SIGHUP resets the drives as a power cycle does (counters to 0, disabled,
  * set-points zero, motors at rest); SIGSTOP/SIGCONT make it deaf and back (on SIGCONT the requests
  * that queued up meanwhile are discarded, as a drive that was busy never saw them);
@@ -54,6 +56,7 @@ typedef struct {
   double counts;    /* integrated counter (wraps on output) */
   double last_write_s;
   int fed;          /* set-point written within the watchdog */
+  double cmd_rev;   /* integral of the effective target (rev): what the motor was told to turn */
 } motor_t;
 
 static volatile sig_atomic_t g_quit = 0, g_report = 0, g_reset = 0, g_resumed = 0;
@@ -107,6 +110,7 @@ static double effective_target(const motor_t* m) {
 static double advance(motor_t* m, double dt) {
   if (dt <= 0) return 0;
   const double target = effective_target(m);
+  m->cmd_rev += target * dt / 60;
   const double diff = target - m->rpm, need = fabs(diff) / g_accel_rpm_s;
   const double ramp = need < dt ? need : dt;
   const double dir = diff >= 0 ? 1 : -1;
@@ -198,10 +202,12 @@ static void format_status(char* buf, size_t n, double t) {
   snprintf(buf, n,
            "t_s=%.3f enabled=%d sp_rpm_l=%.2f sp_rpm_r=%.2f rpm_l=%.3f rpm_r=%.3f counts_l=%d "
            "counts_r=%d fed_l=%d fed_r=%d trips=%lu stop_gap_ms=%.1f writes=%lu reads=%lu "
-           "garbage=%lu other_unit=%lu noise=%lu dropped=%lu resets=%lu\n",
+           "garbage=%lu other_unit=%lu noise=%lu dropped=%lu resets=%lu cmd_rev_l=%.6f "
+           "cmd_rev_r=%.6f\n",
            t - g_t0, g_map == DUAL16 ? g_enabled : 1, g_m[0].sp_rpm, g_m[1].sp_rpm, g_m[0].rpm,
            g_m[1].rpm, counter(&g_m[0]), counter(&g_m[1]), g_m[0].fed, g_m[1].fed, g_trips,
-           g_stop_gap_ms, g_writes, g_reads, g_garbage, g_other, g_noise, g_dropped, g_resets);
+           g_stop_gap_ms, g_writes, g_reads, g_garbage, g_other, g_noise, g_dropped, g_resets,
+           g_m[0].cmd_rev, g_m[1].cmd_rev);
 }
 
 static void write_status_file(const char* line) {

@@ -168,6 +168,20 @@ void run_loop(boost::asio::io_context& io, Driver& driver, const Clock& clock, d
   io.poll();  // the cancelled wait's handler, so that nothing of this loop outlives it
 }
 
+/// Runs the loop in 0.1 s pieces until pred(status) holds or `limit_s` passed; true if it held.
+/// Waiting for a state, not a fixed time, keeps the tests right on a loaded machine.
+template <class Driver, class Tick, class Pred>
+bool run_until(boost::asio::io_context& io, Driver& driver, const Clock& clock, const Slave& slave,
+               Tick&& tick, Pred&& pred, double limit_s = 10.0) {
+  const double end = clock.now_s() + limit_s;
+  while (clock.now_s() < end) {
+    run_loop(io, driver, clock, 0.1, tick);
+    const auto s = slave.status();
+    if (!s.empty() && pred(s)) return true;
+  }
+  return false;
+}
+
 /// Polls `pred` (on the slave's status) every 10 ms for up to `limit_s`; returns the seconds
 /// it took, or a negative number if it never held.
 template <class Pred>
