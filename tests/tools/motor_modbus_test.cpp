@@ -132,6 +132,8 @@ TEST(MotorModbus, Pair32TwoUnitsLowWordFirstAcrossTheCounterWrap) {
   boost::asio::io_context io;
   ModbusMotorDriver driver(io, rig.port(), pair32(5, 16384), limits());
   const Clock clock;
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, [](double) {},
+                        [&](const auto&) { return driver.encoders().has_value(); }));
   auto go = [&](double) { driver.command({3, -2}); };
   // 3 rad/s = 7823 counts/s and 2 rad/s = 5215: both counters pass 2^31 within 0.7 s of motion.
   ASSERT_TRUE(run_until(io, driver, clock, rig.slave, go, [&](const auto& st) {
@@ -327,6 +329,8 @@ TEST(MotorModbus, GarbageOnTheLineIsCountedAndNeverFatal) {
   const int junk_fd = ::open((rig.dir + "/b").c_str(), O_WRONLY | O_NOCTTY | O_NONBLOCK);
   ASSERT_GE(junk_fd, 0);
   const Clock clock;
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, [](double) {},
+                        [&](const auto&) { return driver.encoders().has_value(); }));
   std::uint32_t lcg = 12345;
   int tick = 0;
   run_loop(io, driver, clock, 2.0, [&](double) {

@@ -161,7 +161,8 @@ class ModbusMotorDriver final : public MotorDriver {
   std::uint16_t desired_control_ = 0;  // what the drives should hold (re-sent after a fault)
   motion::WheelSpeeds target_{};
   bool enabled_ = false;  // the drives were told enable_value since the last stop
-  bool timed_out_ = false, last_was_write_ = false, have_now_ = false;
+  bool timed_out_ = false, have_now_ = false;
+  bool last_was_write_ = true;  // so the first encoder round goes before the first set-point
   double now_s_ = 0, last_command_s_ = 0, last_write_s_ = 0, last_read_s_ = 0;
   double round_t_s_ = 0;                 // poll time the current read round was issued at
   std::array<double, 2> last_good_s_{};  // per wheel: round time of the last good reading
