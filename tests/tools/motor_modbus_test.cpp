@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdio>
 
 #include "motor_test_rig.hpp"
 
@@ -274,9 +275,10 @@ TEST(MotorModbus, SilentDriveFaultsAndClearsAndAPowerCycleIsRebased) {
     if (fault_at < 0 && !driver.fault().empty()) fault_at = t - t_deaf;
   });
   ASSERT_GE(fault_at, 0) << "no fault while the drive was silent";
-  // 3 x 100 ms of timeouts and the polls between them: 0.3-0.4 s on a quiet machine; the rest
-  // is margin for one where the driver's process waits for a core.
+  // Writes and reads alternate and are counted apart: the third failure of one kind is the
+  // fifth 100 ms timeout, 0.50 s on a quiet machine; the rest is margin for a loaded one.
   EXPECT_LT(fault_at, 2.5);
+  std::printf("motor fault: raised %.3f s after the drive went deaf\n", fault_at);
   EXPECT_NE(driver.fault().find("unit 9"), std::string::npos) << driver.fault();
   EXPECT_NE(driver.fault().find("timeout"), std::string::npos) << driver.fault();
   EXPECT_GT(driver.counters().reads_failed, 0u);
