@@ -10,6 +10,14 @@ if(TARGET argonaut_tools_motor)
   target_link_libraries(motor_slave PRIVATE PkgConfig::MOTOR_MODBUS m)
   target_compile_options(motor_slave PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                          $<$<BOOL:${ARGONAUT_WERROR}>:-Werror>)
+  # The test peer's own exit codes: 2 for bad options, 1 for a port that cannot be opened.
+  add_test(NAME motor_slave_exit_codes COMMAND sh -c
+    "$<TARGET_FILE:motor_slave> --bogus 2>/dev/null; a=$?; \
+     $<TARGET_FILE:motor_slave> --path /dev/null --watchdog-ms 0 2>/dev/null; b=$?; \
+     $<TARGET_FILE:motor_slave> --path /dev/null --map quad 2>/dev/null; c=$?; \
+     $<TARGET_FILE:motor_slave> --path /nonexistent/ttyMOTOR 2>/dev/null; d=$?; \
+     echo $a $b $c $d; test $a -eq 2 && test $b -eq 2 && test $c -eq 2 && test $d -eq 1")
+  set_tests_properties(motor_slave_exit_codes PROPERTIES LABELS unit TIMEOUT 30)
   argonaut_test(tools_motor_unit_test SOURCES motor_unit_test.cpp LIBS argonaut_tools_motor)
   argonaut_test(tools_motor_modbus_test SOURCES motor_modbus_test.cpp LIBS argonaut_tools_motor
                 LABELS integration)
