@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdio>
 
 #include "motor_test_rig.hpp"
 
@@ -132,6 +133,8 @@ TEST(MotorModbus, Pair32TwoUnitsLowWordFirstAcrossTheCounterWrap) {
   boost::asio::io_context io;
   ModbusMotorDriver driver(io, rig.port(), pair32(5, 16384), limits());
   const Clock clock;
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, [](double) {},
+                        [&](const auto&) { return driver.encoders().has_value(); }));
   auto go = [&](double) { driver.command({3, -2}); };
   // 3 rad/s = 7823 counts/s and 2 rad/s = 5215: both counters pass 2^31 within 0.7 s of motion.
   ASSERT_TRUE(run_until(io, driver, clock, rig.slave, go, [&](const auto& st) {
@@ -272,9 +275,10 @@ TEST(MotorModbus, SilentDriveFaultsAndClearsAndAPowerCycleIsRebased) {
     if (fault_at < 0 && !driver.fault().empty()) fault_at = t - t_deaf;
   });
   ASSERT_GE(fault_at, 0) << "no fault while the drive was silent";
-  // 3 x 100 ms of timeouts and the polls between them: 0.3-0.4 s on a quiet machine; the rest
-  // is margin for one where the driver's process waits for a core.
+  // Writes and reads alternate and are counted apart: the third failure of one kind is the
+  // fifth 100 ms timeout, 0.50 s on a quiet machine; the rest is margin for a loaded one.
   EXPECT_LT(fault_at, 2.5);
+  std::printf("motor fault: raised %.3f s after the drive went deaf\n", fault_at);
   EXPECT_NE(driver.fault().find("unit 9"), std::string::npos) << driver.fault();
   EXPECT_NE(driver.fault().find("timeout"), std::string::npos) << driver.fault();
   EXPECT_GT(driver.counters().reads_failed, 0u);
@@ -327,6 +331,8 @@ TEST(MotorModbus, GarbageOnTheLineIsCountedAndNeverFatal) {
   const int junk_fd = ::open((rig.dir + "/b").c_str(), O_WRONLY | O_NOCTTY | O_NONBLOCK);
   ASSERT_GE(junk_fd, 0);
   const Clock clock;
+  ASSERT_TRUE(run_until(io, driver, clock, rig.slave, [](double) {},
+                        [&](const auto&) { return driver.encoders().has_value(); }));
   std::uint32_t lcg = 12345;
   int tick = 0;
   run_loop(io, driver, clock, 2.0, [&](double) {
