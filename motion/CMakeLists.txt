@@ -10,5 +10,6 @@ argonaut_module(motion SOURCES
   src/obstacles.cpp
   src/controller.cpp
   src/train.cpp
-  src/seeking.cpp)
+  src/seeking.cpp
+  src/wire.cpp)
 target_link_libraries(argonaut_motion PUBLIC argonaut::direction_events PRIVATE Eigen3::Eigen)
