@@ -13,3 +13,12 @@ foreach(source ${fuzz_sources})
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   endif()
 endforeach()
+# robot.json (issue 10) is parsed in tools/, not in a module: its target builds the parser's
+# source and links what that needs.
+if(TARGET fuzz_robot_config)
+  find_package(nlohmann_json CONFIG REQUIRED)
+  target_sources(fuzz_robot_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut/robot_config.cpp)
+  target_include_directories(fuzz_robot_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  target_link_libraries(fuzz_robot_config PRIVATE argonaut::phonemes argonaut::motion
+                        argonaut::sensornet nlohmann_json::nlohmann_json)
+endif()

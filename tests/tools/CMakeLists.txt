@@ -76,3 +76,20 @@ if(TARGET argonaut)
   set_tests_properties(cli_examples cli_fuzz cli_e2e PROPERTIES LABELS cli TIMEOUT 900
                        ENVIRONMENT "${cli_env}")
 endif()
+# `argonaut robot` (issue 10): robot.json parsed strictly, and the motion-control node with its
+# safety stops and latency on an injected clock (a fake motor driver, no bus, no sleeps).
+if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut::motion)
+  find_package(nlohmann_json CONFIG REQUIRED)
+  argonaut_test(tools_robot_motion_test
+    SOURCES robot_motion_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/robot_motion.cpp
+            ${PROJECT_SOURCE_DIR}/tools/argonaut/robot_safety.cpp
+    LIBS argonaut::motion nlohmann_json::nlohmann_json)
+  target_include_directories(tools_robot_motion_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  argonaut_test(tools_robot_config_test
+    SOURCES robot_config_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/robot_config.cpp
+    LIBS argonaut::direction argonaut::phonemes argonaut::motion argonaut::sensornet
+         nlohmann_json::nlohmann_json)
+  target_include_directories(tools_robot_config_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  target_compile_definitions(tools_robot_config_test PRIVATE
+    ARGONAUT_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/tools/examples")
+endif()
