@@ -93,3 +93,10 @@ if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut
   target_compile_definitions(tools_robot_config_test PRIVATE
     ARGONAUT_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/tools/examples")
 endif()
+if(TARGET argonaut)
+  # `argonaut robot`: --check, one process vs two over a pty pair (same events, same order),
+  # e-stop over the bus and on stdin, SIGTERM (socat, ~35 s).
+  add_test(NAME cli_robot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_test.sh
+           $<TARGET_FILE:argonaut> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_robot PROPERTIES LABELS integration TIMEOUT 180)
+endif()

@@ -170,7 +170,7 @@ TEST(RobotConfig, NotJsonOrNotAnObject) {
   EXPECT_THROW((void)parse_robot_config("{", "r.json"), RobotConfigError);
   EXPECT_THROW((void)parse_robot_config("[]", "r.json"), RobotConfigError);
   EXPECT_THROW((void)parse_robot_config(std::string(2 << 20, ' '), "r.json"), RobotConfigError);
-  EXPECT_THROW((void)load_robot_config("/nonexistent/robot.json"), RobotConfigError);
+  EXPECT_THROW((void)load_robot_config("/nonexistent/robot.json"), RobotConfigReadError);
   try {
     (void)parse_robot_config("[]", "r.json");
   } catch (const RobotConfigError& e) {

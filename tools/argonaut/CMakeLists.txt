@@ -5,7 +5,8 @@ find_package(nlohmann_json CONFIG REQUIRED)
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 if(TARGET argonaut::direction)
   # listen --array, and the hearing node / simulated world behind `demo` and `seek`
-  set(listen_extras listen_direction.cpp hearing_node.cpp seek_world.cpp world_svg.cpp)
+  set(listen_extras listen_direction.cpp hearing_node.cpp seek_world.cpp world_svg.cpp
+      robot_config.cpp robot_motion.cpp robot_safety.cpp robot_runtime.cpp)
 else()
   set(listen_extras listen_plain.cpp)
 endif()

@@ -443,15 +443,15 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
 
 RobotConfig load_robot_config(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw RobotConfigError(path + ": cannot open the config");
+  if (!in) throw RobotConfigReadError(path + ": cannot open the config");
   std::string text;
   char buf[4096];
   while (in.read(buf, sizeof buf) || in.gcount() > 0) {
     text.append(buf, static_cast<std::size_t>(in.gcount()));
     if (text.size() > kMaxConfigBytes)
-      throw RobotConfigError(path + ": larger than " + std::to_string(kMaxConfigBytes) + " bytes");
+      throw RobotConfigReadError(path + ": larger than " + std::to_string(kMaxConfigBytes) + " bytes");
   }
-  if (in.bad()) throw RobotConfigError(path + ": read error");
+  if (in.bad()) throw RobotConfigReadError(path + ": read error");
   return parse_robot_config(text, path);
 }
 

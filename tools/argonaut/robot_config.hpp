@@ -22,6 +22,12 @@ class RobotConfigError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+/// robot.json cannot be read (missing, unreadable, too large to be one): an input error.
+class RobotConfigReadError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 enum class BusKind { serial, can, tcp, loopback };
 
 /// One sensornet medium (sensornet's links: StreamLink, Rs485Link, CanLink, LoopbackLink).
@@ -134,7 +140,8 @@ struct RobotConfig {
 /// Parses robot.json text; `file` names it in messages. @throws RobotConfigError.
 [[nodiscard]] RobotConfig parse_robot_config(std::string_view text,
                                              const std::string& file = "robot.json");
-/// Reads and parses a file (relative paths inside stay as written). @throws RobotConfigError.
+/// Reads and parses a file (relative paths inside stay as written). @throws
+/// RobotConfigReadError when it cannot be read, RobotConfigError when it is wrong.
 [[nodiscard]] RobotConfig load_robot_config(const std::string& path);
 
 }  // namespace argonaut::tools

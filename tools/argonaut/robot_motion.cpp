@@ -95,8 +95,9 @@ void MotionControl::on_bearing(const direction::BearingEvent& event, double even
   }
   safety_.bearing(now_s);
   nlohmann::json e{{"event", "bearing"},
-                   {"azimuth_deg", std::round(event.azimuth_robot_rad * kRadToDeg * 10) / 10},
-                   {"confidence", std::round(event.confidence * 100) / 100},
+                   {"azimuth_deg",
+                    std::round(static_cast<double>(event.azimuth_robot_rad) * kRadToDeg * 10) / 10},
+                   {"confidence", std::round(static_cast<double>(event.confidence) * 100) / 100},
                    {"track", event.track}};
   if (!seeker_) {
     e["accepted"] = false;

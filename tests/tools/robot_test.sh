@@ -1,0 +1,152 @@
+#!/usr/bin/env bash
+# `argonaut robot` end to end (issue 10):
+#  1. --check: the shipped examples pass (exit 0); bad configs exit 2 naming the key; an
+#     unreadable one exits 1; nothing is started.
+#  2. One process (hearing + motion on a loopback bus) and two processes (hearing in one, motion
+#     in another, joined by a socat pty pair) on the same simulated audio give the same events in
+#     the same order: the hearing node's heard/bearing events, and the motion node's heard/bearing
+#     events (each bearing with whether seeking accepted it and the phase it left it in).
+#  3. An e-stop from the shell over the bus (`argonaut robot --estop`, then --reset) stops the
+#     motion node with reason estop, latched until the reset.
+#  4. "estop"/"reset"/"quit" on standard input; SIGTERM stops cleanly (exit 0, wheels to zero).
+# Usage: robot_test.sh ARGONAUT SOURCE_DIR
+set -euo pipefail
+bin=$1
+src=$2
+command -v socat >/dev/null || { echo "robot_test: socat is required (tools/install-deps.sh)"; exit 1; }
+command -v python3 >/dev/null || { echo "robot_test: python3 is required"; exit 1; }
+tmp=$(mktemp -d)
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+  rm -rf "$tmp"
+}
+trap cleanup EXIT
+fail() { echo "robot_test: FAIL: $*"; exit 1; }
+
+# --- 1. --check ---------------------------------------------------------------------------
+for f in "$src"/tools/examples/robot-*.json; do
+  "$bin" robot -c "$f" --check >/dev/null || fail "--check $f"
+done
+bad() {  # bad JSON-edit expected-message
+  python3 - "$src/tools/examples/robot-sim.json" "$tmp/bad.json" "$1" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))
+exec(sys.argv[3])
+json.dump(c, open(sys.argv[2], "w"))
+PY
+  set +e
+  out=$("$bin" robot -c "$tmp/bad.json" --check 2>&1)
+  rc=$?
+  set -e
+  [ "$rc" -eq 2 ] || fail "expected exit 2 for [$1], got $rc: $out"
+  [[ "$out" == *"$2"* ]] || fail "expected '$2' for [$1], got: $out"
+}
+bad 'c["buses"][0]["baud"] = 9600' 'buses[0].baud: unknown key'
+bad 'c["safety"]["heartbeat_stale_s"] = -1' 'safety.heartbeat_stale_s: must be >= 0.01'
+bad 'c["nodes"]["motion"]["buses"] = ["nope"]' "nodes.motion.buses[0]: no bus named 'nope'"
+bad 'c["motor"]["driver"] = "steam"' "motor.driver: 'steam' is not one of modbus, sim"
+set +e
+"$bin" robot -c "$tmp/missing.json" --check 2>/dev/null
+rc=$?
+set -e
+[ "$rc" -eq 1 ] || fail "a missing config must exit 1, got $rc"
+
+# --- configs for the runs: short simulated audio, ptys in the temp dir ----------------------
+python3 - "$src/tools/examples" "$tmp" <<'PY'
+import json, sys
+ex, tmp = sys.argv[1], sys.argv[2]
+def load(n):
+    return json.load(open(f"{ex}/{n}"))
+sim = {"calls": 2, "first_call_s": 0.3, "period_s": 2.6, "tail_s": 0.6}
+for name in ["robot-sim.json", "robot-hearing.json", "robot-motion.json"]:
+    c = load(name)
+    if "audio" in c:
+        c["audio"]["simulated"].update(sim)
+    for b in c.get("buses", []):
+        if b["kind"] == "serial":
+            b["path"] = f"{tmp}/pty-" + ("hearing" if "hearing" in name else "motion")
+    c.setdefault("safety", {})["heartbeat_stale_s"] = 2.0  # a loaded machine must not trip it
+    json.dump(c, open(f"{tmp}/{name}", "w"))
+PY
+
+events() {  # node kinds... < jsonl: the compared events, without their times
+  python3 -c '
+import json, sys
+node, kinds = sys.argv[1], set(sys.argv[2:])
+for line in sys.stdin:
+    e = json.loads(line)
+    if e.get("node") == node and e.get("event") in kinds:
+        e.pop("t_s", None)
+        print(json.dumps(e, sort_keys=True))
+' "$@"
+}
+
+# --- 2. one process vs two processes ------------------------------------------------------
+"$bin" robot -c "$tmp/robot-sim.json" --json --no-stdin > "$tmp/one.jsonl" || fail "one-process run"
+socat pty,raw,echo=0,link="$tmp/pty-hearing" pty,raw,echo=0,link="$tmp/pty-motion" &
+pids+=($!)
+for _ in $(seq 50); do [ -e "$tmp/pty-motion" ] && [ -e "$tmp/pty-hearing" ] && break; sleep 0.1; done
+[ -e "$tmp/pty-motion" ] || fail "socat made no pty pair"
+"$bin" robot -c "$tmp/robot-motion.json" --json --no-stdin --seconds 12 > "$tmp/motion.jsonl" &
+mpid=$!
+pids+=($mpid)
+sleep 0.5
+"$bin" robot -c "$tmp/robot-hearing.json" --json --no-stdin > "$tmp/hearing.jsonl" || fail "hearing process"
+wait "$mpid" || fail "motion process exit $?"
+
+events hearing heard bearing < "$tmp/one.jsonl" > "$tmp/one-h.txt"
+events hearing heard bearing < "$tmp/hearing.jsonl" > "$tmp/two-h.txt"
+events motion heard bearing < "$tmp/one.jsonl" > "$tmp/one-m.txt"
+events motion heard bearing < "$tmp/motion.jsonl" > "$tmp/two-m.txt"
+[ "$(grep -c '"heard"' "$tmp/one-h.txt")" -ge 2 ] || fail "the one-process run heard fewer than 2 calls"
+grep -q '"accepted": true' "$tmp/one-m.txt" || fail "seeking accepted no bearing"
+diff "$tmp/one-h.txt" "$tmp/two-h.txt" || fail "hearing events differ between one and two processes"
+diff "$tmp/one-m.txt" "$tmp/two-m.txt" || fail "motion events differ between one and two processes"
+grep -q '"reason": "shutdown"' <(events motion stop < "$tmp/motion.jsonl") || fail "no shutdown stop"
+
+# --- 3. e-stop over the bus from the shell -------------------------------------------------
+"$bin" robot -c "$tmp/robot-motion.json" --json --no-stdin --seconds 4 > "$tmp/estop.jsonl" &
+mpid=$!
+pids+=($mpid)
+sleep 1
+"$bin" robot -c "$tmp/robot-hearing.json" --estop > /dev/null || fail "--estop"
+sleep 0.5
+"$bin" robot -c "$tmp/robot-hearing.json" --reset > /dev/null || fail "--reset"
+wait "$mpid" || fail "motion process (e-stop) exit $?"
+events motion estop reset stop < "$tmp/estop.jsonl" > "$tmp/estop.txt"
+python3 - "$tmp/estop.txt" <<'PY' || fail "e-stop sequence: $(cat "$tmp/estop.txt")"
+import json, sys
+ev = [json.loads(l) for l in open(sys.argv[1])]
+kinds = [(e["event"], e.get("reason")) for e in ev]
+i = kinds.index(("estop", "operator"))
+assert ev[i]["source"] == "2", ev[i]
+assert ("stop", "estop") in kinds[i:], kinds  # stopped for the e-stop
+j = kinds.index(("reset", "operator"))
+assert j > i, kinds
+# latched: between the e-stop and the reset no other stop reason replaced it
+assert all(k[0] != "go" for k in kinds[i:j]), kinds
+PY
+
+# --- 4. commands on standard input, SIGTERM -------------------------------------------------
+{ sleep 1; echo estop; sleep 0.5; echo reset; sleep 0.5; echo quit; } |
+  "$bin" robot -c "$tmp/robot-sim.json" --json > "$tmp/stdin.jsonl" || fail "stdin run"
+events motion estop reset stop < "$tmp/stdin.jsonl" > "$tmp/stdin.txt"
+grep -q '"event": "estop"' "$tmp/stdin.txt" || fail "no estop from stdin: $(cat "$tmp/stdin.txt")"
+grep -q '"reason": "estop"' "$tmp/stdin.txt" || fail "stdin estop did not stop"
+grep -q '"event": "reset"' "$tmp/stdin.txt" || fail "no reset from stdin"
+tail -n 1 "$tmp/stdin.jsonl" | grep -q '"summary"' || fail "quit did not end with a summary"
+
+"$bin" robot -c "$tmp/robot-sim.json" --json --no-stdin > "$tmp/term.jsonl" &
+rpid=$!
+sleep 1.5
+kill -TERM "$rpid"
+set +e
+wait "$rpid"
+rc=$?
+set -e
+[ "$rc" -eq 0 ] || fail "SIGTERM must exit 0, got $rc"
+grep -q '"reason": "shutdown"' <(events motion stop < "$tmp/term.jsonl") || fail "SIGTERM: no shutdown stop"
+tail -n 1 "$tmp/term.jsonl" | grep -q '"summary"' || fail "SIGTERM: no summary"
+echo "robot_test: ok"

@@ -1,0 +1,81 @@
+// `argonaut robot`: the program a robot starts at boot (issue 10). robot.json names the nodes
+// this process runs (hearing, motion control, central) and the buses that join them to the
+// robot's other processes; docs/ROBOT.md documents the file and the run.
+#if __has_include(<argonaut/direction.hpp>) && __has_include(<argonaut/motion.hpp>) && \
+    __has_include(<argonaut/sensornet.hpp>)
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "command.hpp"
+#include "robot_config.hpp"
+#include "robot_runtime.hpp"
+
+namespace argonaut::tools {
+namespace {
+
+constexpr double kMaxSeconds = 1e7;
+
+const char* kHelp =
+    "Examples:\n"
+    "  argonaut robot -c tools/examples/robot-sim.json --check\n"
+    "  argonaut robot -c tools/examples/robot-sim.json --json\n"
+    "  argonaut robot -c robot.json --estop        (then --reset)\n"
+    "While it runs, the lines \"estop\", \"reset\" and \"quit\" on standard input act at once.\n"
+    "Exit: 0 ok (also after Ctrl-C/SIGTERM, wheels commanded to zero), 1 a config that names\n"
+    "what cannot be opened or run, 2 a bad config (the message names the key) or bad option.";
+
+struct Options {
+  std::string config;
+  bool check = false, json = false, estop = false, reset = false, no_stdin = false;
+  double seconds = 0;
+};
+
+int run(const Options& o) {
+  RobotConfig cfg;
+  try {
+    cfg = load_robot_config(o.config);
+  } catch (const RobotConfigError& e) {
+    throw UsageError(e.what());  // a bad config: exit 2, naming the key
+  }
+  if (o.check) {
+    std::printf("%s: ok (robot %s at %s; nodes:%s%s%s)\n", o.config.c_str(), cfg.name.c_str(),
+                cfg.address.c_str(), cfg.hearing ? " hearing" : "", cfg.motion ? " motion" : "",
+                cfg.central ? " central" : "");
+    return kOk;
+  }
+  // From here on every failure is the machine's or an input's (a port, a file): exit 1.
+  return reading_input([&] {
+    if (o.estop || o.reset) return send_estop(cfg, o.estop, stdout);
+    RuntimeOptions ro;
+    ro.seconds = o.seconds;
+    ro.json = o.json;
+    ro.stdin_commands = !o.no_stdin;
+    return run_robot(cfg, ro, RuntimeHooks{}, stdout);
+  });
+}
+
+const Registrar reg{Command{
+    "robot", 60, [](CLI::App& app, int& exit_code) {
+      auto* cmd = app.add_subcommand("robot", "Run this robot's nodes from robot.json");
+      cmd->footer(kHelp);
+      auto o = std::make_shared<Options>();
+      cmd->add_option("-c,--config", o->config, "robot.json")->required();
+      cmd->add_flag("--check", o->check, "validate the config and exit (nothing is started)");
+      cmd->add_option("--seconds", o->seconds, "stop after this many seconds (0: until the input "
+                                               "ends or Ctrl-C)")
+          ->check(finite_range(0, kMaxSeconds, "s"));
+      cmd->add_flag("--json", o->json, "events as JSON lines");
+      auto* estop = cmd->add_flag("--estop", o->estop,
+                                  "send an e-stop over the config's buses and exit");
+      cmd->add_flag("--reset", o->reset, "send an e-stop reset over the config's buses and exit")
+          ->excludes(estop);
+      cmd->add_flag("--no-stdin", o->no_stdin, "do not read estop/reset/quit from standard input");
+      cmd->callback([o, &exit_code] {
+        exit_code = run_guarded("robot", [&] { return run(*o); });
+      });
+    }}};
+
+}  // namespace
+}  // namespace argonaut::tools
+#endif

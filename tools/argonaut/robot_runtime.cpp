@@ -1,0 +1,805 @@
+#include "robot_runtime.hpp"
+
+#include <fcntl.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <argonaut/audio/channel_sim.hpp>
+#include <argonaut/direction.hpp>
+#include <argonaut/motion/wire.hpp>
+#include <argonaut/phonemes.hpp>
+#include <argonaut/phonemes/wire.hpp>
+#include <argonaut/sensornet.hpp>
+#include <argonaut/sensornet/can.hpp>
+#include <argonaut/sensornet/star.hpp>
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/posix/stream_descriptor.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/read_until.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/streambuf.hpp>
+
+#include "command.hpp"
+#include "file_source.hpp"
+#include "hearing_node.hpp"
+#include "interrupt.hpp"
+#include "robot_bus.hpp"
+#include "robot_motion.hpp"
+
+namespace argonaut::tools {
+namespace {
+
+namespace sn = argonaut::sensornet;
+namespace asio = boost::asio;
+using json = nlohmann::json;
+using SteadyClock = std::chrono::steady_clock;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kRadToDeg = 57.29577951308232;
+constexpr std::size_t kAudioBlockFrames = 1024;  // ~21 ms at 48 kHz: a device-like block
+constexpr double kDrainS = 1.0;  // after the input ends: time for the last events to cross
+
+/// v rounded to `decimals` places (dividing by a power of ten gives the double that prints
+/// shortest: 19.9, not 19.900000000000002).
+double round_to(double v, int decimals) {
+  const double scale = std::pow(10.0, decimals);
+  return std::round(v * scale) / scale;
+}
+
+sn::Address address_of(const std::string& s) {
+  const auto a = sn::Address::parse(s);
+  if (!a) throw InputError("bad address '" + s + "'");  // robot_config checked it already
+  return *a;
+}
+
+/// One event per line: JSON (--json) or a human line. Flushed at once, so a pipe sees events as
+/// they happen. Text that is not UTF-8 is replaced, never dropped or allowed to break the JSON.
+class EventLog {
+ public:
+  EventLog(std::FILE* out, bool as_json) : out_(out), json_(as_json) {}
+  void emit(const char* node, json e, double t_s) {
+    e["t_s"] = round_to(t_s, 3);
+    e["node"] = node;
+    if (json_) {
+      const std::string s = e.dump(-1, ' ', false, json::error_handler_t::replace);
+      std::fprintf(out_, "%s\n", s.c_str());
+    } else {
+      std::string line;
+      for (auto it = e.begin(); it != e.end(); ++it) {
+        if (it.key() == "t_s" || it.key() == "node" || it.key() == "event") continue;
+        line += " " + it.key() + "=" +
+                (it->is_string() ? it->get<std::string>()
+                                 : it->dump(-1, ' ', false, json::error_handler_t::replace));
+      }
+      std::fprintf(out_, "t=%.3f s %s: %s%s\n", t_s, node,
+                   e.value("event", std::string("?")).c_str(), line.c_str());
+    }
+    std::fflush(out_);
+  }
+
+ private:
+  std::FILE* out_;
+  bool json_;
+};
+
+/// Stand-in for the `sim` driver until the motor helper's SimMotorDriver is wired in (hooks):
+/// ideal wheels that follow the set-point at once, clamped to the limits (curvature kept), and a
+/// command watchdog that zeroes them when commands stop coming, as real drives do.
+class IdealWheels final : public MotorDriver {
+ public:
+  IdealWheels(const motion::WheelLimits& limits, double watchdog_s)
+      : limits_(limits), watchdog_s_(watchdog_s) {}
+  void command(const motion::WheelSpeeds& w) noexcept override {
+    motion::WheelSpeeds s = w;
+    if (!std::isfinite(s.left_rad_s) || !std::isfinite(s.right_rad_s)) s = {};
+    motion::limit_preserving_curvature(s, limits_.max_rad_s);
+    set_ = s;
+    last_command_s_ = t_s_;
+    ++counters_.commands_sent;
+  }
+  void stop() noexcept override {
+    set_ = {};
+    ++counters_.stops;
+  }
+  void poll(double now_s) noexcept override {
+    if (!std::isfinite(now_s)) return;
+    if (have_t_ && now_s > t_s_) {
+      if (now_s - last_command_s_ > watchdog_s_) set_ = {};
+      left_rad_ += set_.left_rad_s * (now_s - t_s_);
+      right_rad_ += set_.right_rad_s * (now_s - t_s_);
+    }
+    if (!have_t_) last_command_s_ = now_s;
+    t_s_ = now_s;
+    have_t_ = true;
+    ++counters_.readings;
+  }
+  [[nodiscard]] std::optional<EncoderReading> encoders() const noexcept override {
+    if (!have_t_) return std::nullopt;
+    return EncoderReading{left_rad_, right_rad_, t_s_};
+  }
+  [[nodiscard]] std::string fault() const override { return {}; }
+  [[nodiscard]] MotorDriverCounters counters() const noexcept override { return counters_; }
+
+ private:
+  motion::WheelLimits limits_;
+  double watchdog_s_;
+  motion::WheelSpeeds set_{};
+  double left_rad_ = 0, right_rad_ = 0, t_s_ = 0, last_command_s_ = 0;
+  bool have_t_ = false;
+  MotorDriverCounters counters_;
+};
+
+/// Blocks of an audio buffer held in memory (the simulated input).
+class BufferSource final : public BlockSource {
+ public:
+  BufferSource(audio::Buffer b, std::string name) : buf_(std::move(b)), name_(std::move(name)) {
+    ptr_.resize(buf_.channels());
+  }
+  [[nodiscard]] std::size_t channels() const noexcept override { return buf_.channels(); }
+  [[nodiscard]] double sample_rate_hz() const noexcept override { return buf_.sample_rate_hz; }
+  [[nodiscard]] std::int64_t frames_hint() const noexcept override {
+    return static_cast<std::int64_t>(buf_.frames());
+  }
+  [[nodiscard]] std::string name() const override { return name_; }
+  [[nodiscard]] const audio::BlockView* next() override {
+    if (stop_requested() || pos_ >= buf_.frames()) return nullptr;
+    const std::size_t n = std::min(kAudioBlockFrames, buf_.frames() - pos_);
+    for (std::size_t c = 0; c < ptr_.size(); ++c) ptr_[c] = buf_.channel[c].data() + pos_;
+    view_.channel = std::span<const float* const>(ptr_.data(), ptr_.size());
+    view_.frames = n;
+    view_.sample_rate_hz = buf_.sample_rate_hz;
+    view_.first_frame = static_cast<std::int64_t>(pos_);
+    pos_ += n;
+    return &view_;
+  }
+
+ private:
+  audio::Buffer buf_;
+  std::string name_;
+  std::vector<const float*> ptr_;
+  audio::BlockView view_;
+  std::size_t pos_ = 0;
+};
+
+/// The simulated caller's calls, rendered through the room to the array at the robot's start
+/// pose, with white noise; deterministic for a seed.
+audio::Buffer render_simulated(const RobotConfig& c) {
+  const SimulatedAudio& s = c.audio.simulated;
+  const double fs = c.audio.rate_hz;
+  const phonemes::Profile profile = phonemes::profile_by_name(c.profile);
+  phonemes::Message msg;
+  msg.from = static_cast<std::uint8_t>(s.from);
+  msg.to = static_cast<std::uint8_t>(c.phoneme_address);
+  msg.text = s.text;
+  const audio::Buffer call = phonemes::synthesize(profile, msg, fs);
+  audio::RoomConfig rc;
+  rc.size_m = {s.room_x_m, s.room_y_m, s.room_z_m};
+  rc.rt60_s = s.rt60_s;
+  rc.seed = s.seed;
+  const audio::ShoeboxRoom room(rc);
+  const direction::ArrayGeometry& geo = *c.array;
+  const direction::MountPose& mount = geo.mount();
+  const double yaw = direction::deg_to_rad(s.robot_yaw_deg);
+  std::vector<audio::Vec3> mics;
+  for (const audio::Vec3& m : geo.mics()) {
+    const double bx = mount.x_m + std::cos(mount.yaw_rad) * m.x - std::sin(mount.yaw_rad) * m.y;
+    const double by = mount.y_m + std::sin(mount.yaw_rad) * m.x + std::cos(mount.yaw_rad) * m.y;
+    mics.push_back({s.robot_x_m + std::cos(yaw) * bx - std::sin(yaw) * by,
+                    s.robot_y_m + std::sin(yaw) * bx + std::cos(yaw) * by, 1.0 + m.z});
+  }
+  const audio::Buffer heard = room.render(call, {s.caller_x_m, s.caller_y_m, 1.0}, mics);
+  const auto total = static_cast<std::size_t>(
+      std::llround((s.first_call_s + s.calls * s.period_s + s.tail_s) * fs));
+  audio::Buffer tl(mics.size(), total, fs);
+  for (int k = 0; k < s.calls; ++k)
+    audio::mix_into(tl, heard, static_cast<std::size_t>(std::llround((s.first_call_s + k * s.period_s) * fs)));
+  for (auto& ch : tl.channel) ch.resize(total);  // a call running past the end is cut there
+  const double sigma = std::sqrt(
+      audio::noise_variance_for_snr(audio::active_power(call.channel[0], fs), s.snr_db));
+  std::mt19937_64 rng(s.seed * 7919 + 1);
+  std::normal_distribution<float> gauss(0.0f, static_cast<float>(std::max(sigma, 1e-12)));
+  for (auto& ch : tl.channel)
+    for (float& x : ch) x += gauss(rng);
+  return tl;
+}
+
+/// A connected TCP socket for a `tcp` bus: connects (retrying for 10 s while the peer starts)
+/// or, with "listen", accepts one peer (waiting up to 60 s). Returns the descriptor.
+int tcp_connect(const BusConfig& b) {
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  if (b.listen) hints.ai_flags = AI_PASSIVE;
+  addrinfo* res = nullptr;
+  const std::string port = std::to_string(b.port);
+  if (const int rc = ::getaddrinfo(b.host.c_str(), port.c_str(), &hints, &res); rc != 0)
+    throw InputError("bus '" + b.name + "': " + b.host + ": " + ::gai_strerror(rc));
+  struct Free {
+    addrinfo* p;
+    ~Free() { ::freeaddrinfo(p); }
+  } free_res{res};
+  const auto deadline = SteadyClock::now() + std::chrono::seconds(b.listen ? 60 : 10);
+  if (b.listen) {
+    const int s = ::socket(res->ai_family, res->ai_socktype | SOCK_CLOEXEC, res->ai_protocol);
+    if (s < 0) throw InputError("bus '" + b.name + "': socket: " + std::strerror(errno));
+    const int one = 1;
+    ::setsockopt(s, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    if (::bind(s, res->ai_addr, res->ai_addrlen) != 0 || ::listen(s, 1) != 0) {
+      const std::string why = std::strerror(errno);
+      ::close(s);
+      throw InputError("bus '" + b.name + "': cannot listen on " + b.host + ":" + port + ": " + why);
+    }
+    while (SteadyClock::now() < deadline && !stop_requested()) {
+      pollfd p{s, POLLIN, 0};
+      if (::poll(&p, 1, 100) > 0) {
+        const int c = ::accept4(s, nullptr, nullptr, SOCK_CLOEXEC);
+        if (c >= 0) {
+          ::close(s);
+          return c;
+        }
+      }
+    }
+    ::close(s);
+    throw InputError("bus '" + b.name + "': no peer connected to " + b.host + ":" + port);
+  }
+  while (!stop_requested()) {
+    for (addrinfo* a = res; a; a = a->ai_next) {
+      const int s = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+      if (s < 0) continue;
+      if (::connect(s, a->ai_addr, a->ai_addrlen) == 0) return s;
+      ::close(s);
+    }
+    if (SteadyClock::now() >= deadline) break;
+    ::usleep(100'000);
+  }
+  throw InputError("bus '" + b.name + "': cannot connect to " + b.host + ":" + port);
+}
+
+/// The links of the buses one process attaches, in attach order per bus.
+class Links {
+ public:
+  Links(asio::io_context& io, const RobotConfig& c) : io_(io), c_(c) {}
+  /// The link end node `node_address` attaches for bus `name` (loopback: first, then second
+  /// end). @throws InputError when a medium cannot be opened.
+  sn::Link& attach(const std::string& name, sn::Address node_address) {
+    const BusConfig& b = *c_.bus(name);
+    if (b.kind == BusKind::loopback) {
+      auto& ends = loop_[name];
+      if (ends.first == nullptr) {
+        auto pair = sn::LoopbackLink::make_pair(io_, 256, name);
+        ends = {pair.first.get(), pair.second.get()};
+        owned_.push_back(std::move(pair.first));
+        owned_.push_back(std::move(pair.second));
+        return *ends.first;
+      }
+      return *ends.second;
+    }
+    if (b.kind == BusKind::serial) {
+      sn::SerialConfig sc;
+      sc.path = b.path;
+      sc.baud = b.baud;
+      sc.pace_baud = b.pace_baud;
+      sc.rs485 = b.rs485;
+      auto l = std::make_unique<sn::StreamLink>(io_, name, sc);
+      streams_.push_back(l.get());
+      owned_.push_back(std::move(l));
+      return *owned_.back();
+    }
+    if (b.kind == BusKind::tcp) {
+      auto l = std::make_unique<sn::StreamLink>(io_, name, tcp_connect(b));
+      streams_.push_back(l.get());
+      owned_.push_back(std::move(l));
+      return *owned_.back();
+    }
+    // can
+    try {
+      media_.push_back(std::make_unique<sn::SocketCanMedia>(io_, b.interface));
+    } catch (const std::exception& e) {
+      throw InputError("bus '" + name + "': " + e.what());
+    }
+    sn::CanLink::Config cc;
+    cc.node = node_address.leaf();
+    owned_.push_back(std::make_unique<sn::CanLink>(io_, name, *media_.back(), cc));
+    return *owned_.back();
+  }
+  void start() {
+    for (sn::StreamLink* s : streams_) s->start();
+  }
+  void stop() {
+    for (sn::StreamLink* s : streams_) s->stop();
+  }
+  [[nodiscard]] std::vector<sn::Link*> all() const {
+    std::vector<sn::Link*> v;
+    for (const auto& l : owned_) v.push_back(l.get());
+    return v;
+  }
+
+ private:
+  asio::io_context& io_;
+  const RobotConfig& c_;
+  std::vector<std::unique_ptr<sn::CanMedia>> media_;
+  std::vector<std::unique_ptr<sn::Link>> owned_;
+  std::vector<sn::StreamLink*> streams_;
+  std::map<std::string, std::pair<sn::Link*, sn::Link*>> loop_;
+};
+
+sn::NodeConfig node_config(const RobotConfig& c, const std::string& address) {
+  sn::NodeConfig nc;
+  nc.address = address_of(address);
+  nc.heartbeat_period = std::chrono::milliseconds(100);
+  nc.liveness_timeout = std::chrono::milliseconds(
+      std::max<long long>(350, std::llround(c.safety.heartbeat_stale_s * 1000)));
+  nc.stale_after = std::chrono::microseconds(5'000'000);
+  return nc;
+}
+
+class Runtime {
+ public:
+  Runtime(const RobotConfig& c, const RuntimeOptions& o, const RuntimeHooks& h, std::FILE* out)
+      : c_(c),
+        o_(o),
+        h_(h),
+        log_(out, o.json),
+        links_(io_, c),
+        audio_timer_(io_),
+        tick_timer_(io_),
+        stdin_(io_) {}
+
+  int run() {
+    install_stop_handler();
+    build();
+    t0_ = SteadyClock::now();
+    emit("runtime", {{"event", "start"}, {"robot", c_.name}, {"address", c_.address}});
+    if (telemetry_) emit("central", {{"event", "telemetry"}, {"port", telemetry_->port()}});
+    links_.start();
+    if (hearing_bus_) hearing_bus_->start();
+    if (motion_bus_) motion_bus_->start();
+    if (motion_) {
+      int down = 0;
+      for (sn::Link* l : motion_bus_->links()) down += l->state() == sn::LinkState::down ? 1 : 0;
+      for (sn::Link* l : motion_bus_->links())
+        if (l->state() == sn::LinkState::down) down_.insert(l);
+      motion_->start(now());
+      motion_->on_links_down(down, now());
+      schedule_tick(1);
+    }
+    if (source_) {
+      audio_t0_ = now();
+      asio::post(io_, [this] { audio_step(); });
+    }
+    if (o_.stdin_commands) start_stdin();
+    auto guard = asio::make_work_guard(io_);
+    while (!stop_requested()) {
+      io_.run_for(std::chrono::milliseconds(20));
+      const double t = now();
+      if (o_.seconds > 0 && t >= o_.seconds) break;
+      if (t >= end_at_) break;
+      if (failed_) break;
+    }
+    // Stop: wheels to zero first, then let the last frames go out.
+    const double t_end = now();
+    if (motion_) motion_->shutdown(t_end);
+    if (hearing_ && !input_ended_) hearing_->flush();
+    tick_timer_.cancel();
+    audio_timer_.cancel();
+    boost::system::error_code ignored;
+    stdin_.close(ignored);
+    io_.run_for(std::chrono::milliseconds(200));
+    summary(now());
+    if (hearing_bus_) hearing_bus_->stop();
+    if (motion_bus_) motion_bus_->stop();
+    links_.stop();
+    io_.run_for(std::chrono::milliseconds(10));
+    return failed_ ? kInputError : kOk;
+  }
+
+ private:
+  [[nodiscard]] double now() const {
+    return std::chrono::duration<double>(SteadyClock::now() - t0_).count();
+  }
+  void emit(const char* node, json e) { log_.emit(node, std::move(e), now()); }
+
+  void build() {
+    if (c_.hearing) build_hearing();
+    if (c_.motion) build_motion();
+    if (c_.central && c_.central->telemetry_port >= 0) {
+      try {
+        telemetry_ = std::make_unique<sn::TelemetryServer>(
+            io_, "127.0.0.1", static_cast<std::uint16_t>(c_.central->telemetry_port));
+      } catch (const std::exception& e) {
+        throw InputError(std::string("central: telemetry server: ") + e.what());
+      }
+      if (hearing_bus_) telemetry_->attach(*hearing_bus_);
+      if (motion_bus_) telemetry_->attach(*motion_bus_);
+    }
+  }
+
+  void watch_links(sn::Node& node, const char* name, bool is_motion) {
+    node.on_link_state([this, name, is_motion](sn::Link& l, sn::LinkState s) {
+      emit(name, {{"event", "link"}, {"bus", l.name()}, {"up", s == sn::LinkState::up}});
+      if (is_motion && motion_) {
+        if (s == sn::LinkState::down)
+          down_.insert(&l);
+        else
+          down_.erase(&l);
+        update_links_down();
+      }
+    });
+  }
+  void update_links_down() {
+    motion_->on_links_down(static_cast<int>(down_.size()) + (hearing_dead_ ? 1 : 0), now());
+  }
+
+  void build_hearing() {
+    const HearingNodeConfig& hc = *c_.hearing;
+    hearing_bus_ = std::make_unique<sn::Node>(io_, node_config(c_, hc.address));
+    for (const std::string& b : hc.buses)
+      hearing_bus_->add_link(links_.attach(b, hearing_bus_->address()));
+    watch_links(*hearing_bus_, "hearing", false);
+    hearing_bus_->on_peer([this](sn::Address a, bool alive) {
+      emit("hearing", {{"event", "peer"}, {"address", a.to_string()}, {"alive", alive}});
+    });
+    publish_to_ = address_of(hc.publish_to);
+    switch (c_.audio.source) {
+      case AudioSource::file:
+        try {
+          source_ = std::make_unique<FileSource>(c_.audio.file, kAudioBlockFrames);
+        } catch (const std::exception& e) {
+          throw InputError("audio.file: " + std::string(e.what()));
+        }
+        break;
+      case AudioSource::simulated:
+        source_ = std::make_unique<BufferSource>(render_simulated(c_), "simulated");
+        break;
+      case AudioSource::live:
+        if (!h_.make_live_source)
+          throw InputError(
+              "audio.source: live capture is not in this build yet (use \"file\" or "
+              "\"simulated\")");
+        source_ = h_.make_live_source(c_);
+        break;
+    }
+    if (source_->channels() != c_.array->size())
+      throw InputError("audio: " + source_->name() + " has " +
+                       std::to_string(source_->channels()) + " channels but the array has " +
+                       std::to_string(c_.array->size()) + " microphones");
+    rate_hz_ = source_->sample_rate_hz();
+    hearing_ = std::make_unique<HearingNode>(phonemes::profile_by_name(c_.profile), rate_hz_,
+                                             *c_.array,
+                                             static_cast<std::uint8_t>(c_.phoneme_address));
+    hearing_->attach_bus(*hearing_bus_, publish_to_);
+    hearing_->on_heard = [this](const HeardReport& r) {
+      const phonemes::Frame& f = r.frame;
+      emit("hearing", {{"event", "heard"},
+                       {"from", f.from},
+                       {"to", f.to},
+                       {"ok", f.ok},
+                       {"for_us", r.for_us},
+                       {"text", std::string(f.text())},
+                       {"snr_db", round_to(f.snr_db, 1)}});
+      if (r.bearing)
+        emit("hearing", {{"event", "bearing"},
+                         {"azimuth_deg", round_to(r.bearing->azimuth_robot_rad * kRadToDeg, 1)},
+                         {"confidence", round_to(r.bearing->confidence, 2)},
+                         {"track", r.bearing->track},
+                         {"sent", r.bearing_bytes > 0}});
+    };
+  }
+
+  void audio_step() {
+    if (stop_requested() || input_ended_) return;
+    const audio::BlockView* b = nullptr;
+    try {
+      b = source_->next();
+    } catch (const std::exception& e) {
+      emit("hearing", {{"event", "error"}, {"what", e.what()}});
+      failed_ = true;
+      return;
+    }
+    if (!b) {
+      end_of_input();
+      return;
+    }
+    const double end_s = static_cast<double>(b->first_frame + static_cast<std::int64_t>(b->frames)) / rate_hz_;
+    std::array<std::byte, kHearingClockWireSize> clk{};
+    const std::size_t n = encode(HearingClock{end_s}, clk);
+    (void)hearing_bus_->publish(kSubjectHearingClock, std::span<const std::byte>(clk.data(), n),
+                                sn::PublishOptions{.dst = publish_to_});
+    hearing_->process(*b);
+    if (c_.audio.realtime) {
+      // the next block is due when its last sample would have arrived from a device
+      const double due = audio_t0_ + end_s + static_cast<double>(b->frames) / rate_hz_;
+      audio_timer_.expires_at(t0_ + std::chrono::duration_cast<SteadyClock::duration>(
+                                        std::chrono::duration<double>(due)));
+      audio_timer_.async_wait([this](const boost::system::error_code& ec) {
+        if (!ec) audio_step();
+      });
+    } else {
+      asio::post(io_, [this] { audio_step(); });
+    }
+  }
+
+  void end_of_input() {
+    input_ended_ = true;
+    hearing_->flush();
+    const SourceCounters sc = source_->counters();
+    json e{{"event", "end"}, {"input", source_->name()}, {"overflows", sc.overflows},
+           {"underflows", sc.underflows}, {"frames_lost", sc.frames_lost}};
+    if (const std::string w = source_->warning(); !w.empty()) e["warning"] = w;
+    emit("hearing", e);
+    end_at_ = now() + kDrainS;
+  }
+
+  void build_motion() {
+    const MotionNodeConfig& mc = *c_.motion;
+    motion_bus_ = std::make_unique<sn::Node>(io_, node_config(c_, mc.address));
+    for (const std::string& b : mc.buses)
+      motion_bus_->add_link(links_.attach(b, motion_bus_->address()));
+    watch_links(*motion_bus_, "motion", true);
+    hearing_address_ = address_of(mc.hearing);
+    motion_bus_->on_peer([this](sn::Address a, bool alive) {
+      emit("motion", {{"event", "peer"}, {"address", a.to_string()}, {"alive", alive}});
+      if (a == hearing_address_) {
+        hearing_dead_ = !alive;
+        update_links_down();
+      }
+    });
+    if (h_.make_motor) {
+      driver_ = h_.make_motor(c_, io_);
+    } else if (c_.motor.driver == MotorKind::sim) {
+      driver_ = std::make_unique<IdealWheels>(c_.limits, c_.safety.command_valid_s);
+    } else {
+      throw InputError("motor.driver: the modbus driver is not in this build yet (use \"sim\")");
+    }
+    MotionControlOptions mo;
+    mo.seek = c_.behaviour == BehaviourKind::seek;
+    mo.seeking = c_.seek;
+    mo.safety.bearing_stale_s = c_.safety.bearing_stale_s;
+    mo.safety.heartbeat_stale_s = c_.safety.heartbeat_stale_s;
+    mo.safety.watch_heartbeat = true;
+    mo.control_period_s = c_.safety.control_period_s;
+    mo.command_valid_s = c_.safety.command_valid_s;
+    motion_ = std::make_unique<MotionControl>(mo, *driver_);
+    motion_->on_event = [this](const json& e) {
+      if (e.contains("source") && e["source"].is_number_unsigned()) {  // e-stop: its address
+        json named = e;
+        named["source"] = sn::Address{e["source"].get<std::uint32_t>()}.to_string();
+        emit("motion", named);
+      } else {
+        emit("motion", e);
+      }
+    };
+    motion_->publish = [this](std::uint16_t subject, std::span<const std::byte> payload) {
+      if (motion_bus_->publish(subject, payload)) ++publish_errors_;
+    };
+    motion_bus_->subscribe(kSubjectHearingClock, [this](const sn::Delivery& d,
+                                                        std::span<const std::byte> p) {
+      const auto clk = decode_hearing_clock(p);
+      if (!clk) return bad_payload("hearing_clock");
+      const double t = now();
+      // the least-delayed heartbeat gives the offset from the audio's clock to ours
+      offset_s_ = std::min(offset_s_, t - static_cast<double>(d.age.count()) * 1e-6 - clk->stream_s);
+      motion_->on_heartbeat(t);
+    });
+    motion_bus_->subscribe(kSubjectBearing, [this](const sn::Delivery&,
+                                                   std::span<const std::byte> p) {
+      const auto ev = direction::decode(p);
+      if (!ev) return bad_payload("bearing");
+      const double t = now();
+      const double local = std::isfinite(offset_s_) ? ev->time_s() + offset_s_ : t;
+      motion_->on_bearing(*ev, local, t);
+    });
+    motion_bus_->subscribe(kSubjectHeard, [this](const sn::Delivery&, std::span<const std::byte> p) {
+      const auto m = phonemes::decode(p);
+      if (!m) return bad_payload("heard");
+      emit("motion", {{"event", "heard"},
+                      {"from", m->from},
+                      {"to", m->to},
+                      {"text", std::string(m->text_bytes.data(), m->length)}});
+    });
+    motion_bus_->subscribe(kSubjectEStop, [this](const sn::Delivery&, std::span<const std::byte> p) {
+      const auto m = motion::decode_estop(p);
+      if (!m) return bad_payload("estop");
+      motion_->on_estop(*m, now());
+    });
+  }
+
+  void bad_payload(const char* what) {
+    emit("motion", {{"event", "bad_payload"}, {"subject", what}});
+  }
+
+  void schedule_tick(std::uint64_t k) {
+    const double due = static_cast<double>(k) * c_.safety.control_period_s;
+    tick_timer_.expires_at(t0_ + std::chrono::duration_cast<SteadyClock::duration>(
+                                     std::chrono::duration<double>(due)));
+    tick_timer_.async_wait([this, k](const boost::system::error_code& ec) {
+      if (ec) return;
+      motion_->tick(now());
+      // late (a loaded machine): skip the missed ticks rather than bunch them
+      const auto next = static_cast<std::uint64_t>(std::floor(now() / c_.safety.control_period_s)) + 1;
+      schedule_tick(std::max(k + 1, next));
+    });
+  }
+
+  void start_stdin() {
+    if (c_.audio.source == AudioSource::file && c_.audio.file == "-" && c_.hearing) return;
+    const int fd = ::dup(STDIN_FILENO);
+    if (fd < 0) return;
+    boost::system::error_code ec;
+    stdin_.assign(fd, ec);  // a regular file or /dev/null cannot be waited on: no commands
+    if (ec) {
+      ::close(fd);
+      return;
+    }
+    read_line();
+  }
+  void read_line() {
+    asio::async_read_until(stdin_, stdin_buf_, '\n',
+                           [this](const boost::system::error_code& ec, std::size_t n) {
+                             if (ec) return;  // end of input: no more commands
+                             std::string line(asio::buffers_begin(stdin_buf_.data()),
+                                              asio::buffers_begin(stdin_buf_.data()) +
+                                                  static_cast<std::ptrdiff_t>(n));
+                             stdin_buf_.consume(n);
+                             while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back())))
+                               line.pop_back();
+                             command(line);
+                             read_line();
+                           });
+  }
+  void command(const std::string& line) {
+    if (line == "estop" || line == "reset") {
+      motion::EStopMsg m;
+      m.action = line == "estop" ? motion::EStopAction::engage : motion::EStopAction::reset;
+      m.reason = motion::EStopReason::operator_request;
+      m.source = address_of(c_.address).value;
+      m.sequence = estop_seq_++;
+      emit("runtime", {{"event", "command"}, {"command", line}});
+      if (motion_) {
+        motion_->on_estop(m, now());
+      } else if (hearing_bus_) {
+        std::array<std::byte, motion::kEStopWireSize> b{};
+        const std::size_t n = motion::encode(m, b);
+        (void)hearing_bus_->publish(kSubjectEStop, std::span<const std::byte>(b.data(), n));
+      }
+    } else if (line == "quit") {
+      request_stop();
+    } else if (!line.empty()) {
+      emit("runtime", {{"event", "unknown_command"}, {"command", line}});
+    }
+  }
+
+  void summary(double t) {
+    json e{{"event", "summary"}};
+    if (motion_) {
+      const MotionCounters& m = motion_->counters();
+      e["motion"] = {{"bearings", m.bearings}, {"accepted", m.accepted},
+                     {"commands", m.commands}, {"stops", m.stops},
+                     {"estops", m.estops},     {"resets", m.resets},
+                     {"reason", motion::to_string(motion_->stop_reason())},
+                     {"x_m", round_to(motion_->pose().x_m, 3)},
+                     {"y_m", round_to(motion_->pose().y_m, 3)}};
+      const MotorDriverCounters d = driver_->counters();
+      e["driver"] = {{"commands_sent", d.commands_sent}, {"stops", d.stops},
+                     {"commands_failed", d.commands_failed}};
+    }
+    json links = json::array();
+    for (sn::Link* l : links_.all()) {
+      const sn::LinkCounters& lc = l->counters();
+      links.push_back({{"bus", l->name()}, {"frames_tx", lc.frames_tx}, {"frames_rx", lc.frames_rx},
+                       {"crc_errors", lc.crc_errors}, {"framing_errors", lc.framing_errors},
+                       {"tx_dropped", lc.tx_dropped}});
+    }
+    e["links"] = links;
+    e["publish_errors"] = publish_errors_;
+    log_.emit("runtime", e, t);
+  }
+
+  const RobotConfig& c_;
+  RuntimeOptions o_;
+  const RuntimeHooks& h_;
+  EventLog log_;
+  asio::io_context io_;
+  Links links_;
+  SteadyClock::time_point t0_ = SteadyClock::now();
+  std::unique_ptr<sn::Node> hearing_bus_, motion_bus_;
+  std::unique_ptr<sn::TelemetryServer> telemetry_;
+  std::unique_ptr<BlockSource> source_;
+  std::unique_ptr<HearingNode> hearing_;
+  std::unique_ptr<MotorDriver> driver_;
+  std::unique_ptr<MotionControl> motion_;
+  asio::steady_timer audio_timer_, tick_timer_;
+  asio::posix::stream_descriptor stdin_;
+  asio::streambuf stdin_buf_;
+  sn::Address publish_to_{}, hearing_address_{};
+  double rate_hz_ = 0, audio_t0_ = 0, end_at_ = kInf, offset_s_ = kInf;
+  bool input_ended_ = false, failed_ = false, hearing_dead_ = false;
+  std::set<sn::Link*> down_;
+  std::uint32_t estop_seq_ = 0;
+  std::uint64_t publish_errors_ = 0;
+};
+
+}  // namespace
+
+int run_robot(const RobotConfig& config, const RuntimeOptions& options, const RuntimeHooks& hooks,
+              std::FILE* out) {
+  Runtime rt(config, options, hooks, out);
+  return rt.run();
+}
+
+int send_estop(const RobotConfig& c, bool engage, std::FILE* out) {
+  asio::io_context io;
+  Links links(io, c);
+  const sn::Address self = address_of(c.address);
+  std::set<std::string> buses;
+  if (c.hearing) buses.insert(c.hearing->buses.begin(), c.hearing->buses.end());
+  if (c.motion) buses.insert(c.motion->buses.begin(), c.motion->buses.end());
+  std::vector<sn::Link*> out_links;
+  for (const std::string& b : buses)
+    if (c.bus(b)->kind != BusKind::loopback) out_links.push_back(&links.attach(b, self));
+  if (out_links.empty())
+    throw InputError("--estop: the config's nodes attach no bus that leaves the process");
+  links.start();
+  auto any_up = [&] {
+    for (sn::Link* l : out_links)
+      if (l->state() == sn::LinkState::up) return true;
+    return false;
+  };
+  const auto deadline = SteadyClock::now() + std::chrono::seconds(3);
+  while (!any_up() && SteadyClock::now() < deadline) io.run_for(std::chrono::milliseconds(10));
+  if (!any_up()) {
+    links.stop();
+    throw InputError("--estop: no bus link came up within 3 s");
+  }
+  motion::EStopMsg m;
+  m.action = engage ? motion::EStopAction::engage : motion::EStopAction::reset;
+  m.reason = motion::EStopReason::operator_request;
+  m.source = self.value;
+  // Frames are built here rather than by a sensornet Node: a Node numbers its frames from 0 at
+  // every start, and a receiver that heard this address within its 1024-frame duplicate window
+  // (the previous --estop) would drop them as duplicates. Three copies with sequence numbers a
+  // third of the space apart: whatever the receiver saw before, at least two are new to it.
+  std::random_device rd;
+  const auto base = static_cast<std::uint16_t>(rd());
+  int sent = 0;
+  for (std::uint16_t i = 0; i < 3; ++i) {
+    m.sequence = i;
+    std::array<std::byte, motion::kEStopWireSize> payload{};
+    const std::size_t n = motion::encode(m, payload);
+    sn::FrameHeader h;
+    h.kind = sn::Kind::data;
+    h.src = self;
+    h.dst = sn::kBroadcast;
+    h.subject = kSubjectEStop;
+    h.seq = static_cast<std::uint16_t>(base + i * 21845u);
+    std::array<std::byte, sn::kMaxFrameBytes> frame{};
+    const std::size_t len =
+        sn::encode_frame(h, std::span<const std::byte>(payload.data(), n), frame);
+    for (sn::Link* l : out_links)
+      if (l->push(std::span<const std::byte>(frame.data(), len)) == sn::PushResult::accepted)
+        ++sent;
+    io.run_for(std::chrono::milliseconds(30));
+  }
+  io.run_for(std::chrono::milliseconds(100));
+  links.stop();
+  io.run_for(std::chrono::milliseconds(10));
+  if (sent == 0) throw InputError("--estop: the message could not be sent");
+  std::fprintf(out, "%s sent (%d frames) from %s\n", engage ? "e-stop" : "reset", sent,
+               self.to_string().c_str());
+  return kOk;
+}
+
+}  // namespace argonaut::tools

@@ -1,0 +1,45 @@
+// `argonaut robot`: the nodes robot.json lists (hearing, motion control, central), built on one
+// Boost.Asio io_context and joined by the sensornet buses the config names: loopback inside the
+// process, serial/pty, CAN or TCP between processes. docs/ROBOT.md describes the run.
+#pragma once
+
+#include <cstdio>
+#include <functional>
+#include <memory>
+
+#include <boost/asio/io_context.hpp>
+
+#include "block_source.hpp"
+#include "motor_driver.hpp"
+#include "robot_config.hpp"
+
+namespace argonaut::tools {
+
+struct RuntimeOptions {
+  double seconds = 0;  ///< stop after this long (0: until the input ends, Ctrl-C or SIGTERM)
+  bool json = false;   ///< events as JSON lines (else one human line each)
+  bool stdin_commands = true;  ///< read "estop", "reset", "quit" lines from standard input
+};
+
+/// What the composition root plugs in (the lead wires the other helpers' parts here).
+struct RuntimeHooks {
+  /// The motor driver for `motor` (sim: SimMotorDriver, modbus: ModbusMotorDriver). Unset: a
+  /// stand-in ideal-wheels driver for `sim`, and an error for `modbus`.
+  std::function<std::unique_ptr<MotorDriver>(const RobotConfig&, boost::asio::io_context&)>
+      make_motor;
+  /// The live capture source for `"source": "live"` (LiveInput). Unset: an error.
+  std::function<std::unique_ptr<BlockSource>(const RobotConfig&)> make_live_source;
+};
+
+/// Runs until the input ends (plus a second for the last events to cross the bus), `seconds`
+/// elapse, or a stop is requested (interrupt.hpp); then the wheels are commanded to zero.
+/// Events go to `out`. Returns the exit code. @throws InputError for what cannot be opened.
+int run_robot(const RobotConfig& config, const RuntimeOptions& options, const RuntimeHooks& hooks,
+              std::FILE* out);
+
+/// `argonaut robot --estop` / `--reset`: sends an e-stop engage (or reset) message from the
+/// robot's address over the buses of the config's nodes and returns. Exit 0 once sent on at
+/// least one link that was up; @throws InputError when no link came up.
+int send_estop(const RobotConfig& config, bool engage, std::FILE* out);
+
+}  // namespace argonaut::tools
