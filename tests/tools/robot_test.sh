@@ -28,6 +28,9 @@ fail() { echo "robot_test: FAIL: $*"; exit 1; }
 # --- 1. --check ---------------------------------------------------------------------------
 for f in "$src"/tools/examples/robot-*.json; do
   "$bin" robot -c "$f" --check >/dev/null || fail "--check $f"
+  name=$(basename "$f" .json)
+  "$bin" robot --print-example "${name#robot-}" | cmp -s - "$f" ||
+    fail "--print-example ${name#robot-} differs from $f"
 done
 bad() {  # bad JSON-edit expected-message
   python3 - "$src/tools/examples/robot-sim.json" "$tmp/bad.json" "$1" <<'PY'

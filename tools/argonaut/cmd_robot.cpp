@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "command.hpp"
 #include "robot_config.hpp"
@@ -16,22 +17,40 @@ namespace {
 
 constexpr double kMaxSeconds = 1e7;
 
+// The shipped examples (tools/examples/robot-*.json), compiled in by CMake.
+const std::pair<const char*, const char*> kExamples[] = {
+#include "robot_examples.inc"
+};
+
 const char* kHelp =
     "Examples:\n"
-    "  argonaut robot -c tools/examples/robot-sim.json --check\n"
-    "  argonaut robot -c tools/examples/robot-sim.json --json\n"
-    "  argonaut robot -c robot.json --estop        (then --reset)\n"
-    "While it runs, the lines \"estop\", \"reset\" and \"quit\" on standard input act at once.\n"
+    "  argonaut robot --print-example sim > robot.json\n"
+    "  argonaut robot -c robot.json --check\n"
+    "  argonaut robot -c robot.json --json --seconds 3\n"
+    "With a bus that leaves the process (robot-hearing.json's pty), --estop sends an e-stop and\n"
+    "--reset releases it. While it runs, the lines \"estop\", \"reset\" and \"quit\" on\n"
+    "standard input act at once. docs/ROBOT.md documents robot.json field by field.\n"
     "Exit: 0 ok (also after Ctrl-C/SIGTERM, wheels commanded to zero), 1 a config that names\n"
     "what cannot be opened or run, 2 a bad config (the message names the key) or bad option.";
 
 struct Options {
   std::string config;
   bool check = false, json = false, estop = false, reset = false, no_stdin = false;
+  std::string example;
   double seconds = 0;
 };
 
 int run(const Options& o) {
+  if (!o.example.empty()) {
+    for (const auto& [name, text] : kExamples)
+      if (o.example == name) {
+        std::fputs(text, stdout);
+        return kOk;
+      }
+    throw UsageError("--print-example: no example '" + o.example +
+                     "' (sim, hearing, motion, modbus)");
+  }
+  if (o.config.empty()) throw UsageError("-c/--config is required");
   RobotConfig cfg;
   try {
     cfg = load_robot_config(o.config);
@@ -60,7 +79,9 @@ const Registrar reg{Command{
       auto* cmd = app.add_subcommand("robot", "Run this robot's nodes from robot.json");
       cmd->footer(kHelp);
       auto o = std::make_shared<Options>();
-      cmd->add_option("-c,--config", o->config, "robot.json")->required();
+      cmd->add_option("-c,--config", o->config, "robot.json (required unless --print-example)");
+      cmd->add_option("--print-example", o->example,
+                      "print a shipped robot.json (sim, hearing, motion, modbus) and exit");
       cmd->add_flag("--check", o->check, "validate the config and exit (nothing is started)");
       cmd->add_option("--seconds", o->seconds, "stop after this many seconds (0: until the input "
                                                "ends or Ctrl-C)")
