@@ -425,6 +425,24 @@ class Runtime {
       if (hearing_bus_) telemetry_->attach(*hearing_bus_);
       if (motion_bus_) telemetry_->attach(*motion_bus_);
     }
+    // The central log of a process without the motion node: the motion node's status as it
+    // arrives over the bus, at each change (why the wheels stopped, seen from here).
+    if (c_.central && hearing_bus_ && !motion_bus_)
+      hearing_bus_->subscribe(kSubjectMotionStatus, [this](const sn::Delivery& d,
+                                                            std::span<const std::byte> p) {
+        const auto m = motion::decode_status(p);
+        if (!m) return;
+        if (have_remote_status_ && m->phase == remote_status_.phase &&
+            m->reason == remote_status_.reason)
+          return;
+        remote_status_ = *m;
+        have_remote_status_ = true;
+        emit("central", {{"event", "status"},
+                         {"from", d.src.to_string()},
+                         {"phase", motion::to_string(m->phase)},
+                         {"reason", motion::to_string(m->reason)},
+                         {"stopped", m->stopped}});
+      });
   }
 
   void watch_links(sn::Node& node, const char* name, bool is_motion) {
@@ -726,7 +744,8 @@ class Runtime {
   asio::streambuf stdin_buf_;
   sn::Address publish_to_{}, hearing_address_{};
   double rate_hz_ = 0, audio_t0_ = 0, end_at_ = kInf, offset_s_ = kInf;
-  bool input_ended_ = false, failed_ = false, hearing_dead_ = false;
+  bool input_ended_ = false, failed_ = false, hearing_dead_ = false, have_remote_status_ = false;
+  motion::MotionStatusMsg remote_status_;
   std::set<sn::Link*> down_;
   std::uint32_t estop_seq_ = 0;
   std::uint64_t publish_errors_ = 0;
