@@ -24,6 +24,10 @@ cleanup() {
 }
 trap cleanup EXIT
 fail() { echo "robot_test: FAIL: $*"; exit 1; }
+wait_for() {  # file pattern: until the file has a line matching it (a loaded machine: 30 s)
+  for _ in $(seq 300); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.1; done
+  fail "timed out waiting for '$2' in $1"
+}
 
 # --- 1. --check ---------------------------------------------------------------------------
 for f in "$src"/tools/examples/robot-*.json; do
@@ -95,7 +99,7 @@ for _ in $(seq 50); do [ -e "$tmp/pty-motion" ] && [ -e "$tmp/pty-hearing" ] && 
 "$bin" robot -c "$tmp/robot-motion.json" --json --no-stdin --seconds 12 > "$tmp/motion.jsonl" &
 mpid=$!
 pids+=($mpid)
-sleep 0.5
+wait_for "$tmp/motion.jsonl" '"event":"link".*"up":true'
 "$bin" robot -c "$tmp/robot-hearing.json" --json --no-stdin > "$tmp/hearing.jsonl" || fail "hearing process"
 wait "$mpid" || fail "motion process exit $?"
 
@@ -107,13 +111,16 @@ events motion heard bearing < "$tmp/motion.jsonl" > "$tmp/two-m.txt"
 grep -q '"accepted": true' "$tmp/one-m.txt" || fail "seeking accepted no bearing"
 diff "$tmp/one-h.txt" "$tmp/two-h.txt" || fail "hearing events differ between one and two processes"
 diff "$tmp/one-m.txt" "$tmp/two-m.txt" || fail "motion events differ between one and two processes"
-grep -q '"reason": "shutdown"' <(events motion stop < "$tmp/motion.jsonl") || fail "no shutdown stop"
+events motion stop < "$tmp/motion.jsonl" > "$tmp/two-stops.txt"
+grep -qE '"reason": "(heartbeat_stale|link_lost)"' "$tmp/two-stops.txt" ||
+  fail "the hearing process ended but the motion node did not stop for it: $(cat "$tmp/two-stops.txt")"
+tail -n 1 "$tmp/two-stops.txt" | grep -q '"reason": "shutdown"' || fail "no shutdown stop last"
 
 # --- 3. e-stop over the bus from the shell -------------------------------------------------
-"$bin" robot -c "$tmp/robot-motion.json" --json --no-stdin --seconds 4 > "$tmp/estop.jsonl" &
+"$bin" robot -c "$tmp/robot-motion.json" --json --no-stdin --seconds 6 > "$tmp/estop.jsonl" &
 mpid=$!
 pids+=($mpid)
-sleep 1
+wait_for "$tmp/estop.jsonl" '"event":"link".*"up":true'
 "$bin" robot -c "$tmp/robot-hearing.json" --estop > /dev/null || fail "--estop"
 sleep 0.5
 "$bin" robot -c "$tmp/robot-hearing.json" --reset > /dev/null || fail "--reset"
@@ -131,6 +138,39 @@ assert j > i, kinds
 # latched: between the e-stop and the reset no other stop reason replaced it
 assert all(k[0] != "go" for k in kinds[i:j]), kinds
 PY
+
+# --- 5. audio from a file: a stereo WAV (the same call on both channels) heard by a pair ------
+"$bin" say --out "$tmp/call.wav" --from 1 --to 2 "B, come to me" >/dev/null 2>&1 || fail "say"
+python3 - "$tmp/call.wav" "$tmp/stereo.wav" "$tmp/robot-sim.json" "$tmp/file.json" <<'PY'
+import json, sys, wave
+r = wave.open(sys.argv[1], "rb")
+assert r.getnchannels() == 1 and r.getsampwidth() == 2
+frames = r.readframes(r.getnframes())
+w = wave.open(sys.argv[2], "wb")
+w.setnchannels(2); w.setsampwidth(2); w.setframerate(r.getframerate())
+w.writeframes(b"".join(frames[i:i + 2] * 2 for i in range(0, len(frames), 2)))
+w.close()
+c = json.load(open(sys.argv[3]))
+c["array"] = {"mics": [[0, 0.05, 0], [0, -0.05, 0]]}
+c["audio"] = {"source": "file", "file": sys.argv[2], "realtime": False}
+json.dump(c, open(sys.argv[4], "w"))
+PY
+"$bin" robot -c "$tmp/file.json" --json --no-stdin > "$tmp/file.jsonl" || fail "file run"
+grep -q '"event":"heard".*"text":"B, come to me"' "$tmp/file.jsonl" ||
+  fail "the file's call was not heard: $(head -c 2000 "$tmp/file.jsonl")"
+grep -q '"end"' "$tmp/file.jsonl" || fail "no end of input"
+python3 - "$tmp/file.json" "$tmp/mono.json" "$tmp/call.wav" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))
+c["audio"]["file"] = sys.argv[3]
+json.dump(c, open(sys.argv[2], "w"))
+PY
+set +e
+out=$("$bin" robot -c "$tmp/mono.json" --no-stdin 2>&1)
+rc=$?
+set -e
+[ "$rc" -eq 1 ] || fail "a mono file for a 2-microphone array must exit 1, got $rc: $out"
+[[ "$out" == *"has 1 channels but the array has 2 microphones"* ]] || fail "mono file: $out"
 
 # --- 4. commands on standard input, SIGTERM -------------------------------------------------
 { sleep 1; echo estop; sleep 0.5; echo reset; sleep 0.5; echo quit; } |
