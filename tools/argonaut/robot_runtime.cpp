@@ -8,7 +8,9 @@
 #include <unistd.h>
 
 #include <array>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -336,10 +338,11 @@ class Links {
   std::map<std::string, std::pair<sn::Link*, sn::Link*>> loop_;
 };
 
-sn::NodeConfig node_config(const RobotConfig& c, const std::string& address) {
+sn::NodeConfig node_config(const RobotConfig& c, const std::string& address,
+                           double heartbeat_period_s) {
   sn::NodeConfig nc;
   nc.address = address_of(address);
-  nc.heartbeat_period = std::chrono::milliseconds(100);
+  nc.heartbeat_period = std::chrono::milliseconds(std::llround(heartbeat_period_s * 1000));
   nc.liveness_timeout = std::chrono::milliseconds(
       std::max<long long>(350, std::llround(c.safety.heartbeat_stale_s * 1000)));
   nc.stale_after = std::chrono::microseconds(5'000'000);
@@ -368,12 +371,10 @@ class Runtime {
     if (hearing_bus_) hearing_bus_->start();
     if (motion_bus_) motion_bus_->start();
     if (motion_) {
-      int down = 0;
-      for (sn::Link* l : motion_bus_->links()) down += l->state() == sn::LinkState::down ? 1 : 0;
       for (sn::Link* l : motion_bus_->links())
         if (l->state() == sn::LinkState::down) down_.insert(l);
       motion_->start(now());
-      motion_->on_links_down(down, now());
+      update_links_down();
       schedule_tick(1);
     }
     if (source_) {
@@ -463,7 +464,8 @@ class Runtime {
 
   void build_hearing() {
     const HearingNodeConfig& hc = *c_.hearing;
-    hearing_bus_ = std::make_unique<sn::Node>(io_, node_config(c_, hc.address));
+    hearing_bus_ =
+        std::make_unique<sn::Node>(io_, node_config(c_, hc.address, hc.heartbeat_period_s));
     for (const std::string& b : hc.buses)
       hearing_bus_->add_link(links_.attach(b, hearing_bus_->address()));
     watch_links(*hearing_bus_, "hearing", false);
@@ -563,7 +565,7 @@ class Runtime {
 
   void build_motion() {
     const MotionNodeConfig& mc = *c_.motion;
-    motion_bus_ = std::make_unique<sn::Node>(io_, node_config(c_, mc.address));
+    motion_bus_ = std::make_unique<sn::Node>(io_, node_config(c_, mc.address, 0.1));
     for (const std::string& b : mc.buses)
       motion_bus_->add_link(links_.attach(b, motion_bus_->address()));
     watch_links(*motion_bus_, "motion", true);
