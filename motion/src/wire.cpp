@@ -19,8 +19,8 @@ template <typename U>
 U get(const std::byte* p) noexcept {
   U v = 0;
   for (std::size_t i = 0; i < sizeof(U); ++i)
-    v = static_cast<U>(v | static_cast<U>(static_cast<U>(std::to_integer<std::uint8_t>(p[i]))
-                                          << (8 * i)));
+    v = static_cast<U>(
+        v | static_cast<U>(static_cast<U>(std::to_integer<std::uint8_t>(p[i])) << (8 * i)));
   return v;
 }
 void put_f64(std::byte* p, double v) noexcept {
@@ -44,39 +44,60 @@ bool finite(std::initializer_list<double> vs) noexcept {
 
 const char* to_string(EStopReason r) noexcept {
   switch (r) {
-    case EStopReason::unspecified: return "unspecified";
-    case EStopReason::operator_request: return "operator";
-    case EStopReason::remote_node: return "remote_node";
-    case EStopReason::hardware: return "hardware";
+    case EStopReason::unspecified:
+      return "unspecified";
+    case EStopReason::operator_request:
+      return "operator";
+    case EStopReason::remote_node:
+      return "remote_node";
+    case EStopReason::hardware:
+      return "hardware";
   }
   return "?";
 }
 
 const char* to_string(MotionPhase p) noexcept {
   switch (p) {
-    case MotionPhase::idle: return "idle";
-    case MotionPhase::waiting: return "waiting";
-    case MotionPhase::bearing_only: return "bearing_only";
-    case MotionPhase::homing: return "homing";
-    case MotionPhase::arrived: return "arrived";
+    case MotionPhase::idle:
+      return "idle";
+    case MotionPhase::waiting:
+      return "waiting";
+    case MotionPhase::bearing_only:
+      return "bearing_only";
+    case MotionPhase::homing:
+      return "homing";
+    case MotionPhase::arrived:
+      return "arrived";
   }
   return "?";
 }
 
 const char* to_string(StopReason r) noexcept {
   switch (r) {
-    case StopReason::none: return "none";
-    case StopReason::estop: return "estop";
-    case StopReason::bearing_stale: return "bearing_stale";
-    case StopReason::heartbeat_stale: return "heartbeat_stale";
-    case StopReason::link_lost: return "link_lost";
-    case StopReason::non_finite_pose: return "non_finite_pose";
-    case StopReason::non_finite_bearing: return "non_finite_bearing";
-    case StopReason::non_finite_command: return "non_finite_command";
-    case StopReason::driver_fault: return "driver_fault";
-    case StopReason::finished: return "finished";
-    case StopReason::idle: return "idle";
-    case StopReason::shutdown: return "shutdown";
+    case StopReason::none:
+      return "none";
+    case StopReason::estop:
+      return "estop";
+    case StopReason::bearing_stale:
+      return "bearing_stale";
+    case StopReason::heartbeat_stale:
+      return "heartbeat_stale";
+    case StopReason::link_lost:
+      return "link_lost";
+    case StopReason::non_finite_pose:
+      return "non_finite_pose";
+    case StopReason::non_finite_bearing:
+      return "non_finite_bearing";
+    case StopReason::non_finite_command:
+      return "non_finite_command";
+    case StopReason::driver_fault:
+      return "driver_fault";
+    case StopReason::finished:
+      return "finished";
+    case StopReason::idle:
+      return "idle";
+    case StopReason::shutdown:
+      return "shutdown";
   }
   return "?";
 }

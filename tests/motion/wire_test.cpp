@@ -114,14 +114,14 @@ TEST(MotionWire, WheelCommandRefusesMalformed) {
   EXPECT_TRUE(refuse([](Bytes& b) { b.push_back(std::byte{0}); }));
   EXPECT_TRUE(refuse([](Bytes& b) { b[0] = std::byte{0xC4}; }));
   EXPECT_TRUE(refuse([](Bytes& b) { b[1] = std::byte{2}; }));
-  EXPECT_TRUE(refuse([](Bytes& b) { b[2] = std::byte{4}; }));  // unknown flag
-  EXPECT_TRUE(refuse([](Bytes& b) { b[3] = std::byte{5}; }));  // unknown status
+  EXPECT_TRUE(refuse([](Bytes& b) { b[2] = std::byte{4}; }));   // unknown flag
+  EXPECT_TRUE(refuse([](Bytes& b) { b[3] = std::byte{5}; }));   // unknown status
   EXPECT_TRUE(refuse([](Bytes& b) { b[10] = std::byte{1}; }));  // reserved
   EXPECT_TRUE(refuse([](Bytes& b) { put_f64(b, 12, kNaN); }));
   EXPECT_TRUE(refuse([](Bytes& b) { put_f64(b, 20, kInf); }));
   EXPECT_TRUE(refuse([](Bytes& b) { put_f64(b, 20, -kInf); }));
-  EXPECT_TRUE(refuse([](Bytes& b) { b[2] = std::byte{1}; }));  // stop with moving wheels
-  EXPECT_TRUE(refuse([](Bytes& b) { b[3] = std::byte{2}; }));  // refusal without stop
+  EXPECT_TRUE(refuse([](Bytes& b) { b[2] = std::byte{1}; }));   // stop with moving wheels
+  EXPECT_TRUE(refuse([](Bytes& b) { b[3] = std::byte{2}; }));   // refusal without stop
   EXPECT_FALSE(refuse([](Bytes& b) { b[3] = std::byte{1}; }));  // finished may still move
   EXPECT_FALSE(decode_wheel_command({}).has_value());
 }

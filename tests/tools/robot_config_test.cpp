@@ -86,9 +86,7 @@ TEST(RobotConfig, UnknownKeysNameTheirPath) {
 }
 
 TEST(RobotConfig, BadValuesNameTheirPath) {
-  auto expect = [](json j, const std::string& message) {
-    EXPECT_EQ(error_of(j), message);
-  };
+  auto expect = [](json j, const std::string& message) { EXPECT_EQ(error_of(j), message); };
   json j = json::parse(read("robot-hearing.json"));
   j["buses"][0]["baud"] = 0;
   expect(j, "robot.json: buses[0].baud: must be >= 1");
@@ -157,13 +155,15 @@ TEST(RobotConfig, BusesMustBeWiredAsTheirMediumAllows) {
             "process (0 do)");
   j = sim();
   j["nodes"]["motion"]["address"] = "2.1";
-  EXPECT_EQ(error_of(j), "robot.json: nodes.motion.address: must differ from nodes.hearing.address");
+  EXPECT_EQ(error_of(j),
+            "robot.json: nodes.motion.address: must differ from nodes.hearing.address");
   j = sim();
   j.erase("array");
   EXPECT_EQ(error_of(j), "robot.json: array: is required when the hearing node runs here");
   j = sim();
   j["nodes"] = json::object();
-  EXPECT_EQ(error_of(j), "robot.json: nodes: must run at least one node (hearing, motion, central)");
+  EXPECT_EQ(error_of(j),
+            "robot.json: nodes: must run at least one node (hearing, motion, central)");
 }
 
 TEST(RobotConfig, NotJsonOrNotAnObject) {

@@ -132,11 +132,11 @@ TEST(Safety, RulesFireExactlyAtTheirThresholdsInPriorityOrder) {
   t.heartbeat_stale_s = 0.5;
   Safety s(t);
   s.start(10.0);
-  EXPECT_EQ(s.check(10.5, false), StopReason::none);             // exactly at the limit: fresh
+  EXPECT_EQ(s.check(10.5, false), StopReason::none);  // exactly at the limit: fresh
   EXPECT_EQ(s.check(10.5001, false), StopReason::heartbeat_stale);
   s.heartbeat(10.5);
-  EXPECT_EQ(s.check(10.6, true), StopReason::bearing_stale);     // moving, never a bearing
-  EXPECT_EQ(s.check(10.6, false), StopReason::none);             // standing still: no matter
+  EXPECT_EQ(s.check(10.6, true), StopReason::bearing_stale);  // moving, never a bearing
+  EXPECT_EQ(s.check(10.6, false), StopReason::none);          // standing still: no matter
   s.bearing(10.6);
   EXPECT_EQ(s.check(10.6, true), StopReason::none);
   s.heartbeat(12.6);

@@ -83,18 +83,17 @@ const Registrar reg{Command{
       cmd->add_option("--print-example", o->example,
                       "print a shipped robot.json (sim, hearing, motion, modbus) and exit");
       cmd->add_flag("--check", o->check, "validate the config and exit (nothing is started)");
-      cmd->add_option("--seconds", o->seconds, "stop after this many seconds (0: until the input "
-                                               "ends or Ctrl-C)")
+      cmd->add_option("--seconds", o->seconds,
+                      "stop after this many seconds (0: until the input "
+                      "ends or Ctrl-C)")
           ->check(finite_range(0, kMaxSeconds, "s"));
       cmd->add_flag("--json", o->json, "events as JSON lines");
-      auto* estop = cmd->add_flag("--estop", o->estop,
-                                  "send an e-stop over the config's buses and exit");
+      auto* estop =
+          cmd->add_flag("--estop", o->estop, "send an e-stop over the config's buses and exit");
       cmd->add_flag("--reset", o->reset, "send an e-stop reset over the config's buses and exit")
           ->excludes(estop);
       cmd->add_flag("--no-stdin", o->no_stdin, "do not read estop/reset/quit from standard input");
-      cmd->callback([o, &exit_code] {
-        exit_code = run_guarded("robot", [&] { return run(*o); });
-      });
+      cmd->callback([o, &exit_code] { exit_code = run_guarded("robot", [&] { return run(*o); }); });
     }}};
 
 }  // namespace

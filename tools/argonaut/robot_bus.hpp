@@ -38,7 +38,8 @@ struct HearingClock {
       in[2] != std::byte{0} || in[3] != std::byte{0})
     return std::nullopt;
   std::uint64_t v = 0;
-  for (std::size_t i = 0; i < 8; ++i) v |= std::uint64_t{std::to_integer<std::uint8_t>(in[4 + i])} << (8 * i);
+  for (std::size_t i = 0; i < 8; ++i)
+    v |= std::uint64_t{std::to_integer<std::uint8_t>(in[4 + i])} << (8 * i);
   const double s = std::bit_cast<double>(v);
   if (!std::isfinite(s) || s < 0) return std::nullopt;
   return HearingClock{s};

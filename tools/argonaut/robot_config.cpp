@@ -26,13 +26,14 @@ std::string fmt_num(double v) {
 /// One JSON object read strictly: every key read is marked, done() refuses the rest.
 class Obj {
  public:
-  Obj(const json& j, std::string path, const std::string& file) : j_(j), path_(std::move(path)), file_(file) {
+  Obj(const json& j, std::string path, const std::string& file)
+      : j_(j), path_(std::move(path)), file_(file) {
     if (!j_.is_object()) fail("must be an object");
   }
   [[noreturn]] void fail(const std::string& why) const { fail_at(path_, why); }
   [[noreturn]] void fail_at(const std::string& path, const std::string& why) const {
-    throw RobotConfigError(file_ + ": " + (path.empty() ? std::string("(top level)") : path) + ": " +
-                           why);
+    throw RobotConfigError(file_ + ": " + (path.empty() ? std::string("(top level)") : path) +
+                           ": " + why);
   }
   [[nodiscard]] std::string at(const std::string& key) const {
     return path_.empty() ? key : path_ + "." + key;
@@ -73,8 +74,8 @@ class Obj {
     if (!v) return def;
     if (!v->is_number_integer()) fail_at(at(key), "must be an integer");
     const auto x = v->get<long long>();
-    if (v->is_number_unsigned() && v->get<unsigned long long>() >
-                                       static_cast<unsigned long long>(hi))
+    if (v->is_number_unsigned() &&
+        v->get<unsigned long long>() > static_cast<unsigned long long>(hi))
       fail_at(at(key), "must be <= " + std::to_string(hi));
     if (x < lo) fail_at(at(key), "must be >= " + std::to_string(lo));
     if (x > hi) fail_at(at(key), "must be <= " + std::to_string(hi));
@@ -87,7 +88,8 @@ class Obj {
     if (!v->is_string()) fail_at(at(key), "must be a string");
     std::string s = v->get<std::string>();
     if (s.empty()) fail_at(at(key), "must not be empty");
-    if (s.size() > max_len) fail_at(at(key), "is longer than " + std::to_string(max_len) + " bytes");
+    if (s.size() > max_len)
+      fail_at(at(key), "is longer than " + std::to_string(max_len) + " bytes");
     if (s.find('\0') != std::string::npos) fail_at(at(key), "must not contain NUL");
     return s;
   }
@@ -106,8 +108,7 @@ class Obj {
     for (const auto& [n, e] : names) all += (all.empty() ? "" : ", ") + n;
     if (!v->is_string()) fail_at(at(key), "must be one of " + all);
     const auto it = names.find(v->get<std::string>());
-    if (it == names.end())
-      fail_at(at(key), "'" + v->get<std::string>() + "' is not one of " + all);
+    if (it == names.end()) fail_at(at(key), "'" + v->get<std::string>() + "' is not one of " + all);
     return it->second;
   }
   std::string address(const std::string& key, bool required) {
@@ -115,7 +116,10 @@ class Obj {
     if (s.empty()) return s;
     const auto a = sensornet::Address::parse(s);
     if (!a || a->is_broadcast() || a->value == 0)
-      fail_at(at(key), "'" + s + "' is not a node address (1..254 per level, dot-separated, e.g. \"2\" or \"2.1\")");
+      fail_at(
+          at(key),
+          "'" + s +
+              "' is not a node address (1..254 per level, dot-separated, e.g. \"2\" or \"2.1\")");
     return s;
   }
   std::vector<std::string> names(const std::string& key) {
@@ -214,11 +218,14 @@ void parse_audio(Obj o, RobotConfig& c) {
     m.first_call_s = s->num("first_call_s", m.first_call_s, 0, 60);
     m.period_s = s->num("period_s", m.period_s, 0.5, 60);
     m.tail_s = s->num("tail_s", m.tail_s, 0, 60);
-    m.seed = static_cast<std::uint64_t>(s->integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
+    m.seed = static_cast<std::uint64_t>(
+        s->integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
     if (std::hypot(m.caller_x_m - m.robot_x_m, m.caller_y_m - m.robot_y_m) < 0.5)
       s->fail("the caller and the robot must be at least 0.5 m apart");
     if (m.first_call_s + m.calls * m.period_s + m.tail_s > 120)
-      s->fail("the simulated audio must be at most 120 s long (first_call_s + calls x period_s + tail_s)");
+      s->fail(
+          "the simulated audio must be at most 120 s long (first_call_s + calls x period_s + "
+          "tail_s)");
     s->done();
   }
   o.done();
@@ -248,7 +255,8 @@ void parse_bus(Obj o, BusConfig& b) {
       if (!o.raw().contains("port")) o.fail_at(o.at("port"), "is required");
       b.listen = o.boolean("listen", false);
       break;
-    case BusKind::loopback: break;
+    case BusKind::loopback:
+      break;
   }
   o.done();
 }
@@ -271,11 +279,12 @@ void parse_seek(Obj o, motion::SeekingConfig& s) {
   s.stop_distance_m = o.num("stop_distance_m", s.stop_distance_m, 0, 10, true);
   s.min_confidence = o.num("min_confidence", s.min_confidence, 0, 1);
   s.max_age_s = o.num("max_age_s", s.max_age_s, 0, 600, true);
-  s.gate_rad = direction::deg_to_rad(o.num("gate_deg", direction::rad_to_deg(s.gate_rad), 0, 180, true));
+  s.gate_rad =
+      direction::deg_to_rad(o.num("gate_deg", direction::rad_to_deg(s.gate_rad), 0, 180, true));
   s.contradictions_to_reset =
       static_cast<int>(o.integer("contradictions_to_reset", s.contradictions_to_reset, 1, 100));
-  s.min_spread_rad =
-      direction::deg_to_rad(o.num("min_spread_deg", direction::rad_to_deg(s.min_spread_rad), 0, 180));
+  s.min_spread_rad = direction::deg_to_rad(
+      o.num("min_spread_deg", direction::rad_to_deg(s.min_spread_rad), 0, 180));
   s.min_baseline_m = o.num("min_baseline_m", s.min_baseline_m, 0, 100);
   s.replan_shift_m = o.num("replan_shift_m", s.replan_shift_m, 0, 100);
   if (const json* v = o.get("source_level_db"))
@@ -325,8 +334,7 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
     c.wheels.wheel_radius_m = w->num("radius_m", c.wheels.wheel_radius_m, 0, 1, true);
     c.wheels.half_track_m = w->num("half_track_m", c.wheels.half_track_m, 0, 2, true);
     c.limits.max_rad_s = w->num("max_rad_s", c.limits.max_rad_s, 0, 1000, true);
-    c.max_wheel_accel_rad_s2 =
-        w->num("max_accel_rad_s2", c.max_wheel_accel_rad_s2, 0, 1e4, true);
+    c.max_wheel_accel_rad_s2 = w->num("max_accel_rad_s2", c.max_wheel_accel_rad_s2, 0, 1e4, true);
     w->done();
   }
   if (const json* b = top.get("buses")) {
@@ -374,8 +382,7 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
         "kind", BehaviourKind::idle, {{"seek", BehaviourKind::seek}, {"idle", BehaviourKind::idle}},
         true);
     if (auto s = b->opt_obj("seek")) {
-      if (c.behaviour != BehaviourKind::seek)
-        s->fail("is only for \"kind\": \"seek\"");
+      if (c.behaviour != BehaviourKind::seek) s->fail("is only for \"kind\": \"seek\"");
       parse_seek(*s, c.seek);
     }
     b->done();
@@ -387,8 +394,8 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
     c.safety.control_period_s = s->num("control_period_s", c.safety.control_period_s, 0.001, 1);
     c.safety.command_valid_s = s->num("command_valid_s", c.safety.command_valid_s, 0.001, 10);
     if (c.safety.command_valid_s < c.safety.control_period_s)
-      s->fail_at(s->at("command_valid_s"), "must be >= control_period_s (" +
-                                               fmt_num(c.safety.control_period_s) + " s)");
+      s->fail_at(s->at("command_valid_s"),
+                 "must be >= control_period_s (" + fmt_num(c.safety.control_period_s) + " s)");
     s->done();
   }
   top.done();
@@ -449,7 +456,8 @@ RobotConfig load_robot_config(const std::string& path) {
   while (in.read(buf, sizeof buf) || in.gcount() > 0) {
     text.append(buf, static_cast<std::size_t>(in.gcount()));
     if (text.size() > kMaxConfigBytes)
-      throw RobotConfigReadError(path + ": larger than " + std::to_string(kMaxConfigBytes) + " bytes");
+      throw RobotConfigReadError(path + ": larger than " + std::to_string(kMaxConfigBytes) +
+                                 " bytes");
   }
   if (in.bad()) throw RobotConfigReadError(path + ": read error");
   return parse_robot_config(text, path);

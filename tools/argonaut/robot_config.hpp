@@ -54,8 +54,8 @@ enum class AudioSource { live, file, simulated };
 /// the robot's array at its start pose (open loop: the audio does not follow the robot).
 struct SimulatedAudio {
   std::string text = "B, come to me";
-  int from = 1;                                ///< the caller's phoneme address
-  double caller_x_m = 1.5, caller_y_m = 4.5;   ///< in the room
+  int from = 1;                               ///< the caller's phoneme address
+  double caller_x_m = 1.5, caller_y_m = 4.5;  ///< in the room
   double robot_x_m = 5.5, robot_y_m = 2.0, robot_yaw_deg = 70;
   double room_x_m = 8, room_y_m = 6, room_z_m = 3;
   double rt60_s = 0.3;
@@ -73,8 +73,8 @@ struct AudioConfig {
   double rate_hz = 48000;
   int channels = 0;  ///< 0: the array's microphone count
   std::string speaker_device = "default";
-  std::string file;       ///< source "file": a WAV/FLAC path, "-" for standard input
-  bool realtime = true;   ///< feed a file or the simulation at the pace of a device
+  std::string file;      ///< source "file": a WAV/FLAC path, "-" for standard input
+  bool realtime = true;  ///< feed a file or the simulation at the pace of a device
   SimulatedAudio simulated;
 };
 
@@ -88,9 +88,9 @@ struct MotorConfig {
 };
 
 struct HearingNodeConfig {
-  std::string address;     ///< sensornet address of the hearing node
+  std::string address;  ///< sensornet address of the hearing node
   std::vector<std::string> buses;
-  std::string publish_to;  ///< the motion node's address (events go there)
+  std::string publish_to;           ///< the motion node's address (events go there)
   double heartbeat_period_s = 0.1;  ///< its stream-clock heartbeat to the motion node
 };
 
@@ -107,10 +107,10 @@ struct CentralNodeConfig {
 enum class BehaviourKind { seek, idle };
 
 struct SafetyConfig {
-  double bearing_stale_s = 6.0;     ///< moving without a fresh bearing for this long stops
-  double heartbeat_stale_s = 0.5;   ///< the hearing node silent for this long stops
-  double control_period_s = 0.02;   ///< the motion node's tick
-  double command_valid_s = 0.2;     ///< each wheel command's valid-for (the motor's watchdog)
+  double bearing_stale_s = 6.0;    ///< moving without a fresh bearing for this long stops
+  double heartbeat_stale_s = 0.5;  ///< the hearing node silent for this long stops
+  double control_period_s = 0.02;  ///< the motion node's tick
+  double command_valid_s = 0.2;    ///< each wheel command's valid-for (the motor's watchdog)
 };
 
 struct RobotConfig {

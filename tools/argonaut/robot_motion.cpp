@@ -158,8 +158,8 @@ void MotionControl::tick(double now_s) {
         !std::isfinite(enc->t_s)) {
       safety_.non_finite(StopReason::non_finite_pose);
     } else if (!odometry_primed_) {
-      odometry_ = motion::Odometry(o_.seeking.geometry, odometry_.pose(), enc->left_rad,
-                                   enc->right_rad);
+      odometry_ =
+          motion::Odometry(o_.seeking.geometry, odometry_.pose(), enc->left_rad, enc->right_rad);
       odometry_primed_ = true;
       left_rad_ = enc->left_rad, right_rad_ = enc->right_rad, last_enc_t_s_ = enc->t_s;
     } else if (enc->t_s > last_enc_t_s_) {
@@ -191,11 +191,14 @@ void MotionControl::apply(motion::WheelCommand cmd, double now_s) {
   if (shut_down_) return;
   switch (cmd.status) {
     case motion::CommandStatus::invalid_pose:
-    case motion::CommandStatus::invalid_time: safety_.non_finite(StopReason::non_finite_pose); break;
+    case motion::CommandStatus::invalid_time:
+      safety_.non_finite(StopReason::non_finite_pose);
+      break;
     case motion::CommandStatus::invalid_reference:
       safety_.non_finite(StopReason::non_finite_command);
       break;
-    default: break;
+    default:
+      break;
   }
   if (!std::isfinite(cmd.wheels.left_rad_s) || !std::isfinite(cmd.wheels.right_rad_s))
     safety_.non_finite(StopReason::non_finite_command);

@@ -33,7 +33,7 @@ inline constexpr std::uint16_t kSubjectMotionStatus = 0x0302;  ///< motion::enco
 inline constexpr std::uint16_t kSubjectOdometry = 0x0303;      ///< motion::encode(OdometryMsg)
 
 struct MotionControlOptions {
-  bool seek = false;  ///< false: idle (the wheels stay stopped, reason `idle`)
+  bool seek = false;              ///< false: idle (the wheels stay stopped, reason `idle`)
   motion::SeekingConfig seeking;  ///< its geometry is the robot's wheels
   SafetyTimeouts safety;
   double control_period_s = 0.02;

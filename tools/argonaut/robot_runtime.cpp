@@ -10,8 +10,8 @@
 #include <array>
 #include <cerrno>
 #include <chrono>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -207,10 +207,11 @@ audio::Buffer render_simulated(const RobotConfig& c) {
       std::llround((s.first_call_s + s.calls * s.period_s + s.tail_s) * fs));
   audio::Buffer tl(mics.size(), total, fs);
   for (int k = 0; k < s.calls; ++k)
-    audio::mix_into(tl, heard, static_cast<std::size_t>(std::llround((s.first_call_s + k * s.period_s) * fs)));
+    audio::mix_into(tl, heard,
+                    static_cast<std::size_t>(std::llround((s.first_call_s + k * s.period_s) * fs)));
   for (auto& ch : tl.channel) ch.resize(total);  // a call running past the end is cut there
-  const double sigma = std::sqrt(
-      audio::noise_variance_for_snr(audio::active_power(call.channel[0], fs), s.snr_db));
+  const double sigma =
+      std::sqrt(audio::noise_variance_for_snr(audio::active_power(call.channel[0], fs), s.snr_db));
   std::mt19937_64 rng(s.seed * 7919 + 1);
   std::normal_distribution<float> gauss(0.0f, static_cast<float>(std::max(sigma, 1e-12)));
   for (auto& ch : tl.channel)
@@ -242,7 +243,8 @@ int tcp_connect(const BusConfig& b) {
     if (::bind(s, res->ai_addr, res->ai_addrlen) != 0 || ::listen(s, 1) != 0) {
       const std::string why = std::strerror(errno);
       ::close(s);
-      throw InputError("bus '" + b.name + "': cannot listen on " + b.host + ":" + port + ": " + why);
+      throw InputError("bus '" + b.name + "': cannot listen on " + b.host + ":" + port + ": " +
+                       why);
     }
     while (SteadyClock::now() < deadline && !stop_requested()) {
       pollfd p{s, POLLIN, 0};
@@ -429,21 +431,21 @@ class Runtime {
     // The central log of a process without the motion node: the motion node's status as it
     // arrives over the bus, at each change (why the wheels stopped, seen from here).
     if (c_.central && hearing_bus_ && !motion_bus_)
-      hearing_bus_->subscribe(kSubjectMotionStatus, [this](const sn::Delivery& d,
-                                                            std::span<const std::byte> p) {
-        const auto m = motion::decode_status(p);
-        if (!m) return;
-        if (have_remote_status_ && m->phase == remote_status_.phase &&
-            m->reason == remote_status_.reason)
-          return;
-        remote_status_ = *m;
-        have_remote_status_ = true;
-        emit("central", {{"event", "status"},
-                         {"from", d.src.to_string()},
-                         {"phase", motion::to_string(m->phase)},
-                         {"reason", motion::to_string(m->reason)},
-                         {"stopped", m->stopped}});
-      });
+      hearing_bus_->subscribe(kSubjectMotionStatus,
+                              [this](const sn::Delivery& d, std::span<const std::byte> p) {
+                                const auto m = motion::decode_status(p);
+                                if (!m) return;
+                                if (have_remote_status_ && m->phase == remote_status_.phase &&
+                                    m->reason == remote_status_.reason)
+                                  return;
+                                remote_status_ = *m;
+                                have_remote_status_ = true;
+                                emit("central", {{"event", "status"},
+                                                 {"from", d.src.to_string()},
+                                                 {"phase", motion::to_string(m->phase)},
+                                                 {"reason", motion::to_string(m->reason)},
+                                                 {"stopped", m->stopped}});
+                              });
   }
 
   void watch_links(sn::Node& node, const char* name, bool is_motion) {
@@ -493,13 +495,13 @@ class Runtime {
         break;
     }
     if (source_->channels() != c_.array->size())
-      throw InputError("audio: " + source_->name() + " has " +
-                       std::to_string(source_->channels()) + " channels but the array has " +
-                       std::to_string(c_.array->size()) + " microphones");
+      throw InputError("audio: " + source_->name() + " has " + std::to_string(source_->channels()) +
+                       " channels but the array has " + std::to_string(c_.array->size()) +
+                       " microphones");
     rate_hz_ = source_->sample_rate_hz();
-    hearing_ = std::make_unique<HearingNode>(phonemes::profile_by_name(c_.profile), rate_hz_,
-                                             *c_.array,
-                                             static_cast<std::uint8_t>(c_.phoneme_address));
+    hearing_ =
+        std::make_unique<HearingNode>(phonemes::profile_by_name(c_.profile), rate_hz_, *c_.array,
+                                      static_cast<std::uint8_t>(c_.phoneme_address));
     hearing_->attach_bus(*hearing_bus_, publish_to_);
     hearing_->on_heard = [this](const HeardReport& r) {
       const phonemes::Frame& f = r.frame;
@@ -533,7 +535,8 @@ class Runtime {
       end_of_input();
       return;
     }
-    const double end_s = static_cast<double>(b->first_frame + static_cast<std::int64_t>(b->frames)) / rate_hz_;
+    const double end_s =
+        static_cast<double>(b->first_frame + static_cast<std::int64_t>(b->frames)) / rate_hz_;
     std::array<std::byte, kHearingClockWireSize> clk{};
     const std::size_t n = encode(HearingClock{end_s}, clk);
     (void)hearing_bus_->publish(kSubjectHearingClock, std::span<const std::byte>(clk.data(), n),
@@ -556,8 +559,11 @@ class Runtime {
     input_ended_ = true;
     hearing_->flush();
     const SourceCounters sc = source_->counters();
-    json e{{"event", "end"}, {"input", source_->name()}, {"overflows", sc.overflows},
-           {"underflows", sc.underflows}, {"frames_lost", sc.frames_lost}};
+    json e{{"event", "end"},
+           {"input", source_->name()},
+           {"overflows", sc.overflows},
+           {"underflows", sc.underflows},
+           {"frames_lost", sc.frames_lost}};
     if (const std::string w = source_->warning(); !w.empty()) e["warning"] = w;
     emit("hearing", e);
     end_at_ = now() + kDrainS;
@@ -605,36 +611,39 @@ class Runtime {
     motion_->publish = [this](std::uint16_t subject, std::span<const std::byte> payload) {
       if (motion_bus_->publish(subject, payload)) ++publish_errors_;
     };
-    motion_bus_->subscribe(kSubjectHearingClock, [this](const sn::Delivery& d,
-                                                        std::span<const std::byte> p) {
-      const auto clk = decode_hearing_clock(p);
-      if (!clk) return bad_payload("hearing_clock");
-      const double t = now();
-      // the least-delayed heartbeat gives the offset from the audio's clock to ours
-      offset_s_ = std::min(offset_s_, t - static_cast<double>(d.age.count()) * 1e-6 - clk->stream_s);
-      motion_->on_heartbeat(t);
-    });
-    motion_bus_->subscribe(kSubjectBearing, [this](const sn::Delivery&,
-                                                   std::span<const std::byte> p) {
-      const auto ev = direction::decode(p);
-      if (!ev) return bad_payload("bearing");
-      const double t = now();
-      const double local = std::isfinite(offset_s_) ? ev->time_s() + offset_s_ : t;
-      motion_->on_bearing(*ev, local, t);
-    });
-    motion_bus_->subscribe(kSubjectHeard, [this](const sn::Delivery&, std::span<const std::byte> p) {
-      const auto m = phonemes::decode(p);
-      if (!m) return bad_payload("heard");
-      emit("motion", {{"event", "heard"},
-                      {"from", m->from},
-                      {"to", m->to},
-                      {"text", std::string(m->text_bytes.data(), m->length)}});
-    });
-    motion_bus_->subscribe(kSubjectEStop, [this](const sn::Delivery&, std::span<const std::byte> p) {
-      const auto m = motion::decode_estop(p);
-      if (!m) return bad_payload("estop");
-      motion_->on_estop(*m, now());
-    });
+    motion_bus_->subscribe(
+        kSubjectHearingClock, [this](const sn::Delivery& d, std::span<const std::byte> p) {
+          const auto clk = decode_hearing_clock(p);
+          if (!clk) return bad_payload("hearing_clock");
+          const double t = now();
+          // the least-delayed heartbeat gives the offset from the audio's clock to ours
+          offset_s_ =
+              std::min(offset_s_, t - static_cast<double>(d.age.count()) * 1e-6 - clk->stream_s);
+          motion_->on_heartbeat(t);
+        });
+    motion_bus_->subscribe(
+        kSubjectBearing, [this](const sn::Delivery&, std::span<const std::byte> p) {
+          const auto ev = direction::decode(p);
+          if (!ev) return bad_payload("bearing");
+          const double t = now();
+          const double local = std::isfinite(offset_s_) ? ev->time_s() + offset_s_ : t;
+          motion_->on_bearing(*ev, local, t);
+        });
+    motion_bus_->subscribe(
+        kSubjectHeard, [this](const sn::Delivery&, std::span<const std::byte> p) {
+          const auto m = phonemes::decode(p);
+          if (!m) return bad_payload("heard");
+          emit("motion", {{"event", "heard"},
+                          {"from", m->from},
+                          {"to", m->to},
+                          {"text", std::string(m->text_bytes.data(), m->length)}});
+        });
+    motion_bus_->subscribe(kSubjectEStop,
+                           [this](const sn::Delivery&, std::span<const std::byte> p) {
+                             const auto m = motion::decode_estop(p);
+                             if (!m) return bad_payload("estop");
+                             motion_->on_estop(*m, now());
+                           });
   }
 
   void bad_payload(const char* what) {
@@ -649,7 +658,8 @@ class Runtime {
       if (ec) return;
       motion_->tick(now());
       // late (a loaded machine): skip the missed ticks rather than bunch them
-      const auto next = static_cast<std::uint64_t>(std::floor(now() / c_.safety.control_period_s)) + 1;
+      const auto next =
+          static_cast<std::uint64_t>(std::floor(now() / c_.safety.control_period_s)) + 1;
       schedule_tick(std::max(k + 1, next));
     });
   }
@@ -667,18 +677,17 @@ class Runtime {
     read_line();
   }
   void read_line() {
-    asio::async_read_until(stdin_, stdin_buf_, '\n',
-                           [this](const boost::system::error_code& ec, std::size_t n) {
-                             if (ec) return;  // end of input: no more commands
-                             std::string line(asio::buffers_begin(stdin_buf_.data()),
-                                              asio::buffers_begin(stdin_buf_.data()) +
-                                                  static_cast<std::ptrdiff_t>(n));
-                             stdin_buf_.consume(n);
-                             while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back())))
-                               line.pop_back();
-                             command(line);
-                             read_line();
-                           });
+    asio::async_read_until(
+        stdin_, stdin_buf_, '\n', [this](const boost::system::error_code& ec, std::size_t n) {
+          if (ec) return;  // end of input: no more commands
+          std::string line(asio::buffers_begin(stdin_buf_.data()),
+                           asio::buffers_begin(stdin_buf_.data()) + static_cast<std::ptrdiff_t>(n));
+          stdin_buf_.consume(n);
+          while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back())))
+            line.pop_back();
+          command(line);
+          read_line();
+        });
   }
   void command(const std::string& line) {
     if (line == "estop" || line == "reset") {
@@ -706,21 +715,28 @@ class Runtime {
     json e{{"event", "summary"}};
     if (motion_) {
       const MotionCounters& m = motion_->counters();
-      e["motion"] = {{"bearings", m.bearings}, {"accepted", m.accepted},
-                     {"commands", m.commands}, {"stops", m.stops},
-                     {"estops", m.estops},     {"resets", m.resets},
+      e["motion"] = {{"bearings", m.bearings},
+                     {"accepted", m.accepted},
+                     {"commands", m.commands},
+                     {"stops", m.stops},
+                     {"estops", m.estops},
+                     {"resets", m.resets},
                      {"reason", motion::to_string(motion_->stop_reason())},
                      {"x_m", round_to(motion_->pose().x_m, 3)},
                      {"y_m", round_to(motion_->pose().y_m, 3)}};
       const MotorDriverCounters d = driver_->counters();
-      e["driver"] = {{"commands_sent", d.commands_sent}, {"stops", d.stops},
+      e["driver"] = {{"commands_sent", d.commands_sent},
+                     {"stops", d.stops},
                      {"commands_failed", d.commands_failed}};
     }
     json links = json::array();
     for (sn::Link* l : links_.all()) {
       const sn::LinkCounters& lc = l->counters();
-      links.push_back({{"bus", l->name()}, {"frames_tx", lc.frames_tx}, {"frames_rx", lc.frames_rx},
-                       {"crc_errors", lc.crc_errors}, {"framing_errors", lc.framing_errors},
+      links.push_back({{"bus", l->name()},
+                       {"frames_tx", lc.frames_tx},
+                       {"frames_rx", lc.frames_rx},
+                       {"crc_errors", lc.crc_errors},
+                       {"framing_errors", lc.framing_errors},
                        {"tx_dropped", lc.tx_dropped}});
     }
     e["links"] = links;

@@ -74,7 +74,13 @@ struct EStopMsg {
 };
 
 /// What the motion node is doing (SeekPhase, plus idle when no behaviour moves the robot).
-enum class MotionPhase : std::uint8_t { idle = 0, waiting = 1, bearing_only = 2, homing = 3, arrived = 4 };
+enum class MotionPhase : std::uint8_t {
+  idle = 0,
+  waiting = 1,
+  bearing_only = 2,
+  homing = 3,
+  arrived = 4
+};
 [[nodiscard]] const char* to_string(MotionPhase p) noexcept;
 
 /// Why the wheels are stopped.
