@@ -2,6 +2,7 @@
 // a fake motor driver (no sleeps, no bus): every stop rule fires exactly at its threshold and
 // reports its reason (a status message and an event), the e-stop and non-finite faults stay
 // latched until a reset, and a bearing's wheel command is issued on arrival.
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -9,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "robot_bus.hpp"
 #include "robot_motion.hpp"
 #include "robot_safety.hpp"
 
@@ -358,4 +360,36 @@ TEST(MotionControl, PublishesOdometryFromTheEncoders) {
   EXPECT_EQ(odo.back().t_s, 2.0);
   EXPECT_GT(std::hypot(odo.back().pose.x_m, odo.back().pose.y_m), 0.05);
   EXPECT_EQ(odo.back().left_rad, r.driver.left);
+}
+
+TEST(RobotBus, HearingClockRoundTripAndRefusals) {
+  std::array<std::byte, kHearingClockWireSize> b{};
+  ASSERT_EQ(encode(HearingClock{12.5}, b), kHearingClockWireSize);
+  ASSERT_TRUE(decode_hearing_clock(b));
+  EXPECT_EQ(decode_hearing_clock(b)->stream_s, 12.5);
+  auto bad = b;
+  bad[1] = std::byte{2};
+  EXPECT_FALSE(decode_hearing_clock(bad));
+  EXPECT_FALSE(decode_hearing_clock(std::span<const std::byte>(b.data(), 11)));
+  EXPECT_EQ(encode(HearingClock{-1.0}, b), kHearingClockWireSize);
+  EXPECT_FALSE(decode_hearing_clock(b)) << "a negative stream time";
+  EXPECT_EQ(encode(HearingClock{kNaN}, b), kHearingClockWireSize);
+  EXPECT_FALSE(decode_hearing_clock(b));
+}
+
+// The audio clock placed on the motion node's clock by the least-delayed heartbeat: a bearing
+// whose message started 1.5 s of audio before the latest heartbeat lands 1.5 s before it.
+TEST(RobotBus, StreamClockMapUsesTheLeastDelayedHeartbeat) {
+  StreamClockMap m;
+  EXPECT_FALSE(m.known());
+  EXPECT_EQ(m.to_local(3.0, 99.0), 99.0);  // no heartbeat yet: the arrival time
+  m.heartbeat(10.25, 0.0, 2.0);            // audio at 2 s when we were at 10.25 s
+  m.heartbeat(10.5, 0.125, 2.125);         // 125 ms late in a queue: offset 8.25 all the same
+  m.heartbeat(11.5, 0.0, 2.5);             // a slow one (1 s of lag): ignored
+  ASSERT_TRUE(m.known());
+  EXPECT_EQ(m.to_local(1.0, 0.0), 9.25);
+  m.heartbeat(10.5, 0.0, 2.5);  // a faster one: the offset shrinks to 8.0
+  EXPECT_EQ(m.to_local(1.0, 0.0), 9.0);
+  m.heartbeat(kNaN, 0.0, 1.0);  // refused
+  EXPECT_EQ(m.to_local(1.0, 0.0), 9.0);
 }

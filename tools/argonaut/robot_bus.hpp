@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 
@@ -44,5 +45,24 @@ struct HearingClock {
   if (!std::isfinite(s) || s < 0) return std::nullopt;
   return HearingClock{s};
 }
+
+/// Maps the hearing node's audio clock onto the motion node's clock: each heartbeat says the
+/// audio had reached stream_s when it was sent, age_s before it arrived at arrival_s; the
+/// least-delayed heartbeat seen gives the offset (queueing only ever adds delay).
+class StreamClockMap {
+ public:
+  void heartbeat(double arrival_s, double age_s, double stream_s) noexcept {
+    const double off = arrival_s - age_s - stream_s;
+    if (std::isfinite(off) && off < offset_s_) offset_s_ = off;
+  }
+  [[nodiscard]] bool known() const noexcept { return std::isfinite(offset_s_); }
+  /// The local time of an audio time; before the first heartbeat, `fallback_s` (the arrival).
+  [[nodiscard]] double to_local(double stream_s, double fallback_s) const noexcept {
+    return known() ? stream_s + offset_s_ : fallback_s;
+  }
+
+ private:
+  double offset_s_ = std::numeric_limits<double>::infinity();
+};
 
 }  // namespace argonaut::tools

@@ -616,9 +616,7 @@ class Runtime {
           const auto clk = decode_hearing_clock(p);
           if (!clk) return bad_payload("hearing_clock");
           const double t = now();
-          // the least-delayed heartbeat gives the offset from the audio's clock to ours
-          offset_s_ =
-              std::min(offset_s_, t - static_cast<double>(d.age.count()) * 1e-6 - clk->stream_s);
+          clock_map_.heartbeat(t, static_cast<double>(d.age.count()) * 1e-6, clk->stream_s);
           motion_->on_heartbeat(t);
         });
     motion_bus_->subscribe(
@@ -626,7 +624,7 @@ class Runtime {
           const auto ev = direction::decode(p);
           if (!ev) return bad_payload("bearing");
           const double t = now();
-          const double local = std::isfinite(offset_s_) ? ev->time_s() + offset_s_ : t;
+          const double local = clock_map_.to_local(ev->time_s(), t);
           motion_->on_bearing(*ev, local, t);
         });
     motion_bus_->subscribe(
@@ -761,7 +759,8 @@ class Runtime {
   asio::posix::stream_descriptor stdin_;
   asio::streambuf stdin_buf_;
   sn::Address publish_to_{}, hearing_address_{};
-  double rate_hz_ = 0, audio_t0_ = 0, end_at_ = kInf, offset_s_ = kInf;
+  double rate_hz_ = 0, audio_t0_ = 0, end_at_ = kInf;
+  StreamClockMap clock_map_;
   bool input_ended_ = false, failed_ = false, hearing_dead_ = false, have_remote_status_ = false;
   motion::MotionStatusMsg remote_status_;
   std::set<sn::Link*> down_;
