@@ -158,6 +158,14 @@ TEST(RobotConfig, BusesMustBeWiredAsTheirMediumAllows) {
   EXPECT_EQ(error_of(j),
             "robot.json: nodes.motion.address: must differ from nodes.hearing.address");
   j = sim();
+  j["nodes"]["hearing"]["publish_to"] = "2.3";
+  EXPECT_EQ(error_of(j),
+            "robot.json: nodes.hearing.publish_to: is '2.3' but the motion node here is '2.2'");
+  j = sim();
+  j["nodes"]["motion"]["hearing"] = "2.3";
+  EXPECT_EQ(error_of(j),
+            "robot.json: nodes.motion.hearing: is '2.3' but the hearing node here is '2.1'");
+  j = sim();
   j.erase("array");
   EXPECT_EQ(error_of(j), "robot.json: array: is required when the hearing node runs here");
   j = sim();

@@ -292,6 +292,11 @@ void parse_seek(Obj o, motion::SeekingConfig& s) {
   o.done();
 }
 
+std::uint32_t address_value(const std::string& s) {
+  const auto a = sensornet::Address::parse(s);
+  return a ? a->value : 0;
+}
+
 }  // namespace
 
 const BusConfig* RobotConfig::bus(std::string_view n) const noexcept {
@@ -424,8 +429,18 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
       top.fail_at(p, "bus '" + b.name + "' must be attached by exactly one node of this process (" +
                          std::to_string(u) + " do)");
   }
-  if (c.hearing && c.motion && c.hearing->address == c.motion->address)
-    top.fail_at("nodes.motion.address", "must differ from nodes.hearing.address");
+  if (c.hearing && c.motion) {
+    if (c.hearing->address == c.motion->address)
+      top.fail_at("nodes.motion.address", "must differ from nodes.hearing.address");
+    if (address_value(c.hearing->publish_to) != address_value(c.motion->address))
+      top.fail_at("nodes.hearing.publish_to",
+                  "is '" + c.hearing->publish_to + "' but the motion node here is '" +
+                      c.motion->address + "'");
+    if (address_value(c.motion->hearing) != address_value(c.hearing->address))
+      top.fail_at("nodes.motion.hearing", "is '" + c.motion->hearing +
+                                              "' but the hearing node here is '" +
+                                              c.hearing->address + "'");
+  }
   if (c.hearing) {
     if (!c.array) top.fail_at("array", "is required when the hearing node runs here");
     if (c.audio.channels != 0 && static_cast<std::size_t>(c.audio.channels) != c.array->size())
