@@ -3,8 +3,8 @@
 #  1. --check: the shipped examples pass (exit 0); bad configs exit 2 naming the key; an
 #     unreadable one exits 1; nothing is started.
 #  2. One process (hearing + motion on a loopback bus) and two processes (hearing in one, motion
-#     in another, joined by a socat pty pair) on the same simulated audio give the same events in
-#     the same order: the hearing node's heard/bearing events, and the motion node's heard/bearing
+#     in another, joined by a socat pty pair, then by TCP) on the same simulated audio give the
+#     same events in the same order: the hearing node's heard/bearing events, and the motion node's heard/bearing
 #     events (each bearing with whether seeking accepted it and the phase it left it in).
 #  3. An e-stop from the shell over the bus (`argonaut robot --estop`, then --reset) stops the
 #     motion node with reason estop, latched until the reset.
@@ -115,6 +115,27 @@ events motion stop < "$tmp/motion.jsonl" > "$tmp/two-stops.txt"
 grep -qE '"reason": "(heartbeat_stale|link_lost)"' "$tmp/two-stops.txt" ||
   fail "the hearing process ended but the motion node did not stop for it: $(cat "$tmp/two-stops.txt")"
 tail -n 1 "$tmp/two-stops.txt" | grep -q '"reason": "shutdown"' || fail "no shutdown stop last"
+
+# --- 2b. the same two processes over TCP (motion listens, hearing connects) ------------------
+port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+python3 - "$tmp" "$port" <<'PY'
+import json, sys
+tmp, port = sys.argv[1], int(sys.argv[2])
+for name, listen in (("robot-hearing", False), ("robot-motion", True)):
+    c = json.load(open(f"{tmp}/{name}.json"))
+    c["buses"] = [{"name": "link", "kind": "tcp", "host": "127.0.0.1", "port": port, "listen": listen}]
+    json.dump(c, open(f"{tmp}/{name}-tcp.json", "w"))
+PY
+"$bin" robot -c "$tmp/robot-motion-tcp.json" --json --no-stdin --seconds 14 > "$tmp/motion-tcp.jsonl" &
+mpid=$!
+pids+=($mpid)
+sleep 0.3  # the hearing side retries its connect for 10 s, so no race here
+"$bin" robot -c "$tmp/robot-hearing-tcp.json" --json --no-stdin > "$tmp/hearing-tcp.jsonl" || fail "hearing process (tcp)"
+wait "$mpid" || fail "motion process (tcp) exit $?"
+events hearing heard bearing < "$tmp/hearing-tcp.jsonl" > "$tmp/tcp-h.txt"
+events motion heard bearing < "$tmp/motion-tcp.jsonl" > "$tmp/tcp-m.txt"
+diff "$tmp/one-h.txt" "$tmp/tcp-h.txt" || fail "hearing events differ between one process and two over TCP"
+diff "$tmp/one-m.txt" "$tmp/tcp-m.txt" || fail "motion events differ between one process and two over TCP"
 
 # --- 3. e-stop over the bus from the shell -------------------------------------------------
 "$bin" robot -c "$tmp/robot-motion.json" --json --no-stdin --seconds 6 > "$tmp/estop.jsonl" &
