@@ -95,7 +95,8 @@ if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut
 endif()
 if(TARGET argonaut)
   # `argonaut robot`: --check, one process vs two over a pty pair (same events, same order),
-  # e-stop over the bus and on stdin, SIGTERM (socat, ~35 s).
+  # two over TCP, three (with a central node), e-stop over the bus and on stdin, SIGTERM (socat,
+  # about 60 s of mostly waiting: the audio runs in real time).
   add_test(NAME cli_robot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_test.sh
            $<TARGET_FILE:argonaut> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli_robot PROPERTIES LABELS integration TIMEOUT 180)

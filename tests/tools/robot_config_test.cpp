@@ -166,6 +166,20 @@ TEST(RobotConfig, BusesMustBeWiredAsTheirMediumAllows) {
   EXPECT_EQ(error_of(j),
             "robot.json: nodes.motion.hearing: is '2.3' but the hearing node here is '2.1'");
   j = sim();
+  j["nodes"]["central"]["buses"] = {"onboard"};
+  EXPECT_EQ(error_of(j), "robot.json: nodes.central.address: is required");
+  j["nodes"]["central"]["address"] = "2.2";
+  EXPECT_EQ(error_of(j),
+            "robot.json: buses[0]: a loopback bus joins two nodes of this process; 3 "
+            "attach 'onboard'");
+  j["buses"].push_back({{"name", "c"}, {"kind", "loopback"}});
+  j["nodes"]["central"]["buses"] = {"c"};
+  j["nodes"]["hearing"]["buses"] = {"onboard", "c"};
+  EXPECT_EQ(error_of(j),
+            "robot.json: nodes.central.address: must differ from nodes.motion.address");
+  j["nodes"]["central"]["address"] = "2.3";
+  EXPECT_EQ(error_of(j), "");
+  j = sim();
   j.erase("array");
   EXPECT_EQ(error_of(j), "robot.json: array: is required when the hearing node runs here");
   j = sim();

@@ -4,7 +4,8 @@
 #     unreadable one exits 1; nothing is started.
 #  2. One process (hearing + motion on a loopback bus) and two processes (hearing in one, motion
 #     in another, joined by a socat pty pair, then by TCP) on the same simulated audio give the
-#     same events in the same order: the hearing node's heard/bearing events, and the motion node's heard/bearing
+#     same events in the same order (and so do three: hearing, motion and a central node that
+#     logs the motion node's status, over two pty pairs): the hearing node's heard/bearing events, and the motion node's heard/bearing
 #     events (each bearing with whether seeking accepted it and the phase it left it in).
 #  3. An e-stop from the shell over the bus (`argonaut robot --estop`, then --reset) stops the
 #     motion node with reason estop, latched until the reset.
@@ -66,11 +67,24 @@ import json, sys
 ex, tmp = sys.argv[1], sys.argv[2]
 def load(n):
     return json.load(open(f"{ex}/{n}"))
-sim = {"calls": 2, "first_call_s": 0.3, "period_s": 2.6, "tail_s": 0.6}
+# The caller straight ahead (bearing 0): seeking turns 0.4 rad aside to build a baseline, so the
+# second call's bearing (open loop: rendered to the start pose) is some 20 degrees off the first,
+# well inside seeking's 40-degree consistency gate however the processes' timing falls. (With
+# the example's 79-degree bearing the robot turns about 40 degrees before the second call: on
+# the gate, so acceptance would depend on timing, and the comparison would test the scheduler.)
+sim = {"calls": 2, "first_call_s": 0.3, "period_s": 2.6, "tail_s": 0.6, "robot_yaw_deg": 148}
 for name in ["robot-sim.json", "robot-hearing.json", "robot-motion.json"]:
     c = load(name)
     if "audio" in c:
         c["audio"]["simulated"].update(sim)
+        # As fast as it decodes: the comparison is about the buses carrying the same events,
+        # and a loaded machine (a process starved for seconds) must not change what seeking
+        # accepts. The stdin and SIGTERM runs below use a real-time copy.
+        c["audio"]["realtime"] = False
+        if name == "robot-sim.json":
+            rt = json.loads(json.dumps(c))
+            rt["audio"]["realtime"] = True
+            json.dump(rt, open(f"{tmp}/robot-sim-rt.json", "w"))
     for b in c.get("buses", []):
         if b["kind"] == "serial":
             b["path"] = f"{tmp}/pty-" + ("hearing" if "hearing" in name else "motion")
@@ -96,7 +110,7 @@ socat pty,raw,echo=0,link="$tmp/pty-hearing" pty,raw,echo=0,link="$tmp/pty-motio
 pids+=($!)
 for _ in $(seq 50); do [ -e "$tmp/pty-motion" ] && [ -e "$tmp/pty-hearing" ] && break; sleep 0.1; done
 [ -e "$tmp/pty-motion" ] || fail "socat made no pty pair"
-"$bin" robot -c "$tmp/robot-motion.json" --json --no-stdin --seconds 12 > "$tmp/motion.jsonl" &
+"$bin" robot -c "$tmp/robot-motion.json" --json --no-stdin --seconds 7 > "$tmp/motion.jsonl" &
 mpid=$!
 pids+=($mpid)
 wait_for "$tmp/motion.jsonl" '"event":"link".*"up":true'
@@ -108,7 +122,8 @@ events hearing heard bearing < "$tmp/hearing.jsonl" > "$tmp/two-h.txt"
 events motion heard bearing < "$tmp/one.jsonl" > "$tmp/one-m.txt"
 events motion heard bearing < "$tmp/motion.jsonl" > "$tmp/two-m.txt"
 [ "$(grep -c '"heard"' "$tmp/one-h.txt")" -ge 2 ] || fail "the one-process run heard fewer than 2 calls"
-grep -q '"accepted": true' "$tmp/one-m.txt" || fail "seeking accepted no bearing"
+[ "$(grep -c '"accepted": true' "$tmp/one-m.txt")" -eq 2 ] ||
+  fail "seeking did not accept both bearings: $(cat "$tmp/one-m.txt")"
 diff "$tmp/one-h.txt" "$tmp/two-h.txt" || fail "hearing events differ between one and two processes"
 diff "$tmp/one-m.txt" "$tmp/two-m.txt" || fail "motion events differ between one and two processes"
 events motion stop < "$tmp/motion.jsonl" > "$tmp/two-stops.txt"
@@ -126,7 +141,7 @@ for name, listen in (("robot-hearing", False), ("robot-motion", True)):
     c["buses"] = [{"name": "link", "kind": "tcp", "host": "127.0.0.1", "port": port, "listen": listen}]
     json.dump(c, open(f"{tmp}/{name}-tcp.json", "w"))
 PY
-"$bin" robot -c "$tmp/robot-motion-tcp.json" --json --no-stdin --seconds 14 > "$tmp/motion-tcp.jsonl" &
+"$bin" robot -c "$tmp/robot-motion-tcp.json" --json --no-stdin --seconds 7 > "$tmp/motion-tcp.jsonl" &
 mpid=$!
 pids+=($mpid)
 sleep 0.3  # the hearing side retries its connect for 10 s, so no race here
@@ -136,6 +151,47 @@ events hearing heard bearing < "$tmp/hearing-tcp.jsonl" > "$tmp/tcp-h.txt"
 events motion heard bearing < "$tmp/motion-tcp.jsonl" > "$tmp/tcp-m.txt"
 diff "$tmp/one-h.txt" "$tmp/tcp-h.txt" || fail "hearing events differ between one process and two over TCP"
 diff "$tmp/one-m.txt" "$tmp/tcp-m.txt" || fail "motion events differ between one process and two over TCP"
+
+# --- 2c. three processes: hearing -pty- motion -pty- central (the central node logs the motion
+#     node's status broadcasts) ----------------------------------------------------------------
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+m = json.load(open(f"{tmp}/robot-motion.json"))
+m["buses"].append({"name": "central", "kind": "serial", "path": f"{tmp}/pty-motion-c"})
+m["nodes"]["motion"]["buses"].append("central")
+del m["nodes"]["central"]
+json.dump(m, open(f"{tmp}/robot-motion-3.json", "w"))
+c = {"robot": {"name": "B", "address": "2"},
+     "buses": [{"name": "link", "kind": "serial", "path": f"{tmp}/pty-central"}],
+     "nodes": {"central": {"address": "2.3", "buses": ["link"], "telemetry_port": 0}}}
+json.dump(c, open(f"{tmp}/robot-central.json", "w"))
+PY
+socat pty,raw,echo=0,link="$tmp/pty-motion-c" pty,raw,echo=0,link="$tmp/pty-central" &
+pids+=($!)
+for _ in $(seq 50); do [ -e "$tmp/pty-central" ] && [ -e "$tmp/pty-motion-c" ] && break; sleep 0.1; done
+"$bin" robot -c "$tmp/robot-central.json" --json --no-stdin --seconds 10 > "$tmp/central3.jsonl" &
+cpid=$!
+pids+=($cpid)
+wait_for "$tmp/central3.jsonl" '"event":"link".*"up":true'
+"$bin" robot -c "$tmp/robot-motion-3.json" --json --no-stdin --seconds 7 > "$tmp/motion3.jsonl" &
+mpid=$!
+pids+=($mpid)
+wait_for "$tmp/motion3.jsonl" '"event":"start"'
+sleep 0.3
+"$bin" robot -c "$tmp/robot-hearing.json" --json --no-stdin > "$tmp/hearing3.jsonl" || fail "hearing process (3)"
+wait "$mpid" || fail "motion process (3) exit $?"
+wait "$cpid" || fail "central process (3) exit $?"
+events hearing heard bearing < "$tmp/hearing3.jsonl" > "$tmp/three-h.txt"
+events motion heard bearing < "$tmp/motion3.jsonl" > "$tmp/three-m.txt"
+diff "$tmp/one-h.txt" "$tmp/three-h.txt" || fail "hearing events differ between one process and three"
+diff "$tmp/one-m.txt" "$tmp/three-m.txt" || fail "motion events differ between one process and three"
+events central status < "$tmp/central3.jsonl" > "$tmp/three-c.txt"
+grep -q '"phase": "bearing_only"' "$tmp/three-c.txt" ||
+  fail "the central node did not see the motion node seek: $(cat "$tmp/three-c.txt")"
+tail -n 1 "$tmp/three-c.txt" | grep -q '"reason": "shutdown"' ||
+  fail "the central node did not see the motion node shut down: $(cat "$tmp/three-c.txt")"
+grep -q '"event":"telemetry"' "$tmp/central3.jsonl" || fail "no telemetry server on the central node"
 
 # --- 3. e-stop over the bus from the shell -------------------------------------------------
 "$bin" robot -c "$tmp/robot-motion.json" --json --no-stdin --seconds 6 > "$tmp/estop.jsonl" &
@@ -195,14 +251,14 @@ set -e
 
 # --- 4. commands on standard input, SIGTERM -------------------------------------------------
 { sleep 1; echo estop; sleep 0.5; echo reset; sleep 0.5; echo quit; } |
-  "$bin" robot -c "$tmp/robot-sim.json" --json > "$tmp/stdin.jsonl" || fail "stdin run"
+  "$bin" robot -c "$tmp/robot-sim-rt.json" --json > "$tmp/stdin.jsonl" || fail "stdin run"
 events motion estop reset stop < "$tmp/stdin.jsonl" > "$tmp/stdin.txt"
 grep -q '"event": "estop"' "$tmp/stdin.txt" || fail "no estop from stdin: $(cat "$tmp/stdin.txt")"
 grep -q '"reason": "estop"' "$tmp/stdin.txt" || fail "stdin estop did not stop"
 grep -q '"event": "reset"' "$tmp/stdin.txt" || fail "no reset from stdin"
 tail -n 1 "$tmp/stdin.jsonl" | grep -q '"summary"' || fail "quit did not end with a summary"
 
-"$bin" robot -c "$tmp/robot-sim.json" --json --no-stdin > "$tmp/term.jsonl" &
+"$bin" robot -c "$tmp/robot-sim-rt.json" --json --no-stdin > "$tmp/term.jsonl" &
 rpid=$!
 sleep 1.5
 kill -TERM "$rpid"

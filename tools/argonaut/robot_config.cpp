@@ -375,6 +375,8 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
     if (auto ce = n.opt_obj("central")) {
       CentralNodeConfig cc;
       cc.telemetry_port = static_cast<int>(ce->integer("telemetry_port", -1, -1, 65535));
+      cc.buses = ce->names("buses");
+      cc.address = ce->address("address", !cc.buses.empty());
       ce->done();
       c.central = cc;
     }
@@ -418,6 +420,7 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
   std::map<std::string, int> uses;
   if (c.hearing) check_node_buses(c.hearing->buses, "hearing", uses);
   if (c.motion) check_node_buses(c.motion->buses, "motion", uses);
+  if (c.central) check_node_buses(c.central->buses, "central", uses);
   for (std::size_t i = 0; i < c.buses.size(); ++i) {
     const BusConfig& b = c.buses[i];
     const int u = uses[b.name];
@@ -429,13 +432,24 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
       top.fail_at(p, "bus '" + b.name + "' must be attached by exactly one node of this process (" +
                          std::to_string(u) + " do)");
   }
+  auto distinct = [&](const std::string& a, const std::string& b, const std::string& key,
+                      const std::string& other) {
+    if (!a.empty() && !b.empty() && address_value(a) == address_value(b))
+      top.fail_at(key, "must differ from " + other);
+  };
+  if (c.central && c.hearing)
+    distinct(c.central->address, c.hearing->address, "nodes.central.address",
+             "nodes.hearing.address");
+  if (c.central && c.motion)
+    distinct(c.central->address, c.motion->address, "nodes.central.address",
+             "nodes.motion.address");
   if (c.hearing && c.motion) {
     if (c.hearing->address == c.motion->address)
       top.fail_at("nodes.motion.address", "must differ from nodes.hearing.address");
     if (address_value(c.hearing->publish_to) != address_value(c.motion->address))
-      top.fail_at("nodes.hearing.publish_to",
-                  "is '" + c.hearing->publish_to + "' but the motion node here is '" +
-                      c.motion->address + "'");
+      top.fail_at("nodes.hearing.publish_to", "is '" + c.hearing->publish_to +
+                                                  "' but the motion node here is '" +
+                                                  c.motion->address + "'");
     if (address_value(c.motion->hearing) != address_value(c.hearing->address))
       top.fail_at("nodes.motion.hearing", "is '" + c.motion->hearing +
                                               "' but the hearing node here is '" +

@@ -102,6 +102,10 @@ struct MotionNodeConfig {
 
 struct CentralNodeConfig {
   int telemetry_port = -1;  ///< -1: no telemetry server; 0: an ephemeral port
+  /// With buses, the central node is a sensornet node of its own (at `address`) that logs what
+  /// the others broadcast (the motion node's status); without, it is the log of this process.
+  std::string address;
+  std::vector<std::string> buses;
 };
 
 enum class BehaviourKind { seek, idle };

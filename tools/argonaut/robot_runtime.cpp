@@ -372,6 +372,7 @@ class Runtime {
     links_.start();
     if (hearing_bus_) hearing_bus_->start();
     if (motion_bus_) motion_bus_->start();
+    if (central_bus_) central_bus_->start();
     if (motion_) {
       for (sn::Link* l : motion_bus_->links())
         if (l->state() == sn::LinkState::down) down_.insert(l);
@@ -404,6 +405,7 @@ class Runtime {
     summary(now());
     if (hearing_bus_) hearing_bus_->stop();
     if (motion_bus_) motion_bus_->stop();
+    if (central_bus_) central_bus_->stop();
     links_.stop();
     io_.run_for(std::chrono::milliseconds(10));
     return failed_ ? kInputError : kOk;
@@ -418,6 +420,7 @@ class Runtime {
   void build() {
     if (c_.hearing) build_hearing();
     if (c_.motion) build_motion();
+    if (c_.central && !c_.central->buses.empty()) build_central();
     if (c_.central && c_.central->telemetry_port >= 0) {
       try {
         telemetry_ = std::make_unique<sn::TelemetryServer>(
@@ -427,25 +430,43 @@ class Runtime {
       }
       if (hearing_bus_) telemetry_->attach(*hearing_bus_);
       if (motion_bus_) telemetry_->attach(*motion_bus_);
+      if (central_bus_) telemetry_->attach(*central_bus_);
     }
     // The central log of a process without the motion node: the motion node's status as it
     // arrives over the bus, at each change (why the wheels stopped, seen from here).
-    if (c_.central && hearing_bus_ && !motion_bus_)
-      hearing_bus_->subscribe(kSubjectMotionStatus,
-                              [this](const sn::Delivery& d, std::span<const std::byte> p) {
-                                const auto m = motion::decode_status(p);
-                                if (!m) return;
-                                if (have_remote_status_ && m->phase == remote_status_.phase &&
-                                    m->reason == remote_status_.reason)
-                                  return;
-                                remote_status_ = *m;
-                                have_remote_status_ = true;
-                                emit("central", {{"event", "status"},
-                                                 {"from", d.src.to_string()},
-                                                 {"phase", motion::to_string(m->phase)},
-                                                 {"reason", motion::to_string(m->reason)},
-                                                 {"stopped", m->stopped}});
-                              });
+    if (central_bus_)
+      log_remote_status(*central_bus_);
+    else if (c_.central && hearing_bus_ && !motion_bus_)
+      log_remote_status(*hearing_bus_);
+  }
+
+  void build_central() {
+    const CentralNodeConfig& cc = *c_.central;
+    central_bus_ = std::make_unique<sn::Node>(io_, node_config(c_, cc.address, 0.1));
+    for (const std::string& b : cc.buses)
+      central_bus_->add_link(links_.attach(b, central_bus_->address()));
+    watch_links(*central_bus_, "central", false);
+    central_bus_->on_peer([this](sn::Address a, bool alive) {
+      emit("central", {{"event", "peer"}, {"address", a.to_string()}, {"alive", alive}});
+    });
+  }
+
+  void log_remote_status(sn::Node& node) {
+    node.subscribe(kSubjectMotionStatus,
+                   [this](const sn::Delivery& d, std::span<const std::byte> p) {
+                     const auto m = motion::decode_status(p);
+                     if (!m) return;
+                     if (have_remote_status_ && m->phase == remote_status_.phase &&
+                         m->reason == remote_status_.reason)
+                       return;
+                     remote_status_ = *m;
+                     have_remote_status_ = true;
+                     emit("central", {{"event", "status"},
+                                      {"from", d.src.to_string()},
+                                      {"phase", motion::to_string(m->phase)},
+                                      {"reason", motion::to_string(m->reason)},
+                                      {"stopped", m->stopped}});
+                   });
   }
 
   void watch_links(sn::Node& node, const char* name, bool is_motion) {
@@ -619,14 +640,14 @@ class Runtime {
           clock_map_.heartbeat(t, static_cast<double>(d.age.count()) * 1e-6, clk->stream_s);
           motion_->on_heartbeat(t);
         });
-    motion_bus_->subscribe(
-        kSubjectBearing, [this](const sn::Delivery&, std::span<const std::byte> p) {
-          const auto ev = direction::decode(p);
-          if (!ev) return bad_payload("bearing");
-          const double t = now();
-          const double local = clock_map_.to_local(ev->time_s(), t);
-          motion_->on_bearing(*ev, local, t);
-        });
+    motion_bus_->subscribe(kSubjectBearing,
+                           [this](const sn::Delivery&, std::span<const std::byte> p) {
+                             const auto ev = direction::decode(p);
+                             if (!ev) return bad_payload("bearing");
+                             const double t = now();
+                             const double local = clock_map_.to_local(ev->time_s(), t);
+                             motion_->on_bearing(*ev, local, t);
+                           });
     motion_bus_->subscribe(
         kSubjectHeard, [this](const sn::Delivery&, std::span<const std::byte> p) {
           const auto m = phonemes::decode(p);
@@ -749,7 +770,7 @@ class Runtime {
   asio::io_context io_;
   Links links_;
   SteadyClock::time_point t0_ = SteadyClock::now();
-  std::unique_ptr<sn::Node> hearing_bus_, motion_bus_;
+  std::unique_ptr<sn::Node> hearing_bus_, motion_bus_, central_bus_;
   std::unique_ptr<sn::TelemetryServer> telemetry_;
   std::unique_ptr<BlockSource> source_;
   std::unique_ptr<HearingNode> hearing_;
@@ -783,6 +804,7 @@ int send_estop(const RobotConfig& c, bool engage, std::FILE* out) {
   std::set<std::string> buses;
   if (c.hearing) buses.insert(c.hearing->buses.begin(), c.hearing->buses.end());
   if (c.motion) buses.insert(c.motion->buses.begin(), c.motion->buses.end());
+  if (c.central) buses.insert(c.central->buses.begin(), c.central->buses.end());
   std::vector<sn::Link*> out_links;
   for (const std::string& b : buses)
     if (c.bus(b)->kind != BusKind::loopback) out_links.push_back(&links.attach(b, self));
