@@ -136,3 +136,28 @@ argonaut_test(tools_extsim_test SOURCES extsim_test.cpp
   ${PROJECT_SOURCE_DIR}/tools/argonaut/extsim_protocol.cpp)
 target_include_directories(tools_extsim_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
 target_compile_features(tools_extsim_test PRIVATE cxx_std_20)
+# `argonaut robot` (issue 10): robot.json parsed strictly, and the motion-control node with its
+# safety stops and latency on an injected clock (a fake motor driver, no bus, no sleeps).
+if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut::motion)
+  find_package(nlohmann_json CONFIG REQUIRED)
+  argonaut_test(tools_robot_motion_test
+    SOURCES robot_motion_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/robot_motion.cpp
+            ${PROJECT_SOURCE_DIR}/tools/argonaut/robot_safety.cpp
+    LIBS argonaut::motion nlohmann_json::nlohmann_json)
+  target_include_directories(tools_robot_motion_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  argonaut_test(tools_robot_config_test
+    SOURCES robot_config_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/robot_config.cpp
+    LIBS argonaut::direction argonaut::phonemes argonaut::motion argonaut::sensornet
+         nlohmann_json::nlohmann_json)
+  target_include_directories(tools_robot_config_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  target_compile_definitions(tools_robot_config_test PRIVATE
+    ARGONAUT_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/tools/examples")
+endif()
+if(TARGET argonaut)
+  # `argonaut robot`: --check, one process vs two over a pty pair (same events, same order),
+  # two over TCP, three (with a central node), e-stop over the bus and on stdin, SIGTERM (socat,
+  # about 60 s of mostly waiting: the audio runs in real time).
+  add_test(NAME cli_robot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_test.sh
+           $<TARGET_FILE:argonaut> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_robot PROPERTIES LABELS integration TIMEOUT 180)
+endif()

@@ -6,12 +6,23 @@ file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cp
 if(TARGET argonaut::direction)
   # listen --array, and the hearing node / simulated world behind `demo` and `seek`
   set(listen_extras listen_direction.cpp hearing_pipeline.cpp hearing_node.cpp seek_world.cpp
-      world_svg.cpp)
+      world_svg.cpp robot_config.cpp robot_motion.cpp robot_safety.cpp robot_runtime.cpp
+      robot_extsim.cpp extsim_protocol.cpp)
 else()
   set(listen_extras listen_plain.cpp)
 endif()
 add_executable(argonaut main.cpp svg.cpp plots.cpp file_source.cpp live_source.cpp ${command_sources} ${listen_extras})
-target_include_directories(argonaut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(argonaut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+# `argonaut robot --print-example NAME`: the shipped tools/examples/robot-NAME.json compiled in.
+set(robot_examples "")
+foreach(name sim hearing motion modbus)
+  set(example ${PROJECT_SOURCE_DIR}/tools/examples/robot-${name}.json)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${example})
+  file(READ ${example} text)
+  string(APPEND robot_examples "  {\"${name}\", R\"robotjson(${text})robotjson\"},\n")
+endforeach()
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/robot_examples.inc CONTENT "${robot_examples}"
+     @ONLY)
 target_link_libraries(argonaut PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
 foreach(module audio phonemes direction direction_events sensornet motion)
   if(TARGET argonaut::${module})
