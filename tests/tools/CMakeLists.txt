@@ -161,3 +161,10 @@ if(TARGET argonaut)
            $<TARGET_FILE:argonaut> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli_robot PROPERTIES LABELS integration TIMEOUT 180)
 endif()
+if(TARGET argonaut)
+  # `argonaut robot --extsim -` stepped by the example simulator (tools/examples/extsim_client.py),
+  # and hostile streams (docs/EXTSIM.md).
+  add_test(NAME cli_extsim COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/extsim_cli_test.py
+           $<TARGET_FILE:argonaut> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_extsim PROPERTIES LABELS integration TIMEOUT 300)
+endif()

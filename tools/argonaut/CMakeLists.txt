@@ -7,7 +7,7 @@ if(TARGET argonaut::direction)
   # listen --array, and the hearing node / simulated world behind `demo` and `seek`
   set(listen_extras listen_direction.cpp hearing_pipeline.cpp hearing_node.cpp seek_world.cpp
       world_svg.cpp robot_config.cpp robot_motion.cpp robot_safety.cpp robot_runtime.cpp
-      robot_extsim.cpp extsim_protocol.cpp)
+      robot_extsim.cpp robot_drivers.cpp extsim_protocol.cpp)
 else()
   set(listen_extras listen_plain.cpp)
 endif()

@@ -43,6 +43,11 @@ class BlockSource {
   /// @throws on a read error that ends the input (the caller reports it).
   [[nodiscard]] virtual const audio::BlockView* next() = 0;
 
+  /// True when next() would return without waiting (a file, a buffer: always; a live device:
+  /// a whole hop is in its ring, or it has ended or is stopping), so an event loop can poll a
+  /// device instead of blocking its other handlers.
+  [[nodiscard]] virtual bool ready() const noexcept { return true; }
+
   [[nodiscard]] virtual SourceCounters counters() const noexcept { return {}; }
   /// After the end: why the input ended early (a cut file), empty when it did not.
   [[nodiscard]] virtual std::string warning() const { return {}; }

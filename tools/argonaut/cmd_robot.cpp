@@ -9,7 +9,10 @@
 #include <utility>
 
 #include "command.hpp"
+#include "interrupt.hpp"
 #include "robot_config.hpp"
+#include "robot_drivers.hpp"
+#include "robot_extsim.hpp"
 #include "robot_runtime.hpp"
 
 namespace argonaut::tools {
@@ -30,6 +33,8 @@ const char* kHelp =
     "With a bus that leaves the process (robot-hearing.json's pty), --estop sends an e-stop and\n"
     "--reset releases it. While it runs, the lines \"estop\", \"reset\" and \"quit\" on\n"
     "standard input act at once. docs/ROBOT.md documents robot.json field by field.\n"
+    "With --extsim - the stack is stepped by another simulator (docs/EXTSIM.md; example client:\n"
+    "tools/examples/extsim_client.py); its audio, buses and motor settings are then unused.\n"
     "Exit: 0 ok (also after Ctrl-C/SIGTERM, wheels commanded to zero), 1 a config that names\n"
     "what cannot be opened or run, 2 a bad config (the message names the key) or bad option.";
 
@@ -37,6 +42,7 @@ struct Options {
   std::string config;
   bool check = false, json = false, estop = false, reset = false, no_stdin = false;
   std::string example;
+  std::string extsim;
   double seconds = 0;
 };
 
@@ -54,6 +60,7 @@ int run(const Options& o) {
   RobotConfig cfg;
   try {
     cfg = load_robot_config(o.config);
+    check_robot_drivers(cfg);
   } catch (const RobotConfigError& e) {
     throw UsageError(e.what());  // a bad config: exit 2, naming the key
   }
@@ -66,11 +73,15 @@ int run(const Options& o) {
   // From here on every failure is the machine's or an input's (a port, a file): exit 1.
   return reading_input([&] {
     if (o.estop || o.reset) return send_estop(cfg, o.estop, stdout);
+    if (!o.extsim.empty()) {
+      install_stop_handler();
+      return run_extsim(cfg, o.extsim, stderr);
+    }
     RuntimeOptions ro;
     ro.seconds = o.seconds;
     ro.json = o.json;
     ro.stdin_commands = !o.no_stdin;
-    return run_robot(cfg, ro, RuntimeHooks{}, stdout);
+    return run_robot(cfg, ro, robot_hooks(), stdout);
   });
 }
 
@@ -93,6 +104,11 @@ const Registrar reg{Command{
       cmd->add_flag("--reset", o->reset, "send an e-stop reset over the config's buses and exit")
           ->excludes(estop);
       cmd->add_flag("--no-stdin", o->no_stdin, "do not read estop/reset/quit from standard input");
+      cmd->add_option("--extsim", o->extsim,
+                      "be stepped by an external simulator in lockstep over - (standard "
+                      "input/output) or tcp:PORT (docs/EXTSIM.md); the simulator sends the "
+                      "microphones' audio and the encoders, and gets wheel set-points and events")
+          ->excludes(estop);
       cmd->callback([o, &exit_code] { exit_code = run_guarded("robot", [&] { return run(*o); }); });
     }}};
 

@@ -95,6 +95,16 @@ const audio::BlockView* LiveSource::next() {
   }
 }
 
+bool LiveSource::ready() const noexcept {
+  if (first_ || stopping_ || stop_requested() || !input_->running()) return true;
+  if (limit_frames_ > 0 && delivered_ >= limit_frames_) return true;
+  const auto want = static_cast<std::size_t>(
+      limit_frames_ > 0 ? std::min<std::int64_t>(static_cast<std::int64_t>(kHopFrames),
+                                                 limit_frames_ - delivered_)
+                        : static_cast<std::int64_t>(kHopFrames));
+  return input_->available() >= want;
+}
+
 SourceCounters LiveSource::counters() const noexcept {
   const audio::LiveCounters c = input_->counters();
   SourceCounters s;

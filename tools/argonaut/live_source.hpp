@@ -69,6 +69,8 @@ class LiveSource final : public BlockSource {
   /// overflows: device input overflows + runs of ring drops; underflows: device input
   /// underflows; frames_lost: frames the ring dropped (replaced by silence).
   [[nodiscard]] SourceCounters counters() const noexcept override;
+  /// A hop is in the ring (or the first block, the end, a stop or a dead stream is pending).
+  [[nodiscard]] bool ready() const noexcept override;
   [[nodiscard]] const audio::LiveInput& input() const noexcept { return *input_; }
 
  private:

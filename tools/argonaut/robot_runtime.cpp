@@ -544,6 +544,15 @@ class Runtime {
 
   void audio_step() {
     if (stop_requested() || input_ended_) return;
+    if (!source_->ready()) {
+      // A live device paces itself: poll its ring rather than block the bus and the ticks
+      // while a hop fills (2 ms, a tenth of a 1024-frame hop at 48 kHz).
+      audio_timer_.expires_after(std::chrono::milliseconds(2));
+      audio_timer_.async_wait([this](const boost::system::error_code& ec) {
+        if (!ec) audio_step();
+      });
+      return;
+    }
     const audio::BlockView* b = nullptr;
     try {
       b = source_->next();
@@ -563,7 +572,7 @@ class Runtime {
     (void)hearing_bus_->publish(kSubjectHearingClock, std::span<const std::byte>(clk.data(), n),
                                 sn::PublishOptions{.dst = publish_to_});
     hearing_->process(*b);
-    if (c_.audio.realtime) {
+    if (c_.audio.realtime && c_.audio.source != AudioSource::live) {
       // the next block is due when its last sample would have arrived from a device
       const double due = audio_t0_ + end_s + static_cast<double>(b->frames) / rate_hz_;
       audio_timer_.expires_at(t0_ + std::chrono::duration_cast<SteadyClock::duration>(
