@@ -532,6 +532,8 @@ class Runtime {
                        {"ok", f.ok},
                        {"for_us", r.for_us},
                        {"text", std::string(f.text())},
+                       {"start_s", round_to(f.start_s(), 3)},  // on the audio's sample clock
+                       {"end_s", round_to(f.end_s(), 3)},
                        {"snr_db", round_to(f.snr_db, 1)}});
       if (r.bearing)
         emit("hearing", {{"event", "bearing"},
