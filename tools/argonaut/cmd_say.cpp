@@ -34,9 +34,11 @@ struct SayOptions {
 
 constexpr double kMaxGapS = 10;  ///< --gap limit
 /// The speaker's buffer (PortAudio's suggested latency) for --play: a message is not a
-/// conversation turn to the millisecond, and a deep buffer rides out a busy machine without
-/// output underflows (gaps in the sound that would damage the frames).
-constexpr double kPlayLatencyS = 0.2;
+/// conversation turn to the millisecond, and a deep buffer rides out a busy machine with fewer
+/// output underflows (gaps in the sound that damage the frames). Measured at load 5-6 on 2
+/// cores, 100 messages (tools/bench-live.sh loopback, one run each): 23 underflows with 0.2 s,
+/// 17 with 0.5 s.
+constexpr double kPlayLatencyS = 0.5;
 
 // Opens the speaker: one channel, or two when the device takes no mono stream (many hw:
 // devices); the mono sound goes to every channel. @throws audio::DeviceError.
