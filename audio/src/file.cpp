@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <array>
 #include <cerrno>
 #include <cmath>
@@ -140,6 +141,12 @@ std::pair<long long, long long> log_truncation(SNDFILE* f) {
 // header while it is parsed (libsndfile skipping the data chunk to look for chunks behind it)
 // reads as the end of the input, so parsing ends without consuming the audio.
 
+using StopCheck = bool (*)() noexcept;
+std::atomic<StopCheck>& stream_interrupt_check() noexcept {
+  static std::atomic<StopCheck> check{nullptr};
+  return check;
+}
+
 class FdSource final : public ByteSource {
  public:
   FdSource(int fd, bool owned, std::string name) : fd_(fd), owned_(owned), name_(std::move(name)) {}
@@ -151,7 +158,11 @@ class FdSource final : public ByteSource {
   std::size_t read(std::span<std::byte> out) override {
     for (;;) {
       const ssize_t n = ::read(fd_, out.data(), out.size());
-      if (n < 0 && errno == EINTR) continue;
+      if (n < 0 && errno == EINTR) {
+        const auto stop = stream_interrupt_check().load(std::memory_order_acquire);
+        if (stop && stop()) return 0;  // asked to stop: the stream ends here
+        continue;
+      }
       if (n < 0) fail(name_, std::string("read error: ") + std::strerror(errno));
       return static_cast<std::size_t>(n);
     }
@@ -693,6 +704,10 @@ SF_INFO info_for(const Buffer& buffer, Container container, SampleFormat format,
 }
 
 }  // namespace
+
+void set_stream_interrupt_check(bool (*stop_requested)() noexcept) noexcept {
+  stream_interrupt_check().store(stop_requested, std::memory_order_release);
+}
 
 // ---- Public API -------------------------------------------------------------------------------
 

@@ -189,6 +189,13 @@ def make_fixtures(d):
             "links": [{"path": os.ttyname(slave), "baud": 115200}]}
     with open(os.path.join(d, "node.json"), "w") as f:
         json.dump(node, f)
+    # robot.json: the shipped one-process example, its simulated caller heard as fast as it
+    # decodes (one call), so that a run takes a fraction of a second
+    robot = json.loads(argo(d, "robot", "--print-example", "sim", code=0).out)
+    robot["audio"]["realtime"] = False
+    robot["audio"]["simulated"]["calls"] = 1
+    with open(os.path.join(d, "robot.json"), "w") as f:
+        json.dump(robot, f)
     return (master, slave)
 
 
@@ -563,6 +570,7 @@ def specs():
             "--start-x": lambda r: number(r, 0.5, 7.5), "--start-y": lambda r: number(r, 0.5, 5.5),
             "--max-time": lambda r: number(r, 5, 40), "--profile": lambda r: "default"}
     bus = {"--duration": lambda r: number(r, 0.05, 0.5)}
+    robot = {"--seconds": lambda r: number(r, 0.1, 3)}
     return {
         "say": (["--out", "f.wav", "The quick brown fox jumps over the lazy dog, says the fuzzer."],
                 say, []),
@@ -573,6 +581,7 @@ def specs():
         "seek": (["--fast", "--quiet", "--csv", "s.csv", "--svg", "s.svg"], seek, []),
         "demo": (["--fast", "--quiet", "--out-dir", "demo-out"], demo, ["--ranging"]),
         "bus": (["-c", "node.json"], bus, ["--monitor"]),
+        "robot": (["-c", "robot.json", "--no-stdin"], robot, ["--json", "--check"]),
     }
 
 

@@ -260,6 +260,22 @@ same_messages file.out cat.out 0 && pass "cat two.wav | listen -: the file's mes
 same_messages file.out sox.out 0 && pass "sox two.wav -t wav - | listen -: the file's messages, same times" ||
   fail "sox | listen -"
 
+# ---- Ctrl-C on a pipe that stays open: exit 0, what arrived decoded, the counters last ------
+# (the stream's writer keeps the pipe open: the blocked read must give way to the signal)
+( cat a.wav; exec sleep 30 ) | "$argonaut" listen --json - > pipeint.out 2> pipeint.err &
+pp=$!                     # the pipeline's last process: listen
+wpid=$(jobs -p | tail -n 1)  # its first: the writer, then sleeping
+for _ in $(seq 100); do grep -q '"text"' pipeint.out 2>/dev/null && break; sleep 0.1; done
+kill -INT $pp
+wait $pp; rc=$?
+kill "$wpid" 2>/dev/null
+if [ $rc -eq 0 ] && grep -q '"text":"piped one"' pipeint.out &&
+   tail -n 1 pipeint.out | grep -q '"overflows"'; then
+  pass "Ctrl-C on listen - with the pipe still open: exit 0, the message, the counters last"
+else
+  fail "Ctrl-C on listen -: exit $rc"; cat pipeint.out; show_err pipeint.err
+fi
+
 # ---- arecord from the device into listen - --------------------------------------------------
 # The live form of the pipe: arecord captures the monitor while say --play plays the file's
 # messages; listen - must print both, at the times they were played (one hop = 4096 frames).
@@ -284,6 +300,33 @@ done
 case $result in
   ok*) pass "arecord | listen -: both messages" ;;
   *) fail "arecord | listen -: $result"; show_err arec.err; show_err arecord.err ;;
+esac
+
+# ---- the robot runtime on a live device: robot.json "source": "live" ------------------------
+"$argonaut" robot --print-example sim | python3 -c "
+import json, sys
+c = json.load(sys.stdin)
+c['array'] = {'mics': [[0, 0.1, 0], [0, -0.1, 0]], 'mount': {'x_m': 0, 'y_m': 0, 'yaw_deg': 0}}
+c['audio'] = {'source': 'live', 'capture': {'device': 'pulse', 'rate_hz': 48000, 'channels': 2}}
+json.dump(c, open('robot-live.json', 'w'))"
+for attempt in $(seq $kAttempts); do
+  : > say.err
+  "$argonaut" robot -c robot-live.json --json --no-stdin --seconds 9 > robot.out 2> robot.err &
+  rp=$!; pids+=("$rp")
+  sleep 3  # the device opens and audio flows (1-2 s through the ALSA pulse plugin)
+  "$argonaut" say --play --from 1 --to 2 "B, come to me" 2>> say.err
+  wait $rp; rc=$?
+  if [ $rc -ne 0 ]; then result="fail: robot exit $rc"
+  elif grep -q '"event":"heard".*"text":"B, come to me"' robot.out &&
+       grep -q '"event":"bearing".*"node":"hearing"' robot.out; then result="ok"
+  elif grep -q underflow say.err; then result="xrun"
+  else result="fail: nothing heard"; fi
+  echo "attempt $attempt: $result"
+  case $result in ok*|fail*) break ;; esac
+done
+case $result in
+  ok*) pass "robot with a live capture device: the call heard and located" ;;
+  *) fail "robot live: $result"; show_err robot.err; tail -n 5 robot.out ;;
 esac
 
 # ---- the device goes away: exit 1 with the reason, not a hang --------------------------------

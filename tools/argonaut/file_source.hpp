@@ -15,8 +15,9 @@ class FileSource final : public BlockSource {
  public:
   static constexpr std::size_t kBlockFrames = 4096;
   /// @throws audio::FileError when the input cannot be opened or is not audio.
-  explicit FileSource(const std::string& path, std::size_t block_frames = kBlockFrames)
-      : reader_(path), name_(path), block_frames_(block_frames) {}
+  /// A stream (standard input, a pipe) installs the Ctrl-C handler (interrupt.hpp): the first
+  /// Ctrl-C ends it where it is, what was decoded is printed, and the command exits 0.
+  explicit FileSource(const std::string& path, std::size_t block_frames = kBlockFrames);
 
   [[nodiscard]] std::size_t channels() const noexcept override { return reader_.channels(); }
   [[nodiscard]] double sample_rate_hz() const noexcept override {

@@ -52,6 +52,13 @@ void write_file(const std::filesystem::path& path, const Buffer& buffer,
                                                   SampleFormat format = SampleFormat::pcm_16);
 
 /// A byte stream that a FileReader decodes as it arrives: a pipe, a socket, or memory in tests.
+/// What a blocking read of a stream (standard input, a pipe) does when a signal interrupts it
+/// (EINTR): by default it is retried; a program that stops on Ctrl-C sets a check here, and when
+/// it returns true the stream ends at that point, as if its writer had closed it, so that what
+/// was decoded is delivered and the program can finish cleanly. Called from the reading thread,
+/// never from the signal handler; may be set at any time (nullptr: retry again).
+void set_stream_interrupt_check(bool (*stop_requested)() noexcept) noexcept;
+
 class ByteSource {
  public:
   virtual ~ByteSource() = default;
