@@ -168,3 +168,10 @@ if(TARGET argonaut)
            $<TARGET_FILE:argonaut> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli_extsim PROPERTIES LABELS integration TIMEOUT 300)
 endif()
+if(TARGET argonaut AND TARGET motor_slave)
+  # `argonaut robot` on Modbus drives (motor_slave over a socat pty): set-points, encoders to
+  # odometry, a stop at the end, and kill -9 leaving the drives' watchdog to stop the wheels.
+  add_test(NAME cli_robot_modbus COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_modbus_test.sh
+           $<TARGET_FILE:argonaut> $<TARGET_FILE:motor_slave>)
+  set_tests_properties(cli_robot_modbus PROPERTIES LABELS integration TIMEOUT 180)
+endif()

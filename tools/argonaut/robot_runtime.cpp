@@ -36,6 +36,7 @@
 #include <boost/asio/streambuf.hpp>
 
 #include "command.hpp"
+#include "buffer_source.hpp"
 #include "file_source.hpp"
 #include "hearing_node.hpp"
 #include "interrupt.hpp"
@@ -95,85 +96,6 @@ class EventLog {
  private:
   std::FILE* out_;
   bool json_;
-};
-
-/// Stand-in for the `sim` driver until the motor helper's SimMotorDriver is wired in (hooks):
-/// ideal wheels that follow the set-point at once, clamped to the limits (curvature kept), and a
-/// command watchdog that zeroes them when commands stop coming, as real drives do.
-class IdealWheels final : public MotorDriver {
- public:
-  IdealWheels(const motion::WheelLimits& limits, double watchdog_s)
-      : limits_(limits), watchdog_s_(watchdog_s) {}
-  void command(const motion::WheelSpeeds& w) noexcept override {
-    motion::WheelSpeeds s = w;
-    if (!std::isfinite(s.left_rad_s) || !std::isfinite(s.right_rad_s)) s = {};
-    motion::limit_preserving_curvature(s, limits_.max_rad_s);
-    set_ = s;
-    last_command_s_ = t_s_;
-    ++counters_.commands_sent;
-  }
-  void stop() noexcept override {
-    set_ = {};
-    ++counters_.stops;
-  }
-  void poll(double now_s) noexcept override {
-    if (!std::isfinite(now_s)) return;
-    if (have_t_ && now_s > t_s_) {
-      if (now_s - last_command_s_ > watchdog_s_) set_ = {};
-      left_rad_ += set_.left_rad_s * (now_s - t_s_);
-      right_rad_ += set_.right_rad_s * (now_s - t_s_);
-    }
-    if (!have_t_) last_command_s_ = now_s;
-    t_s_ = now_s;
-    have_t_ = true;
-    ++counters_.readings;
-  }
-  [[nodiscard]] std::optional<EncoderReading> encoders() const noexcept override {
-    if (!have_t_) return std::nullopt;
-    return EncoderReading{left_rad_, right_rad_, t_s_};
-  }
-  [[nodiscard]] std::string fault() const override { return {}; }
-  [[nodiscard]] MotorDriverCounters counters() const noexcept override { return counters_; }
-
- private:
-  motion::WheelLimits limits_;
-  double watchdog_s_;
-  motion::WheelSpeeds set_{};
-  double left_rad_ = 0, right_rad_ = 0, t_s_ = 0, last_command_s_ = 0;
-  bool have_t_ = false;
-  MotorDriverCounters counters_;
-};
-
-/// Blocks of an audio buffer held in memory (the simulated input).
-class BufferSource final : public BlockSource {
- public:
-  BufferSource(audio::Buffer b, std::string name) : buf_(std::move(b)), name_(std::move(name)) {
-    ptr_.resize(buf_.channels());
-  }
-  [[nodiscard]] std::size_t channels() const noexcept override { return buf_.channels(); }
-  [[nodiscard]] double sample_rate_hz() const noexcept override { return buf_.sample_rate_hz; }
-  [[nodiscard]] std::int64_t frames_hint() const noexcept override {
-    return static_cast<std::int64_t>(buf_.frames());
-  }
-  [[nodiscard]] std::string name() const override { return name_; }
-  [[nodiscard]] const audio::BlockView* next() override {
-    if (stop_requested() || pos_ >= buf_.frames()) return nullptr;
-    const std::size_t n = std::min(kAudioBlockFrames, buf_.frames() - pos_);
-    for (std::size_t c = 0; c < ptr_.size(); ++c) ptr_[c] = buf_.channel[c].data() + pos_;
-    view_.channel = std::span<const float* const>(ptr_.data(), ptr_.size());
-    view_.frames = n;
-    view_.sample_rate_hz = buf_.sample_rate_hz;
-    view_.first_frame = static_cast<std::int64_t>(pos_);
-    pos_ += n;
-    return &view_;
-  }
-
- private:
-  audio::Buffer buf_;
-  std::string name_;
-  std::vector<const float*> ptr_;
-  audio::BlockView view_;
-  std::size_t pos_ = 0;
 };
 
 /// The simulated caller's calls, rendered through the room to the array at the robot's start
@@ -505,7 +427,8 @@ class Runtime {
         }
         break;
       case AudioSource::simulated:
-        source_ = std::make_unique<BufferSource>(render_simulated(c_), "simulated");
+        simulated_ = render_simulated(c_);
+        source_ = std::make_unique<BufferSource>(simulated_, kAudioBlockFrames, 0, "simulated");
         break;
       case AudioSource::live:
         if (!h_.make_live_source)
@@ -615,13 +538,8 @@ class Runtime {
         update_links_down();
       }
     });
-    if (h_.make_motor) {
-      driver_ = h_.make_motor(c_, io_);
-    } else if (c_.motor.driver == MotorKind::sim) {
-      driver_ = std::make_unique<IdealWheels>(c_.limits, c_.safety.command_valid_s);
-    } else {
-      throw InputError("motor.driver: the modbus driver is not in this build yet (use \"sim\")");
-    }
+    if (!h_.make_motor) throw InputError("motor.driver: no motor drivers in this build");
+    driver_ = h_.make_motor(c_, io_);
     MotionControlOptions mo;
     mo.seek = c_.behaviour == BehaviourKind::seek;
     mo.seeking = c_.seek;
@@ -757,7 +675,10 @@ class Runtime {
       const MotorDriverCounters d = driver_->counters();
       e["driver"] = {{"commands_sent", d.commands_sent},
                      {"stops", d.stops},
-                     {"commands_failed", d.commands_failed}};
+                     {"commands_failed", d.commands_failed},
+                     {"readings", d.readings},
+                     {"reads_failed", d.reads_failed},
+                     {"fault", driver_->fault()}};
     }
     json links = json::array();
     for (sn::Link* l : links_.all()) {
@@ -783,6 +704,7 @@ class Runtime {
   SteadyClock::time_point t0_ = SteadyClock::now();
   std::unique_ptr<sn::Node> hearing_bus_, motion_bus_, central_bus_;
   std::unique_ptr<sn::TelemetryServer> telemetry_;
+  audio::Buffer simulated_;  // the simulated input, read by source_
   std::unique_ptr<BlockSource> source_;
   std::unique_ptr<HearingNode> hearing_;
   std::unique_ptr<MotorDriver> driver_;

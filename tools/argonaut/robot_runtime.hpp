@@ -21,13 +21,14 @@ struct RuntimeOptions {
   bool stdin_commands = true;  ///< read "estop", "reset", "quit" lines from standard input
 };
 
-/// What the composition root plugs in (the lead wires the other helpers' parts here).
+/// What the composition root plugs in (cmd_robot.cpp passes robot_drivers.hpp's robot_hooks()).
 struct RuntimeHooks {
-  /// The motor driver for `motor` (sim: SimMotorDriver, modbus: ModbusMotorDriver). Unset: a
-  /// stand-in ideal-wheels driver for `sim`, and an error for `modbus`.
+  /// The motor driver for `motor` (sim: SimMotorDriver, modbus: ModbusMotorDriver; see
+  /// robot_drivers.hpp). Unset: the motion node cannot run (an input error).
   std::function<std::unique_ptr<MotorDriver>(const RobotConfig&, boost::asio::io_context&)>
       make_motor;
-  /// The live capture source for `"source": "live"` (LiveInput). Unset: an error.
+  /// The live capture source for `"source": "live"` (LiveSource; robot_drivers.hpp). Unset: an
+  /// input error.
   std::function<std::unique_ptr<BlockSource>(const RobotConfig&)> make_live_source;
 };
 
