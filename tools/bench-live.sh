@@ -47,38 +47,20 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -x "$argonaut" ] || { echo "no argonaut at $argonaut (build it, or --argonaut BIN)" >&2; exit 2; }
-export JACK_NO_START_SERVER=1
 work=$(mktemp -d "${TMPDIR:-/tmp}/argonaut_bench_live.XXXXXX")
 pids=()
 cleanup() {
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
   if [ -n "$keep" ]; then mkdir -p "$keep" && cp "$work"/*.out "$work"/*.err "$work"/*.log "$keep"/ 2>/dev/null; fi
-  if [ -f "$work/run/pid" ]; then
-    pid=$(cat "$work/run/pid")
-    kill "$pid" 2>/dev/null
-    for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-  fi
+  private_pulse_stop "$work"
   rm -rf "$work"
 }
 trap cleanup EXIT
 cd "$work" || exit 1
 
-start_pulse() {
-  # As tests/tools/live_cli_test.sh: a private daemon, a null sink without rewinds (a rewinding
-  # sink's monitor re-delivers audio when a stream starts; a microphone does not).
-  export PULSE_RUNTIME_PATH=$work/run XDG_RUNTIME_DIR=$work/run HOME=$work
-  mkdir -p "$PULSE_RUNTIME_PATH"; chmod 700 "$PULSE_RUNTIME_PATH"
-  cat > argonaut.pa <<'PA'
-load-module module-native-protocol-unix
-load-module module-null-sink sink_name=argonaut_null rate=48000 channels=1 norewinds=1
-set-default-sink argonaut_null
-set-default-source argonaut_null.monitor
-PA
-  pulseaudio -D --exit-idle-time=-1 -n -F "$work/argonaut.pa" --use-pid-file=yes \
-    --log-target="file:$work/pulse.log" >/dev/null 2>&1 || { echo "pulseaudio would not start"; exit 1; }
-  for _ in $(seq 100); do pactl info >/dev/null 2>&1 && break; sleep 0.1; done
-  export PULSE_SINK=argonaut_null PULSE_SOURCE=argonaut_null.monitor
-}
+# shellcheck source=../tests/support/private_pulse.sh
+. "$here/tests/support/private_pulse.sh"
+start_pulse() { private_pulse_start "$work" || exit 1; }
 
 case $mode in
 loopback)

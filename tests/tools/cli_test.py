@@ -52,6 +52,12 @@ class Result:
         self.wall_s, self.timed_out = wall_s, timed_out
 
 
+def opens_audio_devices(argv):
+    """A command that initialises PortAudio: devices, say --play, listen/locate --live."""
+    words = argv.split() if isinstance(argv, str) else [str(a) for a in argv]
+    return "devices" in words or "--play" in words or "--live" in words
+
+
 def run(argv, cwd, timeout_s=120, stdin=None, shell=False):
     """Runs argv (a list, or a shell string when shell=True). A run that outlasts timeout_s is
     killed and reported as timed out. The peak RSS of a list argv is measured by GNU time (its
@@ -64,6 +70,11 @@ def run(argv, cwd, timeout_s=120, stdin=None, shell=False):
         argv = [GNU_TIME, "-o", rss_file.name, "-f", "%M"] + list(argv)
     env = dict(os.environ)
     env.update(SAN_ENV)
+    if opens_audio_devices(argv):
+        # PortAudio's host APIs (ALSA and JACK plugins, dlopen'ed and closed at Pa_Terminate)
+        # leak a few calloc'ed blocks in modules already unloaded when LeakSanitizer reports, so
+        # it cannot even name them: not argonaut's memory. ASan's other checks stay on.
+        env["ASAN_OPTIONS"] = SAN_ENV["ASAN_OPTIONS"].replace("detect_leaks=1", "detect_leaks=0")
     env["PATH"] = os.path.dirname(ARGONAUT) + os.pathsep + env.get("PATH", "")
     out_f = tempfile.TemporaryFile()
     err_f = tempfile.TemporaryFile()

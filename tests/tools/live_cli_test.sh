@@ -30,40 +30,16 @@ for tool in sox arecord python3; do
 done
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/argonaut_live_cli.XXXXXX")
-export PULSE_RUNTIME_PATH=$work/run XDG_RUNTIME_DIR=$work/run HOME=$work
-# PortAudio's JACK host API would otherwise try to start a JACK server.
-export JACK_NO_START_SERVER=1
-mkdir -p "$PULSE_RUNTIME_PATH"
-chmod 700 "$PULSE_RUNTIME_PATH"
-# norewinds=1: a sink that rewinds (to mix a new stream in at once) re-renders audio its
-# monitor has already delivered, so a capture of the monitor hears a stretch of sound twice when
-# a stream starts; a microphone never does that. (Seen: the first message after arecord or a
-# 100 ms-buffered listen --live started came back undecodable.)
-cat > "$work/argonaut.pa" <<'PA'
-load-module module-native-protocol-unix
-load-module module-null-sink sink_name=argonaut_null rate=48000 channels=1 norewinds=1
-set-default-sink argonaut_null
-set-default-source argonaut_null.monitor
-PA
+# shellcheck source=../support/private_pulse.sh
+. "$(dirname "$0")/../support/private_pulse.sh"
 pids=()
 cleanup() {
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  if [ -f "$PULSE_RUNTIME_PATH/pid" ]; then
-    pid=$(cat "$PULSE_RUNTIME_PATH/pid")
-    kill "$pid" 2>/dev/null
-    for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-  fi
+  private_pulse_stop "$work"
   rm -rf "$work"
 }
 trap cleanup EXIT
-pulseaudio -D --exit-idle-time=-1 -n -F "$work/argonaut.pa" --use-pid-file=yes \
-  --log-target="file:$work/pulse.log" >/dev/null 2>&1 || {
-  tail -n 5 "$work/pulse.log" 2>/dev/null
-  echo "FAIL: pulseaudio is installed but would not start"; exit 1
-}
-for _ in $(seq 100); do pactl info >/dev/null 2>&1 && break; sleep 0.1; done
-pactl info >/dev/null 2>&1 || { echo "FAIL: pulseaudio started but does not answer"; exit 1; }
-export PULSE_SINK=argonaut_null PULSE_SOURCE=argonaut_null.monitor
+private_pulse_start "$work" > "$work/pulse.why" || { echo "FAIL: $(cat "$work/pulse.why")"; exit 1; }
 cd "$work" || exit 1
 
 failures=0
