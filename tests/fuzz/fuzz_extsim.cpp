@@ -15,14 +15,30 @@ namespace {
 std::vector<std::byte> reencode(const Message& m) {
   std::vector<std::byte> out;
   switch (m.type) {
-    case Type::hello: encode(m.hello, out); break;
-    case Type::step: encode(m.step, out); break;
-    case Type::estop: encode(m.estop, out); break;
-    case Type::bye: encode_bye(out); break;
-    case Type::welcome: encode(m.welcome, out); break;
-    case Type::reply: encode(m.reply, out); break;
-    case Type::goodbye: encode(m.goodbye, out); break;
-    case Type::error: encode(m.error, out); break;
+    case Type::hello:
+      encode(m.hello, out);
+      break;
+    case Type::step:
+      encode(m.step, out);
+      break;
+    case Type::estop:
+      encode(m.estop, out);
+      break;
+    case Type::bye:
+      encode_bye(out);
+      break;
+    case Type::welcome:
+      encode(m.welcome, out);
+      break;
+    case Type::reply:
+      encode(m.reply, out);
+      break;
+    case Type::goodbye:
+      encode(m.goodbye, out);
+      break;
+    case Type::error:
+      encode(m.error, out);
+      break;
   }
   return out;
 }
@@ -30,7 +46,7 @@ std::vector<std::byte> reencode(const Message& m) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static Decoder* const decoder = new Decoder();  // 2 MiB of buffers, built once
-  decoder->reset();                              // each input is a fresh stream
+  decoder->reset();                               // each input is a fresh stream
   const auto* bytes = reinterpret_cast<const std::byte*>(data);
   // The first byte picks the piece size, so partial messages are exercised.
   const std::size_t piece = size > 0 ? 1 + data[0] % 97 : 1;

@@ -18,7 +18,8 @@ void set_u32(std::vector<std::byte>& b, std::size_t at, std::uint32_t v) {
   for (std::size_t i = 0; i < 4; ++i) b.at(at + i) = static_cast<std::byte>((v >> (8 * i)) & 0xFF);
 }
 
-std::vector<std::byte> step_bytes(std::uint32_t frames, std::uint16_t channels, float fill = 0.25f) {
+std::vector<std::byte> step_bytes(std::uint32_t frames, std::uint16_t channels,
+                                  float fill = 0.25f) {
   std::vector<float> s(static_cast<std::size_t>(frames) * channels);
   for (std::size_t i = 0; i < s.size(); ++i) s[i] = fill * static_cast<float>(i % 7);
   Step m;

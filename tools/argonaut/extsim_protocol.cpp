@@ -13,7 +13,7 @@ static_assert(std::endian::native == std::endian::little,
               "the protocol is little-endian; a big-endian port needs byte swaps here");
 
 // Payload sizes of the fixed-size messages.
-constexpr std::size_t kHelloBytes = 8 + 2 + 8;             // rate, channels, start time
+constexpr std::size_t kHelloBytes = 8 + 2 + 8;                  // rate, channels, start time
 constexpr std::size_t kStepFixedBytes = 8 + 8 + 4 + 2 + 8 + 8;  // then the samples
 constexpr std::size_t kEstopBytes = 1 + 8;
 constexpr std::size_t kWelcomeFixedBytes = 8 + 8 + 8 + 8 + 2 + 1;  // then mics, then name
@@ -84,7 +84,9 @@ void encode(const Estop& m, std::vector<std::byte>& out) {
   put(out, m.time_s);
 }
 
-void encode_bye(std::vector<std::byte>& out) { header(out, Type::bye, 0); }
+void encode_bye(std::vector<std::byte>& out) {
+  header(out, Type::bye, 0);
+}
 
 void encode(const Welcome& m, std::vector<std::byte>& out) {
   if (m.mics.empty() || m.mics.size() > kMaxChannels || m.name.size() > kMaxNameBytes)
@@ -144,7 +146,8 @@ void encode(const Error& m, std::vector<std::byte>& out) {
   out.insert(out.end(), b, b + n);
 }
 
-Decoder::Decoder() : buf_(kHeaderBytes + kMaxPayloadBytes), samples_(kMaxChannels * kMaxBlockFrames) {
+Decoder::Decoder()
+    : buf_(kHeaderBytes + kMaxPayloadBytes), samples_(kMaxChannels * kMaxBlockFrames) {
   msg_.welcome.mics.reserve(kMaxChannels);
   msg_.welcome.name.reserve(kMaxNameBytes);
   msg_.reply.events.reserve(kMaxEvents);
@@ -185,14 +188,15 @@ const Message* Decoder::next() {
                                             ", this stack speaks " + std::to_string(kVersion));
   if (reserved != 0) return fail(ErrorCode::bad_value, "reserved header field is not 0");
   if (length > kMaxPayloadBytes)
-    return fail(ErrorCode::bad_length, "payload of " + std::to_string(length) + " bytes is over the limit");
+    return fail(ErrorCode::bad_length,
+                "payload of " + std::to_string(length) + " bytes is over the limit");
   if (size_ - start_ < kHeaderBytes + length) return nullptr;  // wait for the rest
   Cursor c{h.p, h.p + length};
   const auto t = static_cast<Type>(type);
   msg_.type = t;
   auto bad_length = [&] {
-    return fail(ErrorCode::bad_length, std::string("wrong payload length for ") +
-                                           std::string(to_string(t)));
+    return fail(ErrorCode::bad_length,
+                std::string("wrong payload length for ") + std::string(to_string(t)));
   };
   switch (t) {
     case Type::hello: {
@@ -222,7 +226,8 @@ const Message* Decoder::next() {
       const std::size_t n = static_cast<std::size_t>(m.frames) * m.channels;
       if (c.left() != n * sizeof(float)) return bad_length();
       if (!finite_all({m.time_s, m.left_wheel_rad, m.right_wheel_rad}) || m.first_frame < 0)
-        return fail(ErrorCode::bad_value, "step: a non-finite time or encoder, or a negative frame");
+        return fail(ErrorCode::bad_value,
+                    "step: a non-finite time or encoder, or a negative frame");
       std::memcpy(samples_.data(), c.p, n * sizeof(float));  // aligned, and owned past feed()
       for (std::size_t i = 0; i < n; ++i)
         if (!std::isfinite(samples_[i]))
@@ -280,7 +285,8 @@ const Message* Decoder::next() {
       const auto count = c.get<std::uint16_t>();
       if (!finite_all({m.time_s, m.left_rad_s, m.right_rad_s}) || count > kMaxEvents ||
           (m.flags & ~(kReplyStop | kReplyEstop | kReplyArrived)) != 0)
-        return fail(ErrorCode::bad_value, "reply: a non-finite field, unknown flags or too many events");
+        return fail(ErrorCode::bad_value,
+                    "reply: a non-finite field, unknown flags or too many events");
       m.events.clear();
       for (std::size_t i = 0; i < count; ++i) {
         if (c.left() < 4) return bad_length();
@@ -321,14 +327,22 @@ const Message* Decoder::next() {
 
 std::string_view to_string(Type type) noexcept {
   switch (type) {
-    case Type::hello: return "hello";
-    case Type::step: return "step";
-    case Type::estop: return "estop";
-    case Type::bye: return "bye";
-    case Type::welcome: return "welcome";
-    case Type::reply: return "reply";
-    case Type::goodbye: return "goodbye";
-    case Type::error: return "error";
+    case Type::hello:
+      return "hello";
+    case Type::step:
+      return "step";
+    case Type::estop:
+      return "estop";
+    case Type::bye:
+      return "bye";
+    case Type::welcome:
+      return "welcome";
+    case Type::reply:
+      return "reply";
+    case Type::goodbye:
+      return "goodbye";
+    case Type::error:
+      return "error";
   }
   return "unknown";
 }

@@ -56,7 +56,7 @@ enum class ErrorCode : std::uint16_t {
 };
 
 struct Hello {
-  double sample_rate_hz = 0;  ///< > 0, <= 384000
+  double sample_rate_hz = 0;   ///< > 0, <= 384000
   std::uint16_t channels = 0;  ///< the robot's microphones, or 0: "as many as it has"
   double start_time_s = 0;     ///< simulation time of frame 0
 };
@@ -94,7 +94,7 @@ struct Welcome {
 };
 
 struct Event {
-  std::uint16_t subject = 0;  ///< the sensornet subject the payload was published on
+  std::uint16_t subject = 0;           ///< the sensornet subject the payload was published on
   std::span<const std::byte> payload;  ///< the module's wire.hpp encoding
 };
 
@@ -104,10 +104,10 @@ inline constexpr std::uint8_t kReplyEstop = 0x02;    ///< the e-stop is latched
 inline constexpr std::uint8_t kReplyArrived = 0x04;  ///< the behaviour finished
 
 struct Reply {
-  double time_s = 0;  ///< the end of the block just processed
+  double time_s = 0;                       ///< the end of the block just processed
   double left_rad_s = 0, right_rad_s = 0;  ///< wheel set-points to hold until the next reply
   std::uint8_t flags = 0;
-  std::uint16_t status = 0;  ///< motion::CommandStatus of the last command
+  std::uint16_t status = 0;   ///< motion::CommandStatus of the last command
   std::vector<Event> events;  ///< views valid until the next decode/encode on their buffer
 };
 

@@ -20,9 +20,7 @@ class FileSource final : public BlockSource {
   explicit FileSource(const std::string& path, std::size_t block_frames = kBlockFrames);
 
   [[nodiscard]] std::size_t channels() const noexcept override { return reader_.channels(); }
-  [[nodiscard]] double sample_rate_hz() const noexcept override {
-    return reader_.sample_rate_hz();
-  }
+  [[nodiscard]] double sample_rate_hz() const noexcept override { return reader_.sample_rate_hz(); }
   [[nodiscard]] std::int64_t frames_hint() const noexcept override {
     return static_cast<std::int64_t>(reader_.frames());
   }

@@ -36,6 +36,8 @@ inline void install_stop_handler() noexcept {
   return detail::stop_flag().load(std::memory_order_relaxed);
 }
 /// Asks every loop to stop, as a signal would (tests, the robot's shell).
-inline void request_stop() noexcept { detail::stop_flag().store(true, std::memory_order_relaxed); }
+inline void request_stop() noexcept {
+  detail::stop_flag().store(true, std::memory_order_relaxed);
+}
 
 }  // namespace argonaut::tools

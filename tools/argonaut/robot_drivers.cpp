@@ -44,7 +44,8 @@ class Fields {
     if (!v) return def;
     if (!v->is_number_integer()) fail(at(key), "must be an integer");
     const long x = v->get<long>();
-    if (x < lo || x > hi) fail(at(key), "must be in " + std::to_string(lo) + ".." + std::to_string(hi));
+    if (x < lo || x > hi)
+      fail(at(key), "must be in " + std::to_string(lo) + ".." + std::to_string(hi));
     return x;
   }
   std::string choice(const std::string& key, const std::string& def,
@@ -115,10 +116,11 @@ ModbusMotorMap parse_modbus_motor_map(const std::string& map_json, const std::st
   m.right = wheel(f, "right", m.right, file);
   m.setpoint_unit_rpm = f.number("setpoint_unit_rpm", m.setpoint_unit_rpm, 1e-6, 1e6);
   m.setpoint_bits = static_cast<unsigned>(f.integer("setpoint_bits", m.setpoint_bits, 16, 32));
-  if (m.setpoint_bits != 16 && m.setpoint_bits != 32) f.fail(f.at("setpoint_bits"), "must be 16 or 32");
+  if (m.setpoint_bits != 16 && m.setpoint_bits != 32)
+    f.fail(f.at("setpoint_bits"), "must be 16 or 32");
   m.setpoint_word_order = order(f, "setpoint_word_order");
-  m.write_function = f.choice("write_function", "write_multiple", {"write_multiple", "write_single"}) ==
-                             "write_multiple"
+  m.write_function = f.choice("write_function", "write_multiple",
+                              {"write_multiple", "write_single"}) == "write_multiple"
                          ? ModbusWriteFunction::write_multiple
                          : ModbusWriteFunction::write_single;
   if (f.get("control_register") != nullptr)
@@ -163,9 +165,8 @@ RuntimeHooks robot_hooks() {
     sensornet::ModbusConfig port;
     port.path = c.motor.port;
     port.baud = c.motor.baud;
-    return std::make_unique<ModbusMotorDriver>(io, port,
-                                               parse_modbus_motor_map(c.motor.map_json, c.file),
-                                               c.limits);
+    return std::make_unique<ModbusMotorDriver>(
+        io, port, parse_modbus_motor_map(c.motor.map_json, c.file), c.limits);
   };
   h.make_live_source = [](const RobotConfig& c) -> std::unique_ptr<BlockSource> {
     LiveOptions o;

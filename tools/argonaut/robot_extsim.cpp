@@ -95,10 +95,14 @@ class Session {
   /// Handles one message; false when the session is over (rc_ says how it ended).
   bool handle(const es::Message& m) {
     switch (m.type) {
-      case es::Type::hello: return hello(m.hello);
-      case es::Type::step: return step(m.step);
-      case es::Type::estop: return estop(m.estop);
-      case es::Type::bye: return bye();
+      case es::Type::hello:
+        return hello(m.hello);
+      case es::Type::step:
+        return step(m.step);
+      case es::Type::estop:
+        return estop(m.estop);
+      case es::Type::bye:
+        return bye();
       default:
         return refuse(es::ErrorCode::bad_type,
                       "a " + std::string(es::to_string(m.type)) + " message is the stack's own");
@@ -124,9 +128,9 @@ class Session {
     if (motion_) return refuse(es::ErrorCode::out_of_order, "hello twice");
     const std::size_t mics = c_.array->size();
     if (h.channels != 0 && h.channels != mics)
-      return refuse(es::ErrorCode::bad_value,
-                    "hello: " + std::to_string(h.channels) + " channels, but the robot has " +
-                        std::to_string(mics) + " microphones");
+      return refuse(es::ErrorCode::bad_value, "hello: " + std::to_string(h.channels) +
+                                                  " channels, but the robot has " +
+                                                  std::to_string(mics) + " microphones");
     rate_hz_ = h.sample_rate_hz;
     start_s_ = h.start_time_s;
     now_s_ = start_s_;
@@ -265,7 +269,8 @@ class Session {
   void add_event(std::uint16_t subject, std::span<const std::byte> p) {
     if (payloads_.size() >= es::kMaxEvents || p.size() > es::kMaxEventBytes) {
       ++dropped_events_;  // never silently: reported at the end of the session
-      std::fprintf(stderr, "argonaut robot --extsim: event on subject 0x%04x not sent (reply full)\n",
+      std::fprintf(stderr,
+                   "argonaut robot --extsim: event on subject 0x%04x not sent (reply full)\n",
                    subject);
       return;
     }
