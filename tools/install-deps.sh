@@ -23,6 +23,8 @@ packages=(
   # test-time signals and live-audio loopback (live_loopback.sh starts its own PulseAudio with
   # a null sink and reaches it through the ALSA pulse plugin; pactl checks that it answers)
   espeak-ng sox pulseaudio pulseaudio-utils libasound2-plugins alsa-utils
+  # tools/bench-live.sh paces the loopback messages with bc
+  bc
   # SVG checks in tests (xmllint) and looking at plots as PNG (rsvg-convert)
   libxml2-utils librsvg2-bin
 )
