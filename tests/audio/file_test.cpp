@@ -24,6 +24,14 @@ fs::path temp_dir() {
   const fs::path dir =
       fs::temp_directory_path() / ("argonaut_file_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
+  // One folder per test process (ctest runs each test in its own), removed when it exits.
+  static const struct Remove {
+    fs::path path;
+    ~Remove() {
+      std::error_code ignored;
+      fs::remove_all(path, ignored);
+    }
+  } remove{dir};
   return dir;
 }
 

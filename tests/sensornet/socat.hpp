@@ -16,7 +16,13 @@ class Socat {
   explicit Socat(std::string dir) : dir_(std::move(dir)) {
     std::filesystem::create_directories(dir_);
   }
-  ~Socat() { kill(); }
+  ~Socat() {
+    kill();
+    std::error_code ignored;  // the links socat made, and the folder if nothing else is in it
+    std::filesystem::remove(a(), ignored);
+    std::filesystem::remove(b(), ignored);
+    std::filesystem::remove(dir_, ignored);
+  }
   bool start() {
     std::filesystem::remove(a());
     std::filesystem::remove(b());

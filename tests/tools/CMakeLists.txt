@@ -40,21 +40,19 @@ if(TARGET argonaut::phonemes)
 endif()
 if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut::motion)
   argonaut_test(tools_hearing_test
-    SOURCES hearing_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/hearing_node.cpp
-            ${PROJECT_SOURCE_DIR}/tools/argonaut/hearing_pipeline.cpp
-    LIBS argonaut::phonemes argonaut::direction argonaut::sensornet)
+    SOURCES hearing_test.cpp
+    LIBS argonaut_tools argonaut::phonemes argonaut::direction argonaut::sensornet)
   target_include_directories(tools_hearing_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
   # The one hearing pipeline: history ring, frame-to-Cue, listen's and the node's paths agree.
   argonaut_test(tools_hearing_pipeline_test
-    SOURCES hearing_pipeline_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/hearing_node.cpp
-            ${PROJECT_SOURCE_DIR}/tools/argonaut/hearing_pipeline.cpp
-    LIBS argonaut::audio argonaut::phonemes argonaut::direction argonaut::sensornet)
+    SOURCES hearing_pipeline_test.cpp
+    LIBS argonaut_tools argonaut::audio argonaut::phonemes argonaut::direction argonaut::sensornet)
   target_include_directories(tools_hearing_pipeline_test PRIVATE
                              ${PROJECT_SOURCE_DIR}/tools/argonaut)
   # Its steady state allocates nothing (malloc counted; not in the ASan build).
   argonaut_alloc_test(tools_pipeline_alloc_test
-    SOURCES pipeline_alloc_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/hearing_pipeline.cpp
-    LIBS argonaut::audio argonaut::phonemes argonaut::direction)
+    SOURCES pipeline_alloc_test.cpp
+    LIBS argonaut_tools argonaut::audio argonaut::phonemes argonaut::direction)
   if(TARGET tools_pipeline_alloc_test)
     target_include_directories(tools_pipeline_alloc_test PRIVATE
                                ${PROJECT_SOURCE_DIR}/tools/argonaut)
@@ -63,9 +61,8 @@ endif()
 if(ARGONAUT_BUILD_INTEGRATION_TESTS AND TARGET argonaut AND TARGET argonaut::direction)
   # Every SVG the CLI writes: well-formed (xmllint) with ticks, axis labels and a legend.
   argonaut_test(tools_svg_test
-    SOURCES svg_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/svg.cpp
-            ${PROJECT_SOURCE_DIR}/tools/argonaut/plots.cpp
-    LIBS argonaut::audio argonaut::phonemes argonaut::direction LABELS integration)
+    SOURCES svg_test.cpp
+    LIBS argonaut_tools argonaut::audio argonaut::phonemes argonaut::direction LABELS integration)
   target_include_directories(tools_svg_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
   target_compile_definitions(tools_svg_test PRIVATE ARGONAUT_BIN="$<TARGET_FILE:argonaut>")
   add_dependencies(tools_svg_test argonaut)
@@ -132,8 +129,7 @@ if(TARGET argonaut)
                        ENVIRONMENT "${cli_env}")
 endif()
 # The external-simulator protocol's codec (docs/EXTSIM.md).
-argonaut_test(tools_extsim_test SOURCES extsim_test.cpp
-  ${PROJECT_SOURCE_DIR}/tools/argonaut/extsim_protocol.cpp)
+argonaut_test(tools_extsim_test SOURCES extsim_test.cpp LIBS argonaut_tools)
 target_include_directories(tools_extsim_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
 target_compile_features(tools_extsim_test PRIVATE cxx_std_20)
 # `argonaut robot` (issue 10): robot.json parsed strictly, and the motion-control node with its
@@ -141,13 +137,12 @@ target_compile_features(tools_extsim_test PRIVATE cxx_std_20)
 if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut::motion)
   find_package(nlohmann_json CONFIG REQUIRED)
   argonaut_test(tools_robot_motion_test
-    SOURCES robot_motion_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/robot_motion.cpp
-            ${PROJECT_SOURCE_DIR}/tools/argonaut/robot_safety.cpp
-    LIBS argonaut::motion nlohmann_json::nlohmann_json)
+    SOURCES robot_motion_test.cpp
+    LIBS argonaut_tools argonaut::motion nlohmann_json::nlohmann_json)
   target_include_directories(tools_robot_motion_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
   argonaut_test(tools_robot_config_test
-    SOURCES robot_config_test.cpp ${PROJECT_SOURCE_DIR}/tools/argonaut/robot_config.cpp
-    LIBS argonaut::direction argonaut::phonemes argonaut::motion argonaut::sensornet
+    SOURCES robot_config_test.cpp
+    LIBS argonaut_tools argonaut::direction argonaut::phonemes argonaut::motion argonaut::sensornet
          nlohmann_json::nlohmann_json)
   target_include_directories(tools_robot_config_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
   target_compile_definitions(tools_robot_config_test PRIVATE

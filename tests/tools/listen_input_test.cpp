@@ -46,6 +46,14 @@ struct Feed {
 fs::path temp_dir() {
   const fs::path d = fs::temp_directory_path() / ("argonaut_listen_input_" + std::to_string(::getpid()));
   fs::create_directories(d);
+  // One folder per test process (ctest runs each test in its own), removed when it exits.
+  static const struct Remove {
+    fs::path path;
+    ~Remove() {
+      std::error_code ignored;
+      fs::remove_all(path, ignored);
+    }
+  } remove{d};
   return d;
 }
 

@@ -3,15 +3,31 @@
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+# Everything but main.cpp and the subcommands is one static library, argonaut_tools, which the
+# program and the tests link, so each source is compiled once per build. (The cmd_*.cpp files
+# register themselves from static initialisers, which a static library would drop: they stay in
+# the program.)
+set(tools_sources svg.cpp plots.cpp file_source.cpp live_source.cpp)
 if(TARGET argonaut::direction)
   # listen --array, and the hearing node / simulated world behind `demo` and `seek`
-  set(listen_extras listen_direction.cpp hearing_pipeline.cpp hearing_node.cpp seek_world.cpp
-      world_svg.cpp robot_config.cpp robot_motion.cpp robot_safety.cpp robot_runtime.cpp
-      robot_extsim.cpp robot_drivers.cpp extsim_protocol.cpp)
+  list(APPEND tools_sources listen_direction.cpp hearing_pipeline.cpp hearing_node.cpp
+       seek_world.cpp world_svg.cpp robot_config.cpp robot_motion.cpp robot_safety.cpp
+       robot_runtime.cpp robot_extsim.cpp robot_drivers.cpp extsim_protocol.cpp)
 else()
-  set(listen_extras listen_plain.cpp)
+  list(APPEND tools_sources listen_plain.cpp)
 endif()
-add_executable(argonaut main.cpp svg.cpp plots.cpp file_source.cpp live_source.cpp ${command_sources} ${listen_extras})
+add_library(argonaut_tools STATIC ${tools_sources})
+target_include_directories(argonaut_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                           PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(argonaut_tools PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json)
+foreach(module audio phonemes direction direction_events sensornet motion)
+  if(TARGET argonaut::${module})
+    target_link_libraries(argonaut_tools PUBLIC argonaut::${module})
+  endif()
+endforeach()
+argonaut_warnings(argonaut_tools)
+add_executable(argonaut main.cpp ${command_sources})
+target_link_libraries(argonaut PRIVATE argonaut_tools)
 target_include_directories(argonaut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 # `argonaut robot --print-example NAME`: the shipped tools/examples/robot-NAME.json compiled in.
 set(robot_examples "")
@@ -23,12 +39,6 @@ foreach(name sim hearing motion modbus)
 endforeach()
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/robot_examples.inc CONTENT "${robot_examples}"
      @ONLY)
-target_link_libraries(argonaut PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
-foreach(module audio phonemes direction direction_events sensornet motion)
-  if(TARGET argonaut::${module})
-    target_link_libraries(argonaut PRIVATE argonaut::${module})
-  endif()
-endforeach()
 argonaut_warnings(argonaut)
 install(TARGETS argonaut RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The wheel-motor drivers (issue 10): `modbus` on sensornet's RTU master, `sim` for the simulator.
@@ -38,5 +48,5 @@ if(TARGET argonaut::sensornet AND TARGET argonaut::motion)
   target_include_directories(argonaut_tools_motor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(argonaut_tools_motor PUBLIC argonaut::sensornet argonaut::motion)
   argonaut_warnings(argonaut_tools_motor)
-  target_link_libraries(argonaut PRIVATE argonaut_tools_motor)
+  target_link_libraries(argonaut_tools PUBLIC argonaut_tools_motor)
 endif()
