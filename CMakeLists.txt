@@ -5,6 +5,7 @@ project(argonaut VERSION 0.1.0 LANGUAGES C CXX
 option(ARGONAUT_BUILD_TESTS "Build the GoogleTest suites" ${PROJECT_IS_TOP_LEVEL})
 option(ARGONAUT_BUILD_TOOLS "Build the argonaut command-line tool" ${PROJECT_IS_TOP_LEVEL})
 option(ARGONAUT_BUILD_BENCHMARKS "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(ARGONAUT_BUILD_PYTHON "Build the Python module (tools/python, pybind11 + numpy)" ${PROJECT_IS_TOP_LEVEL})
 option(ARGONAUT_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 option(ARGONAUT_WERROR "Treat warnings as errors" ON)
 option(ARGONAUT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

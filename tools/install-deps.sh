@@ -25,6 +25,8 @@ packages=(
   espeak-ng sox pulseaudio pulseaudio-utils libasound2-plugins alsa-utils
   # tools/bench-live.sh paces the loopback messages with bc
   bc
+  # the Python module (tools/python): bindings, its tests, type-stub check and examples' plots
+  pybind11-dev python3-numpy python3-pytest python3-mypy python3-matplotlib
   # SVG checks in tests (xmllint) and looking at plots as PNG (rsvg-convert)
   libxml2-utils librsvg2-bin
 )
