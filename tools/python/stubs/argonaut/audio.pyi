@@ -3,6 +3,9 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 import numpy.typing as npt
 
+class _pybind11_type(type): ...  # pybind11 classes' metaclass (pybind11_builtins)
+
+
 _Signal = Union[npt.NDArray[np.float32], npt.NDArray[np.float64], Sequence[float], Sequence[Sequence[float]]]
 _Vec3 = Union[Tuple[float, float, float], Tuple[float, float], Sequence[float]]
 class FileError(RuntimeError): ...
@@ -13,7 +16,7 @@ def resample(signal: _Signal, rate_in_hz: float, rate_out_hz: float) -> npt.NDAr
 def active_power(signal: _Signal, rate_hz: float) -> float: ...
 def noise_variance_for_snr(signal_power: float, snr_db: float) -> float: ...
 
-class RoomConfig:
+class RoomConfig(metaclass=_pybind11_type):
     rt60_s: float
     direct_path: bool
     speed_of_sound_m_s: float
@@ -24,7 +27,7 @@ class RoomConfig:
     @property
     def size_m(self) -> Tuple[float, float, float]: ...
 
-class ShoeboxRoom:
+class ShoeboxRoom(metaclass=_pybind11_type):
     def __init__(self, config: RoomConfig) -> None: ...
     @property
     def config(self) -> RoomConfig: ...
@@ -33,7 +36,7 @@ class ShoeboxRoom:
     def impulse_responses(self, source: _Vec3, mics: Sequence[_Vec3], rate_hz: float) -> npt.NDArray[np.float32]: ...
     def render(self, signal: _Signal, rate_hz: float, source: _Vec3, mics: Sequence[_Vec3]) -> npt.NDArray[np.float32]: ...
 
-class Emitter:
+class Emitter(metaclass=_pybind11_type):
     start_s: float
     gain: float
     clock_drift: float

@@ -3,6 +3,9 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 import numpy.typing as npt
 
+class _pybind11_type(type): ...  # pybind11 classes' metaclass (pybind11_builtins)
+
+
 _Signal = Union[npt.NDArray[np.float32], npt.NDArray[np.float64], Sequence[float], Sequence[Sequence[float]]]
 _Vec3 = Union[Tuple[float, float, float], Tuple[float, float], Sequence[float]]
 ESTIMATORS: Tuple[str, ...]
@@ -12,13 +15,13 @@ def wrap_pi(angle_rad: float) -> float: ...
 def angle_distance(a_rad: float, b_rad: float) -> float: ...
 def max_aperture_m(frame_samples: int, sample_rate_hz: float, temperature_c: float = ...) -> float: ...
 
-class MountPose:
+class MountPose(metaclass=_pybind11_type):
     x_m: float
     y_m: float
     yaw_rad: float
     def __init__(self, x_m: float = ..., y_m: float = ..., yaw_rad: float = ...) -> None: ...
 
-class ArrayGeometry:
+class ArrayGeometry(metaclass=_pybind11_type):
     mount: MountPose
     def __init__(self, mics_m: Sequence[_Vec3], mount: MountPose = ...) -> None: ...
     @staticmethod
@@ -41,7 +44,7 @@ class ArrayGeometry:
     def is_linear(self) -> bool: ...
     def tdoa_s(self, i: int, j: int, azimuth_rad: float, c_m_s: float, elevation_rad: float = ...) -> float: ...
 
-class EstimatorConfig:
+class EstimatorConfig(metaclass=_pybind11_type):
     sample_rate_hz: float
     frame_samples: int
     hop_samples: int
@@ -59,7 +62,8 @@ class EstimatorConfig:
     @staticmethod
     def for_cues(sample_rate_hz: float) -> EstimatorConfig: ...
 
-class Doa:
+class Doa(metaclass=_pybind11_type):
+    def __init__(self, *args: Any, **kwargs: Any) -> None: ...  # no constructor: raises TypeError
     @property
     def azimuth_rad(self) -> float: ...
     @property
@@ -69,7 +73,8 @@ class Doa:
     @property
     def mirrored(self) -> bool: ...
 
-class Estimate:
+class Estimate(metaclass=_pybind11_type):
+    def __init__(self, *args: Any, **kwargs: Any) -> None: ...  # no constructor: raises TypeError
     @property
     def first_frame(self) -> int: ...
     @property
@@ -83,7 +88,8 @@ class Estimate:
     @property
     def doas(self) -> List[Doa]: ...
 
-class BearingEvent:
+class BearingEvent(metaclass=_pybind11_type):
+    def __init__(self, *args: Any, **kwargs: Any) -> None: ...  # no constructor: raises TypeError
     @property
     def first_frame(self) -> int: ...
     @property
@@ -107,7 +113,7 @@ def locate(signal: _Signal, array: ArrayGeometry, rate_hz: float, estimator: str
            config: Optional[EstimatorConfig] = ..., band_hz: Optional[Tuple[float, float]] = ...,
            max_sources: Optional[int] = ...) -> List[Doa]: ...
 
-class Locator:
+class Locator(metaclass=_pybind11_type):
     def __init__(self, array: ArrayGeometry, rate_hz: float, estimator: str = ...,
                  config: Optional[EstimatorConfig] = ...) -> None: ...
     def push(self, block: _Signal) -> List[Estimate]: ...
@@ -117,7 +123,7 @@ class Locator:
     @property
     def spectrum(self) -> npt.NDArray[np.float32]: ...
 
-class Tracker:
+class Tracker(metaclass=_pybind11_type):
     def __init__(self, array: ArrayGeometry, gate_rad: float = ..., max_silence_s: float = ...,
                  max_tracks: int = ..., hits_to_confirm: int = ...) -> None: ...
     def update(self, estimate: Estimate) -> List[BearingEvent]: ...
