@@ -62,3 +62,17 @@ def test_rss_grows_at_most_5_mb_over_10000_calls():
     calls(10000)
     grown = rss_bytes() - before
     assert grown <= 5 * 1024 * 1024, f"RSS grew {grown / 1e6:.1f} MB"
+
+
+def test_examples_type_check_against_the_stubs(tmp_path):
+    # What an editor's type checker sees: the examples use the module through its stubs only.
+    stubs = tmp_path / "stubs" / "argonaut"
+    shutil.copytree(os.path.join(env_path("ARGONAUT_PY_STUBS"), "argonaut"), stubs)
+    examples = env_path("ARGONAUT_PY_EXAMPLES")
+    files = sorted(os.path.join(examples, f) for f in os.listdir(examples) if f.endswith(".py"))
+    env = dict(os.environ, MYPYPATH=str(stubs.parent))
+    env.pop("PYTHONPATH")  # the stubs, not the compiled module
+    r = subprocess.run([sys.executable, "-m", "mypy", "--ignore-missing-imports",
+                        "--cache-dir", str(tmp_path / "cache"), "--config-file", os.devnull,
+                        *files], env=env, cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr

@@ -5,6 +5,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -24,8 +25,9 @@ namespace py = pybind11;
 ///              allow_empty), or a NaN/infinite sample (its channel and index are named).
 class Signal {
  public:
+  static constexpr std::size_t kMaxChannels = 64;
   Signal(const py::handle& obj, const char* what, bool allow_empty = false,
-         std::size_t max_channels = 64);
+         std::size_t max_channels = kMaxChannels);
 
   [[nodiscard]] std::size_t channels() const noexcept { return rows_.size(); }
   [[nodiscard]] std::size_t frames() const noexcept { return frames_; }
@@ -37,7 +39,13 @@ class Signal {
 
  private:
   py::array keep_;  // the array the rows point into (the caller's, or the converted copy)
-  std::vector<const float*> rows_;
+  struct Rows {  // inline, not a vector: no allocation per block on the streaming paths
+    std::array<const float*, kMaxChannels> p{};
+    std::size_t n = 0;
+    [[nodiscard]] std::size_t size() const noexcept { return n; }
+    const float*& operator[](std::size_t i) noexcept { return p[i]; }
+    const float* operator[](std::size_t i) const noexcept { return p[i]; }
+  } rows_;
   std::size_t frames_ = 0;
 };
 

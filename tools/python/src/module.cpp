@@ -2,6 +2,8 @@
 // motion) and `hearing` for tools' hearing pipeline. C++ exceptions become Python ones with the
 // C++ message: std::invalid_argument -> ValueError, audio::FileError -> argonaut.audio.FileError
 // (a RuntimeError), anything else -> RuntimeError (pybind11's standard translation).
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -25,6 +27,7 @@ Signal::Signal(const py::handle& obj, const char* what, bool allow_empty,
                           "got " + std::to_string(arr.ndim()) + " dimensions");
   const std::size_t channels = arr.ndim() == 1 ? 1 : static_cast<std::size_t>(arr.shape(0));
   frames_ = static_cast<std::size_t>(arr.shape(arr.ndim() - 1));
+  max_channels = std::min(max_channels, kMaxChannels);
   if (channels == 0 || channels > max_channels)
     throw py::value_error(std::string(what) + ": " + std::to_string(channels) +
                           " channels (1 to " + std::to_string(max_channels) + " allowed)");
@@ -39,19 +42,28 @@ Signal::Signal(const py::handle& obj, const char* what, bool allow_empty,
   if (!keep_) throw py::error_already_set();
   const auto* base = static_cast<const char*>(keep_.data());
   const py::ssize_t row_stride = keep_.ndim() == 2 ? keep_.strides(0) : 0;
-  rows_.resize(channels);
+  rows_.n = channels;
   for (std::size_t c = 0; c < channels; ++c)
     rows_[c] = reinterpret_cast<const float*>(base + static_cast<py::ssize_t>(c) * row_stride);
-  for (std::size_t c = 0; c < channels; ++c)
+  // NaN and infinity have every exponent bit set: an integer test the compiler vectorises (a
+  // 256-sample block costs tens of nanoseconds); the second pass only names the culprit.
+  for (std::size_t c = 0; c < channels; ++c) {
+    const float* x = rows_[c];
+    std::uint32_t non_finite = 0;
     for (std::size_t i = 0; i < frames_; ++i)
-      if (!std::isfinite(rows_[c][i]))
+      non_finite |= static_cast<std::uint32_t>(
+          (std::bit_cast<std::uint32_t>(x[i]) & 0x7f800000u) == 0x7f800000u);
+    if (non_finite == 0) continue;
+    for (std::size_t i = 0; i < frames_; ++i)
+      if (!std::isfinite(x[i]))
         throw py::value_error(std::string(what) + ": sample " + std::to_string(i) +
                               " of channel " + std::to_string(c) + " is NaN or infinite");
+  }
 }
 
 audio::BlockView Signal::view(double rate_hz, std::int64_t first_frame) const {
   audio::BlockView v;
-  v.channel = std::span<const float* const>(rows_.data(), rows_.size());
+  v.channel = std::span<const float* const>(rows_.p.data(), rows_.n);
   v.frames = frames_;
   v.sample_rate_hz = rate_hz;
   v.first_frame = first_frame;
