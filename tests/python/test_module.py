@@ -76,3 +76,25 @@ def test_examples_type_check_against_the_stubs(tmp_path):
                         "--cache-dir", str(tmp_path / "cache"), "--config-file", os.devnull,
                         *files], env=env, cwd=tmp_path, capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_cmake_install_puts_the_module_where_debians_python_finds_it(tmp_path):
+    # `cmake --install` of the build tree (needs the whole build, as tools/test.sh makes it):
+    # the module and its stubs land in <prefix>/lib/python3.X/dist-packages, the folder Debian's
+    # python3 searches for the prefix /usr/local.
+    prefix = tmp_path / "prefix"
+    r = subprocess.run([env_path("ARGONAUT_PY_CMAKE"), "--install", env_path("ARGONAUT_PY_BUILD"),
+                        "--prefix", str(prefix)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    site = prefix / "lib" / f"python{sys.version_info.major}.{sys.version_info.minor}" / "dist-packages"
+    assert (site / "argonaut-stubs" / "phonemes.pyi").is_file()
+    env = dict(os.environ, PYTHONPATH=str(site))
+    code = "import argonaut, sys; from argonaut import phonemes; " \
+           "print(argonaut.__file__); print(phonemes.decode(phonemes.synthesize('x'), 48000)[0].text)"
+    r = subprocess.run(["/usr/bin/python3", "-c", code], env=env, cwd=tmp_path,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    where, text = r.stdout.split()
+    assert where.startswith(str(site)) and text == "x"
+    if str(site).replace(str(prefix), "/usr/local") not in sys.path:
+        raise AssertionError("Debian's python3 does not search /usr/local/lib/python3.X/dist-packages")
