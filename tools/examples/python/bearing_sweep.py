@@ -54,6 +54,7 @@ def main() -> int:
     ax.set_ylabel("estimated azimuth (deg)")
     ax.set_title("Bearing sweep: 4-mic square, RT60 0.2 s, 20 dB")
     ax.legend()
+    fig.tight_layout()
     fig.savefig(args.png, dpi=80)
     print(f"wrote {args.png}: {len(truth)} bearings")
     return 0 if truth else 1
