@@ -57,6 +57,10 @@ py::array_t<float> to_numpy(const audio::Buffer& b, bool squeeze = false);
 /// A 1-D float64 array owning `v`.
 py::array_t<double> to_numpy(std::vector<double>&& v);
 
+/// Streaming pushes of at least this many frames release the GIL while C++ works (a long block
+/// is milliseconds of work); shorter ones keep it, as releasing costs more than they take.
+inline constexpr std::size_t kReleaseGilFrames = 16384;
+
 /// Refuses a rate that is not finite and > 0 (ValueError naming `what`).
 double check_rate(double rate_hz, const char* what = "rate");
 

@@ -81,7 +81,13 @@ class PyLocator {
     sink_.got.clear();
     if (s.frames() == 0) return {};
     sink_.got.reserve(s.frames() / est_->config().hop_samples + 2);
-    const std::error_code ec = est_->process(s.view(rate_hz_, next_frame_), sink_);
+    std::error_code ec;
+    if (s.frames() >= kReleaseGilFrames) {
+      py::gil_scoped_release nogil;
+      ec = est_->process(s.view(rate_hz_, next_frame_), sink_);
+    } else {
+      ec = est_->process(s.view(rate_hz_, next_frame_), sink_);
+    }
     if (ec) throw py::value_error("block: " + ec.message());
     next_frame_ += static_cast<std::int64_t>(s.frames());
     return sink_.got;

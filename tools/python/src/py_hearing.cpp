@@ -50,7 +50,12 @@ class PyHearing {
     const Signal s(block, "block", /*allow_empty=*/true, direction::kMaxMics);
     got_.clear();
     if (s.frames() == 0) return {};
-    pipeline_->process(s.view(rate_hz_, pipeline_->stream_end_frame()));
+    if (s.frames() >= kReleaseGilFrames) {
+      py::gil_scoped_release nogil;  // on_heard fills a C++ vector only
+      pipeline_->process(s.view(rate_hz_, pipeline_->stream_end_frame()));
+    } else {
+      pipeline_->process(s.view(rate_hz_, pipeline_->stream_end_frame()));
+    }
     return std::move(got_);
   }
   std::vector<PyHeard> flush() {

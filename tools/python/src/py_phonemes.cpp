@@ -73,7 +73,12 @@ class PyReceiver {
                             " channels, the receiver listens to channel " +
                             std::to_string(channel_));
     sink_.frames.clear();
-    rx_->process(s.view(rate_hz_, next_frame_), sink_);
+    if (s.frames() >= kReleaseGilFrames) {
+      py::gil_scoped_release nogil;  // the sink is plain C++: no Python object is touched
+      rx_->process(s.view(rate_hz_, next_frame_), sink_);
+    } else {
+      rx_->process(s.view(rate_hz_, next_frame_), sink_);
+    }
     next_frame_ += static_cast<std::int64_t>(s.frames());
     return frames();
   }
