@@ -21,7 +21,11 @@ def test_geometry_from_lists_json_and_file(tmp_path):
     path.write_text(g.to_json())
     again = direction.ArrayGeometry.from_json_file(str(path))
     np.testing.assert_allclose(again.mics, g.mics, atol=1e-9)
-    with pytest.raises(ValueError, match="fewer than 2|at least 2|2 "):
+    from_array = direction.ArrayGeometry(np.array([[0.1, 0, 0], [0, 0.1, 0], [-0.1, 0, 0]]))
+    assert len(from_array) == 3 and not from_array.is_linear
+    with pytest.raises(ValueError, match="numbers"):
+        direction.ArrayGeometry([("a", "b")])
+    with pytest.raises(ValueError, match="2 to 16 microphones"):
         direction.ArrayGeometry([(0, 0, 0)])
     with pytest.raises(ValueError):
         direction.ArrayGeometry.from_json("{not json")

@@ -23,7 +23,11 @@ inline audio::Vec3 to_vec3(const pybind11::handle& obj, const std::string& what)
                           std::to_string(seq.size()) + " values");
   double v[3] = {0, 0, 0};
   for (std::size_t i = 0; i < seq.size(); ++i) {
-    v[i] = seq[i].cast<double>();
+    try {
+      v[i] = seq[i].cast<double>();
+    } catch (const py::cast_error&) {
+      throw py::value_error(what + ": coordinates must be numbers (metres)");
+    }
     if (!std::isfinite(v[i])) throw py::value_error(what + ": coordinates must be finite");
   }
   return {v[0], v[1], v[2]};
