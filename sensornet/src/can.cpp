@@ -285,7 +285,7 @@ CanLink::~CanLink() {
 }
 
 PushResult CanLink::push(std::span<const std::byte> frame) noexcept {
-  if (frame.size() > kMaxFrameBytes || frame.size() < kHeaderBytes + kCrcBytes) {
+  if (frame.size() > kMaxFrameBytes || frame.size() < kMinFrameBytes) {
     ++counters_.oversize;
     return PushResult::rejected;
   }
@@ -295,13 +295,17 @@ PushResult CanLink::push(std::span<const std::byte> frame) noexcept {
     ++counters_.tx_would_block;
     return PushResult::try_again_later;
   }
-  const auto kind = static_cast<Kind>(std::to_integer<std::uint8_t>(frame[1]));
+  FrameView view;
+  if (decode_frame(frame, view)) {  // the identifier needs kind and subject from the header
+    ++counters_.framing_errors;
+    return PushResult::rejected;
+  }
+  const Kind kind = view.header.kind;
   CanId id;
   id.node = config_.node;
   if (kind == Kind::data) {
     id.priority = config_.priority;
-    id.type = static_cast<std::uint16_t>(std::to_integer<unsigned>(frame[12]) |
-                                         (std::to_integer<unsigned>(frame[13]) << 8));
+    id.type = view.header.subject;
   } else {
     id.priority = kind == Kind::ack ? 2 : 6;
     id.type = static_cast<std::uint16_t>(0xFF00u | static_cast<unsigned>(kind));

@@ -2,6 +2,7 @@
 #include <array>
 #include <charconv>
 #include <cstring>
+#include <optional>
 
 #include "argonaut/sensornet/cobs.hpp"
 #include "argonaut/sensornet/crc.hpp"
@@ -32,7 +33,7 @@ class Category final : public std::error_category {
       case errc::bad_crc:
         return "CRC mismatch";
       case errc::bad_version:
-        return "unknown wire-format version";
+        return "unknown wire-format version (this build speaks frame v2; v1 frames are refused)";
       case errc::bad_config:
         return "bad configuration";
       case errc::timeout:
@@ -162,51 +163,141 @@ std::size_t cobs_decode(std::span<const std::byte> in, std::span<std::byte> out)
   return o;
 }
 
+namespace {
+// Frame v2 bits (frame.hpp).
+constexpr unsigned kV2 = 0x80, kExt = 0x40, kDst = 0x20, kAck = 0x10, kWide = 0x08;
+constexpr unsigned kHasHops = 0x08, kHasAge = 0x04, kHasBoot = 0x02, kLong = 0x01;
+
+bool short_address(Address a) noexcept {
+  return !a.is_broadcast() && a.depth() <= 1;
+}
+}  // namespace
+
 std::size_t encode_frame(const FrameHeader& h, std::span<const std::byte> payload,
                          std::span<std::byte> out) noexcept {
-  if (payload.size() > kMaxPayloadBytes) return 0;
-  const std::size_t n = kHeaderBytes + payload.size() + kCrcBytes;
+  if (payload.size() > kMaxPayloadBytes || h.src.is_broadcast()) return 0;
+  const auto kind = static_cast<unsigned>(h.kind);
+  if (kind < 1 || kind > 7) return 0;
+  const bool has_dst = !h.dst.is_broadcast();
+  const bool is_long = !short_address(h.src) || (has_dst && !short_address(h.dst));
+  const bool wide = h.subject > 0xFF;
+  unsigned ext = 0;
+  if (h.hops) ext |= kHasHops;
+  if (h.age_us) ext |= kHasAge;
+  if (h.boot) ext |= kHasBoot;
+  if (is_long) ext |= kLong;
+  const bool has_ext = ext != 0;
+  const std::size_t header = 3 + (has_ext ? 1 : 0) + (is_long ? 4 : 1) * (has_dst ? 2 : 1) +
+                             (wide ? 2 : 1) + (h.hops ? 1 : 0) + (h.age_us ? 4 : 0) +
+                             (h.boot ? 4 : 0);
+  const std::size_t n = header + payload.size() + kCrcBytes;
   if (out.size() < n) return 0;
   std::byte* p = out.data();
-  p[0] = static_cast<std::byte>(kFrameVersion);
-  p[1] = static_cast<std::byte>(h.kind);
-  p[2] = static_cast<std::byte>(h.flags);
-  p[3] = static_cast<std::byte>(h.hops);
-  put32(p + 4, h.src.value);
-  put32(p + 8, h.dst.value);
-  put16(p + 12, h.subject);
-  put16(p + 14, h.seq);
-  put32(p + 16, h.age_us);
-  if (!payload.empty()) std::memcpy(p + kHeaderBytes, payload.data(), payload.size());
-  put32(p + kHeaderBytes + payload.size(),
-        crc32c(std::span<const std::byte>(p, kHeaderBytes + payload.size())));
+  p[0] = static_cast<std::byte>(kV2 | (has_ext ? kExt : 0u) | (has_dst ? kDst : 0u) |
+                                ((h.flags & kFlagAckRequested) ? kAck : 0u) |
+                                (wide ? kWide : 0u) | kind);
+  put16(p + 1, h.seq);
+  std::size_t o = 3;
+  if (has_ext) p[o++] = static_cast<std::byte>(ext);
+  auto put_address = [&](Address a) {
+    if (is_long) {
+      put32(p + o, a.value);
+      o += 4;
+    } else {
+      p[o++] = static_cast<std::byte>(a.level(0));
+    }
+  };
+  put_address(h.src);
+  if (has_dst) put_address(h.dst);
+  if (wide) {
+    put16(p + o, h.subject);
+    o += 2;
+  } else {
+    p[o++] = static_cast<std::byte>(h.subject);
+  }
+  if (h.hops) p[o++] = static_cast<std::byte>(h.hops);
+  if (h.age_us) {
+    put32(p + o, h.age_us);
+    o += 4;
+  }
+  if (h.boot) {
+    put32(p + o, h.boot);
+    o += 4;
+  }
+  if (!payload.empty()) std::memcpy(p + o, payload.data(), payload.size());
+  o += payload.size();
+  put32(p + o, crc32c(std::span<const std::byte>(p, o)));
   return n;
 }
 
 std::error_code decode_frame(std::span<const std::byte> f, FrameView& out) noexcept {
-  if (f.size() < kHeaderBytes + kCrcBytes || f.size() > kMaxFrameBytes) return errc::bad_frame;
+  if (f.size() < kMinFrameBytes || f.size() > kMaxFrameBytes) return errc::bad_frame;
   const std::size_t body = f.size() - kCrcBytes;
   if (crc32c(f.first(body)) != get32(f.data() + body)) return errc::bad_crc;
-  if (std::to_integer<std::uint8_t>(f[0]) != kFrameVersion) return errc::bad_version;
-  const auto kind = std::to_integer<std::uint8_t>(f[1]);
+  const auto b0 = std::to_integer<unsigned>(f[0]);
+  if (!(b0 & kV2)) return errc::bad_version;  // 0x01: frame v1; anything else: unknown
+  const std::byte* p = f.data();
+  std::size_t o = 3;
+  unsigned ext = 0;
+  if (b0 & kExt) {
+    ext = std::to_integer<unsigned>(p[o++]);
+    if (ext == 0 || (ext & 0xF0u)) return errc::bad_frame;  // reserved bits, or an empty ext
+  }
+  const bool has_dst = b0 & kDst, is_long = ext & kLong, wide = b0 & kWide;
+  const std::size_t header = o + (is_long ? 4 : 1) * (has_dst ? 2 : 1) + (wide ? 2 : 1) +
+                             ((ext & kHasHops) ? 1 : 0) + ((ext & kHasAge) ? 4 : 0) +
+                             ((ext & kHasBoot) ? 4 : 0);
+  if (header > body) return errc::bad_frame;
+  const unsigned kind = b0 & 7u;
   if (kind < 1 || kind > 7) return errc::bad_frame;
-  out.header.kind = static_cast<Kind>(kind);
-  out.header.flags = std::to_integer<std::uint8_t>(f[2]);
-  out.header.hops = std::to_integer<std::uint8_t>(f[3]);
-  out.header.src.value = get32(f.data() + 4);
-  out.header.dst.value = get32(f.data() + 8);
-  out.header.subject = get16(f.data() + 12);
-  out.header.seq = get16(f.data() + 14);
-  out.header.age_us = get32(f.data() + 16);
-  out.payload = f.subspan(kHeaderBytes, body - kHeaderBytes);
+  FrameHeader& h = out.header;
+  h = FrameHeader{};
+  h.kind = static_cast<Kind>(kind);
+  h.flags = (b0 & kAck) ? kFlagAckRequested : 0;
+  h.seq = get16(p + 1);
+  auto get_address = [&]() -> std::optional<Address> {
+    if (is_long) {
+      const Address a{get32(p + o)};
+      o += 4;
+      return a;
+    }
+    const auto level = std::to_integer<std::uint8_t>(p[o++]);
+    if (level == 0xFF) return std::nullopt;
+    return level == 0 ? Address{0} : Address::node(level);
+  };
+  const auto src = get_address();
+  if (!src || src->is_broadcast()) return errc::bad_frame;
+  h.src = *src;
+  if (has_dst) {
+    const auto dst = get_address();
+    if (!dst) return errc::bad_frame;
+    h.dst = *dst;
+  }
+  if (wide) {
+    h.subject = get16(p + o);
+    o += 2;
+  } else {
+    h.subject = std::to_integer<std::uint8_t>(p[o++]);
+  }
+  if (ext & kHasHops) h.hops = std::to_integer<std::uint8_t>(p[o++]);
+  if (ext & kHasAge) {
+    h.age_us = get32(p + o);
+    o += 4;
+  }
+  if (ext & kHasBoot) {
+    h.boot = get32(p + o);
+    o += 4;
+    if ((h.boot & kBootIdMask) == 0) return errc::bad_frame;
+  }
+  out.payload = f.subspan(o, body - o);
   return {};
 }
 
-void set_hops(std::span<std::byte> f, std::uint8_t hops) noexcept {
-  if (f.size() < kHeaderBytes + kCrcBytes) return;
-  f[3] = static_cast<std::byte>(hops);
-  const std::size_t body = f.size() - kCrcBytes;
-  put32(f.data() + body, crc32c(f.first(body)));
+std::size_t encode_with_hops(const FrameView& frame, std::uint8_t hops,
+                             std::span<std::byte> out) noexcept {
+  FrameHeader h = frame.header;
+  h.hops = hops;
+  return encode_frame(h, frame.payload, out);
 }
 
 bool check_frame(std::span<const std::byte> frame, LinkCounters& c) noexcept {
@@ -215,6 +306,8 @@ bool check_frame(std::span<const std::byte> frame, LinkCounters& c) noexcept {
   if (!ec) return true;
   if (ec == errc::bad_crc)
     ++c.crc_errors;
+  else if (ec == errc::bad_version)
+    ++c.version_errors;
   else
     ++c.framing_errors;
   return false;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <random>
 #include <stdexcept>
 
 #include "argonaut/sensornet/errc.hpp"
@@ -9,8 +10,14 @@
 namespace argonaut::sensornet {
 
 namespace {
-constexpr std::size_t kMaxSources = 64;
 constexpr std::uint16_t kWindow = 1024;
+
+std::uint32_t draw_boot_id() {
+  std::random_device rd;
+  std::uint32_t id = 0;
+  while (id == 0) id = static_cast<std::uint32_t>(rd()) & kBootIdMask;
+  return id;
+}
 
 std::uint32_t age_us(Clock::time_point now, Clock::time_point t) {
   const auto us = std::chrono::duration_cast<std::chrono::microseconds>(now - t).count();
@@ -24,11 +31,18 @@ Node::Node(boost::asio::io_context& io, const NodeConfig& config)
       clock_(config.clock ? config.clock : &steady_time()),
       timer_(io),
       pending_(config.max_pending),
-      sources_(kMaxSources) {
+      sources_(config.max_sources) {
   if (config.address.is_broadcast())
     throw std::invalid_argument("Node: address must not be broadcast (*)");
   if (config.max_pending == 0) throw std::invalid_argument("Node: max_pending must be >= 1");
   if (config.tick.count() < 0) throw std::invalid_argument("Node: tick must be >= 0");
+  if (config.max_sources == 0) throw std::invalid_argument("Node: max_sources must be >= 1");
+  if (config.boot_id > kBootIdMask)
+    throw std::invalid_argument("Node: boot_id must be 0 (random) or 1..0x7FFFFFFF");
+  if (config.boot_announce.count() < 0 || config.dedup_horizon.count() < 0)
+    throw std::invalid_argument("Node: boot_announce and dedup_horizon must be >= 0");
+  boot_id_ = config.boot_id ? config.boot_id : draw_boot_id();
+  announce_until_ = clock_->now() + config.boot_announce;
 }
 
 Node::~Node() {
@@ -52,6 +66,7 @@ void Node::start() {
   if (running_) return;
   running_ = true;
   next_heartbeat_ = clock_->now();
+  announce_until_ = std::max(announce_until_, next_heartbeat_ + config_.boot_announce);
   if (config_.tick.count() > 0) schedule_tick();
 }
 
@@ -72,6 +87,12 @@ Link* Node::route(Address dst) const noexcept {
     if (s.used && s.addr == dst && s.alive && s.link && s.link->state() == LinkState::up)
       return s.link;
   return nullptr;
+}
+
+std::uint32_t Node::boot_field(Clock::time_point now, bool always) const noexcept {
+  const bool fresh = now < announce_until_;
+  if (!always && !fresh) return 0;
+  return boot_id_ | (fresh ? kBootNew : 0u);
 }
 
 std::error_code Node::send(const FrameHeader& h, std::span<const std::byte> payload,
@@ -102,6 +123,7 @@ std::error_code Node::publish(std::uint16_t subject, std::span<const std::byte> 
   h.dst = o.dst;
   h.subject = subject;
   h.age_us = age_us(now, t);
+  h.boot = boot_field(now, o.reliable);
   Pending* slot = nullptr;
   if (o.reliable) {
     for (auto& p : pending_)
@@ -141,23 +163,51 @@ std::error_code Node::publish(std::uint16_t subject, std::span<const std::byte> 
   return {};
 }
 
-Node::Source* Node::source(Address a) noexcept {
+Node::Source* Node::source(Address a, Clock::time_point now) noexcept {
+  // Eviction policy (docs/SENSORNET.md "Duplicates"): a free entry first, else the entry of the
+  // source heard least recently, but only if it has been silent for dedup_horizon (no copy of
+  // its frames can still arrive); else none: the caller refuses the frame and counts it.
   Source* free_slot = nullptr;
-  Source* oldest = &sources_[0];
+  Source* oldest = nullptr;
   for (auto& s : sources_) {
     if (s.used && s.addr == a) return &s;
-    if (!s.used && !free_slot) free_slot = &s;
-    if (s.used && s.last_heard < oldest->last_heard) oldest = &s;
+    if (!s.used) {
+      if (!free_slot) free_slot = &s;
+    } else if (!oldest || s.last_heard < oldest->last_heard) {
+      oldest = &s;
+    }
   }
-  Source* s = free_slot ? free_slot : oldest;
+  Source* s = free_slot;
+  if (!s) {
+    if (!oldest || now - oldest->last_heard < config_.dedup_horizon) {
+      ++counters_.sources_full;
+      return nullptr;
+    }
+    if (oldest->alive && on_peer_) on_peer_(oldest->addr, false);
+    ++counters_.source_evictions;
+    s = oldest;
+  }
   *s = Source{};
   s->used = true;
   s->addr = a;
-  s->highest = 0;
-  s->window.fill(0);
-  s->alive = false;
-  s->link = nullptr;
   return s;
+}
+
+void Node::note_boot(Source& s, std::uint32_t boot, bool was_alive) noexcept {
+  if (boot == 0) return;
+  const std::uint32_t id = boot & kBootIdMask;
+  const bool heard_before = s.window != decltype(s.window){};
+  bool restart = false;
+  if (s.boot != 0)
+    restart = s.boot != id;
+  else  // the window was built from frames without a boot id: which boot were they from?
+    restart = heard_before && ((boot & kBootNew) || !was_alive);
+  if (restart) {
+    s.window.fill(0);  // the next frame starts a new window
+    s.highest = 0;
+    ++counters_.restarts;
+  }
+  s.boot = id;
 }
 
 bool Node::is_duplicate(Source& s, std::uint16_t seq) noexcept {
@@ -208,9 +258,12 @@ void Node::handle_frame(Link& link, std::span<const std::byte> frame) {
   const FrameHeader& h = v.header;
   if (h.src == config_.address) return;  // our own frame echoed on a shared bus
   const Clock::time_point now = clock_->now();
-  Source* s = source(h.src);
+  Source* s = source(h.src, now);
+  if (!s) return;  // table full of sources heard within the horizon: refused, counted
+  const bool was_alive = s->alive;
   s->last_heard = now;
   s->link = &link;
+  if (h.kind == Kind::data || h.kind == Kind::heartbeat) note_boot(*s, h.boot, was_alive);
   if (!s->alive) {
     s->alive = true;
     if (on_peer_) on_peer_(h.src, true);
@@ -230,6 +283,7 @@ void Node::handle_frame(Link& link, std::span<const std::byte> frame) {
         a.dst = h.src;
         a.subject = h.subject;
         a.seq = h.seq;
+        a.boot = h.boot & kBootIdMask;  // echoed: the sender matches it against its own boot
         if (!send(a, {}, &link)) ++counters_.acks_tx;
       }
       if (is_duplicate(*s, h.seq)) {
@@ -263,6 +317,10 @@ void Node::handle_frame(Link& link, std::span<const std::byte> frame) {
     }
     case Kind::ack:
       ++counters_.acks_rx;
+      if ((h.boot & kBootIdMask) != boot_id_) {  // for a previous boot of ours (or no boot)
+        ++counters_.stale_acks;
+        break;
+      }
       for (auto& p : pending_)
         if (p.used && p.seq == h.seq && p.dst == h.src) {
           p.used = false;
@@ -271,6 +329,10 @@ void Node::handle_frame(Link& link, std::span<const std::byte> frame) {
         }
       break;
     case Kind::cut: {
+      if (h.boot != 0 && (h.boot & kBootIdMask) != boot_id_) {
+        ++counters_.stale_acks;
+        break;
+      }
       ++counters_.cut_notices;
       ++link.counters().cut_frames;
       // The payload of a cut notice is the original destination (u32 LE).
@@ -358,6 +420,7 @@ void Node::poll(Clock::time_point now) {
       h.subject = p.subject;
       h.seq = p.seq;
       h.age_us = age_us(now, p.event_time);
+      h.boot = boot_field(now, true);
       p.link = route(p.dst);
       (void)send(h, {p.payload.data(), p.payload_len}, p.link);
       ++counters_.retries;
@@ -375,6 +438,7 @@ void Node::poll(Clock::time_point now) {
     h.src = config_.address;
     h.dst = kBroadcast;
     h.seq = 0;
+    h.boot = boot_field(now, true);
     (void)send(h, {}, nullptr);
   }
   for (auto& s : sources_) {

@@ -50,14 +50,15 @@ void Hub::cut(Link* from, const FrameHeader& h) {
   c.dst = h.src;
   c.subject = h.subject;
   c.seq = h.seq;
+  c.boot = h.boot & kBootIdMask;  // echoed: a notice for a previous boot is ignored by the source
   std::array<std::byte, 4> p{};
   for (int i = 0; i < 4; ++i)
     p[static_cast<std::size_t>(i)] = static_cast<std::byte>((h.dst.value >> (8 * i)) & 0xFF);
-  std::array<std::byte, kHeaderBytes + 4 + kCrcBytes> f{};
+  std::array<std::byte, kMaxHeaderBytes + 4 + kCrcBytes> f{};
   const std::size_t n = encode_frame(c, p, f);
   Link* back = route(h.src);
   if (!back || back->state() != LinkState::up) back = from;
-  (void)back->push({f.data(), n});
+  if (back->push({f.data(), n}) != PushResult::accepted) ++counters_.notices_lost;
 }
 
 void Hub::on_frame(Link* from, std::span<const std::byte> frame) {
@@ -70,14 +71,22 @@ void Hub::on_frame(Link* from, std::span<const std::byte> frame) {
     ++counters_.hop_limit;
     return;
   }
-  std::memcpy(buf_.data(), frame.data(), frame.size());
-  const std::span<std::byte> f(buf_.data(), frame.size());
-  set_hops(f, static_cast<std::uint8_t>(v.header.hops + 1));
+  const std::size_t len = encode_with_hops(v, static_cast<std::uint8_t>(v.header.hops + 1), buf_);
+  if (len == 0) {  // cannot happen for a decoded frame; counted, never silent
+    ++counters_.bad_frames;
+    return;
+  }
+  const std::span<const std::byte> f(buf_.data(), len);
   const Address dst = v.header.dst;
   if (dst.is_broadcast()) {
     ++counters_.broadcast;
-    for (Link* p : ports_)
-      if (p != from && p->state() == LinkState::up) (void)p->push(f);
+    for (Link* p : ports_) {
+      if (p == from) continue;
+      if (p->state() != LinkState::up || p->push(f) != PushResult::accepted) {
+        ++counters_.broadcast_dropped;  // a flood: the copy for this port is lost, counted
+        ++p->counters().cut_frames;
+      }
+    }
     return;
   }
   Link* to = route(dst);

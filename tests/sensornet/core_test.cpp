@@ -71,7 +71,8 @@ TEST(Frame, RoundTripAndEveryBitFlipDetected) {
   h.age_us = 123456;
   std::array<std::byte, kMaxFrameBytes> buf{};
   const std::size_t n = encode_frame(h, bytes("hello bearings"), buf);
-  ASSERT_EQ(n, kHeaderBytes + 14 + kCrcBytes);
+  // v2 long form: byte 0, seq (2), ext, src (4), dst (4), subject (2), hops, age (4) = 19.
+  ASSERT_EQ(n, 19 + 14 + kCrcBytes);
   FrameView v;
   ASSERT_FALSE(decode_frame({buf.data(), n}, v));
   EXPECT_EQ(v.header.src, h.src);
@@ -88,13 +89,92 @@ TEST(Frame, RoundTripAndEveryBitFlipDetected) {
     ASSERT_TRUE(decode_frame({copy.data(), n}, v)) << "bit " << bit;
   }
   for (std::size_t len = 0; len < n; ++len) ASSERT_TRUE(decode_frame({buf.data(), len}, v));
-  // Version byte is checked (after the CRC): a future version is refused explicitly.
-  auto v2 = buf;
-  v2[0] = std::byte{2};
-  set_hops({v2.data(), n}, 2);
-  EXPECT_EQ(decode_frame({v2.data(), n}, v), errc::bad_version);
+  // Version is checked (after the CRC): byte 0 without bit 7 is another version, refused.
+  auto other = buf;
+  other[0] = std::byte{2};
+  const std::uint32_t crc = crc32c({other.data(), n - kCrcBytes});
+  for (int i = 0; i < 4; ++i)
+    other[n - kCrcBytes + static_cast<std::size_t>(i)] = static_cast<std::byte>(crc >> (8 * i));
+  EXPECT_EQ(decode_frame({other.data(), n}, v), errc::bad_version);
   std::vector<std::byte> big(kMaxPayloadBytes + 1);
   EXPECT_EQ(encode_frame(h, big, buf), 0u);
+}
+
+// A frame v1 (20-byte header, byte 0 = 1) as a v1 peer sends it: refused with bad_version and
+// counted in version_errors, never taken for a v2 frame.
+TEST(Frame, V1FramesAreRefusedWithAVersionErrorAndCounted) {
+  std::array<std::byte, 20 + 3 + 4> v1{};
+  v1[0] = std::byte{1};   // version 1
+  v1[1] = std::byte{1};   // kind data
+  v1[4 + 3] = std::byte{2};  // src 2 (u32 LE 0x02000000)
+  for (int i = 8; i < 12; ++i) v1[static_cast<std::size_t>(i)] = std::byte{0xFF};  // broadcast
+  v1[12] = std::byte{7};  // subject
+  v1[20] = std::byte{'a'};
+  const std::uint32_t crc = crc32c({v1.data(), 23});
+  for (int i = 0; i < 4; ++i) v1[23 + static_cast<std::size_t>(i)] = static_cast<std::byte>(crc >> (8 * i));
+  FrameView v;
+  EXPECT_EQ(decode_frame(v1, v), errc::bad_version);
+  EXPECT_NE(make_error_code(errc::bad_version).message().find("v1"), std::string::npos);
+  LinkCounters c;
+  EXPECT_FALSE(check_frame(v1, c));
+  EXPECT_EQ(c.version_errors, 1u);
+  EXPECT_EQ(c.framing_errors, 0u);
+  EXPECT_EQ(c.crc_errors, 0u);
+}
+
+// The compact header: what is common costs nothing. Sizes are the format's, byte by byte.
+TEST(Frame, CompactHeaderSizesAndOptionalFieldsRoundTrip) {
+  std::array<std::byte, kMaxFrameBytes> buf{};
+  const std::vector<std::byte> payload(32, std::byte{0x5A});
+  FrameHeader h;
+  h.src = Address::node(2);
+  h.subject = 7;
+  h.seq = 0xABCD;
+  // Broadcast event, depth-1 source, subject < 256: 5 header bytes.
+  EXPECT_EQ(encode_frame(h, payload, buf), 5u + 32u + kCrcBytes);
+  // On a byte stream: + 1 COBS overhead byte + 1 delimiter = 43 bytes, 32/43 = 74.4 %.
+  h.subject = 0x0201;  // a 16-bit subject (the robot's) costs one more byte
+  EXPECT_EQ(encode_frame(h, payload, buf), 6u + 32u + kCrcBytes);
+  h.dst = Address::node(9);  // unicast: one destination byte
+  EXPECT_EQ(encode_frame(h, payload, buf), 7u + 32u + kCrcBytes);
+  h.flags = kFlagAckRequested;
+  h.boot = 0x12345678u | kBootNew;  // ext byte + 4
+  const std::size_t n = encode_frame(h, payload, buf);
+  ASSERT_EQ(n, 12u + 32u + kCrcBytes);
+  FrameView v;
+  ASSERT_FALSE(decode_frame({buf.data(), n}, v));
+  EXPECT_EQ(v.header.boot, 0x12345678u | kBootNew);
+  EXPECT_EQ(v.header.flags, kFlagAckRequested);
+  EXPECT_EQ(v.header.dst, Address::node(9));
+  EXPECT_EQ(v.header.src, Address::node(2));
+  EXPECT_EQ(v.header.seq, 0xABCD);
+  EXPECT_EQ(v.header.subject, 0x0201);
+  EXPECT_EQ(v.payload.size(), 32u);
+  // Root as source and destination is a short address (0).
+  FrameHeader r;
+  r.kind = Kind::heartbeat;
+  r.src = Address{0};
+  r.dst = Address{0};
+  const std::size_t m = encode_frame(r, {}, buf);
+  ASSERT_FALSE(decode_frame({buf.data(), m}, v));
+  EXPECT_EQ(v.header.kind, Kind::heartbeat);
+  EXPECT_EQ(v.header.src, Address{0});
+  EXPECT_EQ(v.header.dst, Address{0});
+  // A hub adds the hop count: the frame grows by the ext byte and the hops byte.
+  FrameView d;
+  h = FrameHeader{};
+  h.src = Address::node(2);
+  const std::size_t k = encode_frame(h, payload, buf);
+  ASSERT_FALSE(decode_frame({buf.data(), k}, d));
+  std::array<std::byte, kMaxFrameBytes> fwd{};
+  const std::size_t k2 = encode_with_hops(d, 3, fwd);
+  EXPECT_EQ(k2, k + 2);
+  ASSERT_FALSE(decode_frame({fwd.data(), k2}, v));
+  EXPECT_EQ(v.header.hops, 3);
+  // A boot field of 0 (with or without kBootNew) is malformed.
+  h.boot = kBootNew;
+  const std::size_t z = encode_frame(h, payload, buf);
+  EXPECT_EQ(decode_frame({buf.data(), z}, v), errc::bad_frame);
 }
 
 TEST(Address, ParseAndRelations) {

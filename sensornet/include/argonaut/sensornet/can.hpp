@@ -4,7 +4,7 @@
 // 23..8 message type (the subject for data frames; 0xFF00 | kind for ack, heartbeat, poll, cut),
 // 7..0 source node (the leaf byte of the sender's address). Distinct nodes never send the same
 // identifier, as CAN arbitration requires.
-// Segmentation: every CAN frame carries a tail byte first, then up to 7 bytes of the frame v1
+// Segmentation: every CAN frame carries a tail byte first, then up to 7 bytes of the frame v2
 // (frame.hpp, with its own CRC-32C): tail = SOT (bit 7) | EOT (bit 6) | toggle (bit 5, 1 on
 // the first segment, alternating) | transfer id (bits 4..0, per sender, mod 32). Receivers
 // reassemble per source node and drop (and count) any out-of-order, missing or stray segment.

@@ -1,17 +1,17 @@
-// The generic sensornet frame (wire format version 1), carried unchanged by every medium:
+// The generic sensornet frame (wire format version 2), carried unchanged by every medium:
 // COBS-delimited on byte streams (serial, TCP), segmented on CAN, copied on loopback.
-// Byte layout (all integers little-endian), see docs/SENSORNET.md section "Frame v1":
-//   0      version (1)
-//   1      kind (Kind)
-//   2      flags (kFlag*)
-//   3      hops (incremented by each hub)
-//   4..7   source address (path, Address)
-//   8..11  destination address (path; kBroadcast = 0xFFFFFFFF)
-//   12..13 subject
-//   14..15 sequence number
-//   16..19 age of the event at transmission, microseconds (saturates at 0xFFFFFFFF)
-//   20..   payload (0..kMaxPayloadBytes)
-//   last 4 CRC-32C over bytes 0 .. end of payload
+// A compact header: only what differs from the common case is on the wire. Byte layout (all
+// integers little-endian), see docs/SENSORNET.md section "Frame v2":
+//   0      1 E D A W k2 k1 k0   (bit 7 set marks v2; a v1 frame starts with 0x01)
+//   1..2   sequence number (u16)
+//   [ext]  if E: 0 0 0 0 H G B L (hops, age, boot present; long addresses)
+//   src    L ? u32 : u8 (0 = root, else the one level byte)
+//   [dst]  if D, same form; absent = broadcast
+//   subj   W ? u16 : u8
+//   [hops] if H: u8;  [age] if G: u32 us;  [boot] if B: u32 (bit 31 = kBootNew)
+//   payload (0..kMaxPayloadBytes), then CRC-32C (u32) over everything before it.
+// A broadcast data frame of a fresh event from a depth-1 address with a subject < 256 carries
+// 5 header bytes (6 with a 16-bit subject), against 20 in v1.
 #pragma once
 
 #include <array>
@@ -25,11 +25,17 @@
 
 namespace argonaut::sensornet {
 
-inline constexpr std::uint8_t kFrameVersion = 1;
-inline constexpr std::size_t kHeaderBytes = 20;
+inline constexpr std::uint8_t kFrameVersion = 2;
+inline constexpr std::size_t kMinHeaderBytes = 5;   ///< broadcast, short src and subject
+inline constexpr std::size_t kMaxHeaderBytes = 23;  ///< every optional field, long addresses
 inline constexpr std::size_t kCrcBytes = 4;
 inline constexpr std::size_t kMaxPayloadBytes = 480;
-inline constexpr std::size_t kMaxFrameBytes = kHeaderBytes + kMaxPayloadBytes + kCrcBytes;
+inline constexpr std::size_t kMinFrameBytes = kMinHeaderBytes + kCrcBytes;
+inline constexpr std::size_t kMaxFrameBytes = kMaxHeaderBytes + kMaxPayloadBytes + kCrcBytes;
+/// Boot field: bit 31 set = sent within the sender's first NodeConfig::boot_announce; bits 30..0
+/// are the boot id (nonzero, drawn at random when the node is made).
+inline constexpr std::uint32_t kBootNew = 0x8000'0000u;
+inline constexpr std::uint32_t kBootIdMask = 0x7FFF'FFFFu;
 
 enum class Kind : std::uint8_t {
   data = 1,       ///< a published event
@@ -98,6 +104,9 @@ struct FrameHeader {
   std::uint16_t subject = 0;
   std::uint16_t seq = 0;
   std::uint32_t age_us = 0;
+  /// The sender's boot id (data, heartbeat), or for ack and cut the boot id of the frame they
+  /// answer; 0 = not on the wire. Bit 31 is kBootNew.
+  std::uint32_t boot = 0;
 };
 
 /// A decoded frame; `payload` views the buffer passed to decode_frame.
@@ -112,12 +121,15 @@ struct FrameView {
                                        std::span<const std::byte> payload,
                                        std::span<std::byte> out) noexcept;
 
-/// Validates and decodes one frame. Errors: errc::bad_frame (length), errc::bad_version,
+/// Validates and decodes one frame. Errors: errc::bad_frame (length, malformed header),
+/// errc::bad_version (a v1 frame or an unknown version; v1 is refused, not decoded),
 /// errc::bad_crc. O(n), RT-safe.
 [[nodiscard]] std::error_code decode_frame(std::span<const std::byte> frame,
                                            FrameView& out) noexcept;
 
-/// Rewrites the `hops` byte and the CRC of an encoded, valid frame in place (used by hubs).
-void set_hops(std::span<std::byte> frame, std::uint8_t hops) noexcept;
+/// Re-encodes a decoded frame with another hop count into `out` (hubs; the hops field may
+/// appear, so the frame can grow by 2 bytes). Returns the new length, 0 if `out` is too small.
+[[nodiscard]] std::size_t encode_with_hops(const FrameView& frame, std::uint8_t hops,
+                                           std::span<std::byte> out) noexcept;
 
 }  // namespace argonaut::sensornet

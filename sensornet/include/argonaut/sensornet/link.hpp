@@ -33,6 +33,7 @@ struct LinkCounters {
   std::uint64_t bytes_rx = 0;        ///< bytes read from the wire
   std::uint64_t crc_errors = 0;      ///< frames dropped for a bad CRC
   std::uint64_t framing_errors = 0;  ///< malformed COBS / header / segmentation
+  std::uint64_t version_errors = 0;  ///< frames of another format version (v1 peers): refused
   std::uint64_t oversize = 0;        ///< frames longer than the maximum
   std::uint64_t tx_would_block = 0;  ///< push() answered try_again_later
   std::uint64_t tx_dropped = 0;      ///< queued frames discarded because the link went down

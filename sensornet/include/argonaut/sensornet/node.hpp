@@ -4,8 +4,15 @@
 // publish() / callbacks (steady state: no allocation, no blocking) -> stop() -> destroy.
 // Not thread-safe: every call and every callback happens on the io_context thread.
 //
-// Reliability: each node numbers its frames (one 16-bit sequence space per node); receivers
-// suppress duplicates with a 1024-frame sliding window per source; a publish with
+// Reliability: each node numbers its frames (one 16-bit sequence space per node) and draws a
+// random 31-bit boot id when it is made; receivers suppress duplicates with a 1024-frame sliding
+// window per source and start a new window when the source's boot id changes (a restarted
+// sender numbers from 0 again: docs/SENSORNET.md "Restarts"). The boot id is on the wire in
+// every heartbeat, every reliable frame, and every frame of the first `boot_announce` after
+// start(); acks and cut notices echo it, so an ack meant for a previous boot acks nothing.
+// Sources are tracked in a table of `max_sources`; an entry may be reused only after its source
+// was silent for `dedup_horizon`; when no entry may be reused the frame is refused and counted
+// (sources_full): never delivered twice, never acked undelivered. A publish with
 // `reliable = true` to a unicast destination is retransmitted every `ack_timeout` until acked or
 // `max_retries` retransmissions have been made, then on_delivery_failed reports it. A hub that
 // cannot forward a frame answers Kind::cut; an unreliable frame cut that way is reported failed
@@ -44,6 +51,12 @@ struct NodeConfig {
   std::chrono::microseconds tick{2'000};  ///< real-time poll() period; 0 = the owner calls poll()
   std::size_t max_pending = 64;           ///< reliable frames awaiting an ack
   const TimeSource* clock = nullptr;      ///< must outlive the node; nullptr = steady_time()
+  std::uint32_t boot_id = 0;  ///< 1..0x7FFFFFFF fixes it (tests); 0 = drawn at random
+  std::chrono::milliseconds boot_announce{1000};  ///< every frame carries the boot id this long
+  std::size_t max_sources = 256;  ///< sources tracked for duplicates and liveness (>= 1)
+  /// A source's entry may be given to another source only after this much silence: longer than
+  /// any copy of its frames can take to arrive (retries: ack_timeout x (max_retries + 1)).
+  std::chrono::milliseconds dedup_horizon{5000};
 };
 
 struct PublishOptions {
@@ -86,6 +99,10 @@ struct NodeCounters {
   std::uint64_t stale = 0;
   std::uint64_t pending_full = 0;  ///< reliable publish refused: pending table full
   std::uint64_t no_subscriber = 0;
+  std::uint64_t restarts = 0;      ///< a source's boot id changed: its window started again
+  std::uint64_t sources_full = 0;  ///< frames refused: every source entry heard within the horizon
+  std::uint64_t source_evictions = 0;  ///< entries given to a new source after dedup_horizon
+  std::uint64_t stale_acks = 0;        ///< acks / cut notices echoing another boot id: ignored
 };
 
 class Node {
@@ -97,7 +114,8 @@ class Node {
   /// Sees every valid frame received (monitor, telemetry, bridges); called before delivery.
   using FrameTap = std::function<void(Link& link, const FrameView& frame)>;
 
-  /// @throws std::invalid_argument on a broadcast address, max_pending == 0 or tick < 0.
+  /// @throws std::invalid_argument on a broadcast address, max_pending == 0, tick < 0,
+  /// max_sources == 0, a boot_id above 0x7FFFFFFF or a negative boot_announce / dedup_horizon.
   Node(boost::asio::io_context& io, const NodeConfig& config);
   ~Node();
   Node(const Node&) = delete;
@@ -135,7 +153,8 @@ class Node {
   [[nodiscard]] Address address() const noexcept { return config_.address; }
   [[nodiscard]] std::size_t pending() const noexcept { return pending_count_; }
   [[nodiscard]] const std::vector<Link*>& links() const noexcept { return links_; }
-  /// Alive peers known to this node (setup-sized table of 64).
+  [[nodiscard]] std::uint32_t boot_id() const noexcept { return boot_id_; }
+  /// Alive peers known to this node (the source table, NodeConfig::max_sources).
   [[nodiscard]] bool peer_alive(Address peer) const noexcept;
 
  private:
@@ -154,6 +173,7 @@ class Node {
   struct Source {
     bool used = false;
     Address addr;
+    std::uint32_t boot = 0;  // 0 = not heard yet
     std::uint16_t highest = 0;
     std::array<std::uint64_t, 16> window{};  // bit i: seq (highest - i) seen
     Clock::time_point last_heard;
@@ -163,7 +183,9 @@ class Node {
   void handle_frame(Link& link, std::span<const std::byte> frame);
   void handle_state(Link& link, LinkState state);
   bool is_duplicate(Source& s, std::uint16_t seq) noexcept;
-  Source* source(Address a) noexcept;
+  Source* source(Address a, Clock::time_point now) noexcept;
+  void note_boot(Source& s, std::uint32_t boot, bool was_alive) noexcept;
+  [[nodiscard]] std::uint32_t boot_field(Clock::time_point now, bool always) const noexcept;
   Link* route(Address dst) const noexcept;
   std::error_code send(const FrameHeader& h, std::span<const std::byte> payload,
                        Link* only) noexcept;
@@ -185,6 +207,8 @@ class Node {
   FrameTap tap_;
   NodeCounters counters_;
   std::uint16_t next_seq_ = 0;
+  std::uint32_t boot_id_ = 0;
+  Clock::time_point announce_until_{};
   Clock::time_point next_heartbeat_{};
   bool running_ = false;
   std::array<std::byte, kMaxFrameBytes> txbuf_{};

@@ -210,7 +210,7 @@ class Rs485Link final : public Link {
   bool awaiting_ = false, running_ = false;
   std::uint16_t poll_seq_ = 0;
   std::uint64_t polls_ = 0, poll_misses_ = 0;
-  std::array<std::byte, kHeaderBytes + kCrcBytes> ctl_{};
+  std::array<std::byte, kMaxHeaderBytes + kCrcBytes> ctl_{};
 };
 
 }  // namespace argonaut::sensornet
