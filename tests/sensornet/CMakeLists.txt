@@ -20,3 +20,4 @@ add_test(NAME sensornet_can_qemu
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/can_qemu.sh $<TARGET_FILE:sensornet_can_socket> 10000)
 set_tests_properties(sensornet_can_qemu PROPERTIES LABELS "integration;sensornet" SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
+sensornet_test(sensornet_restart_test restart_test.cpp)
