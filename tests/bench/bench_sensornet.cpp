@@ -1,6 +1,8 @@
 // bench-main: sensornet
 // Figures for issue 5 (docs/SENSORNET.md). Usage:
 //   bench_sensornet [--quick]      (--quick: CI-sized fault runs, 2 seeds x 500 events)
+//   bench_sensornet --restarts     (issue 11: 1e5 frames, 100 sources, 20 restarts; and the
+//                                   frame v2 payload share on a paced line)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -9,6 +11,7 @@
 #include <vector>
 
 #include "../sensornet/fault_run.hpp"
+#include "../sensornet/restart_run.hpp"
 #include "../sensornet/socat.hpp"
 #include "../sensornet/unplug_rig.hpp"
 
@@ -59,7 +62,7 @@ void throughput_unpaced() {
       static_cast<unsigned long long>(lb.counters().crc_errors));
 }
 
-void paced_efficiency(std::size_t payload_bytes) {
+void paced_efficiency(std::size_t payload_bytes, std::uint16_t subject = 0) {
   boost::asio::io_context io;
   Pty p = Pty::open();
   SerialConfig sc;
@@ -69,7 +72,9 @@ void paced_efficiency(std::size_t payload_bytes) {
   lb.on_frame([&](std::span<const std::byte>) { ++frames; });
   la.start();
   lb.start();
-  FrameHeader h;
+  FrameHeader h;  // a broadcast event of a fresh event from a depth-1 node
+  h.src = Address::node(2);
+  h.subject = subject;
   std::vector<std::byte> payload(payload_bytes, std::byte{0x5A});
   std::array<std::byte, kMaxFrameBytes> f{};
   const std::size_t n = encode_frame(h, payload, f);
@@ -86,9 +91,10 @@ void paced_efficiency(std::size_t payload_bytes) {
   const double wire = static_cast<double>(lb.counters().bytes_rx - b0) / s;
   const double good = static_cast<double>(frames) * static_cast<double>(payload_bytes) / s;
   std::printf(
-      "paced 115200 baud, %3zu-byte payloads: line use %.1f %% of line rate, payload goodput %.1f "
-      "%% (%.0f B/s) [target >= 95 %%]\n",
-      payload_bytes, 100 * wire / line, 100 * good / line, good);
+      "paced 115200 baud, %3zu-byte payloads, subject 0x%04x: line use %.1f %% of line rate, "
+      "payload goodput %.1f %% (%.0f B/s), payload share of the wire bytes %.1f %% "
+      "[target >= 95 %% line use]\n",
+      payload_bytes, subject, 100 * wire / line, 100 * good / line, good, 100 * good / wire);
 }
 
 template <class Setup>
@@ -218,8 +224,33 @@ void unplug(int rounds) {
 }
 }  // namespace
 
+void restarts() {
+  const auto t0 = Clock::now();
+  const auto r = sensornet_test::restart_run(100'000, 100, 20, 11);
+  std::printf(
+      "restarts and many sources: %llu frames published (%llu reliable, %llu acked), 100 sources, "
+      "%llu retries (5 %% loss each way), %llu restarts detected, %llu copies of recent frames injected, %llu suppressed; "
+      "acked-undelivered %llu, duplicates delivered %llu, refused (table full) %llu; %.1f s "
+      "[target: 0 acked-undelivered, 0 duplicates]\n",
+      static_cast<unsigned long long>(r.published), static_cast<unsigned long long>(r.reliable),
+      static_cast<unsigned long long>(r.acked), static_cast<unsigned long long>(r.retries),
+      static_cast<unsigned long long>(r.restarts_detected),
+      static_cast<unsigned long long>(r.copies_injected),
+      static_cast<unsigned long long>(r.duplicates_suppressed),
+      static_cast<unsigned long long>(r.acked_undelivered),
+      static_cast<unsigned long long>(r.duplicates_delivered),
+      static_cast<unsigned long long>(r.sources_full),
+      std::chrono::duration<double>(Clock::now() - t0).count());
+}
+
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  if (argc > 1 && std::string(argv[1]) == "--restarts") {
+    paced_efficiency(32);
+    paced_efficiency(32, 0x0201);
+    restarts();
+    return 0;
+  }
   throughput_unpaced();
   paced_efficiency(32);
   paced_efficiency(240);

@@ -2,7 +2,8 @@
 // publish to one receiver Node through a relay that also re-sends copies of recent frames (of any
 // source, so many other sources are heard between two copies), and `restarts` times a sender is
 // destroyed and made again at the same address (a new boot id, sequence numbers from 0).
-// Physical assumption, stated: a copy never outlives its sender's restart (the relay forgets a
+// The relay also loses 5 % of the frames each way (data and acks), so senders retry and
+// receivers see retransmissions. Physical assumption, stated: a copy never outlives its sender's restart (the relay forgets a
 // source's frames when it restarts). Shared by sensornet_restart_test (short) and bench_sensornet.
 #pragma once
 
@@ -21,6 +22,7 @@ struct RestartRunResult {
   std::uint64_t published = 0, reliable = 0, acked = 0, delivered = 0;
   std::uint64_t acked_undelivered = 0, duplicates_delivered = 0, copies_injected = 0;
   std::uint64_t restarts_detected = 0, duplicates_suppressed = 0, sources_full = 0;
+  std::uint64_t retries = 0;
 };
 
 inline RestartRunResult restart_run(std::size_t frames, std::size_t sources, std::size_t restarts,
@@ -46,6 +48,8 @@ inline RestartRunResult restart_run(std::size_t frames, std::size_t sources, std
   };
   std::vector<Copy> history;  // recent data frames from every source, for copies
   std::uint32_t next_boot = 1;
+  std::mt19937 loss_rng(seed + 1);
+  std::bernoulli_distribution lost(0.05);
   RestartRunResult r;
   std::map<std::uint64_t, int> delivered;  // message id -> times delivered
   std::map<std::uint64_t, bool> acked;     // message id -> acked (reliable, no failure)
@@ -77,6 +81,7 @@ inline RestartRunResult restart_run(std::size_t frames, std::size_t sources, std
     sn::LoopbackLink* mid = src[i].mid.get();
     sn::LoopbackLink* mid2 = src[i].mid2.get();
     mid->on_frame([&, mid2, i](std::span<const std::byte> f) {
+      if (lost(loss_rng)) return;
       (void)mid2->push(f);
       sn::FrameView v;
       if (!sn::decode_frame(f, v) && v.header.kind == sn::Kind::data) {
@@ -84,7 +89,9 @@ inline RestartRunResult restart_run(std::size_t frames, std::size_t sources, std
         if (history.size() > 512) history.erase(history.begin());
       }
     });
-    mid2->on_frame([mid](std::span<const std::byte> f) { (void)mid->push(f); });
+    mid2->on_frame([&, mid](std::span<const std::byte> f) {
+      if (!lost(loss_rng)) (void)mid->push(f);
+    });
     receiver.add_link(*src[i].rx);
     make_node(i);
   }
@@ -178,6 +185,7 @@ inline RestartRunResult restart_run(std::size_t frames, std::size_t sources, std
     if (n > 1) r.duplicates_delivered += static_cast<std::uint64_t>(n - 1);
   }
   r.restarts_detected = receiver.counters().restarts;
+  for (auto& s : src) r.retries += s.node->counters().retries;
   r.duplicates_suppressed = receiver.counters().duplicates;
   r.sources_full = receiver.counters().sources_full;
   return r;

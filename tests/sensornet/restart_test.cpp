@@ -215,13 +215,15 @@ TEST(Duplicates, FullTableRefusesNewSourcesUntilTheHorizonThenEvictsTheOldest) {
   EXPECT_EQ(b.counters().source_evictions, 1u);
 }
 
-// The benchmark's short form: 100 sources, restarts, copies of recent frames of any source.
+// The benchmark's short form: 100 sources, restarts, copies of recent frames of any source,
+// 5 % loss each way.
 TEST(Restart, ShortRunNoAckedUndeliveredNoDuplicates) {
   const auto r = sensornet_test::restart_run(10'000, 100, 20, 1);
   EXPECT_EQ(r.acked_undelivered, 0u);
   EXPECT_EQ(r.duplicates_delivered, 0u);
   EXPECT_EQ(r.restarts_detected, 20u);
   EXPECT_GT(r.acked, 6000u);
+  EXPECT_GT(r.retries, 300u);  // 5 % loss each way: about 10 % of the reliable frames retried
   EXPECT_GT(r.copies_injected, 1500u);
   EXPECT_GT(r.duplicates_suppressed, 1500u);
   EXPECT_EQ(r.sources_full, 0u);
