@@ -56,6 +56,8 @@ class Category final : public std::error_category {
         return "CAN bus-off";
       case errc::unsupported:
         return "not supported by this port or kernel";
+      case errc::eof:
+        return "end of file: the port was closed or unplugged";
     }
     return "unknown sensornet error";
   }

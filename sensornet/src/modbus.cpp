@@ -64,7 +64,123 @@ int open_port(const ModbusConfig& c) {
   if (fd < 0) throw std::system_error(ec, "modbus: cannot open " + c.path);
   return fd;
 }
+
+/// A port error as the caller should read it: an end of file is errc::eof (Asio's misc category
+/// value 2 read as an errno would say "No such file or directory").
+std::error_code port_error(const boost::system::error_code& ec) {
+  if (ec == boost::asio::error::eof) return errc::eof;
+  if (ec.category() == boost::system::system_category())
+    return {ec.value(), std::system_category()};
+  return errc::link_down;
+}
 }  // namespace
+
+namespace detail {
+ModbusLineTime::ModbusLineTime(std::uint32_t baud, std::chrono::microseconds turnaround)
+    : baud_(baud), t35_(modbus_t35(baud)), turnaround_(turnaround) {
+  if (baud == 0) throw std::invalid_argument("ModbusLineTime: baud must be > 0");
+}
+
+Clock::duration ModbusLineTime::chars(std::size_t n) const noexcept {
+  return std::chrono::nanoseconds((n * 11ull * 1'000'000'000ull + baud_ - 1) / baud_);
+}
+
+Clock::duration ModbusLineTime::transaction(std::size_t q, std::size_t p) const noexcept {
+  return chars(q + p) + 2 * t35_ + turnaround_;
+}
+
+Clock::time_point ModbusLineTime::request_start(Clock::time_point now) const noexcept {
+  return std::max(now, free_);
+}
+
+Clock::time_point ModbusLineTime::reply_end(Clock::time_point start, std::size_t q,
+                                            std::size_t p) const noexcept {
+  return start + chars(q + p) + t35_ + turnaround_;
+}
+
+Clock::time_point ModbusLineTime::reply_end_after(Clock::time_point request_end,
+                                                  std::size_t p) const noexcept {
+  return request_end + t35_ + turnaround_ + chars(p);
+}
+
+ModbusPort::ModbusPort(boost::asio::io_context& io, const ModbusConfig& config,
+                       ModbusCounters& counters)
+    : config_(config), counters_(counters), sd_(io), reopen_(io), writer_(io, 4096, 0) {
+  sd_.assign(open_port(config));
+  up_ = true;
+  if (config_.fd >= 0) config_.path.clear();  // an adopted fd is never reopened
+  writer_.attach(&sd_);
+  writer_.on_error = [this](const boost::system::error_code& ec) { go_down(ec); };
+}
+
+ModbusPort::~ModbusPort() {
+  *alive_ = false;
+  stop();
+}
+
+void ModbusPort::start() {
+  running_ = true;
+  if (up_) read();
+}
+
+void ModbusPort::stop() {
+  running_ = false;
+  reopen_.cancel();
+  writer_.clear();
+  boost::system::error_code ignored;
+  if (sd_.is_open()) sd_.close(ignored);
+  up_ = false;
+}
+
+bool ModbusPort::write(std::span<const std::byte> frame) noexcept {
+  return up_ && writer_.write(frame);
+}
+
+void ModbusPort::read() {
+  sd_.async_read_some(boost::asio::buffer(rx_), [this, alive = alive_](
+                                                    const boost::system::error_code& ec,
+                                                    std::size_t n) {
+    if (!*alive || !running_) return;
+    if (ec) {
+      if (ec != boost::asio::error::operation_aborted) go_down(ec);
+      return;
+    }
+    if (on_bytes) on_bytes({rx_.data(), n});
+    if (up_) read();
+  });
+}
+
+void ModbusPort::go_down(const boost::system::error_code& ec) {
+  if (!up_) return;
+  up_ = false;
+  last_error_ = port_error(ec);
+  ++counters_.disconnects;
+  writer_.clear();
+  boost::system::error_code ignored;
+  sd_.close(ignored);
+  if (on_state) on_state(false, last_error_);
+  if (running_ && !config_.path.empty()) schedule_reopen();
+}
+
+void ModbusPort::schedule_reopen() {
+  reopen_.expires_after(config_.reconnect_period);
+  reopen_.async_wait([this, alive = alive_](const boost::system::error_code& e) {
+    if (!*alive || e || !running_) return;
+    std::error_code ec;
+    Rs485Mode mode{};
+    const int fd = open_serial(config_.path, config_.baud, config_.rs485, mode, ec);
+    if (fd < 0) {
+      last_error_ = ec;
+      return schedule_reopen();
+    }
+    sd_.assign(fd);
+    up_ = true;
+    ++counters_.reconnects;
+    if (on_state) on_state(true, {});
+    read();
+  });
+}
+}  // namespace detail
 
 std::chrono::microseconds modbus_t35(std::uint32_t baud) noexcept {
   if (baud == 0 || baud > 19200) return std::chrono::microseconds(1750);
@@ -76,15 +192,26 @@ ModbusRtuSlave::ModbusRtuSlave(boost::asio::io_context& io, const ModbusConfig& 
                                RegisterBank& bank)
     : config_(config),
       bank_(bank),
-      sd_(io),
+      port_(io, (config.unit == 0 || config.unit > 247)
+                    ? throw std::invalid_argument("modbus slave: unit id must be 1..247, got " +
+                                                  std::to_string(config.unit))
+                    : config,
+            counters_),
       silence_(io),
-      writer_(io, 4096, config.pace_baud, config.clock),
-      t35_(modbus_t35(config.pace_baud ? config.pace_baud : config.baud)) {
-  if (config.unit == 0 || config.unit > 247)
-    throw std::invalid_argument("modbus slave: unit id must be 1..247, got " +
-                                std::to_string(config.unit));
-  sd_.assign(open_port(config));
-  writer_.attach(&sd_);
+      hold_(io),
+      t35_(modbus_t35(config.pace_baud ? config.pace_baud : config.baud)),
+      clock_(config.clock ? config.clock : &steady_time()) {
+  if (config.pace_baud) line_.emplace(config.pace_baud, config.turnaround);
+  port_.on_bytes = [this](std::span<const std::byte> b) { feed(b); };
+  port_.on_state = [this](bool up, std::error_code ec) {
+    len_ = 0;  // a partial request does not survive the port
+    if (!up && held_len_) {
+      held_len_ = 0;
+      hold_.cancel();
+      ++counters_.dropped;
+    }
+    if (on_state_) on_state_(up ? LinkState::up : LinkState::down, ec);
+  };
 }
 
 ModbusRtuSlave::~ModbusRtuSlave() {
@@ -93,27 +220,14 @@ ModbusRtuSlave::~ModbusRtuSlave() {
 
 void ModbusRtuSlave::start() {
   running_ = true;
-  read();
+  port_.start();
 }
 
 void ModbusRtuSlave::stop() {
   running_ = false;
   silence_.cancel();
-  boost::system::error_code ignored;
-  sd_.close(ignored);
-}
-
-void ModbusRtuSlave::read() {
-  sd_.async_read_some(
-      boost::asio::buffer(rx_), [this](const boost::system::error_code& ec, std::size_t n) {
-        if (!running_) return;
-        if (ec) {
-          ++counters_.disconnects;
-          return;
-        }
-        feed({rx_.data(), n});
-        read();
-      });
+  hold_.cancel();
+  port_.stop();
 }
 
 void ModbusRtuSlave::feed(std::span<const std::byte> bytes) {
@@ -193,10 +307,31 @@ void ModbusRtuSlave::exception(std::uint8_t fc, std::uint8_t code) {
 }
 
 void ModbusRtuSlave::reply(std::span<const std::byte> body) {
-  std::array<std::byte, 262> f{};
-  std::memcpy(f.data(), body.data(), body.size());
-  const std::size_t n = append_crc(f.data(), body.size());
-  if (writer_.write({f.data(), n})) ++counters_.frames_tx;
+  std::memcpy(held_.data(), body.data(), body.size());
+  held_len_ = append_crc(held_.data(), body.size());
+  if (!line_) return send_held();
+  // Paced: the reply is handed over when its last byte would have arrived on a real line.
+  held_until_ = line_->reply_end_after(clock_->now(), held_len_);
+  send_held();
+}
+
+void ModbusRtuSlave::send_held() {
+  if (held_len_ == 0) return;
+  if (line_) {
+    const Clock::time_point now = clock_->now();
+    if (now < held_until_) {
+      hold_.expires_after(held_until_ - now);
+      hold_.async_wait([this](const boost::system::error_code& e) {
+        if (!e) send_held();
+      });
+      return;
+    }
+  }
+  if (port_.write({held_.data(), held_len_}))
+    ++counters_.frames_tx;
+  else
+    ++counters_.dropped;
+  held_len_ = 0;
 }
 
 void ModbusRtuSlave::handle(std::span<const std::byte> q) {
@@ -251,9 +386,18 @@ void ModbusRtuSlave::handle(std::span<const std::byte> q) {
 
 // ---------------------------------------------------------------------------------------------
 ModbusRtuMaster::ModbusRtuMaster(boost::asio::io_context& io, const ModbusConfig& config)
-    : config_(config), sd_(io), timeout_(io), writer_(io, 4096, config.pace_baud, config.clock) {
-  sd_.assign(open_port(config));
-  writer_.attach(&sd_);
+    : config_(config),
+      port_(io, config, counters_),
+      timeout_(io),
+      hold_(io),
+      clock_(config.clock ? config.clock : &steady_time()) {
+  if (config.pace_baud) line_.emplace(config.pace_baud, config.turnaround);
+  port_.on_bytes = [this](std::span<const std::byte> b) { feed(b); };
+  port_.on_state = [this](bool up, std::error_code ec) {
+    len_ = 0;
+    if (!up && in_flight_) finish(ec, {});  // the request in flight ends with the port's error
+    if (on_state_) on_state_(up ? LinkState::up : LinkState::down, ec);
+  };
 }
 
 ModbusRtuMaster::~ModbusRtuMaster() {
@@ -262,34 +406,60 @@ ModbusRtuMaster::~ModbusRtuMaster() {
 
 void ModbusRtuMaster::start() {
   running_ = true;
-  read();
+  port_.start();
 }
 
 void ModbusRtuMaster::stop() {
   running_ = false;
   timeout_.cancel();
-  boost::system::error_code ignored;
-  sd_.close(ignored);
+  hold_.cancel();
+  port_.stop();
 }
 
 std::error_code ModbusRtuMaster::send(std::size_t body_len, Callback cb) {
-  const std::size_t n = append_crc(req_.data(), body_len);
+  if (!port_.up()) {
+    ++counters_.refused_down;
+    return errc::link_down;
+  }
+  req_len_ = append_crc(req_.data(), body_len);
   len_ = 0;
-  if (!writer_.write({req_.data(), n})) return errc::would_block;
-  ++counters_.frames_tx;
   cb_ = std::move(cb);
   in_flight_ = true;
+  answered_ = false;
+  start_ = line_ ? line_->request_start(clock_->now()) : clock_->now();
+  transmit();
+  return {};
+}
+
+void ModbusRtuMaster::transmit() {
+  if (!in_flight_) return;
+  const Clock::time_point now = clock_->now();
+  if (line_ && now < start_) {  // the line is still silent after the previous reply
+    hold_.expires_after(start_ - now);
+    hold_.async_wait([this](const boost::system::error_code& e) {
+      if (!e) transmit();
+    });
+    return;
+  }
+  if (!port_.write({req_.data(), req_len_})) {
+    finish(port_.up() ? make_error_code(errc::would_block) : make_error_code(errc::link_down),
+           {});
+    return;
+  }
+  ++counters_.frames_tx;
+  arm_timeout();
+}
+
+void ModbusRtuMaster::arm_timeout() {
   // The timeout counts from the end of our request on the (paced) line.
-  const auto tx_time = config_.pace_baud
-                           ? std::chrono::microseconds(n * 10'000'000ull / config_.pace_baud)
-                           : std::chrono::microseconds(0);
+  const auto tx_time = line_ ? line_->chars(req_len_) : Clock::duration{0};
   timeout_.expires_after(config_.response_timeout + tx_time);
   timeout_.async_wait([this](const boost::system::error_code& ec) {
-    if (ec || !in_flight_) return;
+    if (ec || !in_flight_ || answered_) return;
     ++counters_.timeouts;
+    if (line_) line_->finished(clock_->now());
     finish(errc::timeout, {});
   });
-  return {};
 }
 
 std::error_code ModbusRtuMaster::read_regs(std::uint8_t fc, std::uint8_t unit,
@@ -300,6 +470,7 @@ std::error_code ModbusRtuMaster::read_regs(std::uint8_t fc, std::uint8_t unit,
   unit_ = unit;
   fc_ = fc;
   count_ = count;
+  address_ = address;
   req_[0] = static_cast<std::byte>(unit);
   req_[1] = static_cast<std::byte>(fc);
   put_be16(req_.data() + 2, address);
@@ -323,7 +494,9 @@ std::error_code ModbusRtuMaster::write_single(std::uint8_t unit, std::uint16_t a
   if (unit > 247) return errc::bad_config;
   unit_ = unit;
   fc_ = 0x06;
-  count_ = 0;
+  count_ = 1;
+  address_ = address;
+  value_ = value;
   req_[0] = static_cast<std::byte>(unit);
   req_[1] = static_cast<std::byte>(0x06);
   put_be16(req_.data() + 2, address);
@@ -338,29 +511,15 @@ std::error_code ModbusRtuMaster::write_multiple(std::uint8_t unit, std::uint16_t
   if (values.empty() || values.size() > 123 || unit > 247) return errc::bad_config;
   unit_ = unit;
   fc_ = 0x10;
-  count_ = 0;
+  count_ = static_cast<std::uint16_t>(values.size());
+  address_ = address;
   req_[0] = static_cast<std::byte>(unit);
   req_[1] = static_cast<std::byte>(0x10);
   put_be16(req_.data() + 2, address);
-  put_be16(req_.data() + 4, static_cast<std::uint16_t>(values.size()));
+  put_be16(req_.data() + 4, count_);
   req_[6] = static_cast<std::byte>(2 * values.size());
   for (std::size_t i = 0; i < values.size(); ++i) put_be16(req_.data() + 7 + 2 * i, values[i]);
   return send(7 + 2 * values.size(), std::move(cb));
-}
-
-void ModbusRtuMaster::read() {
-  sd_.async_read_some(boost::asio::buffer(rx_),
-                      [this](const boost::system::error_code& ec, std::size_t n) {
-                        if (!running_) return;
-                        if (ec) {
-                          ++counters_.disconnects;
-                          if (in_flight_)
-                            finish(std::error_code(ec.value(), std::generic_category()), {});
-                          return;
-                        }
-                        feed({rx_.data(), n});
-                        read();
-                      });
 }
 
 void ModbusRtuMaster::feed(std::span<const std::byte> bytes) {
@@ -371,7 +530,7 @@ void ModbusRtuMaster::feed(std::span<const std::byte> bytes) {
     }
     buf_[len_++] = b;
   }
-  if (in_flight_)
+  if (in_flight_ && !answered_)
     check_response();
   else
     len_ = 0;  // unsolicited bytes
@@ -399,21 +558,59 @@ void ModbusRtuMaster::check_response() {
                      : code == 2 ? errc::modbus_illegal_address
                      : code == 3 ? errc::modbus_illegal_value
                                  : errc::modbus_device_failure;
-      return finish(e, {});
+      return complete(e, need);
     }
+    // Every echoed field, as libmodbus checks them: the byte count of a read; the address and
+    // value of FC06; the address and quantity of FC16.
+    bool echo_ok = true;
     if (fc_ == 0x03 || fc_ == 0x04) {
-      if (u8(p[2]) != 2 * count_) return finish(errc::modbus_bad_response, {});
-      for (std::uint16_t i = 0; i < count_; ++i) regs_[i] = be16(p + 3 + 2 * i);
-      return finish({}, {regs_.data(), count_});
+      echo_ok = u8(p[2]) == 2 * count_;
+      if (echo_ok)
+        for (std::uint16_t i = 0; i < count_; ++i) regs_[i] = be16(p + 3 + 2 * i);
+    } else if (fc_ == 0x06) {
+      echo_ok = be16(p + 2) == address_ && be16(p + 4) == value_;
+    } else if (fc_ == 0x10) {
+      echo_ok = be16(p + 2) == address_ && be16(p + 4) == count_;
     }
-    return finish({}, {});
+    if (!echo_ok) {
+      ++counters_.bad_responses;
+      return complete(errc::modbus_bad_response, need);
+    }
+    return complete({}, need);
   }
+}
+
+void ModbusRtuMaster::complete(std::error_code ec, std::size_t reply_bytes) {
+  answered_ = true;
+  timeout_.cancel();
+  len_ = 0;
+  result_ = ec;
+  result_count_ = (!ec && (fc_ == 0x03 || fc_ == 0x04)) ? count_ : 0;
+  const Clock::time_point now = clock_->now();
+  if (!line_) return finish(result_, {regs_.data(), result_count_});
+  // Paced: the reply is handed over when its last byte would have arrived on a real line.
+  const Clock::time_point end = std::max(now, line_->reply_end(start_, req_len_, reply_bytes));
+  line_->finished(end);
+  auto deliver = [this, end](auto& self) -> void {
+    const Clock::time_point t = clock_->now();
+    if (t < end) {
+      hold_.expires_after(end - t);
+      hold_.async_wait([this, self](const boost::system::error_code& e) mutable {
+        if (!e && in_flight_) self(self);
+      });
+      return;
+    }
+    finish(result_, {regs_.data(), result_count_});
+  };
+  deliver(deliver);
 }
 
 void ModbusRtuMaster::finish(std::error_code ec, std::span<const std::uint16_t> regs) {
   in_flight_ = false;
+  answered_ = false;
   len_ = 0;
   timeout_.cancel();
+  hold_.cancel();
   Callback cb = std::move(cb_);
   cb_ = nullptr;
   if (cb) cb(ec, regs);

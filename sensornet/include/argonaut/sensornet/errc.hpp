@@ -27,6 +27,7 @@ enum class errc : int {
   busy = 16,         ///< an operation is already in flight
   bus_off = 17,      ///< CAN controller in bus-off
   unsupported = 18,  ///< the port or kernel does not support the requested feature
+  eof = 19,          ///< end of file: the port's other side closed (unplugged, socat gone)
 };
 
 const std::error_category& sensornet_category() noexcept;
