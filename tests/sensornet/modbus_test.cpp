@@ -7,11 +7,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <sys/socket.h>
+
 #include <atomic>
 #include <filesystem>
+#include <functional>
 #include <thread>
 
 #include "argonaut/sensornet.hpp"
+#include "socat.hpp"
 
 using namespace argonaut::sensornet;
 using namespace std::chrono_literals;
@@ -265,4 +269,242 @@ TEST(Modbus, BadConfigIsAClearError) {
   EXPECT_THROW(ModbusRtuSlave(io, c, bank), std::invalid_argument);
   ModbusConfig none;
   EXPECT_THROW(ModbusRtuMaster(io, none), std::invalid_argument);
+}
+
+namespace {
+std::vector<std::byte> with_crc(std::initializer_list<int> body) {
+  std::vector<std::byte> f;
+  for (const int b : body) f.push_back(static_cast<std::byte>(b));
+  const std::uint16_t c = crc16_modbus(f);
+  f.push_back(static_cast<std::byte>(c & 0xFF));
+  f.push_back(static_cast<std::byte>(c >> 8));
+  return f;
+}
+}  // namespace
+
+// Before: an FC16 reply echoing the wrong quantity was accepted (FC06 too); libmodbus rejects
+// it. Every echoed field is checked now; the replies are fed to the master's parser, as the read
+// handler does.
+TEST(Modbus, MasterChecksEveryEchoedField) {
+  boost::asio::io_context io;
+  Pty p = Pty::open();
+  ModbusConfig c;
+  c.fd = p.master;
+  c.baud = 0;
+  ModbusRtuMaster master(io, c);
+  master.start();
+  std::error_code last;
+  std::vector<std::uint16_t> got;
+  int calls = 0;
+  auto cb = [&](std::error_code ec, std::span<const std::uint16_t> r) {
+    last = ec;
+    got.assign(r.begin(), r.end());
+    ++calls;
+  };
+  const std::uint16_t vals[3] = {1, 2, 3};
+  struct Case {
+    const char* what;
+    std::function<std::error_code()> request;
+    std::vector<std::byte> reply;
+    bool ok;
+  };
+  const std::vector<Case> cases = {
+      {"FC16 right", [&] { return master.write_multiple(4, 0x0102, vals, cb); },
+       with_crc({4, 0x10, 0x01, 0x02, 0x00, 0x03}), true},
+      {"FC16 wrong quantity", [&] { return master.write_multiple(4, 0x0102, vals, cb); },
+       with_crc({4, 0x10, 0x01, 0x02, 0x00, 0x02}), false},
+      {"FC16 wrong address", [&] { return master.write_multiple(4, 0x0102, vals, cb); },
+       with_crc({4, 0x10, 0x01, 0x03, 0x00, 0x03}), false},
+      {"FC06 right", [&] { return master.write_single(4, 0x0010, 0xBEEF, cb); },
+       with_crc({4, 0x06, 0x00, 0x10, 0xBE, 0xEF}), true},
+      {"FC06 wrong value", [&] { return master.write_single(4, 0x0010, 0xBEEF, cb); },
+       with_crc({4, 0x06, 0x00, 0x10, 0xBE, 0xEE}), false},
+      {"FC06 wrong address", [&] { return master.write_single(4, 0x0010, 0xBEEF, cb); },
+       with_crc({4, 0x06, 0x00, 0x11, 0xBE, 0xEF}), false},
+      {"FC03 right", [&] { return master.read_holding(4, 0, 2, cb); },
+       with_crc({4, 0x03, 4, 0, 7, 0, 8}), true},
+      {"FC03 wrong byte count", [&] { return master.read_holding(4, 0, 2, cb); },
+       with_crc({4, 0x03, 2, 0, 7}), false},
+      {"FC04 wrong byte count", [&] { return master.read_input(4, 0, 1, cb); },
+       with_crc({4, 0x04, 4, 0, 7, 0, 8}), false},
+  };
+  std::uint64_t bad = 0;
+  for (const auto& k : cases) {
+    calls = 0;
+    ASSERT_FALSE(k.request()) << k.what;
+    master.feed(k.reply);
+    ASSERT_EQ(calls, 1) << k.what;
+    if (k.ok) {
+      EXPECT_FALSE(last) << k.what << ": " << last.message();
+    } else {
+      EXPECT_EQ(last, errc::modbus_bad_response) << k.what;
+      ++bad;
+    }
+  }
+  EXPECT_EQ(master.counters().bad_responses, bad);
+}
+
+// ModbusLineTime's arithmetic on exact times: (q + p) x 11 / baud + 2 x t3.5 + turnaround.
+TEST(Modbus, LineTimeArithmeticOnExactTimes) {
+  using detail::ModbusLineTime;
+  ModbusLineTime fast(115200, 300us);
+  EXPECT_EQ(fast.t35(), 1750us);
+  // 8 + 25 bytes (FC03, 10 registers): 33 x 11 bits = 363 bits / 115200 = 3 151 041.67 ns -> up.
+  EXPECT_EQ(fast.chars(33), std::chrono::nanoseconds(3'151'042));
+  EXPECT_EQ(fast.transaction(8, 25), std::chrono::nanoseconds(3'151'042) + 3500us + 300us);
+  const Clock::time_point t0{std::chrono::seconds(5)};
+  EXPECT_EQ(fast.request_start(t0), t0);  // an idle line: now
+  const Clock::time_point end = fast.reply_end(t0, 8, 25);
+  EXPECT_EQ(end, t0 + std::chrono::nanoseconds(3'151'042) + 1750us + 300us);
+  fast.finished(end);
+  EXPECT_EQ(fast.request_start(t0), end + 1750us);  // silent t3.5 after the reply
+  EXPECT_EQ(fast.request_start(end + 1s), end + 1s);
+  EXPECT_EQ(fast.reply_end_after(t0, 8), t0 + 1750us + 300us + fast.chars(8));
+  // Below 19200 baud t3.5 is 3.5 characters: at 9600, 38.5 bits = 4010 us (modbus_t35).
+  ModbusLineTime slow(9600, 0us);
+  EXPECT_EQ(slow.t35(), 4010us);
+  EXPECT_EQ(slow.chars(1), std::chrono::nanoseconds(1'145'834));  // 11 bits / 9600, rounded up
+  EXPECT_THROW(ModbusLineTime(0, 0us), std::invalid_argument);
+}
+
+// The paced master hands a reply over when its last byte would have arrived on the line, on the
+// injected clock: not a nanosecond before.
+TEST(Modbus, PacedMasterHoldsTheReplyUntilItsLineTime) {
+  boost::asio::io_context io;
+  Pty p = Pty::open();
+  ManualClock clock;
+  ModbusConfig c;
+  c.fd = p.master;
+  c.baud = 0;
+  c.pace_baud = 115200;
+  c.turnaround = 500us;
+  c.clock = &clock;
+  c.response_timeout = 10s;
+  ModbusRtuMaster master(io, c);
+  master.start();
+  int calls = 0;
+  std::error_code last;
+  auto cb = [&](std::error_code ec, std::span<const std::uint16_t>) {
+    last = ec;
+    ++calls;
+  };
+  const detail::ModbusLineTime line(115200, 500us);
+  const Clock::time_point t0 = clock.now();
+  ASSERT_FALSE(master.read_holding(4, 0, 2, cb));
+  master.feed(with_crc({4, 0x03, 4, 0, 7, 0, 8}));  // 9 bytes, arrived at once on the pty
+  const Clock::time_point due = line.reply_end(t0, 8, 9);
+  clock.set(due - 1ns);
+  io.run_for(10ms);
+  EXPECT_EQ(calls, 0);
+  clock.set(due);
+  for (int i = 0; i < 100 && calls == 0; ++i) io.run_for(1ms);
+  EXPECT_EQ(calls, 1);
+  EXPECT_FALSE(last);
+  // The next request waits t3.5 of silence after that reply: it is not written before.
+  calls = 0;
+  ASSERT_FALSE(master.write_single(4, 1, 2, cb));
+  io.run_for(5ms);
+  EXPECT_EQ(master.counters().frames_tx, 1u);
+  clock.set(due + 1750us);
+  for (int i = 0; i < 100 && master.counters().frames_tx < 2; ++i) io.run_for(1ms);
+  EXPECT_EQ(master.counters().frames_tx, 2u);
+}
+
+// An adopted descriptor whose other side closes: an end of file, reported as such (not
+// "No such file or directory"), the request in flight ends with it, later requests are refused
+// at once (no timeout after timeout), and an adopted fd is not reopened.
+TEST(Modbus, EndOfFileIsReportedAsEofNotAsENOENT) {
+  int sv[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+  boost::asio::io_context io;
+  ModbusConfig c;
+  c.fd = sv[0];
+  c.baud = 0;
+  ModbusRtuMaster master(io, c);
+  std::vector<std::pair<LinkState, std::error_code>> states;
+  master.on_state([&](LinkState s, std::error_code ec) { states.emplace_back(s, ec); });
+  master.start();
+  std::error_code last;
+  bool done = false;
+  ASSERT_FALSE(master.read_holding(1, 0, 1, [&](std::error_code ec, std::span<const std::uint16_t>) {
+    last = ec;
+    done = true;
+  }));
+  io.run_for(10ms);
+  std::array<char, 64> req{};
+  EXPECT_EQ(::read(sv[1], req.data(), req.size()), 8);  // read first: unread data would be a reset
+  ::close(sv[1]);
+  ASSERT_TRUE(run_until(io, [&] { return done; }, 2000ms));
+  EXPECT_EQ(last, errc::eof) << last.message();
+  EXPECT_NE(last.message().find("end of file"), std::string::npos) << last.message();
+  EXPECT_EQ(master.state(), LinkState::down);
+  EXPECT_EQ(master.last_error(), errc::eof);
+  ASSERT_EQ(states.size(), 1u);
+  EXPECT_EQ(states[0].first, LinkState::down);
+  EXPECT_EQ(master.read_holding(1, 0, 1, [](std::error_code, std::span<const std::uint16_t>) {}),
+            errc::link_down);
+  EXPECT_EQ(master.counters().refused_down, 1u);
+  EXPECT_EQ(master.counters().timeouts, 0u);
+  EXPECT_EQ(master.counters().disconnects, 1u);
+}
+
+// Before: after a replug the slave kept running but never answered again (0 of 60), and the
+// master timed out forever. Both reopen their path, report it, and 60 of 60 are answered after.
+TEST(Modbus, SlaveAndMasterReopenTheirPortAfterAReplug) {
+  if (!sensornet_test::have_socat()) {
+    const char* ci = std::getenv("CI");
+    if (ci && std::string(ci) == "true") FAIL() << "socat not installed (CI=true: no skips)";
+    GTEST_SKIP() << "socat not installed";
+  }
+  sensornet_test::Socat socat("/tmp/sensornet_modbus_replug_" + std::to_string(::getpid()));
+  ASSERT_TRUE(socat.start());
+  boost::asio::io_context io;
+  RegisterBank bank(4, 0);
+  bank.holding()[2] = 0x4242;
+  ModbusConfig cs, cm;
+  cs.path = socat.a();
+  cs.baud = 115200;
+  cs.unit = 3;
+  cm.path = socat.b();
+  cm.baud = 115200;
+  cm.response_timeout = 100ms;
+  ModbusRtuSlave slave(io, cs, bank);
+  ModbusRtuMaster master(io, cm);
+  int slave_down = 0, slave_up = 0, master_down = 0, master_up = 0;
+  slave.on_state([&](LinkState s, std::error_code) { ++(s == LinkState::up ? slave_up : slave_down); });
+  master.on_state(
+      [&](LinkState s, std::error_code) { ++(s == LinkState::up ? master_up : master_down); });
+  slave.start();
+  master.start();
+  auto transactions = [&](int n) {
+    int ok = 0;
+    for (int i = 0; i < n; ++i) {
+      bool done = false;
+      std::error_code last;
+      std::uint16_t value = 0;
+      if (master.read_holding(3, 2, 1, [&](std::error_code ec, std::span<const std::uint16_t> r) {
+            last = ec;
+            if (!r.empty()) value = r[0];
+            done = true;
+          }))
+        continue;
+      if (run_until(io, [&] { return done; }, 2000ms) && !last && value == 0x4242) ++ok;
+    }
+    return ok;
+  };
+  EXPECT_EQ(transactions(10), 10);
+  socat.kill();
+  ASSERT_TRUE(run_until(io, [&] { return slave_down == 1 && master_down == 1; }, 2000ms));
+  EXPECT_EQ(slave.state(), LinkState::down);
+  EXPECT_EQ(master.state(), LinkState::down);
+  EXPECT_NE(master.last_error(), std::errc::no_such_file_or_directory);
+  EXPECT_EQ(master.read_holding(3, 2, 1, [](std::error_code, std::span<const std::uint16_t>) {}),
+            errc::link_down);
+  ASSERT_TRUE(socat.start());
+  ASSERT_TRUE(run_until(io, [&] { return slave_up == 1 && master_up == 1; }, 3000ms));
+  EXPECT_EQ(transactions(60), 60);
+  EXPECT_EQ(slave.counters().reconnects, 1u);
+  EXPECT_EQ(master.counters().reconnects, 1u);
+  EXPECT_GE(slave.counters().disconnects, 1u);
+  EXPECT_GE(master.counters().disconnects, 1u);
 }
