@@ -432,15 +432,9 @@ std::error_code ModbusRtuMaster::send(std::size_t body_len, Callback cb) {
 }
 
 void ModbusRtuMaster::transmit() {
-  if (!in_flight_) return;
-  const Clock::time_point now = clock_->now();
-  if (line_ && now < start_) {  // the line is still silent after the previous reply
-    hold_.expires_after(start_ - now);
-    hold_.async_wait([this](const boost::system::error_code& e) {
-      if (!e) transmit();
-    });
-    return;
-  }
+  // Paced, the request is written at once but counted on the line from start_ (after t3.5 of
+  // silence following the previous reply): its reply is held until its line time (complete()),
+  // so the slave's own timing never slows the exchange below the line's rate.
   if (!port_.write({req_.data(), req_len_})) {
     finish(port_.up() ? make_error_code(errc::would_block) : make_error_code(errc::link_down),
            {});
@@ -452,7 +446,8 @@ void ModbusRtuMaster::transmit() {
 
 void ModbusRtuMaster::arm_timeout() {
   // The timeout counts from the end of our request on the (paced) line.
-  const auto tx_time = line_ ? line_->chars(req_len_) : Clock::duration{0};
+  const auto tx_time = line_ ? (start_ - clock_->now()) + line_->chars(req_len_)
+                            : Clock::duration{0};
   timeout_.expires_after(config_.response_timeout + tx_time);
   timeout_.async_wait([this](const boost::system::error_code& ec) {
     if (ec || !in_flight_ || answered_) return;

@@ -1,12 +1,14 @@
 // bench-main: sensornet
 // Figures for issue 5 (docs/SENSORNET.md). Usage:
 //   bench_sensornet [--quick]      (--quick: CI-sized fault runs, 2 seeds x 500 events)
+//   bench_sensornet --modbus       (issue 11: paced Modbus RTU against the line's formula)
 //   bench_sensornet --restarts     (issue 11: 1e5 frames, 100 sources, 20 restarts; and the
 //                                   frame v2 payload share on a paced line)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -224,6 +226,57 @@ void unplug(int rounds) {
 }
 }  // namespace
 
+// Our master polling our slave over a kernel pty, both paced at `baud`: transactions per second
+// against the line's own figure, 1 / ((q + p) x 11 / baud + 2 x t3.5 + turnaround).
+void modbus_paced(std::uint32_t baud, std::uint16_t registers, std::chrono::microseconds turn) {
+  boost::asio::io_context io;
+  Pty p = Pty::open();
+  RegisterBank bank(registers, 0);
+  ModbusConfig cs, cm;
+  cs.fd = p.slave;
+  cm.fd = p.master;
+  cs.baud = cm.baud = 0;
+  cs.pace_baud = cm.pace_baud = baud;
+  cs.turnaround = cm.turnaround = turn;
+  cs.unit = 1;
+  cm.response_timeout = 200ms;
+  ModbusRtuSlave slave(io, cs, bank);
+  ModbusRtuMaster master(io, cm);
+  slave.start();
+  master.start();
+  std::uint64_t done = 0, errors = 0;
+  std::vector<double> latency_ms;
+  Clock::time_point sent;
+  std::function<void()> next = [&] {
+    sent = Clock::now();
+    (void)master.read_holding(1, 0, registers,
+                              [&](std::error_code ec, std::span<const std::uint16_t>) {
+                                if (ec) ++errors;
+                                ++done;
+                                latency_ms.push_back(
+                                    std::chrono::duration<double, std::milli>(Clock::now() - sent)
+                                        .count());
+                                next();
+                              });
+  };
+  io.run_for(5ms);
+  next();
+  const auto t0 = Clock::now();
+  const std::uint64_t d0 = done;
+  io.run_for(3s);
+  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double rate = static_cast<double>(done - d0) / s;
+  const detail::ModbusLineTime line(baud, turn);
+  const double formula = 1.0 / std::chrono::duration<double>(line.transaction(8, 5u + 2u * registers)).count();
+  std::sort(latency_ms.begin(), latency_ms.end());
+  std::printf(
+      "modbus paced %u baud, FC03 x %u registers, turnaround %lld us: %.1f transactions/s, line "
+      "formula %.1f/s (%.1f %%), median latency %.2f ms, errors %llu [target within 5 %%]\n",
+      baud, registers, static_cast<long long>(turn.count()), rate, formula, 100 * rate / formula,
+      latency_ms.empty() ? 0.0 : latency_ms[latency_ms.size() / 2],
+      static_cast<unsigned long long>(errors));
+}
+
 void restarts() {
   const auto t0 = Clock::now();
   const auto r = sensornet_test::restart_run(100'000, 100, 20, 11);
@@ -245,6 +298,14 @@ void restarts() {
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  if (argc > 1 && std::string(argv[1]) == "--modbus") {
+    modbus_paced(115200, 10, 0us);
+    modbus_paced(115200, 10, 500us);
+    modbus_paced(115200, 125, 0us);
+    modbus_paced(19200, 10, 0us);
+    modbus_paced(9600, 10, 0us);
+    return 0;
+  }
   if (argc > 1 && std::string(argv[1]) == "--restarts") {
     paced_efficiency(32);
     paced_efficiency(32, 0x0201);

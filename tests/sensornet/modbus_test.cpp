@@ -400,14 +400,18 @@ TEST(Modbus, PacedMasterHoldsTheReplyUntilItsLineTime) {
   for (int i = 0; i < 100 && calls == 0; ++i) io.run_for(1ms);
   EXPECT_EQ(calls, 1);
   EXPECT_FALSE(last);
-  // The next request waits t3.5 of silence after that reply: it is not written before.
+  // The next request is counted on the line from t3.5 of silence after that reply.
   calls = 0;
   ASSERT_FALSE(master.write_single(4, 1, 2, cb));
-  io.run_for(5ms);
-  EXPECT_EQ(master.counters().frames_tx, 1u);
-  clock.set(due + 1750us);
-  for (int i = 0; i < 100 && master.counters().frames_tx < 2; ++i) io.run_for(1ms);
-  EXPECT_EQ(master.counters().frames_tx, 2u);
+  master.feed(with_crc({4, 0x06, 0, 1, 0, 2}));
+  const Clock::time_point due2 = line.reply_end(due + 1750us, 8, 8);
+  clock.set(due2 - 1ns);
+  io.run_for(10ms);
+  EXPECT_EQ(calls, 0);
+  clock.set(due2);
+  for (int i = 0; i < 100 && calls == 0; ++i) io.run_for(1ms);
+  EXPECT_EQ(calls, 1);
+  EXPECT_FALSE(last);
 }
 
 // An adopted descriptor whose other side closes: an end of file, reported as such (not

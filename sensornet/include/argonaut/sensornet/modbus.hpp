@@ -19,10 +19,11 @@
 // requests with errc::link_down; a request in flight ends with the port's error (errc::eof for
 // an end of file), never with a timeout that repeats forever.
 //
-// Pacing (pace_baud > 0, for ptys): each frame is handed over when its last byte would have
-// arrived on a real line of 11-bit characters, with t3.5 of silence before the reply and after
-// it and the slave's turnaround: a transaction takes (q + p) x 11 / baud + 2 x t3.5 + turnaround
-// (detail::ModbusLineTime; docs/SENSORNET.md "Modbus pacing").
+// Pacing (pace_baud > 0, for ptys): a transaction takes what it would on a real line of 11-bit
+// characters, (q + p) x 11 / baud + 2 x t3.5 + turnaround (detail::ModbusLineTime). The master
+// counts each request from t3.5 after the previous reply and hands the reply to its callback
+// when its last byte would have arrived; the slave writes its reply when it would have arrived
+// after the request (t3.5 + turnaround + the reply's characters). docs/SENSORNET.md "Modbus".
 #pragma once
 
 #include <chrono>
