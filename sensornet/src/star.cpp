@@ -143,8 +143,23 @@ std::size_t TelemetryServer::clients() const noexcept {
   return n;
 }
 
+namespace {
+std::uint64_t stream_errors(const LinkCounters& c) {
+  return c.crc_errors + c.framing_errors + c.version_errors + c.oversize;
+}
+}  // namespace
+
+TelemetryCounters TelemetryServer::counters() const noexcept {
+  TelemetryCounters c = counters_;
+  for (const auto& client : clients_) c.garbage_frames += stream_errors(client->link.counters());
+  return c;
+}
+
 void TelemetryServer::reap() {
-  std::erase_if(clients_, [](const std::unique_ptr<Client>& c) { return c->dead; });
+  std::erase_if(clients_, [this](const std::unique_ptr<Client>& c) {
+    if (c->dead) counters_.garbage_frames += stream_errors(c->link.counters());
+    return c->dead;
+  });
 }
 
 void TelemetryServer::accept() {
@@ -208,7 +223,10 @@ void TelemetryServer::publish(Address src, std::uint16_t subject,
   h.seq = seq_++;
   h.age_us = static_cast<std::uint32_t>(std::min<std::int64_t>(age.count(), 0xFFFFFFFF));
   const std::size_t n = encode_frame(h, payload, buf_);
-  if (n == 0) return;
+  if (n == 0) {
+    ++counters_.too_large;
+    return;
+  }
   for (auto& c : clients_) {
     if (c->dead || !c->subscribed) continue;
     if (!c->all && std::find(c->subjects.begin(), c->subjects.end(), subject) == c->subjects.end())

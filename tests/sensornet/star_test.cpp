@@ -2,6 +2,8 @@
 // core), cut frames, and the TCP telemetry server with remote subscribers on loopback.
 #include <gtest/gtest.h>
 
+#include <boost/asio/write.hpp>
+
 #include "argonaut/sensornet.hpp"
 #include "manual_time.hpp"
 
@@ -207,4 +209,66 @@ TEST(Telemetry, NonLoopbackOrMalformedAddressIsRefused) {
   EXPECT_THROW(TelemetryServer(io, "not-an-ip", 0), std::invalid_argument);
   TelemetryServer s(io, "127.0.0.1", 0);
   EXPECT_THROW(TelemetryServer(io, "127.0.0.1", s.port()), std::system_error);
+}
+
+// Before: the hub cut broadcast copies under a flood and nothing counted them. Every copy a
+// port refuses is counted (HubCounters::broadcast_dropped and the port's cut_frames).
+TEST(Star, FloodDropsOfBroadcastCopiesAreCounted) {
+  boost::asio::io_context io;
+  Hub hub(Hub::Config{A("1"), 16});
+  Pair up = LoopbackLink::make_pair(io, 256), child = LoopbackLink::make_pair(io, 8);
+  hub.add_uplink(*up.second);
+  hub.add_child(2, *child.first);
+  std::uint64_t arrived = 0;
+  child.second->on_frame([&](std::span<const std::byte>) { ++arrived; });
+  FrameHeader h;
+  h.src = A("5");
+  std::array<std::byte, kMaxFrameBytes> f{};
+  const std::size_t n = encode_frame(h, {}, f);
+  constexpr int kSent = 200;
+  for (int i = 0; i < kSent; ++i) {
+    // The uplink delivers in batches; the child's 8-frame queue overflows.
+    while (up.first->push({f.data(), n}) != PushResult::accepted) io.poll_one();
+  }
+  settle(io);
+  EXPECT_EQ(hub.counters().broadcast, static_cast<std::uint64_t>(kSent));
+  EXPECT_GT(hub.counters().broadcast_dropped, 0u);
+  EXPECT_EQ(arrived + hub.counters().broadcast_dropped, static_cast<std::uint64_t>(kSent));
+  EXPECT_EQ(child.first->counters().cut_frames, hub.counters().broadcast_dropped);
+}
+
+// Before: garbage on the TCP telemetry port left no counter. Now every kind of abuse counts.
+TEST(Telemetry, AbuseOfThePortIsCounted) {
+  boost::asio::io_context io;
+  TelemetryServer server(io, "127.0.0.1", 0, 2);
+  boost::asio::ip::tcp::socket s(io);
+  s.connect({boost::asio::ip::address_v4::loopback(), server.port()});
+  ASSERT_TRUE(run_until(io, [&] { return server.clients() == 1; }));
+  std::vector<std::uint8_t> junk = {0x11, 0x22, 0x33, 0x00};  // not COBS of a frame
+  junk.insert(junk.end(), 3000, 0x41);                       // longer than any frame
+  junk.push_back(0x00);
+  // A frame of another kind (a heartbeat, valid) is a bad request, not a subscription.
+  FrameHeader h;
+  h.kind = Kind::heartbeat;
+  h.src = A("9");
+  std::array<std::byte, kMaxFrameBytes> f{};
+  const std::size_t n = encode_frame(h, {}, f);
+  std::array<std::byte, kMaxFrameBytes + 8> enc{};
+  const std::size_t m = cobs_encode({f.data(), n}, enc);
+  for (std::size_t i = 0; i < m; ++i) junk.push_back(std::to_integer<std::uint8_t>(enc[i]));
+  junk.push_back(0x00);
+  boost::asio::write(s, boost::asio::buffer(junk));
+  ASSERT_TRUE(run_until(io, [&] {
+    return server.counters().garbage_frames >= 2 && server.counters().bad_requests == 1;
+  }));
+  EXPECT_EQ(server.counters().garbage_frames, 2u);  // one framing error, one oversize
+  s.close();
+  ASSERT_TRUE(run_until(io, [&] { return server.counters().disconnects == 1; }));
+  // Kept after the client went away.
+  TelemetryClient again(io, server.port(), {}, nullptr);
+  ASSERT_TRUE(run_until(io, [&] { return server.counters().subscriptions == 1; }));
+  EXPECT_EQ(server.counters().garbage_frames, 2u);
+  std::vector<std::byte> big(kMaxPayloadBytes + 1);
+  server.publish(A("1"), 5, big);
+  EXPECT_EQ(server.counters().too_large, 1u);
 }

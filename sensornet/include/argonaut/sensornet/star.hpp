@@ -72,8 +72,12 @@ struct TelemetryCounters {
   std::uint64_t accepted = 0, rejected = 0, disconnects = 0;
   std::uint64_t forwarded = 0;
   std::uint64_t dropped = 0;  ///< a slow client's queue was full: counted, never blocks the robot
-  std::uint64_t bad_requests = 0;
+  std::uint64_t bad_requests = 0;   ///< valid frames that are not a well-formed subscribe
   std::uint64_t subscriptions = 0;  ///< subscribe requests taken (a client may resubscribe)
+  /// Bytes from clients that were no frame at all: CRC, COBS, version and oversize errors of the
+  /// clients' streams (kept when the client goes away).
+  std::uint64_t garbage_frames = 0;
+  std::uint64_t too_large = 0;  ///< publish() payloads larger than a frame: not sent, counted
 };
 
 class TelemetryServer {
@@ -91,7 +95,8 @@ class TelemetryServer {
                std::chrono::microseconds age = std::chrono::microseconds{0}) noexcept;
   [[nodiscard]] std::uint16_t port() const noexcept { return port_; }
   [[nodiscard]] std::size_t clients() const noexcept;
-  [[nodiscard]] const TelemetryCounters& counters() const noexcept { return counters_; }
+  /// The counters, with the live clients' stream errors added in.
+  [[nodiscard]] TelemetryCounters counters() const noexcept;
 
  private:
   struct Client;
