@@ -50,6 +50,13 @@ speed_t to_speed(std::uint32_t baud) {
   }
 }
 }  // namespace
+}  // namespace detail
+
+bool is_supported_baud(std::uint32_t baud) noexcept {
+  return baud != 0 && detail::to_speed(baud) != B0;
+}
+
+namespace detail {
 
 bool configure_tty(int fd, std::uint32_t baud, std::error_code& ec) noexcept {
   termios t{};

@@ -456,13 +456,56 @@ def test_bus(d):
     for v in ["-1", "nan", "inf", "-inf", "1e300", "x"]:
         argo(d, "bus", "-c", "node.json", "--duration", v, code=2, timeout_s=10,
              what="(bad --duration)")
-    with open(os.path.join(d, "badrole.json"), "w") as f:
-        json.dump({"role": "king"}, f)
-    with open(os.path.join(d, "noaddr.json"), "w") as f:
-        json.dump({"role": "node", "address": "999"}, f)
-    for cfg in ["missing.json", "bad.json", "badrole.json", "noaddr.json"]:
-        argo(d, "bus", "-c", cfg, "--duration", "0.5", code=1, timeout_s=20,
-             what="(bad config)")
+    # An unreadable config is an input error (1); a config that is not valid is a usage error (2)
+    # whose message names the key's path (issue 11).
+    argo(d, "bus", "-c", "missing.json", "--duration", "0.5", code=1, timeout_s=20,
+         what="(missing config)")
+    dev = "/dev/null"  # exists; every config below is refused before a port is opened
+    with open(os.path.join(d, "bad.json"), "w") as f:
+        f.write("{\"role\": ")
+    bad = {
+        "bad.json": (None, "not JSON"),
+        "badrole.json": ({"role": "king"}, "role:"),
+        "noaddr.json": ({"role": "node", "address": "999"}, "address:"),
+        "missingaddr.json": ({"role": "node", "telemetry_port": 0}, "address: is required"),
+        "port70000.json": ({"role": "node", "address": "2", "telemetry_port": 70000},
+                           "telemetry_port: must be an integer in 0..65535"),
+        "port99999.json": ({"role": "node", "address": "2", "telemetry_port": 99999},
+                           "telemetry_port:"),
+        "portneg.json": ({"role": "node", "address": "2", "telemetry_port": -1},
+                         "telemetry_port:"),
+        "portstr.json": ({"role": "node", "address": "2", "telemetry_port": "5555"},
+                         "telemetry_port: must be an integer"),
+        "child300.json": ({"role": "hub", "address": "1",
+                           "links": [{"path": dev, "child": 300}]},
+                          "links[0].child: must be an integer in 1..254"),
+        "nopath.json": ({"role": "node", "address": "2",
+                         "links": [{"path": "/nonexistent/ttyUSB9"}]}, "links[0].path:"),
+        "baudneg.json": ({"role": "node", "address": "2", "links": [{"path": dev, "baud": -5}]},
+                         "links[0].baud:"),
+        "baud12345.json": ({"role": "node", "address": "2",
+                            "links": [{"path": dev, "baud": 12345}]}, "links[0].baud:"),
+        "unknown.json": ({"role": "node", "address": "2", "telemtry_port": 5555},
+                         "telemtry_port: unknown key"),
+        "unknownlink.json": ({"role": "node", "address": "2",
+                              "links": [{"path": dev, "speed": 9600}]},
+                             "links[0].speed: unknown key"),
+        "linksobj.json": ({"role": "node", "address": "2", "links": {"path": dev}},
+                          "links: must be a list"),
+        "faults.json": ({"role": "bridge", "a": dev, "b": dev, "faults": {"drop": 2}},
+                        "faults.drop: must be a number in [0, 1]"),
+        "hubboth.json": ({"role": "hub", "address": "1",
+                          "links": [{"path": dev, "child": 2, "uplink": True}]},
+                         "links[0]:"),
+    }
+    for name, (cfg, msg) in bad.items():
+        if cfg is not None:
+            with open(os.path.join(d, name), "w") as f:
+                json.dump(cfg, f)
+        r = argo(d, "bus", "-c", name, "--duration", "0.5", code=2, timeout_s=20,
+                 what="(bad config)")
+        if r.code == 2 and msg not in r.err:
+            fail(f"bus -c {name}: the message does not say {msg!r}: {r.err!r}")
     argo(d, "bus", "--duration", "1", code=2, what="(no --config)")
 
 

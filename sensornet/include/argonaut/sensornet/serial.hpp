@@ -36,6 +36,10 @@ struct SerialConfig {
   const TimeSource* clock = nullptr;  ///< paces the writes; must outlive the link; nullptr = steady
 };
 
+/// True for the termios speeds a port can be set to (1200 .. 1000000, the standard steps); 0 (leave
+/// the speed alone) is not one of them.
+[[nodiscard]] bool is_supported_baud(std::uint32_t baud) noexcept;
+
 namespace detail {
 /// Opens and configures a tty (raw 8N1, no flow control, `baud`); plain fds (sockets) are left
 /// alone. Returns the fd or -1 with `ec` set.
