@@ -1,5 +1,5 @@
 // fuzz: sensornet
-// Frame decoders: COBS, frame v1, path addresses, CAN reassembly.
+// Frame decoders: COBS, frame v2, path addresses, CAN reassembly.
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
