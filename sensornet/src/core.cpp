@@ -196,8 +196,8 @@ std::size_t encode_frame(const FrameHeader& h, std::span<const std::byte> payloa
   if (out.size() < n) return 0;
   std::byte* p = out.data();
   p[0] = static_cast<std::byte>(kV2 | (has_ext ? kExt : 0u) | (has_dst ? kDst : 0u) |
-                                ((h.flags & kFlagAckRequested) ? kAck : 0u) |
-                                (wide ? kWide : 0u) | kind);
+                                ((h.flags & kFlagAckRequested) ? kAck : 0u) | (wide ? kWide : 0u) |
+                                kind);
   put16(p + 1, h.seq);
   std::size_t o = 3;
   if (has_ext) p[o++] = static_cast<std::byte>(ext);

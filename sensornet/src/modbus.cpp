@@ -137,17 +137,16 @@ bool ModbusPort::write(std::span<const std::byte> frame) noexcept {
 }
 
 void ModbusPort::read() {
-  sd_.async_read_some(boost::asio::buffer(rx_), [this, alive = alive_](
-                                                    const boost::system::error_code& ec,
-                                                    std::size_t n) {
-    if (!*alive || !running_) return;
-    if (ec) {
-      if (ec != boost::asio::error::operation_aborted) go_down(ec);
-      return;
-    }
-    if (on_bytes) on_bytes({rx_.data(), n});
-    if (up_) read();
-  });
+  sd_.async_read_some(boost::asio::buffer(rx_),
+                      [this, alive = alive_](const boost::system::error_code& ec, std::size_t n) {
+                        if (!*alive || !running_) return;
+                        if (ec) {
+                          if (ec != boost::asio::error::operation_aborted) go_down(ec);
+                          return;
+                        }
+                        if (on_bytes) on_bytes({rx_.data(), n});
+                        if (up_) read();
+                      });
 }
 
 void ModbusPort::go_down(const boost::system::error_code& ec) {
@@ -192,10 +191,11 @@ ModbusRtuSlave::ModbusRtuSlave(boost::asio::io_context& io, const ModbusConfig& 
                                RegisterBank& bank)
     : config_(config),
       bank_(bank),
-      port_(io, (config.unit == 0 || config.unit > 247)
-                    ? throw std::invalid_argument("modbus slave: unit id must be 1..247, got " +
-                                                  std::to_string(config.unit))
-                    : config,
+      port_(io,
+            (config.unit == 0 || config.unit > 247)
+                ? throw std::invalid_argument("modbus slave: unit id must be 1..247, got " +
+                                              std::to_string(config.unit))
+                : config,
             counters_),
       silence_(io),
       hold_(io),
@@ -436,8 +436,7 @@ void ModbusRtuMaster::transmit() {
   // silence following the previous reply): its reply is held until its line time (complete()),
   // so the slave's own timing never slows the exchange below the line's rate.
   if (!port_.write({req_.data(), req_len_})) {
-    finish(port_.up() ? make_error_code(errc::would_block) : make_error_code(errc::link_down),
-           {});
+    finish(port_.up() ? make_error_code(errc::would_block) : make_error_code(errc::link_down), {});
     return;
   }
   ++counters_.frames_tx;
@@ -446,8 +445,8 @@ void ModbusRtuMaster::transmit() {
 
 void ModbusRtuMaster::arm_timeout() {
   // The timeout counts from the end of our request on the (paced) line.
-  const auto tx_time = line_ ? (start_ - clock_->now()) + line_->chars(req_len_)
-                            : Clock::duration{0};
+  const auto tx_time =
+      line_ ? (start_ - clock_->now()) + line_->chars(req_len_) : Clock::duration{0};
   timeout_.expires_after(config_.response_timeout + tx_time);
   timeout_.async_wait([this](const boost::system::error_code& ec) {
     if (ec || !in_flight_ || answered_) return;

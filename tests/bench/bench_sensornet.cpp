@@ -249,15 +249,14 @@ void modbus_paced(std::uint32_t baud, std::uint16_t registers, std::chrono::micr
   Clock::time_point sent;
   std::function<void()> next = [&] {
     sent = Clock::now();
-    (void)master.read_holding(1, 0, registers,
-                              [&](std::error_code ec, std::span<const std::uint16_t>) {
-                                if (ec) ++errors;
-                                ++done;
-                                latency_ms.push_back(
-                                    std::chrono::duration<double, std::milli>(Clock::now() - sent)
-                                        .count());
-                                next();
-                              });
+    (void)master.read_holding(
+        1, 0, registers, [&](std::error_code ec, std::span<const std::uint16_t>) {
+          if (ec) ++errors;
+          ++done;
+          latency_ms.push_back(
+              std::chrono::duration<double, std::milli>(Clock::now() - sent).count());
+          next();
+        });
   };
   io.run_for(5ms);
   next();
@@ -267,7 +266,8 @@ void modbus_paced(std::uint32_t baud, std::uint16_t registers, std::chrono::micr
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
   const double rate = static_cast<double>(done - d0) / s;
   const detail::ModbusLineTime line(baud, turn);
-  const double formula = 1.0 / std::chrono::duration<double>(line.transaction(8, 5u + 2u * registers)).count();
+  const double formula =
+      1.0 / std::chrono::duration<double>(line.transaction(8, 5u + 2u * registers)).count();
   std::sort(latency_ms.begin(), latency_ms.end());
   std::printf(
       "modbus paced %u baud, FC03 x %u registers, turnaround %lld us: %.1f transactions/s, line "
@@ -282,7 +282,8 @@ void restarts() {
   const auto r = sensornet_test::restart_run(100'000, 100, 20, 11);
   std::printf(
       "restarts and many sources: %llu frames published (%llu reliable, %llu acked), 100 sources, "
-      "%llu retries (5 %% loss each way), %llu restarts detected, %llu copies of recent frames injected, %llu suppressed; "
+      "%llu retries (5 %% loss each way), %llu restarts detected, %llu copies of recent frames "
+      "injected, %llu suppressed; "
       "acked-undelivered %llu, duplicates delivered %llu, refused (table full) %llu; %.1f s "
       "[target: 0 acked-undelivered, 0 duplicates]\n",
       static_cast<unsigned long long>(r.published), static_cast<unsigned long long>(r.reliable),

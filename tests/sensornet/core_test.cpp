@@ -104,14 +104,15 @@ TEST(Frame, RoundTripAndEveryBitFlipDetected) {
 // counted in version_errors, never taken for a v2 frame.
 TEST(Frame, V1FramesAreRefusedWithAVersionErrorAndCounted) {
   std::array<std::byte, 20 + 3 + 4> v1{};
-  v1[0] = std::byte{1};   // version 1
-  v1[1] = std::byte{1};   // kind data
+  v1[0] = std::byte{1};      // version 1
+  v1[1] = std::byte{1};      // kind data
   v1[4 + 3] = std::byte{2};  // src 2 (u32 LE 0x02000000)
   for (int i = 8; i < 12; ++i) v1[static_cast<std::size_t>(i)] = std::byte{0xFF};  // broadcast
-  v1[12] = std::byte{7};  // subject
+  v1[12] = std::byte{7};                                                           // subject
   v1[20] = std::byte{'a'};
   const std::uint32_t crc = crc32c({v1.data(), 23});
-  for (int i = 0; i < 4; ++i) v1[23 + static_cast<std::size_t>(i)] = static_cast<std::byte>(crc >> (8 * i));
+  for (int i = 0; i < 4; ++i)
+    v1[23 + static_cast<std::size_t>(i)] = static_cast<std::byte>(crc >> (8 * i));
   FrameView v;
   EXPECT_EQ(decode_frame(v1, v), errc::bad_version);
   EXPECT_NE(make_error_code(errc::bad_version).message().find("v1"), std::string::npos);

@@ -430,15 +430,17 @@ TEST(Modbus, EndOfFileIsReportedAsEofNotAsENOENT) {
   master.start();
   std::error_code last;
   bool done = false;
-  ASSERT_FALSE(master.read_holding(1, 0, 1, [&](std::error_code ec, std::span<const std::uint16_t>) {
-    last = ec;
-    done = true;
-  }));
+  ASSERT_FALSE(
+      master.read_holding(1, 0, 1, [&](std::error_code ec, std::span<const std::uint16_t>) {
+        last = ec;
+        done = true;
+      }));
   io.run_for(10ms);
   std::array<char, 64> req{};
   EXPECT_EQ(::read(sv[1], req.data(), req.size()), 8);  // read first: unread data would be a reset
   ::close(sv[1]);
-  ASSERT_TRUE(run_until(io, [&] { return done; }, 2000ms));
+  ASSERT_TRUE(run_until(
+      io, [&] { return done; }, 2000ms));
   EXPECT_EQ(last, errc::eof) << last.message();
   EXPECT_NE(last.message().find("end of file"), std::string::npos) << last.message();
   EXPECT_EQ(master.state(), LinkState::down);
@@ -475,7 +477,8 @@ TEST(Modbus, SlaveAndMasterReopenTheirPortAfterAReplug) {
   ModbusRtuSlave slave(io, cs, bank);
   ModbusRtuMaster master(io, cm);
   int slave_down = 0, slave_up = 0, master_down = 0, master_up = 0;
-  slave.on_state([&](LinkState s, std::error_code) { ++(s == LinkState::up ? slave_up : slave_down); });
+  slave.on_state(
+      [&](LinkState s, std::error_code) { ++(s == LinkState::up ? slave_up : slave_down); });
   master.on_state(
       [&](LinkState s, std::error_code) { ++(s == LinkState::up ? master_up : master_down); });
   slave.start();
@@ -492,20 +495,25 @@ TEST(Modbus, SlaveAndMasterReopenTheirPortAfterAReplug) {
             done = true;
           }))
         continue;
-      if (run_until(io, [&] { return done; }, 2000ms) && !last && value == 0x4242) ++ok;
+      if (run_until(
+              io, [&] { return done; }, 2000ms) &&
+          !last && value == 0x4242)
+        ++ok;
     }
     return ok;
   };
   EXPECT_EQ(transactions(10), 10);
   socat.kill();
-  ASSERT_TRUE(run_until(io, [&] { return slave_down == 1 && master_down == 1; }, 2000ms));
+  ASSERT_TRUE(run_until(
+      io, [&] { return slave_down == 1 && master_down == 1; }, 2000ms));
   EXPECT_EQ(slave.state(), LinkState::down);
   EXPECT_EQ(master.state(), LinkState::down);
   EXPECT_NE(master.last_error(), std::errc::no_such_file_or_directory);
   EXPECT_EQ(master.read_holding(3, 2, 1, [](std::error_code, std::span<const std::uint16_t>) {}),
             errc::link_down);
   ASSERT_TRUE(socat.start());
-  ASSERT_TRUE(run_until(io, [&] { return slave_up == 1 && master_up == 1; }, 3000ms));
+  ASSERT_TRUE(run_until(
+      io, [&] { return slave_up == 1 && master_up == 1; }, 3000ms));
   EXPECT_EQ(transactions(60), 60);
   EXPECT_EQ(slave.counters().reconnects, 1u);
   EXPECT_EQ(master.counters().reconnects, 1u);

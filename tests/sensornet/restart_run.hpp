@@ -3,8 +3,9 @@
 // source, so many other sources are heard between two copies), and `restarts` times a sender is
 // destroyed and made again at the same address (a new boot id, sequence numbers from 0).
 // The relay also loses 5 % of the frames each way (data and acks), so senders retry and
-// receivers see retransmissions. Physical assumption, stated: a copy never outlives its sender's restart (the relay forgets a
-// source's frames when it restarts). Shared by sensornet_restart_test (short) and bench_sensornet.
+// receivers see retransmissions. Physical assumption, stated: a copy never outlives its sender's
+// restart (the relay forgets a source's frames when it restarts). Shared by sensornet_restart_test
+// (short) and bench_sensornet.
 #pragma once
 
 #include <cstring>
@@ -151,7 +152,8 @@ inline RestartRunResult restart_run(std::size_t frames, std::size_t sources, std
       }
     }
     if (!history.empty() && u(rng) < 0.2) {  // a copy of a recent frame of any source
-      const Copy& c = history[std::uniform_int_distribution<std::size_t>(0, history.size() - 1)(rng)];
+      const Copy& c =
+          history[std::uniform_int_distribution<std::size_t>(0, history.size() - 1)(rng)];
       (void)src[c.source].mid2->push(c.bytes);
       ++r.copies_injected;
     }

@@ -98,9 +98,11 @@ LinkSpec link_spec(StrictObject l, bool hub) {
   spec.serial.path = existing_path(l, "path");
   const long long baud = l.integer("baud", 115200, 0, 1'000'000);
   if (baud != 0 && !sn::is_supported_baud(static_cast<std::uint32_t>(baud)))
-    l.fail_at(l.at("baud"), "must be 0 (leave the port's speed) or a standard rate: 1200, 2400, "
-                            "4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600, "
-                            "1000000 (got " + std::to_string(baud) + ")");
+    l.fail_at(l.at("baud"),
+              "must be 0 (leave the port's speed) or a standard rate: 1200, 2400, "
+              "4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600, "
+              "1000000 (got " +
+                  std::to_string(baud) + ")");
   spec.serial.baud = static_cast<std::uint32_t>(baud);
   spec.serial.pace_baud = static_cast<std::uint32_t>(l.integer("pace_baud", 0, 0, 10'000'000));
   spec.serial.rs485 = l.boolean("rs485", false);
@@ -124,8 +126,7 @@ BusSpec parse_bus_config(const std::string& text, const std::string& file) {
   StrictObject top(j, "", file);
   BusSpec spec;
   const nlohmann::json& role = top.need("role");
-  if (!role.is_string() ||
-      (role != "node" && role != "hub" && role != "bridge"))
+  if (!role.is_string() || (role != "node" && role != "hub" && role != "bridge"))
     top.fail_at("role", "must be one of node, hub, bridge (got " + role.dump() + ")");
   spec.role = role.get<std::string>();
   if (spec.role == "node" || spec.role == "hub") {
@@ -237,8 +238,7 @@ int run(const BusSpec& spec, bool monitor, double duration_s) {
     std::vector<int> fds;
     for (const std::string* p : {&spec.a, &spec.b}) {
       const int fd = ::open(p->c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC);
-      if (fd < 0)
-        throw InputError("bridge: cannot open '" + *p + "': " + std::strerror(errno));
+      if (fd < 0) throw InputError("bridge: cannot open '" + *p + "': " + std::strerror(errno));
       fds.push_back(fd);
     }
     bridge = std::make_unique<sn::LineSim>(io, fds, spec.faults);

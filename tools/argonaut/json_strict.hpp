@@ -80,7 +80,8 @@ class StrictObject {
     if (!v->is_string()) fail_at(at(key), "must be a string");
     std::string s = v->get<std::string>();
     if (s.empty()) fail_at(at(key), "must not be empty");
-    if (s.size() > max_len) fail_at(at(key), "is longer than " + std::to_string(max_len) + " bytes");
+    if (s.size() > max_len)
+      fail_at(at(key), "is longer than " + std::to_string(max_len) + " bytes");
     if (s.find('\0') != std::string::npos) fail_at(at(key), "must not contain NUL");
     return s;
   }

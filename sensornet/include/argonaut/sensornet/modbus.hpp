@@ -75,11 +75,11 @@ struct ModbusConfig {
 
 struct ModbusCounters {
   std::uint64_t frames_rx = 0, frames_tx = 0;
-  std::uint64_t crc_errors = 0;  ///< frames (silence-delimited) that failed the CRC
-  std::uint64_t resyncs = 0;     ///< valid frames found after skipping garbage
-  std::uint64_t exceptions = 0;  ///< exception responses sent (slave) or received (master)
-  std::uint64_t other_unit = 0;  ///< requests for other units (slave)
-  std::uint64_t timeouts = 0;    ///< master: no valid response in time
+  std::uint64_t crc_errors = 0;     ///< frames (silence-delimited) that failed the CRC
+  std::uint64_t resyncs = 0;        ///< valid frames found after skipping garbage
+  std::uint64_t exceptions = 0;     ///< exception responses sent (slave) or received (master)
+  std::uint64_t other_unit = 0;     ///< requests for other units (slave)
+  std::uint64_t timeouts = 0;       ///< master: no valid response in time
   std::uint64_t bad_responses = 0;  ///< master: a reply with a wrong echoed field or byte count
   std::uint64_t disconnects = 0;    ///< port lost (read or write error)
   std::uint64_t reconnects = 0;     ///< port reopened after a loss

@@ -51,7 +51,7 @@ struct NodeConfig {
   std::chrono::microseconds tick{2'000};  ///< real-time poll() period; 0 = the owner calls poll()
   std::size_t max_pending = 64;           ///< reliable frames awaiting an ack
   const TimeSource* clock = nullptr;      ///< must outlive the node; nullptr = steady_time()
-  std::uint32_t boot_id = 0;  ///< 1..0x7FFFFFFF fixes it (tests); 0 = drawn at random
+  std::uint32_t boot_id = 0;              ///< 1..0x7FFFFFFF fixes it (tests); 0 = drawn at random
   std::chrono::milliseconds boot_announce{1000};  ///< every frame carries the boot id this long
   std::size_t max_sources = 256;  ///< sources tracked for duplicates and liveness (>= 1)
   /// A source's entry may be given to another source only after this much silence: longer than

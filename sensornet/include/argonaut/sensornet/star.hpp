@@ -31,10 +31,10 @@ namespace argonaut::sensornet {
 
 struct HubCounters {
   std::uint64_t forwarded = 0, broadcast = 0, local = 0;
-  std::uint64_t cut = 0;        ///< frames not delivered: port missing, down or full
+  std::uint64_t cut = 0;                ///< frames not delivered: port missing, down or full
   std::uint64_t broadcast_dropped = 0;  ///< copies of a broadcast a port refused (down, full)
   std::uint64_t notices_lost = 0;       ///< cut notices the return port refused
-  std::uint64_t hop_limit = 0;  ///< dropped after max_hops (a loop in the wiring)
+  std::uint64_t hop_limit = 0;          ///< dropped after max_hops (a loop in the wiring)
   std::uint64_t bad_frames = 0;
 };
 
