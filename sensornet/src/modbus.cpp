@@ -169,9 +169,10 @@ void ModbusPort::schedule_reopen() {
     Rs485Mode mode{};
     const int fd = open_serial(config_.path, config_.baud, config_.rs485, mode, ec);
     if (fd < 0) {
-      last_error_ = ec;
+      reopen_error_ = ec;  // last_error_ keeps why the port was lost
       return schedule_reopen();
     }
+    reopen_error_.clear();
     sd_.assign(fd);
     up_ = true;
     ++counters_.reconnects;

@@ -508,13 +508,18 @@ TEST(Modbus, SlaveAndMasterReopenTheirPortAfterAReplug) {
       io, [&] { return slave_down == 1 && master_down == 1; }, 2000ms));
   EXPECT_EQ(slave.state(), LinkState::down);
   EXPECT_EQ(master.state(), LinkState::down);
+  // The loss is reported as what it was (EIO or an end of file), not as the missing path that
+  // reopening then meets (reopen_error()).
+  EXPECT_TRUE(master.last_error()) << master.last_error().message();
   EXPECT_NE(master.last_error(), std::errc::no_such_file_or_directory);
+  EXPECT_NE(slave.last_error(), std::errc::no_such_file_or_directory);
   EXPECT_EQ(master.read_holding(3, 2, 1, [](std::error_code, std::span<const std::uint16_t>) {}),
             errc::link_down);
   ASSERT_TRUE(socat.start());
   ASSERT_TRUE(run_until(
       io, [&] { return slave_up == 1 && master_up == 1; }, 3000ms));
   EXPECT_EQ(transactions(60), 60);
+  EXPECT_FALSE(master.reopen_error());
   EXPECT_EQ(slave.counters().reconnects, 1u);
   EXPECT_EQ(master.counters().reconnects, 1u);
   EXPECT_GE(slave.counters().disconnects, 1u);

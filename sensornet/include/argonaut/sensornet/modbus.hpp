@@ -131,7 +131,10 @@ class ModbusPort {
   /// Writes one frame; false when the port is down or its queue is full.
   bool write(std::span<const std::byte> frame) noexcept;
   [[nodiscard]] bool up() const noexcept { return up_; }
+  /// Why the port was last lost (errc::eof, EIO, ...).
   [[nodiscard]] std::error_code last_error() const noexcept { return last_error_; }
+  /// Why the last attempt to reopen it failed (ENOENT while the path is gone); clear when open.
+  [[nodiscard]] std::error_code reopen_error() const noexcept { return reopen_error_; }
   std::function<void(std::span<const std::byte>)> on_bytes;
   std::function<void(bool up, std::error_code ec)> on_state;
 
@@ -146,7 +149,7 @@ class ModbusPort {
   PacedWriter writer_;
   std::array<std::byte, 512> rx_{};
   bool up_ = false, running_ = false;
-  std::error_code last_error_;
+  std::error_code last_error_, reopen_error_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
 };
 }  // namespace detail
@@ -164,7 +167,9 @@ class ModbusRtuSlave {
   [[nodiscard]] LinkState state() const noexcept {
     return port_.up() ? LinkState::up : LinkState::down;
   }
+  /// Why the port was last lost; reopen_error(): why reopening it fails (while the path is gone).
   [[nodiscard]] std::error_code last_error() const noexcept { return port_.last_error(); }
+  [[nodiscard]] std::error_code reopen_error() const noexcept { return port_.reopen_error(); }
   /// Called on every loss and reopening of the port (io thread).
   void on_state(std::function<void(LinkState, std::error_code)> h) { on_state_ = std::move(h); }
   /// Hands received bytes to the framer, as the read handler does (tests and fuzzing).
@@ -227,7 +232,9 @@ class ModbusRtuMaster {
   [[nodiscard]] LinkState state() const noexcept {
     return port_.up() ? LinkState::up : LinkState::down;
   }
+  /// Why the port was last lost; reopen_error(): why reopening it fails (while the path is gone).
   [[nodiscard]] std::error_code last_error() const noexcept { return port_.last_error(); }
+  [[nodiscard]] std::error_code reopen_error() const noexcept { return port_.reopen_error(); }
   /// Called on every loss and reopening of the port (io thread).
   void on_state(std::function<void(LinkState, std::error_code)> h) { on_state_ = std::move(h); }
   /// Hands received bytes to the response parser, as the read handler does (tests, fuzzing).
