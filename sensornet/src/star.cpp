@@ -50,14 +50,15 @@ void Hub::cut(Link* from, const FrameHeader& h) {
   c.dst = h.src;
   c.subject = h.subject;
   c.seq = h.seq;
+  c.boot = h.boot & kBootIdMask;  // echoed: a notice for a previous boot is ignored by the source
   std::array<std::byte, 4> p{};
   for (int i = 0; i < 4; ++i)
     p[static_cast<std::size_t>(i)] = static_cast<std::byte>((h.dst.value >> (8 * i)) & 0xFF);
-  std::array<std::byte, kHeaderBytes + 4 + kCrcBytes> f{};
+  std::array<std::byte, kMaxHeaderBytes + 4 + kCrcBytes> f{};
   const std::size_t n = encode_frame(c, p, f);
   Link* back = route(h.src);
   if (!back || back->state() != LinkState::up) back = from;
-  (void)back->push({f.data(), n});
+  if (back->push({f.data(), n}) != PushResult::accepted) ++counters_.notices_lost;
 }
 
 void Hub::on_frame(Link* from, std::span<const std::byte> frame) {
@@ -70,14 +71,22 @@ void Hub::on_frame(Link* from, std::span<const std::byte> frame) {
     ++counters_.hop_limit;
     return;
   }
-  std::memcpy(buf_.data(), frame.data(), frame.size());
-  const std::span<std::byte> f(buf_.data(), frame.size());
-  set_hops(f, static_cast<std::uint8_t>(v.header.hops + 1));
+  const std::size_t len = encode_with_hops(v, static_cast<std::uint8_t>(v.header.hops + 1), buf_);
+  if (len == 0) {  // cannot happen for a decoded frame; counted, never silent
+    ++counters_.bad_frames;
+    return;
+  }
+  const std::span<const std::byte> f(buf_.data(), len);
   const Address dst = v.header.dst;
   if (dst.is_broadcast()) {
     ++counters_.broadcast;
-    for (Link* p : ports_)
-      if (p != from && p->state() == LinkState::up) (void)p->push(f);
+    for (Link* p : ports_) {
+      if (p == from) continue;
+      if (p->state() != LinkState::up || p->push(f) != PushResult::accepted) {
+        ++counters_.broadcast_dropped;  // a flood: the copy for this port is lost, counted
+        ++p->counters().cut_frames;
+      }
+    }
     return;
   }
   Link* to = route(dst);
@@ -134,8 +143,23 @@ std::size_t TelemetryServer::clients() const noexcept {
   return n;
 }
 
+namespace {
+std::uint64_t stream_errors(const LinkCounters& c) {
+  return c.crc_errors + c.framing_errors + c.version_errors + c.oversize;
+}
+}  // namespace
+
+TelemetryCounters TelemetryServer::counters() const noexcept {
+  TelemetryCounters c = counters_;
+  for (const auto& client : clients_) c.garbage_frames += stream_errors(client->link.counters());
+  return c;
+}
+
 void TelemetryServer::reap() {
-  std::erase_if(clients_, [](const std::unique_ptr<Client>& c) { return c->dead; });
+  std::erase_if(clients_, [this](const std::unique_ptr<Client>& c) {
+    if (c->dead) counters_.garbage_frames += stream_errors(c->link.counters());
+    return c->dead;
+  });
 }
 
 void TelemetryServer::accept() {
@@ -199,7 +223,10 @@ void TelemetryServer::publish(Address src, std::uint16_t subject,
   h.seq = seq_++;
   h.age_us = static_cast<std::uint32_t>(std::min<std::int64_t>(age.count(), 0xFFFFFFFF));
   const std::size_t n = encode_frame(h, payload, buf_);
-  if (n == 0) return;
+  if (n == 0) {
+    ++counters_.too_large;
+    return;
+  }
   for (auto& c : clients_) {
     if (c->dead || !c->subscribed) continue;
     if (!c->all && std::find(c->subjects.begin(), c->subjects.end(), subject) == c->subjects.end())

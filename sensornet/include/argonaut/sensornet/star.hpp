@@ -11,7 +11,7 @@
 //
 // TelemetryServer: a TCP endpoint bound to a loopback address only; remote clients connect,
 // send Kind::subscribe (payload: u16 LE subjects, empty = all) and receive matching events as
-// frame v1 over COBS, exactly as on a serial line.
+// frame v2 over COBS, exactly as on a serial line.
 #pragma once
 
 #include <array>
@@ -31,8 +31,10 @@ namespace argonaut::sensornet {
 
 struct HubCounters {
   std::uint64_t forwarded = 0, broadcast = 0, local = 0;
-  std::uint64_t cut = 0;        ///< frames not delivered: port missing, down or full
-  std::uint64_t hop_limit = 0;  ///< dropped after max_hops (a loop in the wiring)
+  std::uint64_t cut = 0;                ///< frames not delivered: port missing, down or full
+  std::uint64_t broadcast_dropped = 0;  ///< copies of a broadcast a port refused (down, full)
+  std::uint64_t notices_lost = 0;       ///< cut notices the return port refused
+  std::uint64_t hop_limit = 0;          ///< dropped after max_hops (a loop in the wiring)
   std::uint64_t bad_frames = 0;
 };
 
@@ -70,8 +72,12 @@ struct TelemetryCounters {
   std::uint64_t accepted = 0, rejected = 0, disconnects = 0;
   std::uint64_t forwarded = 0;
   std::uint64_t dropped = 0;  ///< a slow client's queue was full: counted, never blocks the robot
-  std::uint64_t bad_requests = 0;
+  std::uint64_t bad_requests = 0;   ///< valid frames that are not a well-formed subscribe
   std::uint64_t subscriptions = 0;  ///< subscribe requests taken (a client may resubscribe)
+  /// Bytes from clients that were no frame at all: CRC, COBS, version and oversize errors of the
+  /// clients' streams (kept when the client goes away).
+  std::uint64_t garbage_frames = 0;
+  std::uint64_t too_large = 0;  ///< publish() payloads larger than a frame: not sent, counted
 };
 
 class TelemetryServer {
@@ -89,7 +95,8 @@ class TelemetryServer {
                std::chrono::microseconds age = std::chrono::microseconds{0}) noexcept;
   [[nodiscard]] std::uint16_t port() const noexcept { return port_; }
   [[nodiscard]] std::size_t clients() const noexcept;
-  [[nodiscard]] const TelemetryCounters& counters() const noexcept { return counters_; }
+  /// The counters, with the live clients' stream errors added in.
+  [[nodiscard]] TelemetryCounters counters() const noexcept;
 
  private:
   struct Client;
