@@ -3,6 +3,7 @@
 #include "argonaut/phonemes/alphabet.hpp"
 #include "argonaut/phonemes/assembler.hpp"
 #include "argonaut/phonemes/frame.hpp"
+#include "argonaut/phonemes/link.hpp"
 #include "argonaut/phonemes/profile.hpp"
 #include "argonaut/phonemes/receiver.hpp"
 #include "argonaut/phonemes/synth.hpp"
