@@ -11,3 +11,4 @@ argonaut_alloc_test(phonemes_alloc_test SOURCES nomalloc_test.cpp LIBS argonaut:
 argonaut_test(phonemes_trust_test SOURCES trust_test.cpp LIBS argonaut::phonemes)
 argonaut_test(phonemes_snr_test SOURCES snr_test.cpp LIBS argonaut::phonemes)
 argonaut_test(phonemes_link_test SOURCES link_test.cpp LIBS argonaut::phonemes)
+argonaut_test(phonemes_link_audio_test SOURCES link_audio_test.cpp LIBS argonaut::phonemes)

@@ -246,7 +246,7 @@ TEST(Link, LostDataIsRetriedAndDelivered) {
 
 TEST(Link, FailsAfterMaxAttemptsWithBackoffWithinItsWindows) {
   // Nobody answers: max_attempts transmissions, each retry after the ack timeout plus a back-off
-  // below its window (0.3, 0.6, 1.2 s), then one failed event.
+  // below its window (0.5, 1, 2 s), then one failed event.
   LinkConfig c = config_for(1);
   Net net({c});
   net.links[0].send(7, "anyone?", net.now_s);
@@ -280,6 +280,7 @@ TEST(Link, BackoffWindowsDoubleAndAreCappedOverManySeeds) {
   for (std::uint64_t seed = 1; seed <= 300; ++seed) {
     LinkConfig c = config_for(1, seed);
     c.max_attempts = 6;
+    c.backoff_min_s = 0.3;
     c.backoff_max_s = 0.9;
     c.ack_timeout_s = 0.5;
     Link link(profile(), c);
@@ -328,7 +329,7 @@ TEST(Link, CarrierSenseNeverStartsWhileBusyAndBacksOffAfter) {
   EXPECT_EQ(link.state(), LinkState::backoff);
   link.set_channel_busy(false, 5);
   double started = -1;
-  for (double t = 5; t < 6; t += 0.001) {
+  for (double t = 5; t < 8; t += 0.001) {
     if (link.poll(t)) {
       started = t;
       break;

@@ -65,6 +65,13 @@ class Receiver {
 
   [[nodiscard]] const ReceiverCounters& counters() const noexcept;
   [[nodiscard]] const Profile& profile() const noexcept;
+  /// Carrier sense (the link layer's set_channel_busy): true from the moment the detector
+  /// fires on a preamble in the band until that frame is decoded or given up (its preamble or
+  /// header check failed, or its last symbol was measured), as of the samples consumed so far.
+  /// It rises about one preamble after the frame starts (the preamble must have been heard)
+  /// and falls when the frame's last symbol has been processed. Real-time safe: no allocation,
+  /// a scan of decode_slots flags.
+  [[nodiscard]] bool in_reception() const noexcept;
 
  private:
   struct Impl;
