@@ -23,12 +23,11 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
   profile.validate();
   if (!(rate > 0)) throw std::invalid_argument("input sample rate must be > 0");
   if (rate < profile.min_sample_rate_hz())
-    throw std::invalid_argument(
-        "profile '" + profile.name + "' (band up to " +
-        std::to_string(static_cast<int>(profile.band_high_hz())) +
-        " Hz) needs an input rate of at least " +
-        std::to_string(static_cast<int>(std::ceil(profile.min_sample_rate_hz()))) + " Hz, got " +
-        std::to_string(rate));
+    throw std::invalid_argument("profile '" + profile.name + "' (band up to " +
+                                std::to_string(static_cast<int>(profile.band_high_hz())) +
+                                " Hz) needs an input rate of at least " +
+                                std::to_string(static_cast<int>(std::ceil(profile.min_sample_rate_hz()))) +
+                                " Hz, got " + std::to_string(rate));
   if (options.decode_slots < 1 || options.decode_slots > 8)
     throw std::invalid_argument("decode_slots must be in [1, 8]");
   std::size_t max_len = profile.max_payload_bytes;
@@ -97,8 +96,8 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
     // leakage and any DC or rumble stay too high. Empty where the rate leaves no room: then
     // the candidates' floor alone serves, and a clean signal reports its leakage (a few dB).
     const double splatter_hz =
-        std::max(3 * profile.tone_spacing_hz(),
-                 profile.ramp_s > 0 ? 0.8 / profile.ramp_s : 8 * profile.tone_spacing_hz());
+        std::max(3 * profile.tone_spacing_hz(), profile.ramp_s > 0 ? 0.8 / profile.ramp_s
+                                                                  : 8 * profile.tone_spacing_hz());
     const double low_hz = profile.band_high_hz() * (1 + kMaxDrift) + splatter_hz;
     const double top_hz = 0.47 * std::min(rate, internal_rate_hz);
     // The resampler's power gain per FFT bin: white noise (a fixed sequence) through a copy
@@ -108,9 +107,9 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
       audio::Resampler probe(rate, internal_rate_hz,
                              roomy ? audio::ResampleQuality::low : audio::ResampleQuality::medium);
       const std::size_t want = std::max<std::size_t>(32 * n, 16384);
-      std::vector<float> in(
-          static_cast<std::size_t>(std::ceil(static_cast<double>(want) * rate / internal_rate_hz)) +
-          4096),
+      std::vector<float> in(static_cast<std::size_t>(
+                                std::ceil(static_cast<double>(want) * rate / internal_rate_hz)) +
+                            4096),
           out(want + 8192);
       std::uint32_t state = 12345;
       for (float& v : in) {
@@ -130,8 +129,8 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
       std::fill(fft_in, fft_in + nfft, 0.0f);
       double band = 0;
       for (std::size_t k = 0; k < profile.tone_count; ++k)
-        band += gain[std::min(nfft / 2,
-                              static_cast<std::size_t>(std::lround(profile.tone_hz(k) / bin_hz)))];
+        band += gain[std::min(nfft / 2, static_cast<std::size_t>(
+                                            std::lround(profile.tone_hz(k) / bin_hz)))];
       band /= static_cast<double>(profile.tone_count);
       for (double& g : gain) g = band > 0 && frames > 0 ? g / band : 0.0;
     }
@@ -154,8 +153,8 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
     const double ramp = profile.ramp_s * internal_rate_hz;
     for (std::size_t i = 0; i < n; ++i) {
       const double edge = std::min(static_cast<double>(i) + 0.5, static_cast<double>(n - i) - 0.5);
-      const double g =
-          ramp > 0 && edge < ramp ? 0.5 - 0.5 * std::cos(std::numbers::pi * edge / ramp) : 1.0;
+      const double g = ramp > 0 && edge < ramp ? 0.5 - 0.5 * std::cos(std::numbers::pi * edge / ramp)
+                                               : 1.0;
       g1 += g;
       g2 += g * g;
     }
