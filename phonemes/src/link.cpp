@@ -4,6 +4,7 @@
 #include "argonaut/phonemes/link.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -116,7 +117,9 @@ struct Link::Impl {
   std::deque<Ack> acks;
   std::optional<InAir> in_air;
   std::deque<Said> said;
-  std::vector<std::deque<Seen>> seen = std::vector<std::deque<Seen>>(256);  ///< per sender
+  /// Per sender, oldest first. Vectors, not deques: an empty vector allocates nothing (a
+  /// libstdc++ deque allocates ~600 bytes at construction), and at most 32 entries are moved.
+  std::array<std::vector<Seen>, 256> seen{};
   std::deque<LinkEvent> events;
 
   bool busy = false;
@@ -185,16 +188,15 @@ struct Link::Impl {
   /// True if `id` from `peer` was seen within duplicate_memory_s; remembers it otherwise.
   bool seen_before(std::uint8_t peer, std::uint16_t id, double heard_s) {
     auto& memory = seen[peer];
-    while (!memory.empty() && memory.front().heard_s < heard_s - config.duplicate_memory_s) {
-      memory.pop_front();
-    }
+    std::erase_if(memory,
+                  [&](const Seen& s) { return s.heard_s < heard_s - config.duplicate_memory_s; });
     for (Seen& s : memory) {
       if (s.id == id) {
         s.heard_s = std::max(s.heard_s, heard_s);  // a retry keeps the id alive
         return true;
       }
     }
-    if (memory.size() >= kDuplicateMemoryPerPeer) memory.pop_front();
+    if (memory.size() >= kDuplicateMemoryPerPeer) memory.erase(memory.begin());
     memory.push_back({id, heard_s});
     return false;
   }

@@ -7,7 +7,7 @@ file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cp
 # program and the tests link, so each source is compiled once per build. (The cmd_*.cpp files
 # register themselves from static initialisers, which a static library would drop: they stay in
 # the program.)
-set(tools_sources svg.cpp plots.cpp file_source.cpp live_source.cpp)
+set(tools_sources svg.cpp plots.cpp file_source.cpp live_source.cpp live_link.cpp)
 if(TARGET argonaut::direction)
   # listen --array, and the hearing node / simulated world behind `demo` and `seek`
   list(APPEND tools_sources listen_direction.cpp hearing_pipeline.cpp hearing_node.cpp

@@ -4,6 +4,7 @@
 #include <deque>
 #include <fstream>
 #include <map>
+#include <random>
 #include <memory>
 #include <stdexcept>
 #include <tuple>
@@ -17,6 +18,7 @@
 #include "file_source.hpp"
 #include "interrupt.hpp"
 #include "listen_hooks.hpp"
+#include "live_link.hpp"
 #include "live_source.hpp"
 #include "phoneme_cli.hpp"
 #include "text_escape.hpp"
@@ -32,6 +34,7 @@ struct ListenOptions {
   std::vector<std::string> files;
   LiveOptions live;        ///< --live and its companions
   std::string array_path;  ///< --array (read from the extras' option): the default --channels
+  int ack_as = -1;  ///< --ack-as N: answer link messages to N with an ack on the speaker
   ListenExtras extras;
 };
 
@@ -354,16 +357,97 @@ std::size_t array_microphones(const std::string& path) {
   throw InputError("--array " + path + ": no \"mics\" list to take the channel count from");
 }
 
+// listen --live --ack-as N: the link layer answers every link message addressed to N with an
+// acknowledgement on the speaker (the output side of --device), and prints each message once
+// however many retries it hears; every other frame is printed as listen prints it.
+int listen_ack(const ListenOptions& o, const phonemes::Profile& profile, LiveSource& source,
+               audio::LiveOutput& speaker) {
+  Printer printer(o, source.name());
+  phonemes::LinkConfig config;
+  config.address = static_cast<std::uint8_t>(o.ack_as);
+  config.seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
+  LiveLink live(profile, config, source, speaker,
+                [&printer](const phonemes::Frame& f) { printer.on_frame(f); });
+  const auto print = [&](const phonemes::LinkEvent& e) {
+    if (!o.json) {
+      const std::string line = escape_text(e.text);
+      std::fwrite(line.data(), 1, line.size(), stdout);
+      std::fputc('\n', stdout);
+    } else {
+      nlohmann::json j;
+      j["file"] = source.name();
+      j["ok"] = true;
+      j["from"] = e.peer;
+      j["to"] = o.ack_as;
+      const bool text = valid_utf8(e.text);
+      if (text)
+        j["text"] = e.text;
+      else
+        j["text"] = nullptr;
+      j["binary"] = !text;
+      j["hex"] = to_hex(e.text);
+      j["message_id"] = e.message_id;
+      j["link"] = "received";
+      j["profile"] = profile.name;
+      std::puts(j.dump(-1, ' ', false, nlohmann::json::error_handler_t::strict).c_str());
+    }
+    std::fflush(stdout);
+  };
+  for (bool going = true; going;) {
+    going = live.step();
+    while (const auto e = live.link().next_event())
+      if (e->kind == phonemes::LinkEventKind::received) print(*e);
+  }
+  live.flush();
+  while (const auto e = live.link().next_event())
+    if (e->kind == phonemes::LinkEventKind::received) print(*e);
+  printer.finish();
+  const phonemes::LinkCounters& c = live.link().counters();
+  std::fprintf(stderr,
+               "argonaut listen: link %d: %llu message(s) received, %llu duplicate(s), %llu "
+               "ack(s) sent, %llu own frame(s) heard back, %llu refused\n",
+               o.ack_as, static_cast<unsigned long long>(c.received),
+               static_cast<unsigned long long>(c.duplicates),
+               static_cast<unsigned long long>(c.acks_sent),
+               static_cast<unsigned long long>(c.self_heard),
+               static_cast<unsigned long long>(c.refused));
+  if (live.underflows() > 0)
+    std::fprintf(stderr, "argonaut listen: warning: %llu output underflow(s) while acknowledging\n",
+                 static_cast<unsigned long long>(live.underflows()));
+  CounterReport report("listen", source);
+  report.finish();
+  if (o.json) {
+    std::puts(report.json().dump().c_str());
+    std::fflush(stdout);
+  }
+  return kOk;
+}
+
 int listen_live(const ListenOptions& o, const std::vector<phonemes::Profile>& profiles) {
   const std::size_t channels = o.live.channels > 0        ? o.live.channels
                                : !o.array_path.empty() ? array_microphones(o.array_path)
                                                        : 1;
   install_stop_handler();
+  std::unique_ptr<audio::LiveOutput> speaker;
+  if (o.ack_as >= 0) {
+    if (profiles.size() != 1) throw UsageError("--ack-as answers on one profile: give one --profile");
+    (void)phonemes::Link(profiles.front(), {});  // a letters profile: exit 2, with the reason
+    audio::LiveConfig out;
+    out.device = o.live.device;
+    out.sample_rate_hz = o.live.rate_hz;
+    out.latency_s = 0.5;  // as say --play: a deep buffer rides out a busy machine
+    try {
+      speaker = std::make_unique<audio::LiveOutput>(out);
+    } catch (const audio::DeviceError& e) {
+      throw audio::DeviceError(device_hint(e.what()));
+    }
+  }
   LiveSource source(o.live, channels);
   std::fprintf(stderr, "argonaut listen: listening on %s (%.0f Hz, %zu channel(s)); %s\n",
                source.name().c_str(), source.sample_rate_hz(), source.channels(),
                o.live.seconds > 0 ? "stops after --seconds or Ctrl-C" : "Ctrl-C stops");
   try {
+    if (speaker) return listen_ack(o, profiles.front(), source, *speaker);
     return listen_source(o, profiles, source, true);
   } catch (const std::invalid_argument& e) {
     // A refused combination (--channel past the device's channels): an input error, exit 1.
@@ -429,7 +513,10 @@ const Registrar registrar{Command{
           "the frame being heard is decoded, the device closed, exit 0. Device overflows and\n"
           "underflows go to standard error as they happen and at the end; with --json (also\n"
           "for standard input) the last line is {\"source\", \"overflows\", \"underflows\",\n"
-          "\"frames_lost\"}. A device that cannot be opened or fails: exit 1.");
+          "\"frames_lost\"}. A device that cannot be opened or fails: exit 1.\n"
+          "  listen --live --ack-as N [--device D]   (answer link messages to N, e.g. from\n"
+          "  `say --ack --to N`, with an acknowledgement on the output side of --device; each\n"
+          "  is printed once however many retries are heard; one --profile, first channel)");
       // One value per occurrence: the input files are not a required positional any more (none
       // with --live), so a greedy --profile would swallow them.
       cmd->add_option("--profile,-p", options->profiles,
@@ -443,6 +530,10 @@ const Registrar registrar{Command{
           ->check(CLI::Range(0, 1023));
       add_listen_extras(*cmd, options->extras);
       add_live_options(*cmd, options->live);
+      cmd->add_option("--ack-as", options->ack_as,
+                      "With --live: acknowledge link messages addressed to this address 0..254 "
+                      "on the speaker (say --ack's peer)")
+          ->check(CLI::Range(0, 254));
       cmd->add_option("files", options->files, "Input files (- for standard input); none with --live");
       cmd->callback([options, cmd, &exit_code] {
         exit_code = run_guarded("listen", [&] {
@@ -451,7 +542,7 @@ const Registrar registrar{Command{
           if (!options->live.live && options->files.empty())
             throw UsageError("give input files (- for standard input), or --live");
           if (!options->live.live)
-            for (const char* name : {"--device", "--rate", "--channels", "--seconds"})
+            for (const char* name : {"--device", "--rate", "--channels", "--seconds", "--ack-as"})
               if (cmd->count(name) > 0) throw UsageError(std::string(name) + " needs --live");
           if (const CLI::Option* array = cmd->get_option_no_throw("--array"))
             if (array->count() > 0) options->array_path = array->as<std::string>();

@@ -11,6 +11,8 @@
 #include <argonaut/phonemes.hpp>
 
 #include "command.hpp"
+#include "interrupt.hpp"
+#include "live_link.hpp"
 #include "live_source.hpp"
 #include "phoneme_cli.hpp"
 
@@ -29,6 +31,9 @@ struct SayOptions {
   std::string format = "pcm16";
   double gap_s = 0.2;
   int message_id = -1;  ///< -1: a random one
+  bool ack = false;     ///< --ack: through the link layer, waiting for the acknowledgement
+  int attempts = 4;     ///< --attempts: transmissions with --ack (the first and its retries)
+  double ack_timeout_s = 3.0;  ///< --ack-timeout
   std::string text;
 };
 
@@ -66,7 +71,83 @@ void write_sound(const SayOptions& o, const phonemes::Profile& profile,
                  const std::vector<phonemes::Message>& frames, audio::SampleFormat format,
                  std::size_t gap, std::size_t total);
 
+// say --ack: one link frame to --to, played on the speaker while the input device listens for
+// the acknowledgement (docs/PHONEMES.md, "The link layer"); retried by the link until it comes
+// or --attempts ran out. 0 only if it came; 1 if not (or Ctrl-C first).
+int run_say_ack(const SayOptions& o, const phonemes::Profile& profile) {
+  if (!o.play) throw UsageError("--ack plays the message and listens for the answer: add --play");
+  if (!o.out.empty()) throw UsageError("--ack is live only: no --out with it");
+  if (o.to == phonemes::kBroadcast)
+    throw UsageError("--ack needs one addressee: --to 0..254 (a broadcast is never acknowledged)");
+  if (o.to == o.from) throw UsageError("--ack: --to is our own address (--from)");
+  if (o.from == phonemes::kBroadcast)
+    throw UsageError("--ack: --from 255 is the broadcast address, not a sender's");
+  phonemes::LinkConfig config;
+  config.address = static_cast<std::uint8_t>(o.from);
+  config.max_attempts = o.attempts;
+  config.ack_timeout_s = o.ack_timeout_s;
+  config.seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
+  {
+    const phonemes::Link probe(profile, config);  // a letters profile: exit 2, with the reason
+    if (o.text.size() > probe.max_text())
+      throw UsageError("--ack carries one frame: at most " + std::to_string(probe.max_text()) +
+                       " bytes on profile '" + profile.name + "', got " +
+                       std::to_string(o.text.size()));
+  }
+  install_stop_handler();
+  const auto speaker = open_speaker(o);
+  LiveOptions live;
+  live.live = true;
+  live.device = o.device;
+  live.rate_hz = o.rate_hz;
+  std::unique_ptr<LiveSource> input;
+  try {
+    input = std::make_unique<LiveSource>(live, 1);
+  } catch (const audio::DeviceError& e) {
+    throw audio::DeviceError(device_hint(e.what()));
+  }
+  LiveLink link(profile, config, *input, *speaker);
+  const std::uint16_t id = link.link().send(static_cast<std::uint8_t>(o.to), o.text, link.now_s());
+  std::fprintf(stderr,
+               "argonaut say: message %u to %d on %s; waiting for the acknowledgement (up to %d "
+               "attempt(s), %.1f s each)\n",
+               id, o.to, speaker->device().name.c_str(), o.attempts, o.ack_timeout_s);
+  std::uint64_t said = 0;
+  for (;;) {
+    const bool going = link.step();
+    if (link.link().counters().transmissions > said) {
+      said = link.link().counters().transmissions;
+      std::fprintf(stderr, "argonaut say: attempt %llu of %d said at %.2f s\n",
+                   static_cast<unsigned long long>(said), o.attempts, link.now_s());
+    }
+    while (const auto e = link.link().next_event()) {
+      if (link.underflows() > 0)
+        std::fprintf(stderr,
+                     "argonaut say: warning: %llu output underflow(s): the sound played with "
+                     "gaps (the machine was too busy), frames may be damaged\n",
+                     static_cast<unsigned long long>(link.underflows()));
+      if (e->kind == phonemes::LinkEventKind::delivered) {
+        std::fprintf(stderr,
+                     "argonaut say: acknowledged by %u (message %u, %d attempt(s), %.2f s)\n",
+                     e->peer, e->message_id, e->attempts, e->time_s);
+        return kOk;
+      }
+      if (e->kind == phonemes::LinkEventKind::failed) {
+        std::fprintf(stderr, "argonaut say: no acknowledgement from %u after %d attempt(s)\n",
+                     e->peer, e->attempts);
+        return kInputError;
+      }
+      // A message for us from someone else: say is not a listener; the link acked it.
+    }
+    if (!going) break;
+  }
+  std::fprintf(stderr, "argonaut say: stopped before an acknowledgement came (message %u)\n",
+               id);
+  return kInputError;
+}
+
 int run_say(const SayOptions& o) {
+  if (o.ack) return run_say_ack(o, resolve_profile(o.profile, o.alphabet));
   if (o.out.empty() && !o.play)
     throw UsageError("say writes --out FILE, plays with --play, or both: neither was given");
   // Refuse a name write_file cannot write before any work (it would otherwise be WAV data
@@ -167,12 +248,19 @@ const Registrar registrar{Command{
           "  argonaut say --alphabet russian --out privet.wav \"ПРИВЕТ\"     (letter mode)\n"
           "  argonaut say --out - \"hi\" | aplay\n"
           "  say --play \"hello robot\"   (on the speaker; --device picks one)\n"
+          "  say --play --from 1 --to 2 --ack \"come here\"   (waits for robot 2's ack)\n"
           "Text longer than one frame carries is split into up to 255 frames that carry one\n"
           "message id and their place (index of count): a receiver prints the text only when\n"
           "all of them arrived. At most 11220 bytes (default), 15300 (robust), 16320 letters.\n"
-          "Exit status: 0 (output underflows while playing are reported on standard error),\n"
-          "1 when the file cannot be written or the device cannot be opened or fails, 2 on a\n"
-          "usage error (neither --out nor --play).");
+          "With --ack (live, --play, one frame: at most 45 bytes on default) the message goes\n"
+          "through the link layer: it is said, the input device (the same --device) listens for\n"
+          "the addressee's acknowledgement, and it is said again after --ack-timeout plus a\n"
+          "random back-off, up to --attempts times, never while a frame is heard on the band.\n"
+          "Exit status: 0 (output underflows while playing are reported on standard error;\n"
+          "with --ack: only if the acknowledgement came), 1 when the file cannot be written or\n"
+          "the device cannot be opened or fails (with --ack: also when no acknowledgement came\n"
+          "after --attempts, or Ctrl-C came first), 2 on a usage error (neither --out nor\n"
+          "--play; --ack with a broadcast --to, --out, no --play or a text too long).");
       cmd->add_option("--profile,-p", options->profile,
                       "Profile: default, robust, letters[:ALPHABET], with @1..@3 for another band");
       cmd->add_option(
@@ -201,9 +289,25 @@ const Registrar registrar{Command{
       cmd->add_option("--device", options->device,
                       "With --play: the output device, by index or by name (a case-insensitive "
                       "substring); `argonaut devices` lists them");
+      cmd->add_flag("--ack", options->ack,
+                    "With --play and --to: wait for the addressee's acknowledgement, retrying; "
+                    "exit 0 only if it came");
+      cmd->add_option("--attempts", options->attempts,
+                      "With --ack: transmissions, the first and its retries, 1..16 (default 4)")
+          ->check(CLI::Range(1, 16));
+      cmd->add_option("--ack-timeout", options->ack_timeout_s,
+                      "With --ack: seconds to wait for the acknowledgement after each "
+                      "transmission ends, 0.5..60 (default 3)")
+          ->check(finite_range(0.5, 60, "s"));
       cmd->add_option("text", options->text, "The message (UTF-8)")->required();
-      cmd->callback(
-          [options, &exit_code] { exit_code = run_guarded("say", [&] { return run_say(*options); }); });
+      cmd->callback([options, cmd, &exit_code] {
+        exit_code = run_guarded("say", [&] {
+          if (!options->ack)
+            for (const char* name : {"--attempts", "--ack-timeout"})
+              if (cmd->count(name) > 0) throw UsageError(std::string(name) + " needs --ack");
+          return run_say(*options);
+        });
+      });
     }}};
 
 }  // namespace
