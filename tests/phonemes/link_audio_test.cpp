@@ -173,9 +173,9 @@ class LinkOnAudio : public ::testing::TestWithParam<std::uint64_t> {};
 TEST_P(LinkOnAudio, TwoRobotsAckedMessagesDeliveredOnceNeverTheirOwnSpeaker) {
   // RT60 0.5 s, SNR 0 dB at 1 m, robots 1.5 m apart, each 0.15 m from its own speaker: A sends
   // B three messages and B sends A two, queued at once, so they contend for the channel (their
-  // first frames collide). On seeds 1-30 of this scene 29 runs delivered all five; in the other
-  // (seed 14) the two robots' retries collided four times and one message of each was reported
-  // failed, never lost silently. CI runs seeds 7 and 8.
+  // first frames collide). On seeds 1-60 of this scene 58 runs delivered all five; in the other
+  // two (seeds 14 and 37) the two robots' retries collided on every attempt and one message of
+  // each was reported failed, never lost silently. CI runs seeds 7 and 8.
   const std::uint64_t seed = GetParam();
   audio::RoomConfig rc;
   rc.size_m = {6.0, 5.0, 3.0};

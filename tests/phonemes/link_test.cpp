@@ -246,7 +246,7 @@ TEST(Link, LostDataIsRetriedAndDelivered) {
 
 TEST(Link, FailsAfterMaxAttemptsWithBackoffWithinItsWindows) {
   // Nobody answers: max_attempts transmissions, each retry after the ack timeout plus a back-off
-  // below its window (0.5, 1, 2 s), then one failed event.
+  // below its window (0.3, 0.6, 1.2 s), then one failed event.
   LinkConfig c = config_for(1);
   Net net({c});
   net.links[0].send(7, "anyone?", net.now_s);

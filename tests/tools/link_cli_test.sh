@@ -4,8 +4,9 @@
 # each hears the other and itself.
 #   link_cli_test.sh <argonaut>
 # Checks: the usage errors of --ack and --ack-as exit 2 before any device is opened;
-# `say --from 1 --to 2 --ack` with a peer `listen --live --ack-as 2` exits 0 ("acknowledged by
-# 2") and the peer prints the message exactly once; with no peer, `say --ack --attempts 2`
+# `say --play --from 1 --to 2 --ack` with a peer `listen --live --ack-as 2` exits 0 ("acknowledged by
+# 2") and the peer prints the message exactly once; with no peer, `say --to 3 --ack --attempts 2`
+# (no --play: --ack implies it)
 # exits 1 after saying it twice ("no acknowledgement from 3 after 2 attempt(s)").
 # A loaded machine can make the device threads miss deadlines (output underflows, input
 # overflows) and damage a frame: the acknowledged exchange is then repeated (up to kAttempts);
@@ -50,7 +51,6 @@ usage() {  # expected-message-part, arguments...
     fail "$*: exit $rc, wanted 2 with \"$want\""; cat usage.err
   fi
 }
-usage "add --play" say --to 2 --ack hi
 usage "broadcast" say --play --ack hi
 usage "own address" say --play --from 2 --to 2 --ack hi
 usage "no --out" say --play --to 2 --ack --out x.wav hi
@@ -111,8 +111,8 @@ case $result in
   *) fail "acknowledged message: $result"; show_err say.err; show_err peer.err ;;
 esac
 
-# ---- no peer: exit 1 after its retries --------------------------------------------------------
-"$argonaut" say --play --from 1 --to 3 --ack --attempts 2 --ack-timeout 1 "anyone there" \
+# ---- no peer: exit 1 after its retries (--ack implies --play) ---------------------------------
+"$argonaut" say --from 1 --to 3 --ack --attempts 2 --ack-timeout 1 "anyone there" \
   > lone.out 2> lone.err
 rc=$?
 said=$(grep -c "attempt [0-9] of 2 said" lone.err)

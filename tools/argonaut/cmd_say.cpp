@@ -75,7 +75,6 @@ void write_sound(const SayOptions& o, const phonemes::Profile& profile,
 // the acknowledgement (docs/PHONEMES.md, "The link layer"); retried by the link until it comes
 // or --attempts ran out. 0 only if it came; 1 if not (or Ctrl-C first).
 int run_say_ack(const SayOptions& o, const phonemes::Profile& profile) {
-  if (!o.play) throw UsageError("--ack plays the message and listens for the answer: add --play");
   if (!o.out.empty()) throw UsageError("--ack is live only: no --out with it");
   if (o.to == phonemes::kBroadcast)
     throw UsageError("--ack needs one addressee: --to 0..254 (a broadcast is never acknowledged)");
@@ -147,7 +146,7 @@ int run_say_ack(const SayOptions& o, const phonemes::Profile& profile) {
 }
 
 int run_say(const SayOptions& o) {
-  if (o.ack) return run_say_ack(o, resolve_profile(o.profile, o.alphabet));
+  if (o.ack) return run_say_ack(o, resolve_profile(o.profile, o.alphabet));  // --play implied
   if (o.out.empty() && !o.play)
     throw UsageError("say writes --out FILE, plays with --play, or both: neither was given");
   // Refuse a name write_file cannot write before any work (it would otherwise be WAV data
@@ -248,11 +247,11 @@ const Registrar registrar{Command{
           "  argonaut say --alphabet russian --out privet.wav \"ПРИВЕТ\"     (letter mode)\n"
           "  argonaut say --out - \"hi\" | aplay\n"
           "  say --play \"hello robot\"   (on the speaker; --device picks one)\n"
-          "  say --play --from 1 --to 2 --ack \"come here\"   (waits for robot 2's ack)\n"
+          "  say --from 1 --to 2 --ack \"come here\"   (plays it, waits for robot 2's ack)\n"
           "Text longer than one frame carries is split into up to 255 frames that carry one\n"
           "message id and their place (index of count): a receiver prints the text only when\n"
           "all of them arrived. At most 11220 bytes (default), 15300 (robust), 16320 letters.\n"
-          "With --ack (live, --play, one frame: at most 45 bytes on default) the message goes\n"
+          "With --ack (live: --play implied; one frame, at most 45 bytes on default) it goes\n"
           "through the link layer: it is said, the input device (the same --device) listens for\n"
           "the addressee's acknowledgement, and it is said again after --ack-timeout plus a\n"
           "random back-off, up to --attempts times, never while a frame is heard on the band.\n"
@@ -260,7 +259,7 @@ const Registrar registrar{Command{
           "with --ack: only if the acknowledgement came), 1 when the file cannot be written or\n"
           "the device cannot be opened or fails (with --ack: also when no acknowledgement came\n"
           "after --attempts, or Ctrl-C came first), 2 on a usage error (neither --out nor\n"
-          "--play; --ack with a broadcast --to, --out, no --play or a text too long).");
+          "--play; --ack with a broadcast or own --to, --out, or a text too long).");
       cmd->add_option("--profile,-p", options->profile,
                       "Profile: default, robust, letters[:ALPHABET], with @1..@3 for another band");
       cmd->add_option(
@@ -290,8 +289,8 @@ const Registrar registrar{Command{
                       "With --play: the output device, by index or by name (a case-insensitive "
                       "substring); `argonaut devices` lists them");
       cmd->add_flag("--ack", options->ack,
-                    "With --play and --to: wait for the addressee's acknowledgement, retrying; "
-                    "exit 0 only if it came");
+                    "Live (implies --play), with --to: wait for the addressee's acknowledgement, "
+                    "retrying; exit 0 only if it came");
       cmd->add_option("--attempts", options->attempts,
                       "With --ack: transmissions, the first and its retries, 1..16 (default 4)")
           ->check(CLI::Range(1, 16));

@@ -34,7 +34,7 @@ struct LinkConfig {
   /// starting at backoff_min_s and doubling per attempt up to backoff_max_s (binary exponential,
   /// as CSMA/CA). A data frame's window also doubles for each time a busy channel put off its
   /// start, and it draws its back-off whenever the channel clears while it waits.
-  double backoff_min_s = 0.5, backoff_max_s = 4.0;
+  double backoff_min_s = 0.3, backoff_max_s = 2.4;
   /// A frame the link said itself, heard back within this long after it ended (room echo,
   /// decoder latency), is its own: counted, never delivered.
   double self_hearing_s = 1.0;
