@@ -4,8 +4,8 @@
 #include <deque>
 #include <fstream>
 #include <map>
-#include <random>
 #include <memory>
+#include <random>
 #include <stdexcept>
 #include <tuple>
 
@@ -34,7 +34,7 @@ struct ListenOptions {
   std::vector<std::string> files;
   LiveOptions live;        ///< --live and its companions
   std::string array_path;  ///< --array (read from the extras' option): the default --channels
-  int ack_as = -1;  ///< --ack-as N: answer link messages to N with an ack on the speaker
+  int ack_as = -1;         ///< --ack-as N: answer link messages to N with an ack on the speaker
   ListenExtras extras;
 };
 
@@ -403,14 +403,13 @@ int listen_ack(const ListenOptions& o, const phonemes::Profile& profile, LiveSou
     if (e->kind == phonemes::LinkEventKind::received) print(*e);
   printer.finish();
   const phonemes::LinkCounters& c = live.link().counters();
-  std::fprintf(stderr,
-               "argonaut listen: link %d: %llu message(s) received, %llu duplicate(s), %llu "
-               "ack(s) sent, %llu own frame(s) heard back, %llu refused\n",
-               o.ack_as, static_cast<unsigned long long>(c.received),
-               static_cast<unsigned long long>(c.duplicates),
-               static_cast<unsigned long long>(c.acks_sent),
-               static_cast<unsigned long long>(c.self_heard),
-               static_cast<unsigned long long>(c.refused));
+  std::fprintf(
+      stderr,
+      "argonaut listen: link %d: %llu message(s) received, %llu duplicate(s), %llu "
+      "ack(s) sent, %llu own frame(s) heard back, %llu refused\n",
+      o.ack_as, static_cast<unsigned long long>(c.received),
+      static_cast<unsigned long long>(c.duplicates), static_cast<unsigned long long>(c.acks_sent),
+      static_cast<unsigned long long>(c.self_heard), static_cast<unsigned long long>(c.refused));
   if (live.underflows() > 0)
     std::fprintf(stderr, "argonaut listen: warning: %llu output underflow(s) while acknowledging\n",
                  static_cast<unsigned long long>(live.underflows()));
@@ -430,7 +429,8 @@ int listen_live(const ListenOptions& o, const std::vector<phonemes::Profile>& pr
   install_stop_handler();
   std::unique_ptr<audio::LiveOutput> speaker;
   if (o.ack_as >= 0) {
-    if (profiles.size() != 1) throw UsageError("--ack-as answers on one profile: give one --profile");
+    if (profiles.size() != 1)
+      throw UsageError("--ack-as answers on one profile: give one --profile");
     (void)phonemes::Link(profiles.front(), {});  // a letters profile: exit 2, with the reason
     audio::LiveConfig out;
     out.device = o.live.device;

@@ -30,9 +30,9 @@ struct SayOptions {
   std::string device;  ///< --device for --play
   std::string format = "pcm16";
   double gap_s = 0.2;
-  int message_id = -1;  ///< -1: a random one
-  bool ack = false;     ///< --ack: through the link layer, waiting for the acknowledgement
-  int attempts = 4;     ///< --attempts: transmissions with --ack (the first and its retries)
+  int message_id = -1;         ///< -1: a random one
+  bool ack = false;            ///< --ack: through the link layer, waiting for the acknowledgement
+  int attempts = 4;            ///< --attempts: transmissions with --ack (the first and its retries)
   double ack_timeout_s = 3.0;  ///< --ack-timeout
   std::string text;
 };
@@ -140,8 +140,7 @@ int run_say_ack(const SayOptions& o, const phonemes::Profile& profile) {
     }
     if (!going) break;
   }
-  std::fprintf(stderr, "argonaut say: stopped before an acknowledgement came (message %u)\n",
-               id);
+  std::fprintf(stderr, "argonaut say: stopped before an acknowledgement came (message %u)\n", id);
   return kInputError;
 }
 
