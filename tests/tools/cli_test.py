@@ -53,9 +53,9 @@ class Result:
 
 
 def opens_audio_devices(argv):
-    """A command that initialises PortAudio: devices, say --play, listen/locate --live."""
+    """A command that initialises PortAudio: devices, say --play or --ack, listen/locate --live."""
     words = argv.split() if isinstance(argv, str) else [str(a) for a in argv]
-    return "devices" in words or "--play" in words or "--live" in words
+    return "devices" in words or "--play" in words or "--live" in words or "--ack" in words
 
 
 def run(argv, cwd, timeout_s=120, stdin=None, shell=False):
