@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <set>
 #include <string>
@@ -221,4 +223,17 @@ TEST_P(LinkOnAudio, TwoRobotsAckedMessagesDeliveredOnceNeverTheirOwnSpeaker) {
                                               world.links[1].counters().deferred_busy));
 }
 
-INSTANTIATE_TEST_SUITE_P(Seeds, LinkOnAudio, ::testing::Values(7U, 8U));
+// CI runs seeds 7 and 8; ARGONAUT_LINK_SEEDS=A-B runs seeds A..B instead (docs/PHONEMES.md
+// quotes 1-60, where seeds 14 and 37 fail as the comment above says).
+std::vector<std::uint64_t> seeds() {
+  unsigned first = 0, last = 0;
+  const char* range = std::getenv("ARGONAUT_LINK_SEEDS");
+  if (range && std::sscanf(range, "%u-%u", &first, &last) == 2 && first <= last &&
+      last - first < 10000) {
+    std::vector<std::uint64_t> out;
+    for (unsigned s = first; s <= last; ++s) out.push_back(s);
+    return out;
+  }
+  return {7, 8};
+}
+INSTANTIATE_TEST_SUITE_P(Seeds, LinkOnAudio, ::testing::ValuesIn(seeds()));
