@@ -11,7 +11,7 @@ set(tools_sources svg.cpp plots.cpp file_source.cpp live_source.cpp)
 if(TARGET argonaut::direction)
   # listen --array, and the hearing node / simulated world behind `demo` and `seek`
   list(APPEND tools_sources listen_direction.cpp hearing_pipeline.cpp hearing_node.cpp
-       seek_world.cpp world_svg.cpp multi_world.cpp demo_world.cpp demo_svg.cpp robot_config.cpp robot_motion.cpp robot_safety.cpp
+       seek_world.cpp world_svg.cpp multi_world.cpp demo_world.cpp demo_svg.cpp world_bench.cpp robot_config.cpp robot_motion.cpp robot_safety.cpp
        robot_runtime.cpp robot_extsim.cpp robot_drivers.cpp extsim_protocol.cpp)
 else()
   list(APPEND tools_sources listen_plain.cpp)
