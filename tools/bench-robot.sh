@@ -7,9 +7,9 @@
 #
 #   tools/bench-robot.sh [--minutes M] [--seed S] [--argonaut BIN]
 #
-# The input: M minutes (default 10) of robot B's 4-channel audio from `argonaut demo` (A calls
-# every 3 s through a reverberant room while B drives toward it), the demo's seeds S, S+1, ...
-# concatenated until M minutes are reached. `argonaut robot` hears it from a file (no pacing,
+# The input: M minutes (default 10) of robot B's 4-channel audio from `argonaut demo` (heard-B.wav:
+# the robots talk, and A calls every 3 s through a reverberant room while B drives toward it), the
+# demo's seeds S, S+1, ... concatenated until M minutes are reached. `argonaut robot` hears it from a file (no pacing,
 # so CPU time is the pipeline's and the bus's, not waiting) with one hearing node and one
 # motion node over the loopback bus; `argonaut listen --array --json` hears the same file. The
 # two lists of (start_s, from, to, text) and the bearings are compared.
@@ -35,10 +35,10 @@ total=0
 s=$seed
 while python3 -c "import sys; sys.exit(0 if $total < $minutes * 60 else 1)"; do
   "$argonaut" demo --seed "$s" --out-dir "$work/demo$s" --quiet >/dev/null 2>&1 || true
-  [ -f "$work/demo$s/heard.wav" ] || { echo "bench-robot: demo --seed $s wrote no heard.wav" >&2; exit 1; }
-  parts+=("$work/demo$s/heard.wav")
-  total=$(python3 -c "import wave; w = wave.open('$work/demo$s/heard.wav'); print($total + w.getnframes() / w.getframerate())" 2>/dev/null ||
-          soxi -D "$work/demo$s/heard.wav" | python3 -c "import sys; print($total + float(sys.stdin.read()))")
+  [ -f "$work/demo$s/heard-B.wav" ] || { echo "bench-robot: demo --seed $s wrote no heard-B.wav" >&2; exit 1; }
+  parts+=("$work/demo$s/heard-B.wav")
+  total=$(python3 -c "import wave; w = wave.open('$work/demo$s/heard-B.wav'); print($total + w.getnframes() / w.getframerate())" 2>/dev/null ||
+          soxi -D "$work/demo$s/heard-B.wav" | python3 -c "import sys; print($total + float(sys.stdin.read()))")
   s=$((s + 1))
 done
 sox "${parts[@]}" "$work/input.wav"

@@ -87,8 +87,10 @@ if(TARGET argonaut)
     LIBS argonaut::audio argonaut::phonemes)
   target_compile_definitions(listen_input_test PRIVATE ARGONAUT_CLI="$<TARGET_FILE:argonaut>")
   add_dependencies(listen_input_test argonaut)
+  # the five stages of the conversation, in order, and what each robot heard (issue 14)
   add_test(NAME demo_end_to_end
-           COMMAND $<TARGET_FILE:argonaut> demo --out-dir ${CMAKE_CURRENT_BINARY_DIR}/demo-out --quiet)
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:argonaut>
+                   ${CMAKE_CURRENT_BINARY_DIR}/demo-out)
   set_tests_properties(demo_end_to_end PROPERTIES LABELS integration TIMEOUT 300)
   add_test(NAME seek_fast COMMAND $<TARGET_FILE:argonaut> seek --fast --quiet
            --csv ${CMAKE_CURRENT_BINARY_DIR}/seek.csv --svg ${CMAKE_CURRENT_BINARY_DIR}/seek.svg)

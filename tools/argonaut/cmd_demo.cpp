@@ -1,8 +1,10 @@
-// argonaut demo: the main job (DESIGN.md, tools/): in a simulated room robot A calls robot B by
-// tonal phonemes; B decodes the call, finds A's bearing from the same audio, sends both over its
-// sensor network to its motion-control node and drives to A. docs/DEMO.md describes the run.
+// argonaut demo: the main job (DESIGN.md, tools/; issue 14): two robots in one simulated room
+// hold a conversation over the acoustic link and B homes on A's calls, then tows a train of
+// carts home (demo_world.hpp). docs/DEMO.md describes the run.
 #if __has_include(<argonaut/direction.hpp>) && __has_include(<argonaut/motion.hpp>) && \
     __has_include(<argonaut/sensornet.hpp>)
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,100 +16,125 @@
 #include <argonaut/audio/file.hpp>
 
 #include "command.hpp"
-#include "seek_world.hpp"
+#include "demo_world.hpp"
 
 namespace argonaut::tools {
 namespace {
 
 struct DemoOptions {
-  WorldConfig world;
+  DemoConfig demo;
   std::string out_dir = "out";
-  bool quiet = false;
+  bool quiet = false, verbose = false;
 };
 
-constexpr double kMaxDemoTimeS = 120;  ///< --max-time limit
+nlohmann::json counters_json(const phonemes::LinkCounters& c) {
+  return {{"messages_queued", c.messages_queued}, {"transmissions", c.transmissions},
+          {"retries", c.retries},                 {"acks_sent", c.acks_sent},
+          {"acks_received", c.acks_received},     {"delivered", c.delivered},
+          {"failed", c.failed},                   {"received", c.received},
+          {"duplicates", c.duplicates},           {"self_heard", c.self_heard},
+          {"deferred_busy", c.deferred_busy},     {"not_for_us", c.not_for_us},
+          {"refused", c.refused}};
+}
+
+void write_csv(const std::filesystem::path& path, const DemoResult& r) {
+  std::ofstream o(path);
+  if (!o) throw std::runtime_error(path.string() + ": cannot write the CSV");
+  o << "robot,t_s,x_m,y_m,theta_rad,odo_x_m,odo_y_m,odo_theta_rad\n";
+  for (std::size_t i = 0; i < r.tracks.size(); ++i)
+    for (const TrackPoint& p : r.tracks[i])
+      o << (i == 0 ? "A" : "B") << ',' << p.t_s << ',' << p.truth.x_m << ',' << p.truth.y_m << ','
+        << p.truth.theta_rad << ',' << p.odometry.x_m << ',' << p.odometry.y_m << ','
+        << p.odometry.theta_rad << '\n';
+  o.close();
+  if (!o) throw std::runtime_error(path.string() + ": cannot write the CSV");
+}
 
 int run_demo(const DemoOptions& o) {
-  const WorldConfig& w = o.world;
-  std::filesystem::create_directories(o.out_dir);
+  const DemoConfig& c = o.demo;
+  c.validate();
+  const auto dir = std::filesystem::path(o.out_dir);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(o.out_dir + ": cannot create the output directory: " + ec.message());
   if (!o.quiet)
     std::printf(
         "argonaut demo: room %.0f x %.0f x %.0f m, RT60 %.2f s, SNR %.0f dB (at 1 m), seed %llu\n"
-        "  robot A (address %d) at (%.1f, %.1f); robot B (address %d) at (%.1f, %.1f), heading "
-        "%.0f deg,\n  B hears with a square 4-mic array (%.0f cm), %.0f Hz; stop %.2f m from A\n",
-        w.room_x_m, w.room_y_m, w.room_z_m, w.rt60_s, w.snr_db,
-        static_cast<unsigned long long>(w.seed), w.from, w.caller_x_m, w.caller_y_m, w.to,
-        w.start.x_m, w.start.y_m, w.start.theta_rad * 57.29577951308232, w.array_side_m * 100,
-        w.rate_hz, w.stop_distance_m);
-  const WorldResult r = run_world(w, [&](const std::string& line) {
-    if (!o.quiet) {
-      std::printf("%s\n", line.c_str());
-      std::fflush(stdout);
-    }
-  });
-  const auto dir = std::filesystem::path(o.out_dir);
-  if (r.heard.frames() > 0) audio::write_file(dir / "heard.wav", r.heard);
-  write_world_svg((dir / "path.svg").string(), w, r);
-  write_path_csv((dir / "path.csv").string(), r);
+        "  robot A (address 1) at (%.1f, %.1f); robot B (address 2) at (%.1f, %.1f), heading "
+        "%.0f deg;\n  each has a speaker and a square 4-mic array; B stops %.2f m from A\n",
+        c.room_x_m, c.room_y_m, c.room_z_m, c.rt60_s, c.snr_db,
+        static_cast<unsigned long long>(c.seed), c.a.x_m, c.a.y_m, c.b.x_m, c.b.y_m,
+        c.b.theta_rad * 57.29577951308232, c.stop_distance_m);
+  // What each robot heard, streamed to its WAV file as it is heard.
+  std::array<std::unique_ptr<audio::FileWriter>, 2> wav;
+  const char* wav_names[] = {"heard-A.wav", "heard-B.wav"};
+  for (std::size_t i = 0; i < 2; ++i)
+    wav[i] = std::make_unique<audio::FileWriter>(dir / wav_names[i], 4, 48000.0);
+  const DemoResult r = run_demo_world(
+      c,
+      [&](const std::string& line) {
+        if (!o.quiet) {
+          std::printf("%s\n", line.c_str());
+          std::fflush(stdout);
+        }
+      },
+      o.verbose && !o.quiet,
+      [&](std::size_t robot, const audio::BlockView& v) { wav[robot]->write(v); });
+  for (auto& w : wav) w->close();
+  write_demo_svg((dir / "path.svg").string(), c, r);
+  write_csv(dir / "path.csv", r);
   nlohmann::json j;
-  j["ok"] = r.decoded && r.arrived;
-  j["decoded"] = r.decoded;
-  j["arrived"] = r.arrived;
+  j["ok"] = r.ok;
+  nlohmann::json st = nlohmann::json::array();
+  for (const DemoStage& s : r.stages)
+    st.push_back({{"name", s.name}, {"ok", s.ok}, {"done_s", s.done_s}, {"line", s.line}});
+  j["stages"] = st;
   j["final_distance_m"] = r.final_distance_m;
-  j["stop_distance_m"] = w.stop_distance_m;
+  j["stop_distance_m"] = c.stop_distance_m;
+  j["home_miss_m"] = r.home_miss_m;
+  j["carts_max_offtrack_m"] = r.max_offtrack_m;
   j["time_s"] = r.time_s;
-  j["calls"] = r.calls;
-  j["messages_ok"] = r.messages_ok;
-  j["messages_damaged"] = r.messages_damaged;
-  j["bearings"] = r.bearings;
-  j["replans"] = r.replans;
-  j["rejected_bearings"] = r.rejected_bearings;
-  j["bus"] = {{"frames", r.bus_frames},
-              {"payload_bytes", r.bus_bytes},
-              {"max_latency_us", r.bus_max_latency_us}};
+  j["wall_s"] = r.wall_s;
+  j["render_wall_s"] = r.render_wall_s;
   if (r.estimate_x_m) j["caller_estimate_m"] = {*r.estimate_x_m, *r.estimate_y_m};
-  j["caller_m"] = {w.caller_x_m, w.caller_y_m};
-  j["start"] = {w.start.x_m, w.start.y_m, w.start.theta_rad};
-  if (!r.path.empty())
-    j["end"] = {r.path.back().truth.x_m, r.path.back().truth.y_m, r.path.back().truth.theta_rad};
-  j["room"] = {{"size_m", {w.room_x_m, w.room_y_m, w.room_z_m}},
-               {"rt60_s", w.rt60_s},
-               {"snr_db", w.snr_db},
-               {"seed", w.seed}};
-  nlohmann::json msgs = nlohmann::json::array();
-  for (const auto& m : r.messages)
-    msgs.push_back({{"heard_s", m.heard_s},
-                    {"text", m.text},
-                    {"from", m.from},
-                    {"to", m.to},
-                    {"snr_db", m.snr_db}});
-  j["messages"] = msgs;
+  j["a"] = {c.a.x_m, c.a.y_m, c.a.theta_rad};
+  j["b_start"] = {c.b.x_m, c.b.y_m, c.b.theta_rad};
+  j["room"] = {{"size_m", {c.room_x_m, c.room_y_m, c.room_z_m}},
+               {"rt60_s", c.rt60_s},
+               {"snr_db", c.snr_db},
+               {"seed", c.seed}};
+  j["link"] = {{"A", counters_json(r.link_a)}, {"B", counters_json(r.link_b)}};
+  nlohmann::json said = nlohmann::json::array();
+  for (const Utterance& u : r.said)
+    said.push_back({{"robot", u.robot == 0 ? "A" : "B"},
+                    {"start_s", u.start_s},
+                    {"end_s", u.end_s},
+                    {"to", u.message.to}});
+  j["utterances"] = said;
   nlohmann::json bs = nlohmann::json::array();
-  for (const auto& b : r.bearing_log)
+  for (const BearingLog& b : r.bearings)
     bs.push_back({{"t_s", b.t_s},
                   {"event_s", b.event_s},
                   {"azimuth_deg", b.azimuth_robot_deg},
                   {"true_deg", b.true_deg},
                   {"confidence", b.confidence}});
   j["bearing_events"] = bs;
-  j["wall_s"] = r.wall_s;
   std::ofstream(dir / "demo.json") << j.dump(2) << '\n';
-  const bool ok = r.decoded && r.arrived;
-  if (!o.quiet || !ok)
-    std::printf(
-        "%s: %d call(s), %d decoded, %d bearing(s), B %s %.2f m from A after %.1f s "
-        "(simulated; %.1f s of computing)\n  wrote %s/heard.wav, %s/path.svg, "
-        "%s/path.csv, %s/demo.json\n",
-        ok ? "demo ok" : "demo FAILED", r.calls, r.messages_ok, r.bearings,
-        r.arrived ? "stopped" : "ended", r.final_distance_m, r.time_s, r.wall_s, o.out_dir.c_str(),
-        o.out_dir.c_str(), o.out_dir.c_str(), o.out_dir.c_str());
-  if (!r.decoded) {
-    std::fprintf(stderr, "argonaut demo: B never decoded a call addressed to it\n");
-    return kInputError;
+  if (!o.quiet || !r.ok) {
+    std::printf("%s: %zu of 5 stages ok after %.1f s simulated (%.1f s of computing)\n",
+                r.ok ? "demo ok" : "demo FAILED",
+                static_cast<std::size_t>(std::count_if(r.stages.begin(), r.stages.end(),
+                                                       [](const DemoStage& s) { return s.ok; })),
+                r.time_s, r.wall_s);
+    if (!o.quiet)
+      std::printf("  wrote %s/heard-A.wav, %s/heard-B.wav, %s/path.svg, %s/path.csv, "
+                  "%s/demo.json\n",
+                  o.out_dir.c_str(), o.out_dir.c_str(), o.out_dir.c_str(), o.out_dir.c_str(),
+                  o.out_dir.c_str());
   }
-  if (!r.arrived) {
-    std::fprintf(stderr, "argonaut demo: B did not arrive within %.0f s (%.2f m from A)\n",
-                 w.max_time_s, r.final_distance_m);
+  if (!r.ok) {
+    for (const DemoStage& s : r.stages)
+      if (!s.ok) std::fprintf(stderr, "argonaut demo: %s\n", s.line.c_str());
     return kInputError;
   }
   return kOk;
@@ -118,47 +145,44 @@ const Registrar registrar{Command{
       auto o = std::make_shared<DemoOptions>();
       auto* cmd = app.add_subcommand(
           "demo",
-          "The main job: robot A calls robot B in a simulated room; B hears, locates, drives");
+          "The main job: two robots in a simulated room talk over the acoustic link; B homes on "
+          "A, then tows carts home");
       cmd->footer(
-          "Robot A says \"B, come to me\" in tonal phonemes (profile default, from 1 to 2) every 3 "
-          "s;\n"
-          "B decodes it with its 4-mic array, finds A's bearing over exactly the message's span "
-          "and\n"
-          "tones, sends the bearing and the message over its sensor network to its motion-control\n"
-          "node, which runs sound seeking in closed loop and stops B 0.5 m from A. Writes\n"
-          "OUT/heard.wav (B's 4 channels), OUT/path.svg, OUT/path.csv and OUT/demo.json.\n"
-          "Exit status 0 only if B decoded the call and arrived; 1 otherwise; 2 on a usage error.\n"
+          "Five stages, a line each: 1. A calls B by name (an acknowledged message); 2. B "
+          "answers;\n"
+          "3. B drives to A by sound seeking on A's calls (every --period s) and stops --stop m\n"
+          "from it; 4. B says it has arrived and A acknowledges; 5. B tows a train of 3 hinged\n"
+          "carts back to its start. Each robot has a speaker and a square 4-mic array; each hears\n"
+          "the other and itself through the room. Writes OUT/heard-A.wav and OUT/heard-B.wav\n"
+          "(each robot's 4 microphones), OUT/path.svg, OUT/path.csv and OUT/demo.json.\n"
+          "Exit status 0 only if every stage is ok; 1 otherwise; 2 on a usage error.\n"
           "Examples:\n"
           "  argonaut demo --out-dir out\n"
           "  argonaut demo --rt60 0.6 --snr 20 --seed 3 --out-dir out-hard");
       // (checked as a number first: CLI11 would read "-1" as 2^64 - 1)
-      cmd->add_option("--seed", o->world.seed, "Seed of every random choice (room tail, noise)")
+      cmd->add_option("--seed", o->demo.seed, "Seed of every random choice (room tail, noise)")
           ->check(finite_range(0, 18446744073709551615.0));
-      cmd->add_option("--rt60", o->world.rt60_s, "Room reverberation time, s (0: free field)")
+      cmd->add_option("--rt60", o->demo.rt60_s, "Room reverberation time, s (0: free field)")
           ->check(finite_range(0, 2, "s"));
-      cmd->add_option("--snr", o->world.snr_db, "White-noise SNR of A's call at 1 m, dB")
+      cmd->add_option("--snr", o->demo.snr_db, "White-noise SNR of a call at 1 m, dB")
           ->check(finite_range(-30, 100, "dB"));
       cmd->add_option("--out-dir,-o", o->out_dir, "Output directory");
-      cmd->add_option("--stop", o->world.stop_distance_m, "Stop distance from A, m")
+      cmd->add_option("--stop", o->demo.stop_distance_m, "Stop distance from A, m")
           ->check(finite_range(0.2, 3, "m"));
-      cmd->add_option("--period", o->world.call_period_s, "A calls again after this many s")
+      cmd->add_option("--period", o->demo.call_period_s, "A calls B every this many s (stage 3)")
           ->check(finite_range(1, 30, "s"));
-      cmd->add_option("--profile,-p", o->world.profile, "Phoneme profile of A's call");
+      cmd->add_option("--profile,-p", o->demo.profile, "Phoneme profile of every robot");
       // Positions inside the room (its floor spans [0, room_x_m] x [0, room_y_m]).
-      const auto in_x = finite_range(0, o->world.room_x_m, "m");
-      const auto in_y = finite_range(0, o->world.room_y_m, "m");
-      cmd->add_option("--caller", o->world.caller_x_m, "Robot A's x, m (y with --caller-y)")
-          ->check(in_x);
-      cmd->add_option("--caller-y", o->world.caller_y_m, "Robot A's y, m")->check(in_y);
-      cmd->add_option("--start-x", o->world.start.x_m, "Robot B's start x, m")->check(in_x);
-      cmd->add_option("--start-y", o->world.start.y_m, "Robot B's start y, m")->check(in_y);
-      // B's heard audio is kept for heard.wav (4 channels at 48 kHz, 0.77 MB per simulated
-      // second), so the time limit bounds the memory.
-      cmd->add_option("--max-time", o->world.max_time_s, "Give up after this many simulated s")
-          ->check(finite_range(1, kMaxDemoTimeS, "s"));
-      cmd->add_flag("--fast", o->world.fast, "Bearings from a noisy model instead of audio");
-      cmd->add_flag("--ranging", o->world.ranging, "Also range from the received level");
+      const auto in_x = finite_range(0, o->demo.room_x_m, "m");
+      const auto in_y = finite_range(0, o->demo.room_y_m, "m");
+      cmd->add_option("--caller", o->demo.a.x_m, "Robot A's x, m (y with --caller-y)")->check(in_x);
+      cmd->add_option("--caller-y", o->demo.a.y_m, "Robot A's y, m")->check(in_y);
+      cmd->add_option("--start-x", o->demo.b.x_m, "Robot B's start x, m")->check(in_x);
+      cmd->add_option("--start-y", o->demo.b.y_m, "Robot B's start y, m")->check(in_y);
+      cmd->add_option("--max-time", o->demo.max_time_s, "Give up after this many simulated s")
+          ->check(finite_range(1, 300, "s"));
       cmd->add_flag("--quiet,-q", o->quiet, "Print only the verdict on failure");
+      cmd->add_flag("--verbose,-v", o->verbose, "Also a line per utterance, bearing, link event");
       cmd->callback(
           [o, &exit_code] { exit_code = run_guarded("demo", [&] { return run_demo(*o); }); });
     }}};

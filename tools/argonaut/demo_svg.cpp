@@ -12,7 +12,7 @@ namespace argonaut::tools {
 void write_demo_svg(const std::string& path, const DemoConfig& c, const DemoResult& r) {
   using svg::Legend;
   using svg::Marker;
-  const double px_per_m = 90, left = 60, legend_w = 330;
+  const double px_per_m = 90, left = 60, legend_w = 360;
   const double plot_w = c.room_x_m * px_per_m, plot_h = c.room_y_m * px_per_m;
   svg::Document doc(left + plot_w + 25 + legend_w);
   char head[200];
@@ -105,10 +105,10 @@ void write_demo_svg(const std::string& path, const DemoConfig& c, const DemoResu
   lg.add(seek, "B's path to A (sound seeking, true pose)", Legend::Kind::line, 2.5);
   if (went_home) {
     lg.add(home, "B's path home, towing the carts", Legend::Kind::line, 2.5);
-    lg.add(cart, "the carts' tracks (axle midpoints); squares: the carts at the end",
+    lg.add(cart, "the carts' tracks; squares: the carts at the end",
            Legend::Kind::line, 1.2);
   }
-  lg.add(ray, "bearing of A that B heard (darker: more confident)", Legend::Kind::line, 1);
+  lg.add(ray, "bearings of A that B heard (darker: surer)", Legend::Kind::line, 1);
   char stop_label[80];
   std::snprintf(stop_label, sizeof stop_label, "stop distance %.2f m around A", c.stop_distance_m);
   lg.add(stop, stop_label, Legend::Kind::line, 1);

@@ -18,6 +18,11 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr std::size_t kA = 0, kB = 1;
 constexpr std::uint8_t kAddrA = 1, kAddrB = 2;
+// A robot's or a cart's body: a disc of this radius around its axle midpoint (as drawn).
+constexpr double kBodyRadiusM = 0.18;
+// Stage 5: B's odometry must put it this close to its start (its controller's own accuracy;
+// the true miss adds the odometry's drift, judged by home_tolerance_m).
+constexpr double kOdometryHomeM = 0.15;
 
 std::string format(const char* fmt, auto... args) {
   char buf[600];
@@ -121,6 +126,20 @@ DemoResult run_demo_world(const DemoConfig& cfg,
   sc.max_age_s = phonemes::airtime_s(w.profile(), std::string(kHoming).size() + 8) + 1.5;
   std::unique_ptr<motion::SoundSeeking> seeker;
   bool seek_moved = false;
+  double last_az_a = 0;  // the latest bearing of A that B heard (robot frame)
+  // Bearing-only triangulation can stop short (docs/MOTION.md): once stopped, B listens to the
+  // next call, and if A's level says it is still farther than the stand-off, seeks again from
+  // there (as seek_world does). The level at 1 m is calibrated in the same room.
+  bool stopped = false;
+  double stopped_at = 0;
+  int restarts = 0;
+  constexpr int kMaxRestarts = 4;
+  std::optional<double> level_after_stop;
+  phonemes::Message calibration;
+  calibration.from = kAddrA;
+  calibration.to = kAddrB;
+  calibration.text = kHoming;
+  const std::optional<double> level_1m_db = w.calibrate_level_db(kA, calibration, 1.0);
   w.on_heard = [&](std::size_t i, const HeardEvent& ev) {
     if (i != kB || !ev.frame.ok || ev.frame.from != kAddrA) return;
     if (!ev.where.bearing) {
@@ -137,8 +156,10 @@ DemoResult run_demo_world(const DemoConfig& cfg,
       log(format("t=%.2f s B heard A (SNR %.1f dB): bearing %.1f deg (true %.1f, conf %.2f)",
                  w.now_s(), static_cast<double>(ev.frame.snr_db), deg(be.azimuth_robot_rad),
                  deg(true_az), static_cast<double>(be.confidence)));
-    if (stage == Stage::homing && seeker)
-      (void)seeker->update(be, w.odometry_at(kB, be.time_s()), w.now_s());
+    last_az_a = be.azimuth_robot_rad;
+    if (stage != Stage::homing || !seeker) return;
+    if (stopped && be.time_s() > stopped_at) level_after_stop = be.level_db;
+    (void)seeker->update(be, w.odometry_at(kB, be.time_s()), w.now_s());
   };
 
   auto finish_stage = [&](const char* name, bool ok, const std::string& what) {
@@ -197,7 +218,8 @@ DemoResult run_demo_world(const DemoConfig& cfg,
   // Stage 5.
   motion::PathPlan home_plan;
   std::unique_ptr<motion::TrackingController> tracker;
-  double home_t0 = 0;
+  double home_t0 = 0, path_t0 = 0, turn_to = 0, turn_sign = 1;
+  bool turning = false;
   std::vector<motion::Point> lead_path;
 
   const double first_call_s = 0.5;
@@ -240,18 +262,46 @@ DemoResult run_demo_world(const DemoConfig& cfg,
         const motion::WheelCommand cmd = seeker->step(w.odometry(kB), now);
         w.command(kB, cmd.wheels);
         if (!cmd.stop) seek_moved = true;
-        if (seek_moved && cmd.stop && seeker->phase() == motion::SeekPhase::arrived) {
+        if (!stopped && seek_moved && cmd.stop && seeker->phase() == motion::SeekPhase::arrived) {
+          stopped = true;
+          stopped_at = now;
+          level_after_stop.reset();
+          if (verbose)
+            log(format("t=%.2f s B stops %.2f m from A; listening for A's next call", now,
+                       std::hypot(cfg.a.x_m - w.pose(kB).x_m, cfg.a.y_m - w.pose(kB).y_m)));
+        }
+        if (stopped && level_after_stop && level_1m_db) {
+          const double range_m = std::pow(10.0, (*level_1m_db - *level_after_stop) / 20.0);
+          level_after_stop.reset();
+          if (range_m > cfg.stop_distance_m + 0.4 && restarts < kMaxRestarts) {
+            ++restarts;
+            if (verbose)
+              log(format("t=%.2f s B: A still calls, about %.1f m away by its level: seeking "
+                         "again",
+                         now, range_m));
+            seeker = std::make_unique<motion::SoundSeeking>(sc);
+            stopped = seek_moved = false;
+            break;
+          }
+          stopped_at = -1e9;  // heard out: judge now
+        }
+        const double wait_s = cfg.call_period_s + sc.max_age_s + 1.0;
+        if (stopped && now > stopped_at + wait_s) {
           w.command(kB, {});
           const motion::Pose p = w.pose(kB);
           res.final_distance_m = std::hypot(cfg.a.x_m - p.x_m, cfg.a.y_m - p.y_m);
           const bool ok = std::abs(res.final_distance_m - cfg.stop_distance_m) <=
                           cfg.arrival_tolerance_m;
-          const std::size_t n_bearings = res.bearings.size();
+          const auto n_bearings = static_cast<std::size_t>(
+              std::count_if(res.bearings.begin(), res.bearings.end(),
+                            [&](const BearingLog& b) { return b.t_s >= stage_t0; }));
           finish_stage("homing", ok,
                        format("B drove to A on %zu bearing(s) of A's calls and stopped %.2f m "
-                              "from A (stop distance %.2f m) after %.1f s",
+                              "from A (stop distance %.2f m) after %.1f s%s",
                               n_bearings, res.final_distance_m, cfg.stop_distance_m,
-                              now - stage_t0));
+                              now - stage_t0,
+                              restarts > 0 ? format(" (%d restart(s) by A's level)", restarts).c_str()
+                                           : ""));
           if (auto e = seeker->source_estimate()) {
             res.estimate_x_m = e->x_m;
             res.estimate_y_m = e->y_m;
@@ -277,30 +327,57 @@ DemoResult run_demo_world(const DemoConfig& cfg,
             tg.carts = cfg.carts + 1;
             w.attach_train(kB, tg);
             res.home_start_sample = w.track(kB).size() - 1;
+            // B faces A: it first turns on the spot to face across A's direction, on the side
+            // of its start (driving forward from facing A would run into it), then follows a
+            // planned path home.
+            // Where A is comes from B's ears (the last bearing of A, heard since B stopped),
+            // not from its odometry, whose heading has drifted on the way (the plant's wheel
+            // radius error); where the start is, only the odometry knows.
             const motion::Pose from = w.odometry(kB);
-            const motion::Pose goal{cfg.b.x_m, cfg.b.y_m,
-                                    std::atan2(cfg.b.y_m - from.y_m, cfg.b.x_m - from.x_m)};
-            motion::SolverOptions opt;
-            opt.limits = sc.limits;
-            home_plan = motion::plan_through(wc.geometry, from, {}, std::span(&goal, 1), 0.25,
-                                             opt);
-            if (!home_plan.ok()) {
-              finish_stage("home", false,
-                           format("no path home: %s", motion::to_string(home_plan.reason)));
-              stage = Stage::done;
-              break;
-            }
-            tracker = std::make_unique<motion::TrackingController>(
-                wc.geometry, sc.limits, motion::ControllerConfig{}, wc.control_period_s);
+            const double to_start = std::atan2(cfg.b.y_m - from.y_m, cfg.b.x_m - from.x_m);
+            const double a_dir = from.theta_rad + last_az_a;
+            const double side = motion::wrap_angle_rad(to_start - a_dir) >= 0 ? 1 : -1;
+            turn_to = motion::wrap_angle_rad(a_dir + side * kPi / 2);
+            turn_sign = motion::wrap_angle_rad(turn_to - from.theta_rad) >= 0 ? 1 : -1;
+            turning = true;
             home_t0 = now;
             if (verbose)
-              log(format("t=%.2f s B hitches %zu cart(s) and drives home: a %.1f s path", now,
-                         cfg.carts, home_plan.trajectory.duration_s()));
+              log(format("t=%.2f s B hitches %zu cart(s), turns on the spot and drives home", now,
+                         cfg.carts));
           }
         }
         break;
       case Stage::home: {
-        const double t = now - home_t0;
+        if (turning) {
+          const double err = motion::wrap_angle_rad(turn_to - w.odometry(kB).theta_rad);
+          if (std::abs(err) > 0.02) {
+            const double omega = turn_sign * std::clamp(std::abs(err) * 2.0, 0.1, 0.8);
+            w.command(kB, motion::inverse_kinematics(wc.geometry, {0.0, omega}));
+            break;
+          }
+          turning = false;
+          w.command(kB, {});
+          const motion::Pose from = w.odometry(kB);
+          const motion::Pose goal{cfg.b.x_m, cfg.b.y_m,
+                                  std::atan2(cfg.b.y_m - from.y_m, cfg.b.x_m - from.x_m)};
+          motion::SolverOptions opt;
+          opt.limits = sc.limits;
+          home_plan =
+              motion::plan_through(wc.geometry, from, {}, std::span(&goal, 1), 0.25, opt);
+          if (!home_plan.ok()) {
+            finish_stage("home", false,
+                         format("no path home: %s", motion::to_string(home_plan.reason)));
+            stage = Stage::done;
+            break;
+          }
+          tracker = std::make_unique<motion::TrackingController>(
+              wc.geometry, sc.limits, motion::ControllerConfig{}, wc.control_period_s);
+          path_t0 = now;
+          if (verbose)
+            log(format("t=%.2f s B has turned (%.1f s); a %.1f s path home", now, now - home_t0,
+                       home_plan.trajectory.duration_s()));
+        }
+        const double t = now - path_t0;
         const motion::WheelCommand cmd = tracker->step(home_plan.trajectory, t, w.odometry(kB));
         w.command(kB, cmd.stop ? motion::WheelSpeeds{} : cmd.wheels);
         if (t > home_plan.trajectory.duration_s() + 0.5) {
@@ -314,11 +391,32 @@ DemoResult run_demo_world(const DemoConfig& cfg,
             for (std::size_t c = 1; c < carts.size(); ++c)
               res.max_offtrack_m = std::max(
                   res.max_offtrack_m, distance_to_polyline(carts[c].x_m, carts[c].y_m, lead_path));
-          const bool ok = res.home_miss_m <= cfg.home_tolerance_m;
+          // Clearances on the true poses, over the whole stage: B and every cart from A (two
+          // bodies of kBodyRadiusM) and from the walls.
+          res.min_clearance_a_m = 1e9;
+          res.min_wall_clearance_m = 1e9;
+          for (const auto& carts : w.train_track(kB))
+            for (const motion::Pose& q : carts) {
+              res.min_clearance_a_m = std::min(
+                  res.min_clearance_a_m, std::hypot(q.x_m - cfg.a.x_m, q.y_m - cfg.a.y_m));
+              res.min_wall_clearance_m =
+                  std::min({res.min_wall_clearance_m, q.x_m, q.y_m, cfg.room_x_m - q.x_m,
+                            cfg.room_y_m - q.y_m});
+            }
+          const motion::Pose po = w.odometry(kB);
+          res.home_odometry_miss_m = std::hypot(cfg.b.x_m - po.x_m, cfg.b.y_m - po.y_m);
+          const bool ok = res.home_miss_m <= cfg.home_tolerance_m &&
+                          res.home_odometry_miss_m <= kOdometryHomeM &&
+                          res.min_clearance_a_m >= 2 * kBodyRadiusM &&
+                          res.min_wall_clearance_m >= kBodyRadiusM;
           finish_stage("home", ok,
                        format("B towed %zu cart(s) back to its start in %.1f s: it stopped %.2f m "
-                              "from it; the carts kept within %.2f m of B's path",
-                              cfg.carts, t, res.home_miss_m, res.max_offtrack_m));
+                              "from it (%.2f m by its odometry); the carts kept within %.2f m of "
+                              "B's path; the train came no closer than %.2f m to A and %.2f m to "
+                              "a wall",
+                              cfg.carts, now - home_t0, res.home_miss_m, res.home_odometry_miss_m,
+                              res.max_offtrack_m, res.min_clearance_a_m,
+                              res.min_wall_clearance_m));
           stage = Stage::done;
         }
         break;

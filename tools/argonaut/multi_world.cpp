@@ -393,6 +393,32 @@ void MultiWorld::move(std::size_t i) {
   r.train_track.push_back(r.train->poses());
 }
 
+std::optional<double> MultiWorld::calibrate_level_db(std::size_t s,
+                                                   const phonemes::Message& message,
+                                                   double distance_m) const {
+  check_index(s, robots_.size());
+  const motion::Pose sp = robots_[s]->truth;
+  // The listening point: toward the room's centre from the speaker, facing it.
+  const double to_centre = std::atan2(config_.room_y_m / 2 - sp.y_m, config_.room_x_m / 2 - sp.x_m);
+  const motion::Pose at{sp.x_m + distance_m * std::cos(to_centre),
+                        sp.y_m + distance_m * std::sin(to_centre), to_centre + 3.14159265358979323846};
+  const audio::Buffer sound = phonemes::synthesize(shared_->profile, message, config_.rate_hz);
+  audio::Buffer heard = shared_->room.render(sound, speaker_at(sp, config_.speaker_height_m),
+                                             mics_at(shared_->geometry, at, config_.mic_height_m));
+  for (auto& c : heard.channel) c.resize(c.size() + static_cast<std::size_t>(config_.rate_hz / 2), 0.0f);
+  HearingConfig hc;
+  hc.address = message.to;
+  HearingPipeline p(shared_->profile, config_.rate_hz, shared_->geometry, hc);
+  std::optional<double> level;
+  p.on_heard = [&](const HeardEvent& ev) {
+    if (ev.frame.ok && ev.where.bearing && !level) level = ev.where.bearing->level_db;
+  };
+  audio::BlockCutter cut(heard);
+  while (const audio::BlockView* v = cut.next(hop_)) p.process(*v);
+  p.flush();
+  return level;
+}
+
 AirtimeStats airtime_stats(const std::vector<Utterance>& said) {
   AirtimeStats st;
   std::vector<std::pair<double, int>> ev;

@@ -129,6 +129,14 @@ class MultiWorld {
   /// Per recorded sample, per cart (the lead cart first); empty without a train.
   [[nodiscard]] const std::vector<std::vector<motion::Pose>>& train_track(
       std::size_t robot) const;
+  /// The level (direction's level_db, the scale of BearingEvent::level_db) at which a robot
+  /// hears `message` from robot `speaker` `distance_m` away in this room, facing it: rendered
+  /// without noise and heard through a fresh HearingPipeline (robots of one team know each
+  /// other's speaker level). Nothing if it did not decode or locate. @throws
+  /// std::invalid_argument if the listening point falls outside the room.
+  [[nodiscard]] std::optional<double> calibrate_level_db(std::size_t speaker,
+                                                         const phonemes::Message& message,
+                                                         double distance_m) const;
   /// Wall seconds spent rendering sound (for the benchmarks' cost lines).
   [[nodiscard]] double render_wall_s() const noexcept { return render_wall_s_; }
 
