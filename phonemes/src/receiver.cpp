@@ -364,6 +364,13 @@ const ReceiverCounters& Receiver::counters() const noexcept {
 const Profile& Receiver::profile() const noexcept {
   return impl_->profile;
 }
+bool Receiver::in_reception() const noexcept {
+  if (impl_->candidate.active) return true;
+  for (const auto& s : impl_->slots) {
+    if (s.active) return true;
+  }
+  return false;
+}
 
 std::vector<Frame> decode_buffer(const Profile& profile, const audio::Buffer& sound,
                                  const ReceiverOptions& options, std::size_t block) {
