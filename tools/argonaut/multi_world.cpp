@@ -8,6 +8,8 @@
 #include <set>
 #include <stdexcept>
 
+#include <fftw3.h>
+
 #include <argonaut/audio/channel_sim.hpp>
 #include <argonaut/direction.hpp>
 #include <argonaut/motion.hpp>
@@ -28,10 +30,9 @@ void in_range(double x, double lo, double hi, const char* what) {
     throw std::invalid_argument(format("%s must be in [%g, %g], got %g", what, lo, hi, x));
 }
 
-// Carrier sense: the receiver is in the middle of a frame in its band.
+// Carrier sense: the robot's receiver is in the middle of a frame in its band.
 bool channel_busy(const HearingPipeline& p) {
-  (void)p;
-  return false;  // provisional: the receiver's carrier sense comes with the link branch
+  return p.receiver() != nullptr && p.receiver()->in_reception();
 }
 
 // The prediction step of an utterance's rendered path (s): 50 ms moves a robot at cruise speed
@@ -79,6 +80,13 @@ void MultiWorldConfig::validate() const {
   link.validate();
 }
 
+// The room's impulse responses from one robot's speaker to another's microphones, for the
+// poses they were built at.
+struct ResponseCache {
+  motion::Pose speaker, listener;
+  std::vector<std::vector<float>> h;
+};
+
 // What every robot shares: the room, the voice, the array's shape, the noise level.
 struct MultiWorld::Shared {
   explicit Shared(const MultiWorldConfig& c)
@@ -104,6 +112,7 @@ struct MultiWorld::Shared {
   const direction::ArrayGeometry geometry;
   const audio::ShoeboxRoom room;
   double noise_sigma = 0;
+  std::vector<ResponseCache> responses;  ///< [speaker * robots + listener]
 };
 
 struct MultiWorld::Robot {
@@ -129,6 +138,7 @@ struct MultiWorld::Robot {
 MultiWorld::MultiWorld(const MultiWorldConfig& config) : config_(config) {
   config_.validate();
   shared_ = std::make_unique<Shared>(config_);
+  shared_->responses.resize(config_.robots.size() * config_.robots.size());
   hop_ = static_cast<std::size_t>(std::lround(config_.control_period_s * config_.rate_hz));
   if (hop_ == 0) throw std::invalid_argument("the control period is shorter than a sample");
   const std::size_t mics = shared_->geometry.size();
@@ -240,6 +250,60 @@ void MultiWorld::step() {
 
 namespace {
 
+// FFT convolution of one signal with several responses (what ShoeboxRoom::render does after
+// building the responses; here the responses of robots standing still are built once).
+audio::Buffer convolve(const std::vector<float>& x, const std::vector<std::vector<float>>& h,
+                       double fs) {
+  std::size_t longest = 0;
+  for (const auto& r : h) longest = std::max(longest, r.size());
+  const std::size_t frames = x.size() + longest - 1;
+  std::size_t n = 1;
+  while (n < frames) n *= 2;
+  const std::size_t bins = n / 2 + 1;
+  float* re = fftwf_alloc_real(n);
+  fftwf_complex* sx = fftwf_alloc_complex(bins);
+  fftwf_complex* sh = fftwf_alloc_complex(bins);
+  if (re == nullptr || sx == nullptr || sh == nullptr) {
+    fftwf_free(re);
+    fftwf_free(sx);
+    fftwf_free(sh);
+    throw std::bad_alloc();
+  }
+  const int ni = static_cast<int>(n);
+  fftwf_plan fwd_x = fftwf_plan_dft_r2c_1d(ni, re, sx, FFTW_ESTIMATE);
+  fftwf_plan fwd_h = fftwf_plan_dft_r2c_1d(ni, re, sh, FFTW_ESTIMATE);
+  fftwf_plan inv = fftwf_plan_dft_c2r_1d(ni, sh, re, FFTW_ESTIMATE);
+  std::fill(re, re + n, 0.0f);
+  std::copy(x.begin(), x.end(), re);
+  fftwf_execute(fwd_x);
+  audio::Buffer out(h.size(), frames, fs);
+  const float scale = 1.0f / static_cast<float>(n);
+  for (std::size_t m = 0; m < h.size(); ++m) {
+    std::fill(re, re + n, 0.0f);
+    std::copy(h[m].begin(), h[m].end(), re);
+    fftwf_execute(fwd_h);
+    for (std::size_t b = 0; b < bins; ++b) {
+      const float ar = sx[b][0], ai = sx[b][1], br = sh[b][0], bi = sh[b][1];
+      sh[b][0] = ar * br - ai * bi;
+      sh[b][1] = ar * bi + ai * br;
+    }
+    fftwf_execute(inv);
+    const std::size_t len = x.size() + h[m].size() - 1;
+    for (std::size_t i = 0; i < len; ++i) out.channel[m][i] = re[i] * scale;
+  }
+  fftwf_destroy_plan(fwd_x);
+  fftwf_destroy_plan(fwd_h);
+  fftwf_destroy_plan(inv);
+  fftwf_free(re);
+  fftwf_free(sx);
+  fftwf_free(sh);
+  return out;
+}
+
+bool same_pose(const motion::Pose& a, const motion::Pose& b) {
+  return a.x_m == b.x_m && a.y_m == b.y_m && a.theta_rad == b.theta_rad;
+}
+
 audio::Vec3 speaker_at(const motion::Pose& p, double height) {
   return {p.x_m, p.y_m, height};
 }
@@ -292,7 +356,16 @@ void MultiWorld::speak(std::size_t s, const phonemes::Message& message) {
     // Its own speaker rides with the robot: no relative motion (its own reflections are taken
     // from where it starts speaking).
     if (l == s || (!moving(sp.wheels) && !moving(li.wheels))) {
-      heard = shared_->room.render(sound, speaker_at(sp.truth, config_.speaker_height_m), mics);
+      // Both still (or the robot itself): the responses depend only on the two poses, so they
+      // are built once per pair and pose (most utterances are said and heard standing still).
+      ResponseCache& rc = shared_->responses[s * robots_.size() + l];
+      if (rc.h.empty() || !same_pose(rc.speaker, sp.truth) || !same_pose(rc.listener, li.truth)) {
+        rc.h = shared_->room.impulse_responses(speaker_at(sp.truth, config_.speaker_height_m),
+                                               mics, fs);
+        rc.speaker = sp.truth;
+        rc.listener = li.truth;
+      }
+      heard = convolve(sound.channel[0], rc.h, fs);
     } else {
       // Relative motion: the source's path minus the listener's displacement since the start
       // (exact for the direct path's length under translation).
