@@ -58,6 +58,14 @@ if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut
                                ${PROJECT_SOURCE_DIR}/tools/argonaut)
   endif()
 endif()
+if(TARGET argonaut::direction AND TARGET argonaut::motion)
+  # Several robots in one room (issue 14): the world, and the link benchmarks' short forms.
+  argonaut_test(tools_multi_world_test SOURCES multi_world_test.cpp
+    LIBS argonaut_tools argonaut::motion argonaut::phonemes LABELS integration)
+  if(TARGET tools_multi_world_test)
+    target_include_directories(tools_multi_world_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  endif()
+endif()
 if(ARGONAUT_BUILD_INTEGRATION_TESTS AND TARGET argonaut AND TARGET argonaut::direction)
   # Every SVG the CLI writes: well-formed (xmllint) with ticks, axis labels and a legend.
   argonaut_test(tools_svg_test

@@ -488,10 +488,16 @@ def test_demo_seek_options(d):
                  ["--caller", "100"], ["--start-y", "-1"], ["--rt60", "nan"], ["--stop", "0"],
                  ["--period", "inf"], ["--stop", "nan"], ["--seed", "x"], ["--seed", "-1"],
                  ["--profile", "nosuch"]]:
-        argo(d, "demo", "--fast", "--quiet", "--out-dir", "demo-bad", *args, code=2,
+        argo(d, "demo", "--quiet", "--out-dir", "demo-bad", *args, code=2,
              timeout_s=60, what="(usage)")
-    r = argo(d, "demo", "--fast", "--quiet", "--out-dir", "demo-fast", timeout_s=300)
-    expect("demo --fast --quiet", r, 0)
+    # the demo's option --fast (a bearing model) went with issue 14: the link needs the audio
+    argo(d, "demo", "--fast", "--quiet", "--out-dir", "demo-bad", code=2, timeout_s=60,
+         what="(usage)")
+    # a short run whose conversation cannot finish: exit 1 with the failed stage on stderr
+    r = argo(d, "demo", "--quiet", "--max-time", "2", "--out-dir", "demo-short", timeout_s=120)
+    expect("demo --quiet --max-time 2", r, 1)
+    if "stage 1 of 5 FAILED" not in r.err:
+        fail(f"demo --max-time 2: no failed stage on stderr: {r.err!r}")
     top = argo(d, code=2, what="(no subcommand)")
     del top
     argo(d, "nosuch", code=2)
@@ -579,7 +585,7 @@ def specs():
             "--stop": lambda r: number(r, 0.2, 1), "--period": lambda r: number(r, 1, 5),
             "--caller": lambda r: number(r, 0.5, 7.5), "--caller-y": lambda r: number(r, 0.5, 5.5),
             "--start-x": lambda r: number(r, 0.5, 7.5), "--start-y": lambda r: number(r, 0.5, 5.5),
-            "--max-time": lambda r: number(r, 5, 40), "--profile": lambda r: "default"}
+            "--profile": lambda r: "default"}
     bus = {"--duration": lambda r: number(r, 0.05, 0.5)}
     robot = {"--seconds": lambda r: number(r, 0.1, 3)}
     return {
@@ -590,7 +596,8 @@ def specs():
         "phonemes": ([], phon, []),
         "plan": (["--goal", "1,0.5,0.5", "--csv", "p.csv", "--svg", "p.svg"], plan, []),
         "seek": (["--fast", "--quiet", "--csv", "s.csv", "--svg", "s.svg"], seek, []),
-        "demo": (["--fast", "--quiet", "--out-dir", "demo-out"], demo, ["--ranging"]),
+        # (short: a whole conversation takes ~15 s; these runs end at the time limit, exit 1)
+        "demo": (["--quiet", "--out-dir", "demo-out", "--max-time", "3"], demo, ["--verbose"]),
         "bus": (["-c", "node.json"], bus, ["--monitor"]),
         "robot": (["-c", "robot.json", "--no-stdin"], robot, ["--json", "--check"]),
     }
