@@ -405,9 +405,13 @@ DemoResult run_demo_world(const DemoConfig& cfg,
             }
           const motion::Pose po = w.odometry(kB);
           res.home_odometry_miss_m = std::hypot(cfg.b.x_m - po.x_m, cfg.b.y_m - po.y_m);
+          // The way home must not run into A: no closer than two bodies, or than B stood
+          // when the stage began if stage 3 (whose judge allows it) left it closer.
+          const double start_gap = std::hypot(cfg.a.x_m - lead_path.front().x_m,
+                                              cfg.a.y_m - lead_path.front().y_m);
           const bool ok = res.home_miss_m <= cfg.home_tolerance_m &&
                           res.home_odometry_miss_m <= kOdometryHomeM &&
-                          res.min_clearance_a_m >= 2 * kBodyRadiusM &&
+                          res.min_clearance_a_m >= std::min(2 * kBodyRadiusM, start_gap) - 0.01 &&
                           res.min_wall_clearance_m >= kBodyRadiusM;
           finish_stage("home", ok,
                        format("B towed %zu cart(s) back to its start in %.1f s: it stopped %.2f m "
