@@ -57,7 +57,9 @@ struct CrowdConfig {
   double snr_db = 20, rt60_s = 0.4;
   std::uint64_t seed = 1;
   double radius_m = 1.5;  ///< robots on a circle of this radius in the room's middle
-  double drain_s = 60;    ///< simulated time after the last send for the links to settle
+  /// The most simulated time after the last send for the links to settle (each message ends
+  /// delivered or failed; queued messages wait their turn, so a backlog takes long to drain).
+  double drain_s = 300;
 };
 
 [[nodiscard]] LinkScore run_crowd(const CrowdConfig& config,
