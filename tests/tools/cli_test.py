@@ -596,8 +596,8 @@ def specs():
         "phonemes": ([], phon, []),
         "plan": (["--goal", "1,0.5,0.5", "--csv", "p.csv", "--svg", "p.svg"], plan, []),
         "seek": (["--fast", "--quiet", "--csv", "s.csv", "--svg", "s.svg"], seek, []),
-        # (short: a whole conversation takes ~15 s; these runs end at the time limit, exit 1)
-        "demo": (["--quiet", "--out-dir", "demo-out", "--max-time", "3"], demo, ["--verbose"]),
+        # (short: a whole conversation takes ~15 s; these runs end at the 1 s time limit, exit 1)
+        "demo": (["--quiet", "--out-dir", "demo-out", "--max-time", "1"], demo, ["--verbose"]),
         "bus": (["-c", "node.json"], bus, ["--monitor"]),
         "robot": (["-c", "robot.json", "--no-stdin"], robot, ["--json", "--check"]),
     }
