@@ -14,6 +14,8 @@
 #include <nlohmann/json.hpp>
 
 #include <argonaut/audio/file.hpp>
+#include <argonaut/phonemes.hpp>
+#include <argonaut/phonemes/link.hpp>
 
 #include "command.hpp"
 #include "demo_world.hpp"
@@ -54,6 +56,8 @@ int run_demo(const DemoOptions& o) {
   const DemoConfig& c = o.demo;
   c.validate();
   const auto dir = std::filesystem::path(o.out_dir);
+  // The profile must carry the link header before anything is written (a usage error).
+  (void)phonemes::Link(phonemes::profile_by_name(c.profile), phonemes::LinkConfig{});
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw InputError(o.out_dir + ": cannot create the output directory: " + ec.message());
@@ -65,11 +69,10 @@ int run_demo(const DemoOptions& o) {
         c.room_x_m, c.room_y_m, c.room_z_m, c.rt60_s, c.snr_db,
         static_cast<unsigned long long>(c.seed), c.a.x_m, c.a.y_m, c.b.x_m, c.b.y_m,
         c.b.theta_rad * 57.29577951308232, c.stop_distance_m);
-  // What each robot heard, streamed to its WAV file as it is heard.
+  // What each robot heard, streamed to its WAV file as it is heard (opened with the first
+  // block, so that a configuration the world refuses writes nothing).
   std::array<std::unique_ptr<audio::FileWriter>, 2> wav;
   const char* wav_names[] = {"heard-A.wav", "heard-B.wav"};
-  for (std::size_t i = 0; i < 2; ++i)
-    wav[i] = std::make_unique<audio::FileWriter>(dir / wav_names[i], 4, 48000.0);
   const DemoResult r = run_demo_world(
       c,
       [&](const std::string& line) {
@@ -79,8 +82,14 @@ int run_demo(const DemoOptions& o) {
         }
       },
       o.verbose && !o.quiet,
-      [&](std::size_t robot, const audio::BlockView& v) { wav[robot]->write(v); });
-  for (auto& w : wav) w->close();
+      [&](std::size_t robot, const audio::BlockView& v) {
+        if (!wav[robot])
+          wav[robot] = std::make_unique<audio::FileWriter>(dir / wav_names[robot], v.channels(),
+                                                           v.sample_rate_hz);
+        wav[robot]->write(v);
+      });
+  for (auto& w : wav)
+    if (w) w->close();
   write_demo_svg((dir / "path.svg").string(), c, r);
   write_csv(dir / "path.csv", r);
   nlohmann::json j;
