@@ -322,28 +322,29 @@ DemoResult run_demo_world(const DemoConfig& cfg,
           stage = exchange_ok() ? Stage::home : Stage::done;
           reset();
           if (stage == Stage::home) {
-            motion::TrainGeometry tg;
-            tg.drive = wc.geometry;
-            tg.carts = cfg.carts + 1;
-            w.attach_train(kB, tg);
-            res.home_start_sample = w.track(kB).size() - 1;
             // B faces A: it first turns on the spot to face across A's direction, on the side
             // of its start (driving forward from facing A would run into it), then follows a
             // planned path home.
-            // Where A is comes from B's ears (the last bearing of A, heard since B stopped),
-            // not from its odometry, whose heading has drifted on the way (the plant's wheel
-            // radius error); where the start is, only the odometry knows.
+            // Where A is: B's estimate of it (triangulated from the bearings of the approach,
+            // in B's odometry frame, so consistent with B's pose however far the odometry has
+            // drifted), else the last bearing (a bearing heard from 0.3 m is off by up to 50
+            // degrees: the near field). B turns until A is 60 degrees off its nose on the far
+            // side from its start: the carts hitched straight behind then point away from A
+            // (A in B's front half) with room for a 30 degree error, and B's way forward bends
+            // away from A toward the start. Where the start is, only the odometry knows.
             const motion::Pose from = w.odometry(kB);
             const double to_start = std::atan2(cfg.b.y_m - from.y_m, cfg.b.x_m - from.x_m);
-            const double a_dir = from.theta_rad + last_az_a;
+            const double a_dir = res.estimate_x_m
+                                     ? std::atan2(*res.estimate_y_m - from.y_m,
+                                                  *res.estimate_x_m - from.x_m)
+                                     : from.theta_rad + last_az_a;
             const double side = motion::wrap_angle_rad(to_start - a_dir) >= 0 ? 1 : -1;
-            turn_to = motion::wrap_angle_rad(a_dir + side * kPi / 2);
+            turn_to = motion::wrap_angle_rad(a_dir + side * kPi / 3);
             turn_sign = motion::wrap_angle_rad(turn_to - from.theta_rad) >= 0 ? 1 : -1;
             turning = true;
             home_t0 = now;
             if (verbose)
-              log(format("t=%.2f s B hitches %zu cart(s), turns on the spot and drives home", now,
-                         cfg.carts));
+              log(format("t=%.2f s B turns on the spot to leave A 60 degrees off its nose", now));
           }
         }
         break;
@@ -357,6 +358,13 @@ DemoResult run_demo_world(const DemoConfig& cfg,
           }
           turning = false;
           w.command(kB, {});
+          // Turned to leave, B hitches the carts: straight behind it, so along the circle
+          // around A rather than toward it.
+          motion::TrainGeometry tg;
+          tg.drive = wc.geometry;
+          tg.carts = cfg.carts + 1;
+          w.attach_train(kB, tg);
+          res.home_start_sample = w.track(kB).size() - 1;
           const motion::Pose from = w.odometry(kB);
           const motion::Pose goal{cfg.b.x_m, cfg.b.y_m,
                                   std::atan2(cfg.b.y_m - from.y_m, cfg.b.x_m - from.x_m)};
@@ -374,8 +382,9 @@ DemoResult run_demo_world(const DemoConfig& cfg,
               wc.geometry, sc.limits, motion::ControllerConfig{}, wc.control_period_s);
           path_t0 = now;
           if (verbose)
-            log(format("t=%.2f s B has turned (%.1f s); a %.1f s path home", now, now - home_t0,
-                       home_plan.trajectory.duration_s()));
+            log(format("t=%.2f s B has turned (%.1f s) and hitched %zu cart(s); a %.1f s path "
+                       "home",
+                       now, now - home_t0, cfg.carts, home_plan.trajectory.duration_s()));
         }
         const double t = now - path_t0;
         const motion::WheelCommand cmd = tracker->step(home_plan.trajectory, t, w.odometry(kB));
@@ -384,6 +393,10 @@ DemoResult run_demo_world(const DemoConfig& cfg,
           w.command(kB, {});
           const motion::Pose p = w.pose(kB);
           res.home_miss_m = std::hypot(cfg.b.x_m - p.x_m, cfg.b.y_m - p.y_m);
+          // B's path, from the end of the train as it was hitched (straight behind B) on.
+          const auto& hitched = w.train_track(kB).front();
+          for (std::size_t c = hitched.size(); c-- > 1;)
+            lead_path.push_back({hitched[c].x_m, hitched[c].y_m});
           const auto& tr = w.track(kB);
           for (std::size_t k = res.home_start_sample; k < tr.size(); ++k)
             lead_path.push_back({tr[k].truth.x_m, tr[k].truth.y_m});
@@ -407,8 +420,8 @@ DemoResult run_demo_world(const DemoConfig& cfg,
           res.home_odometry_miss_m = std::hypot(cfg.b.x_m - po.x_m, cfg.b.y_m - po.y_m);
           // The way home must not run into A: no closer than two bodies, or than B stood
           // when the stage began if stage 3 (whose judge allows it) left it closer.
-          const double start_gap = std::hypot(cfg.a.x_m - lead_path.front().x_m,
-                                              cfg.a.y_m - lead_path.front().y_m);
+          const double start_gap = std::hypot(cfg.a.x_m - hitched.front().x_m,
+                                              cfg.a.y_m - hitched.front().y_m);
           const bool ok = res.home_miss_m <= cfg.home_tolerance_m &&
                           res.home_odometry_miss_m <= kOdometryHomeM &&
                           res.min_clearance_a_m >= std::min(2 * kBodyRadiusM, start_gap) - 0.01 &&
