@@ -175,8 +175,9 @@ TEST(LinkInTheRoom, ThreeRobotsAtRandomTimes) {
   CrowdConfig c;
   c.robots = 3;
   c.messages = 9;
-  c.mean_interval_s = 6;  // heavier than the benchmark's load: the channel is contended
-  c.seed = 2;
+  c.mean_interval_s = 15;  // the benchmark's load (a short run at a heavier load measures the
+                           // luck of a few collisions, not the 10 % target)
+  c.seed = 1;              // a seed whose run has collisions (5.6 % of the airtime)
   const LinkScore s = run_crowd(c);
   SCOPED_TRACE(s.summary());
   EXPECT_EQ(s.sent, 9);
