@@ -52,21 +52,29 @@ int main(int argc, char** argv) {
     double v = 0;
     if (i + 1 >= argc || !number(argv[i + 1], v)) return usage();
     ++i;
-    if (o == "--messages") pair.messages = crowd.messages = static_cast<int>(v);
-    else if (o == "--snr") pair.snr_db = crowd.snr_db = v;
-    else if (o == "--rt60") pair.rt60_s = crowd.rt60_s = v;
-    else if (o == "--seed") pair.seed = crowd.seed = static_cast<std::uint64_t>(v);
-    else if (o == "--robots" && what == "crowd") crowd.robots = static_cast<int>(v);
-    else if (o == "--interval" && what == "crowd") crowd.mean_interval_s = v;
-    else return usage();
+    if (o == "--messages")
+      pair.messages = crowd.messages = static_cast<int>(v);
+    else if (o == "--snr")
+      pair.snr_db = crowd.snr_db = v;
+    else if (o == "--rt60")
+      pair.rt60_s = crowd.rt60_s = v;
+    else if (o == "--seed")
+      pair.seed = crowd.seed = static_cast<std::uint64_t>(v);
+    else if (o == "--robots" && what == "crowd")
+      crowd.robots = static_cast<int>(v);
+    else if (o == "--interval" && what == "crowd")
+      crowd.mean_interval_s = v;
+    else
+      return usage();
   }
   const auto log = [](const std::string& s) { std::printf("%s\n", s.c_str()); };
   try {
     if (what == "pair") {
-      std::printf("bench_world pair: 2 robots %.1f m apart, %d acknowledged messages, SNR %g dB, "
-                  "RT60 %g s, seed %llu\n",
-                  pair.distance_m, pair.messages, pair.snr_db, pair.rt60_s,
-                  static_cast<unsigned long long>(pair.seed));
+      std::printf(
+          "bench_world pair: 2 robots %.1f m apart, %d acknowledged messages, SNR %g dB, "
+          "RT60 %g s, seed %llu\n",
+          pair.distance_m, pair.messages, pair.snr_db, pair.rt60_s,
+          static_cast<unsigned long long>(pair.seed));
       const LinkScore s = run_pair(pair, verbose ? log : std::function<void(const std::string&)>{});
       std::printf("%s\n", s.summary().c_str());
       const bool ok = s.delivered == s.sent && s.received_twice == 0 && s.self_decoded == 0 &&
@@ -74,10 +82,11 @@ int main(int argc, char** argv) {
       std::printf("target (all delivered once, none self-decoded): %s\n", ok ? "met" : "MISSED");
       return ok ? 0 : 1;
     }
-    std::printf("bench_world crowd: %d robots, %d acknowledged messages at random (mean %g s "
-                "per robot), SNR %g dB, RT60 %g s, seed %llu\n",
-                crowd.robots, crowd.messages, crowd.mean_interval_s, crowd.snr_db, crowd.rt60_s,
-                static_cast<unsigned long long>(crowd.seed));
+    std::printf(
+        "bench_world crowd: %d robots, %d acknowledged messages at random (mean %g s "
+        "per robot), SNR %g dB, RT60 %g s, seed %llu\n",
+        crowd.robots, crowd.messages, crowd.mean_interval_s, crowd.snr_db, crowd.rt60_s,
+        static_cast<unsigned long long>(crowd.seed));
     const LinkScore s = run_crowd(crowd, verbose ? log : std::function<void(const std::string&)>{});
     std::printf("%s\n", s.summary().c_str());
     const bool ok = s.unreported == 0 && s.received_twice == 0 && s.self_decoded == 0 &&

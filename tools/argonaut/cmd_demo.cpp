@@ -30,12 +30,18 @@ struct DemoOptions {
 };
 
 nlohmann::json counters_json(const phonemes::LinkCounters& c) {
-  return {{"messages_queued", c.messages_queued}, {"transmissions", c.transmissions},
-          {"retries", c.retries},                 {"acks_sent", c.acks_sent},
-          {"acks_received", c.acks_received},     {"delivered", c.delivered},
-          {"failed", c.failed},                   {"received", c.received},
-          {"duplicates", c.duplicates},           {"self_heard", c.self_heard},
-          {"deferred_busy", c.deferred_busy},     {"not_for_us", c.not_for_us},
+  return {{"messages_queued", c.messages_queued},
+          {"transmissions", c.transmissions},
+          {"retries", c.retries},
+          {"acks_sent", c.acks_sent},
+          {"acks_received", c.acks_received},
+          {"delivered", c.delivered},
+          {"failed", c.failed},
+          {"received", c.received},
+          {"duplicates", c.duplicates},
+          {"self_heard", c.self_heard},
+          {"deferred_busy", c.deferred_busy},
+          {"not_for_us", c.not_for_us},
           {"refused", c.refused}};
 }
 
@@ -136,10 +142,11 @@ int run_demo(const DemoOptions& o) {
                                                        [](const DemoStage& s) { return s.ok; })),
                 r.time_s, r.wall_s);
     if (!o.quiet)
-      std::printf("  wrote %s/heard-A.wav, %s/heard-B.wav, %s/path.svg, %s/path.csv, "
-                  "%s/demo.json\n",
-                  o.out_dir.c_str(), o.out_dir.c_str(), o.out_dir.c_str(), o.out_dir.c_str(),
-                  o.out_dir.c_str());
+      std::printf(
+          "  wrote %s/heard-A.wav, %s/heard-B.wav, %s/path.svg, %s/path.csv, "
+          "%s/demo.json\n",
+          o.out_dir.c_str(), o.out_dir.c_str(), o.out_dir.c_str(), o.out_dir.c_str(),
+          o.out_dir.c_str());
   }
   if (!r.ok) {
     for (const DemoStage& s : r.stages)

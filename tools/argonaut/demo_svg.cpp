@@ -25,8 +25,7 @@ void write_demo_svg(const std::string& path, const DemoConfig& c, const DemoResu
   std::vector<double> y_ticks;
   for (double y = 0; y <= c.room_y_m + 1e-9; y += 1) y_ticks.push_back(y);
   std::vector<std::pair<double, std::string>> x_ticks;
-  for (double x = 0; x <= c.room_x_m + 1e-9; x += 1)
-    x_ticks.emplace_back(x, svg::tick_label(x, 1));
+  for (double x = 0; x <= c.room_x_m + 1e-9; x += 1) x_ticks.emplace_back(x, svg::tick_label(x, 1));
   room.axes(x_ticks, y_ticks);
   const svg::Style ray{"#ff7f0e", Marker::circle, "6,4"}, stop{"#d62728", Marker::circle, "3,3"},
       seek{"#1f77b4", Marker::circle, ""}, home{"#9467bd", Marker::circle, ""},
@@ -54,12 +53,14 @@ void write_demo_svg(const std::string& path, const DemoConfig& c, const DemoResu
     const auto& tr = r.tracks[1];
     std::vector<svg::Pt> px;
     to = std::min(to, tr.size());
-    for (std::size_t i = from; i < to; i += 5) px.push_back(room.at(tr[i].truth.x_m, tr[i].truth.y_m));
+    for (std::size_t i = from; i < to; i += 5)
+      px.push_back(room.at(tr[i].truth.x_m, tr[i].truth.y_m));
     if (to > from) px.push_back(room.at(tr[to - 1].truth.x_m, tr[to - 1].truth.y_m));
     if (px.size() > 1) doc.polyline(px, st.colour, w, st.dash);
   };
   const bool went_home = !r.carts.empty();
-  const std::size_t split = went_home ? r.home_start_sample + 1 : (r.tracks.size() > 1 ? r.tracks[1].size() : 0);
+  const std::size_t split =
+      went_home ? r.home_start_sample + 1 : (r.tracks.size() > 1 ? r.tracks[1].size() : 0);
   polyline(0, split, seek, 2.5);
   if (went_home) polyline(r.home_start_sample, r.tracks[1].size(), home, 2.5);
   // the carts' tracks (every follower's axle midpoint), and the train where it ended
@@ -105,8 +106,7 @@ void write_demo_svg(const std::string& path, const DemoConfig& c, const DemoResu
   lg.add(seek, "B's path to A (sound seeking, true pose)", Legend::Kind::line, 2.5);
   if (went_home) {
     lg.add(home, "B's path home, towing the carts", Legend::Kind::line, 2.5);
-    lg.add(cart, "the carts' tracks; squares: the carts at the end",
-           Legend::Kind::line, 1.2);
+    lg.add(cart, "the carts' tracks; squares: the carts at the end", Legend::Kind::line, 1.2);
   }
   lg.add(ray, "bearings of A that B heard (darker: surer)", Legend::Kind::line, 1);
   char stop_label[80];

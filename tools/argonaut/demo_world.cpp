@@ -74,9 +74,9 @@ void DemoConfig::validate() const {
     throw std::invalid_argument("B starts within the stop distance of A (plus 0.2 m)");
 }
 
-DemoResult run_demo_world(const DemoConfig& cfg,
-                          const std::function<void(const std::string&)>& log_fn, bool verbose,
-                          const std::function<void(std::size_t, const audio::BlockView&)>& on_audio) {
+DemoResult run_demo_world(
+    const DemoConfig& cfg, const std::function<void(const std::string&)>& log_fn, bool verbose,
+    const std::function<void(std::size_t, const audio::BlockView&)>& on_audio) {
   cfg.validate();
   const auto wall0 = std::chrono::steady_clock::now();
   auto log = [&](const std::string& s) {
@@ -110,8 +110,8 @@ DemoResult run_demo_world(const DemoConfig& cfg,
   };
   w.on_utterance = [&](const Utterance& u) {
     if (!verbose) return;
-    log(format("t=%.2f s %s speaks to %u: %.2f s of tones", u.start_s, names[u.robot],
-               u.message.to, u.end_s - u.start_s));
+    log(format("t=%.2f s %s speaks to %u: %.2f s of tones", u.start_s, names[u.robot], u.message.to,
+               u.end_s - u.start_s));
   };
 
   // Stage 3's seeker on B's bearings of A.
@@ -148,8 +148,8 @@ DemoResult run_demo_world(const DemoConfig& cfg,
     }
     const direction::BearingEvent& be = *ev.where.bearing;
     const motion::Pose tr = w.truth_at(kB, be.time_s());
-    const double true_az = motion::wrap_angle_rad(
-        std::atan2(cfg.a.y_m - tr.y_m, cfg.a.x_m - tr.x_m) - tr.theta_rad);
+    const double true_az =
+        motion::wrap_angle_rad(std::atan2(cfg.a.y_m - tr.y_m, cfg.a.x_m - tr.x_m) - tr.theta_rad);
     res.bearings.push_back({w.now_s(), be.time_s(), deg(be.azimuth_robot_rad), deg(true_az),
                             static_cast<double>(be.confidence), tr});
     if (verbose)
@@ -192,8 +192,7 @@ DemoResult run_demo_world(const DemoConfig& cfg,
       if (i == from && e.message_id == msg_id && e.kind == phonemes::LinkEventKind::delivered) {
         acked = true;
         attempts = e.attempts;
-      } else if (i == from && e.message_id == msg_id &&
-                 e.kind == phonemes::LinkEventKind::failed) {
+      } else if (i == from && e.message_id == msg_id && e.kind == phonemes::LinkEventKind::failed) {
         failed = true;
         attempts = e.attempts;
       } else if (i == to && e.kind == phonemes::LinkEventKind::received && e.text == text) {
@@ -208,10 +207,10 @@ DemoResult run_demo_world(const DemoConfig& cfg,
     if (failed)
       return format("%s's '%s' to %s: no acknowledgement after %d attempt(s)%s", who, text, to,
                     attempts, heard_by_peer ? " (yet it was heard)" : "");
-    return format("%s says '%s' to %s; %s heard it at t=%.1f s%s, acknowledged after %d "
-                  "attempt(s)",
-                  who, text, to, to, heard_at, heard_count > 1 ? " (more than once!)" : "",
-                  attempts);
+    return format(
+        "%s says '%s' to %s; %s heard it at t=%.1f s%s, acknowledged after %d "
+        "attempt(s)",
+        who, text, to, to, heard_at, heard_count > 1 ? " (more than once!)" : "", attempts);
   };
   auto exchange_ok = [&] { return !failed && acked && heard_count == 1; };
 
@@ -276,7 +275,8 @@ DemoResult run_demo_world(const DemoConfig& cfg,
           if (range_m > cfg.stop_distance_m + 0.4 && restarts < kMaxRestarts) {
             ++restarts;
             if (verbose)
-              log(format("t=%.2f s B: A still calls, about %.1f m away by its level: seeking "
+              log(
+                  format("t=%.2f s B: A still calls, about %.1f m away by its level: seeking "
                          "again",
                          now, range_m));
             seeker = std::make_unique<motion::SoundSeeking>(sc);
@@ -290,18 +290,18 @@ DemoResult run_demo_world(const DemoConfig& cfg,
           w.command(kB, {});
           const motion::Pose p = w.pose(kB);
           res.final_distance_m = std::hypot(cfg.a.x_m - p.x_m, cfg.a.y_m - p.y_m);
-          const bool ok = std::abs(res.final_distance_m - cfg.stop_distance_m) <=
-                          cfg.arrival_tolerance_m;
+          const bool ok =
+              std::abs(res.final_distance_m - cfg.stop_distance_m) <= cfg.arrival_tolerance_m;
           const auto n_bearings = static_cast<std::size_t>(
               std::count_if(res.bearings.begin(), res.bearings.end(),
                             [&](const BearingLog& b) { return b.t_s >= stage_t0; }));
-          finish_stage("homing", ok,
-                       format("B drove to A on %zu bearing(s) of A's calls and stopped %.2f m "
-                              "from A (stop distance %.2f m) after %.1f s%s",
-                              n_bearings, res.final_distance_m, cfg.stop_distance_m,
-                              now - stage_t0,
-                              restarts > 0 ? format(" (%d restart(s) by A's level)", restarts).c_str()
-                                           : ""));
+          finish_stage(
+              "homing", ok,
+              format(
+                  "B drove to A on %zu bearing(s) of A's calls and stopped %.2f m "
+                  "from A (stop distance %.2f m) after %.1f s%s",
+                  n_bearings, res.final_distance_m, cfg.stop_distance_m, now - stage_t0,
+                  restarts > 0 ? format(" (%d restart(s) by A's level)", restarts).c_str() : ""));
           if (auto e = seeker->source_estimate()) {
             res.estimate_x_m = e->x_m;
             res.estimate_y_m = e->y_m;
@@ -334,10 +334,9 @@ DemoResult run_demo_world(const DemoConfig& cfg,
             // away from A toward the start. Where the start is, only the odometry knows.
             const motion::Pose from = w.odometry(kB);
             const double to_start = std::atan2(cfg.b.y_m - from.y_m, cfg.b.x_m - from.x_m);
-            const double a_dir = res.estimate_x_m
-                                     ? std::atan2(*res.estimate_y_m - from.y_m,
-                                                  *res.estimate_x_m - from.x_m)
-                                     : from.theta_rad + last_az_a;
+            const double a_dir = res.estimate_x_m ? std::atan2(*res.estimate_y_m - from.y_m,
+                                                               *res.estimate_x_m - from.x_m)
+                                                  : from.theta_rad + last_az_a;
             const double side = motion::wrap_angle_rad(to_start - a_dir) >= 0 ? 1 : -1;
             turn_to = motion::wrap_angle_rad(a_dir + side * kPi / 3);
             turn_sign = motion::wrap_angle_rad(turn_to - from.theta_rad) >= 0 ? 1 : -1;
@@ -370,8 +369,7 @@ DemoResult run_demo_world(const DemoConfig& cfg,
                                   std::atan2(cfg.b.y_m - from.y_m, cfg.b.x_m - from.x_m)};
           motion::SolverOptions opt;
           opt.limits = sc.limits;
-          home_plan =
-              motion::plan_through(wc.geometry, from, {}, std::span(&goal, 1), 0.25, opt);
+          home_plan = motion::plan_through(wc.geometry, from, {}, std::span(&goal, 1), 0.25, opt);
           if (!home_plan.ok()) {
             finish_stage("home", false,
                          format("no path home: %s", motion::to_string(home_plan.reason)));
@@ -382,7 +380,8 @@ DemoResult run_demo_world(const DemoConfig& cfg,
               wc.geometry, sc.limits, motion::ControllerConfig{}, wc.control_period_s);
           path_t0 = now;
           if (verbose)
-            log(format("t=%.2f s B has turned (%.1f s) and hitched %zu cart(s); a %.1f s path "
+            log(
+                format("t=%.2f s B has turned (%.1f s) and hitched %zu cart(s); a %.1f s path "
                        "home",
                        now, now - home_t0, cfg.carts, home_plan.trajectory.duration_s()));
         }
@@ -410,18 +409,17 @@ DemoResult run_demo_world(const DemoConfig& cfg,
           res.min_wall_clearance_m = 1e9;
           for (const auto& carts : w.train_track(kB))
             for (const motion::Pose& q : carts) {
-              res.min_clearance_a_m = std::min(
-                  res.min_clearance_a_m, std::hypot(q.x_m - cfg.a.x_m, q.y_m - cfg.a.y_m));
-              res.min_wall_clearance_m =
-                  std::min({res.min_wall_clearance_m, q.x_m, q.y_m, cfg.room_x_m - q.x_m,
-                            cfg.room_y_m - q.y_m});
+              res.min_clearance_a_m =
+                  std::min(res.min_clearance_a_m, std::hypot(q.x_m - cfg.a.x_m, q.y_m - cfg.a.y_m));
+              res.min_wall_clearance_m = std::min({res.min_wall_clearance_m, q.x_m, q.y_m,
+                                                   cfg.room_x_m - q.x_m, cfg.room_y_m - q.y_m});
             }
           const motion::Pose po = w.odometry(kB);
           res.home_odometry_miss_m = std::hypot(cfg.b.x_m - po.x_m, cfg.b.y_m - po.y_m);
           // The way home must not run into A: no closer than two bodies, or than B stood
           // when the stage began if stage 3 (whose judge allows it) left it closer.
-          const double start_gap = std::hypot(cfg.a.x_m - hitched.front().x_m,
-                                              cfg.a.y_m - hitched.front().y_m);
+          const double start_gap =
+              std::hypot(cfg.a.x_m - hitched.front().x_m, cfg.a.y_m - hitched.front().y_m);
           const bool ok = res.home_miss_m <= cfg.home_tolerance_m &&
                           res.home_odometry_miss_m <= kOdometryHomeM &&
                           res.min_clearance_a_m >= std::min(2 * kBodyRadiusM, start_gap) - 0.01 &&
@@ -432,8 +430,7 @@ DemoResult run_demo_world(const DemoConfig& cfg,
                               "B's path; the train came no closer than %.2f m to A and %.2f m to "
                               "a wall",
                               cfg.carts, now - home_t0, res.home_miss_m, res.home_odometry_miss_m,
-                              res.max_offtrack_m, res.min_clearance_a_m,
-                              res.min_wall_clearance_m));
+                              res.max_offtrack_m, res.min_clearance_a_m, res.min_wall_clearance_m));
           stage = Stage::done;
         }
         break;
@@ -443,8 +440,8 @@ DemoResult run_demo_world(const DemoConfig& cfg,
     }
     events.clear();
   }
-  res.ok = res.stages.size() == 5 &&
-           std::all_of(res.stages.begin(), res.stages.end(), [](const DemoStage& s) { return s.ok; });
+  res.ok = res.stages.size() == 5 && std::all_of(res.stages.begin(), res.stages.end(),
+                                                 [](const DemoStage& s) { return s.ok; });
   res.said = w.utterances();
   res.tracks = {w.track(kA), w.track(kB)};
   res.carts = w.train_track(kB);

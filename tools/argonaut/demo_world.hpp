@@ -33,12 +33,12 @@ struct DemoConfig {
   double stop_distance_m = 0.5;
   /// Stage 3's judge, on the true pose: |distance to A - stop| <= this (seek_world's bound).
   double arrival_tolerance_m = 0.4;
-  std::size_t carts = 3;        ///< carts B tows in stage 5 (behind B, the lead cart)
+  std::size_t carts = 3;  ///< carts B tows in stage 5 (behind B, the lead cart)
   /// Stage 5: B ends this close to its start (true pose). B returns by dead reckoning alone
   /// (nothing calls from its start), so the bound is its odometry's drift over the round trip
   /// with the plant's 1 % wheel radius error (docs/DEMO.md: 0.4 to 0.7 m measured).
   double home_tolerance_m = 1.0;
-  double max_time_s = 150;        ///< simulated time for the whole conversation
+  double max_time_s = 150;  ///< simulated time for the whole conversation
   /// @throws std::invalid_argument naming the value (positions are checked by MultiWorld).
   void validate() const;
 };
@@ -46,8 +46,8 @@ struct DemoConfig {
 struct DemoStage {
   std::string name;  ///< "call", "answer", "homing", "arrival", "home"
   bool ok = false;
-  double done_s = 0;   ///< when its verdict came (simulated)
-  std::string line;    ///< the stage's line as printed
+  double done_s = 0;  ///< when its verdict came (simulated)
+  std::string line;   ///< the stage's line as printed
 };
 
 struct BearingLog {
@@ -61,13 +61,13 @@ struct DemoResult {
   std::vector<DemoStage> stages;
   std::vector<BearingLog> bearings;
   std::vector<Utterance> said;
-  std::vector<std::vector<TrackPoint>> tracks;  ///< per robot (A, B)
+  std::vector<std::vector<TrackPoint>> tracks;   ///< per robot (A, B)
   std::vector<std::vector<motion::Pose>> carts;  ///< per sample, per cart (lead first)
-  std::size_t home_start_sample = 0;            ///< B's track index where stage 5 began
-  double final_distance_m = 0;                  ///< B to A at the end of stage 3
-  double home_miss_m = 0;                       ///< B to its start at the end
-  double max_offtrack_m = 0;                    ///< carts off B's own path in stage 5
-  double home_odometry_miss_m = 0;              ///< B to its start by its own odometry
+  std::size_t home_start_sample = 0;             ///< B's track index where stage 5 began
+  double final_distance_m = 0;                   ///< B to A at the end of stage 3
+  double home_miss_m = 0;                        ///< B to its start at the end
+  double max_offtrack_m = 0;                     ///< carts off B's own path in stage 5
+  double home_odometry_miss_m = 0;               ///< B to its start by its own odometry
   double min_clearance_a_m = 0;     ///< stage 5: closest axle midpoint of the train to A
   double min_wall_clearance_m = 0;  ///< stage 5: closest axle midpoint of the train to a wall
   std::optional<double> estimate_x_m, estimate_y_m;

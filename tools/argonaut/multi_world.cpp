@@ -65,13 +65,15 @@ void MultiWorldConfig::validate() const {
     motion::validate_pose(r.start, "a robot's start pose");
     if (!(r.start.x_m > 0.3 && r.start.x_m < room_x_m - 0.3 && r.start.y_m > 0.3 &&
           r.start.y_m < room_y_m - 0.3))
-      throw std::invalid_argument(format("robot %s must start inside the room, 0.3 m from the "
-                                         "walls, got (%g, %g)",
-                                         r.name.c_str(), r.start.x_m, r.start.y_m));
+      throw std::invalid_argument(
+          format("robot %s must start inside the room, 0.3 m from the "
+                 "walls, got (%g, %g)",
+                 r.name.c_str(), r.start.x_m, r.start.y_m));
     if (r.address == phonemes::kBroadcast || !addresses.insert(r.address).second)
-      throw std::invalid_argument(format("robot %s: address %u is the broadcast address or "
-                                         "another robot's",
-                                         r.name.c_str(), r.address));
+      throw std::invalid_argument(
+          format("robot %s: address %u is the broadcast address or "
+                 "another robot's",
+                 r.name.c_str(), r.address));
     for (std::size_t j = 0; j < i; ++j)
       if (std::hypot(r.start.x_m - robots[j].start.x_m, r.start.y_m - robots[j].start.y_m) < 0.4)
         throw std::invalid_argument(format("robots %s and %s start closer than 0.4 m",
@@ -98,8 +100,8 @@ struct MultiWorld::Shared {
     reference.to = 2;
     reference.text = "reference level";
     const audio::Buffer call = phonemes::synthesize(profile, reference, c.rate_hz);
-    noise_sigma = std::sqrt(audio::noise_variance_for_snr(
-        audio::active_power(call.channel[0], c.rate_hz), c.snr_db));
+    noise_sigma = std::sqrt(
+        audio::noise_variance_for_snr(audio::active_power(call.channel[0], c.rate_hz), c.snr_db));
   }
   static audio::RoomConfig room_config(const MultiWorldConfig& c) {
     audio::RoomConfig rc;
@@ -360,8 +362,8 @@ void MultiWorld::speak(std::size_t s, const phonemes::Message& message) {
       // are built once per pair and pose (most utterances are said and heard standing still).
       ResponseCache& rc = shared_->responses[s * robots_.size() + l];
       if (rc.h.empty() || !same_pose(rc.speaker, sp.truth) || !same_pose(rc.listener, li.truth)) {
-        rc.h = shared_->room.impulse_responses(speaker_at(sp.truth, config_.speaker_height_m),
-                                               mics, fs);
+        rc.h = shared_->room.impulse_responses(speaker_at(sp.truth, config_.speaker_height_m), mics,
+                                               fs);
         rc.speaker = sp.truth;
         rc.listener = li.truth;
       }
@@ -432,8 +434,8 @@ void MultiWorld::move(std::size_t i) {
                r_r = config_.geometry.wheel_radius_m * (1 + config_.radius_error);
   const motion::WheelSpeeds w = r.wheels;
   const motion::Pose before = r.truth;
-  r.truth = motion::integrate_constant({1.0, a}, before, {r_l * w.left_rad_s, r_r * w.right_rad_s},
-                                       dt);
+  r.truth =
+      motion::integrate_constant({1.0, a}, before, {r_l * w.left_rad_s, r_r * w.right_rad_s}, dt);
   r.phi_l += w.left_rad_s * dt;
   r.phi_r += w.right_rad_s * dt;
   r.odo->update(r.phi_l, r.phi_r);
@@ -455,7 +457,8 @@ void MultiWorld::move(std::size_t i) {
     r.train->velocities(lead, v1);
     std::vector<double> mid(p0.size());
     mid[0] = lead_mid.theta_rad;
-    for (std::size_t c = 1; c < p0.size(); ++c) mid[c] = p0[c].theta_rad + v1[c].omega_rad_s * h / 2;
+    for (std::size_t c = 1; c < p0.size(); ++c)
+      mid[c] = p0[c].theta_rad + v1[c].omega_rad_s * h / 2;
     const motion::RobotTrain at_mid(r.train->geometry(), lead_mid, mid);
     at_mid.velocities(lead, v2);
     std::vector<double> next(p0.size());
@@ -467,18 +470,20 @@ void MultiWorld::move(std::size_t i) {
 }
 
 std::optional<double> MultiWorld::calibrate_level_db(std::size_t s,
-                                                   const phonemes::Message& message,
-                                                   double distance_m) const {
+                                                     const phonemes::Message& message,
+                                                     double distance_m) const {
   check_index(s, robots_.size());
   const motion::Pose sp = robots_[s]->truth;
   // The listening point: toward the room's centre from the speaker, facing it.
   const double to_centre = std::atan2(config_.room_y_m / 2 - sp.y_m, config_.room_x_m / 2 - sp.x_m);
   const motion::Pose at{sp.x_m + distance_m * std::cos(to_centre),
-                        sp.y_m + distance_m * std::sin(to_centre), to_centre + 3.14159265358979323846};
+                        sp.y_m + distance_m * std::sin(to_centre),
+                        to_centre + 3.14159265358979323846};
   const audio::Buffer sound = phonemes::synthesize(shared_->profile, message, config_.rate_hz);
   audio::Buffer heard = shared_->room.render(sound, speaker_at(sp, config_.speaker_height_m),
                                              mics_at(shared_->geometry, at, config_.mic_height_m));
-  for (auto& c : heard.channel) c.resize(c.size() + static_cast<std::size_t>(config_.rate_hz / 2), 0.0f);
+  for (auto& c : heard.channel)
+    c.resize(c.size() + static_cast<std::size_t>(config_.rate_hz / 2), 0.0f);
   HearingConfig hc;
   hc.address = message.to;
   HearingPipeline p(shared_->profile, config_.rate_hz, shared_->geometry, hc);

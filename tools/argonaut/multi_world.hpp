@@ -127,8 +127,7 @@ class MultiWorld {
   [[nodiscard]] const std::vector<Utterance>& utterances() const noexcept { return said_; }
   [[nodiscard]] const std::vector<TrackPoint>& track(std::size_t robot) const;
   /// Per recorded sample, per cart (the lead cart first); empty without a train.
-  [[nodiscard]] const std::vector<std::vector<motion::Pose>>& train_track(
-      std::size_t robot) const;
+  [[nodiscard]] const std::vector<std::vector<motion::Pose>>& train_track(std::size_t robot) const;
   /// The level (direction's level_db, the scale of BearingEvent::level_db) at which a robot
   /// hears `message` from robot `speaker` `distance_m` away in this room, facing it: rendered
   /// without noise and heard through a fresh HearingPipeline (robots of one team know each
@@ -160,8 +159,8 @@ class MultiWorld {
 /// Airtime lost to collisions, from the ground truth: the time during which two or more
 /// utterances overlapped, over the time during which at least one was on the air.
 struct AirtimeStats {
-  double busy_s = 0;       ///< union of all utterances
-  double collided_s = 0;   ///< time covered by two or more at once
+  double busy_s = 0;            ///< union of all utterances
+  double collided_s = 0;        ///< time covered by two or more at once
   int collided_utterances = 0;  ///< utterances that overlap another one
   [[nodiscard]] double lost_fraction() const noexcept {
     return busy_s > 0 ? collided_s / busy_s : 0;

@@ -40,9 +40,7 @@ class Scorer {
     by_text_[text] = sent_.size();
     sent_.push_back(s);
   }
-  [[nodiscard]] bool settled(std::size_t k) const {
-    return sent_[k].delivered || sent_[k].failed;
-  }
+  [[nodiscard]] bool settled(std::size_t k) const { return sent_[k].delivered || sent_[k].failed; }
   [[nodiscard]] bool all_settled() const {
     for (std::size_t k = 0; k < sent_.size(); ++k)
       if (!settled(k)) return false;
@@ -93,9 +91,12 @@ class Scorer {
     Sent& m = sent_[it->second];
     switch (e.kind) {
       case phonemes::LinkEventKind::received:
-        if (i == m.from) ++self_decoded_;
-        else if (i != m.to) ++misdelivered_;
-        else ++m.received;
+        if (i == m.from)
+          ++self_decoded_;
+        else if (i != m.to)
+          ++misdelivered_;
+        else
+          ++m.received;
         break;
       case phonemes::LinkEventKind::delivered:
         if (i == m.from) m.delivered = true;
@@ -135,11 +136,11 @@ std::string LinkScore::summary() const {
       "%.1f s of it collided (%.1f %%, %d utterances); %.0f s simulated in %.0f s (%.0f s "
       "rendering)",
       sent, delivered, failed, unreported, received_once, received_twice, never_received,
-      self_decoded, misdelivered, delivered_unheard,
-      static_cast<unsigned long long>(transmissions), static_cast<unsigned long long>(retries),
-      static_cast<unsigned long long>(self_heard), static_cast<unsigned long long>(deferred_busy),
-      airtime.busy_s, airtime.collided_s, 100 * airtime.lost_fraction(),
-      airtime.collided_utterances, simulated_s, wall_s, render_wall_s);
+      self_decoded, misdelivered, delivered_unheard, static_cast<unsigned long long>(transmissions),
+      static_cast<unsigned long long>(retries), static_cast<unsigned long long>(self_heard),
+      static_cast<unsigned long long>(deferred_busy), airtime.busy_s, airtime.collided_s,
+      100 * airtime.lost_fraction(), airtime.collided_utterances, simulated_s, wall_s,
+      render_wall_s);
 }
 
 LinkScore run_pair(const PairConfig& c, const std::function<void(const std::string&)>& log) {

@@ -29,15 +29,15 @@ struct PairConfig {
 };
 
 struct LinkScore {
-  int sent = 0;            ///< messages handed to the links
-  int delivered = 0;       ///< delivered events at the senders
-  int failed = 0;          ///< failed events at the senders
-  int unreported = 0;      ///< neither delivered nor failed by the end
-  int received_once = 0;   ///< messages their addressee received exactly once
-  int received_twice = 0;  ///< messages an addressee received more than once
-  int never_received = 0;  ///< messages their addressee never received
-  int self_decoded = 0;    ///< a robot received a message it had sent itself
-  int misdelivered = 0;    ///< received by a robot it was not addressed to
+  int sent = 0;               ///< messages handed to the links
+  int delivered = 0;          ///< delivered events at the senders
+  int failed = 0;             ///< failed events at the senders
+  int unreported = 0;         ///< neither delivered nor failed by the end
+  int received_once = 0;      ///< messages their addressee received exactly once
+  int received_twice = 0;     ///< messages an addressee received more than once
+  int never_received = 0;     ///< messages their addressee never received
+  int self_decoded = 0;       ///< a robot received a message it had sent itself
+  int misdelivered = 0;       ///< received by a robot it was not addressed to
   int delivered_unheard = 0;  ///< delivered at the sender but never received (a false ack)
   std::uint64_t transmissions = 0, retries = 0, self_heard = 0, deferred_busy = 0;
   AirtimeStats airtime;
@@ -52,8 +52,8 @@ struct LinkScore {
 
 struct CrowdConfig {
   int robots = 3;
-  int messages = 60;               ///< in all, spread over the robots
-  double mean_interval_s = 15;     ///< per robot, between its sends (exponential)
+  int messages = 60;            ///< in all, spread over the robots
+  double mean_interval_s = 15;  ///< per robot, between its sends (exponential)
   double snr_db = 20, rt60_s = 0.4;
   std::uint64_t seed = 1;
   double radius_m = 1.5;  ///< robots on a circle of this radius in the room's middle
