@@ -58,6 +58,14 @@ if(TARGET argonaut::direction AND TARGET argonaut::sensornet AND TARGET argonaut
                                ${PROJECT_SOURCE_DIR}/tools/argonaut)
   endif()
 endif()
+if(TARGET argonaut::direction AND TARGET argonaut::motion)
+  # Several robots in one room (issue 14): the world, and the link benchmarks' short forms.
+  argonaut_test(tools_multi_world_test SOURCES multi_world_test.cpp
+    LIBS argonaut_tools argonaut::motion argonaut::phonemes LABELS integration)
+  if(TARGET tools_multi_world_test)
+    target_include_directories(tools_multi_world_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  endif()
+endif()
 if(ARGONAUT_BUILD_INTEGRATION_TESTS AND TARGET argonaut AND TARGET argonaut::direction)
   # Every SVG the CLI writes: well-formed (xmllint) with ticks, axis labels and a legend.
   argonaut_test(tools_svg_test
@@ -93,8 +101,10 @@ if(TARGET argonaut)
     LIBS argonaut::audio argonaut::phonemes)
   target_compile_definitions(listen_input_test PRIVATE ARGONAUT_CLI="$<TARGET_FILE:argonaut>")
   add_dependencies(listen_input_test argonaut)
+  # the five stages of the conversation, in order, and what each robot heard (issue 14)
   add_test(NAME demo_end_to_end
-           COMMAND $<TARGET_FILE:argonaut> demo --out-dir ${CMAKE_CURRENT_BINARY_DIR}/demo-out --quiet)
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:argonaut>
+                   ${CMAKE_CURRENT_BINARY_DIR}/demo-out)
   set_tests_properties(demo_end_to_end PROPERTIES LABELS integration TIMEOUT 300)
   add_test(NAME seek_fast COMMAND $<TARGET_FILE:argonaut> seek --fast --quiet
            --csv ${CMAKE_CURRENT_BINARY_DIR}/seek.csv --svg ${CMAKE_CURRENT_BINARY_DIR}/seek.svg)

@@ -11,12 +11,15 @@ set(tools_sources svg.cpp plots.cpp file_source.cpp live_source.cpp live_link.cp
 if(TARGET argonaut::direction)
   # listen --array, and the hearing node / simulated world behind `demo` and `seek`
   list(APPEND tools_sources listen_direction.cpp hearing_pipeline.cpp hearing_node.cpp
-       seek_world.cpp world_svg.cpp robot_config.cpp robot_motion.cpp robot_safety.cpp
+       seek_world.cpp world_svg.cpp multi_world.cpp demo_world.cpp demo_svg.cpp world_bench.cpp robot_config.cpp robot_motion.cpp robot_safety.cpp
        robot_runtime.cpp robot_extsim.cpp robot_drivers.cpp extsim_protocol.cpp)
 else()
   list(APPEND tools_sources listen_plain.cpp)
 endif()
 add_library(argonaut_tools STATIC ${tools_sources})
+# multi_world convolves the room's cached responses (FFTW, as audio does)
+pkg_check_modules(TOOLS_FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+target_link_libraries(argonaut_tools PRIVATE PkgConfig::TOOLS_FFTW3F)
 target_include_directories(argonaut_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(argonaut_tools PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json)
