@@ -7,6 +7,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "argonaut/motion/solver.hpp"
 
@@ -220,6 +221,14 @@ Solutions<Segment> solve_equal_start(const DriveGeometry& g, const Pose& start,
 Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
                                 const WheelSpeeds& w_start, const Pose& target,
                                 const SolverOptions& opt) {
+  SolveStats unused;
+  return solve_spiral(g, start, w_start, target, opt, unused);
+}
+
+Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
+                                const WheelSpeeds& w_start, const Pose& target,
+                                const SolverOptions& opt, SolveStats& stats) {
+  stats = {};
   check_inputs(g, start, target, opt);
   check_speeds(w_start, "start");
   Solutions<Segment> out;
@@ -245,6 +254,9 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     };
     auto eval = [&](double T) {
       const double d1 = c / T - d0, B = r * d0 * T / (2 * a), A = 2 * dth - 2 * B;
+      ++stats.evaluations;
+      const double bmax = std::max(std::abs(B), std::abs(A + B));
+      stats.moment_pieces += static_cast<std::size_t>(std::ceil(bmax / 4)) + 1;
       const detail::Moments m = detail::fresnel_moments(A, B);
       const cd K = T * (v0 * (m.m0 - m.m1) + (r * d1 / 2) * m.m1);
       const cd N = T * r * m.m1;
@@ -260,22 +272,60 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       hi = std::min(hi, (kMaxSegmentPhaseRad - 2 * std::abs(dth)) * 2 * a / (r * std::abs(d0)));
     if (lo > hi) continue;
     any_turn = true;
+    auto accept = [&](double T) {
+      any_root = true;
+      const double w11 = eval(T).w11;
+      const WheelSpeeds w1{w11, w11 + c / T - d0};
+      if (over(w1, wmax) || !std::isfinite(w11)) return;
+      if (!(Segment::phase_bound_rad(g, w_start, w1, T) <= kMaxSegmentPhaseRad)) return;
+      const Segment s(g, start, w_start, w1, T);
+      if (lands(s.end_pose(), target, scale)) push(out, s);
+    };
+    if (d0 == 0) {
+      // B = 0 for every T: m0, m1 are constants (A = 2 dtheta), so g(T) = g0 - T g1 is affine.
+      // A grid would find no sign change where g is identically zero (straight on the axis,
+      // turning from rest onto the target's line): there every T in a window solves the lateral
+      // condition, and the wheel speeds are w_i(T) = alpha_i / T + beta_i.
+      const detail::Moments m = detail::fresnel_moments(2 * dth, 0.0);
+      const double n1 = std::abs(m.m1);
+      if (!(n1 > 1e-12)) continue;  // m1 = 0 (a full loop from equal speeds): w11 has no effect
+      const double g0 = cross(m.m1, zeta), g1 = v0 * cross(m.m1, m.m0);
+      const double tol = 1e-10 * n1 * std::max({1.0, std::abs(zeta), std::abs(v0) * hi});
+      if (std::abs(g1) * hi > tol || std::abs(g0) > tol) {
+        if (g1 != 0) {
+          const double T = g0 / g1;
+          if (T >= lo && T <= hi) accept(T);
+        }
+        continue;
+      }
+      // Identically zero: the admissible T form one interval in s = 1 / T; its ends are the
+      // fastest and the slowest solution (both listed, fastest first after sorting).
+      const double wa = eval(1.0).w11, wb = eval(2.0).w11;
+      const double alpha1 = 2 * (wa - wb), beta1 = 2 * wb - wa;
+      double s_lo = 1 / hi, s_hi = 1 / lo;
+      for (const auto& [al, be] : {std::pair{alpha1, beta1}, std::pair{alpha1 + c, beta1 - d0}}) {
+        // -wmax <= al s + be <= wmax
+        if (al == 0) {
+          if (std::abs(be) > wmax) s_hi = -1;
+          continue;
+        }
+        const double sa = (-wmax - be) / al, sb = (wmax - be) / al;
+        s_lo = std::max(s_lo, std::min(sa, sb));
+        s_hi = std::min(s_hi, std::max(sa, sb));
+      }
+      any_root = true;
+      if (!(s_hi >= s_lo && s_hi > 0)) continue;
+      accept(1 / s_hi);
+      if (s_lo < s_hi * (1 - 1e-9)) accept(1 / s_lo);
+      continue;
+    }
     // g(T) = cross(m1, zeta) - T v0 cross(m1, m0) with m0, m1 functions of B = r D0 T / (2a)
     // only (A = 2 dtheta - 2 B). The integrand's phase depends on B through B (tau - tau^2), at
     // most B / 4, so m0 and m1 vary on a scale of ~8 pi in B: a grid with |dB| <= 2 per step
     // (phase <= 0.5 rad) brackets every root pair that is not a near-tangency.
     const double dB = std::abs(r * d0 * (hi - lo) / (2 * a));
     const int n_grid = std::clamp(6 + static_cast<int>(std::ceil(dB / 2)), 6, 64);
-    find_roots([&](double T) { return eval(T).g; }, lo, hi, n_grid,
-               [&](double T) {
-                 any_root = true;
-                 const double w11 = eval(T).w11;
-                 const WheelSpeeds w1{w11, w11 + c / T - d0};
-                 if (over(w1, wmax) || !std::isfinite(w11)) return;
-                 if (!(Segment::phase_bound_rad(g, w_start, w1, T) <= kMaxSegmentPhaseRad)) return;
-                 const Segment s(g, start, w_start, w1, T);
-                 if (lands(s.end_pose(), target, scale)) push(out, s);
-               });
+    find_roots([&](double T) { return eval(T).g; }, lo, hi, n_grid, accept);
   }
   finish(out);
   if (!out.ok())

@@ -8,3 +8,4 @@ argonaut_test(motion_seeking_test SOURCES seeking_test.cpp LIBS argonaut::motion
 argonaut_test(motion_obstacles_test SOURCES obstacles_test.cpp LIBS argonaut::motion)
 argonaut_test(motion_bad_input_test SOURCES bad_input_test.cpp LIBS argonaut::motion)
 argonaut_test(motion_wire_test SOURCES wire_test.cpp LIBS argonaut::motion)
+argonaut_test(motion_solver_spiral_test SOURCES solver_spiral_test.cpp LIBS argonaut::motion)

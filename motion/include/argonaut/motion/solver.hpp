@@ -68,6 +68,16 @@ struct TwoSpiral {
                                               const WheelSpeeds& w_start, const Pose& target,
                                               const SolverOptions& opt);
 
+/// Work counters of one solve_spiral call (machine-independent cost, for tests and benches).
+struct SolveStats {
+  std::size_t evaluations = 0;    ///< evaluations of the lateral condition g(T)
+  std::size_t moment_pieces = 0;  ///< approximate Taylor pieces those evaluations cost (~phase / 4)
+};
+/// Same, also reporting the work done (stats is reset first).
+[[nodiscard]] Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
+                                              const WheelSpeeds& w_start, const Pose& target,
+                                              const SolverOptions& opt, SolveStats& stats);
+
 /// Two spirals start -> (intermediate wheel speeds) -> target with the final wheel speeds fixed
 /// (final speed and curvature). T1 = ratio T, T2 = (1 - ratio) T for each ratio given.
 [[nodiscard]] Solutions<TwoSpiral> solve_two_spiral(const DriveGeometry& g, const Pose& start,
