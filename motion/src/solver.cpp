@@ -80,8 +80,9 @@ double min_time_for_turn(double c, double e, double wmax) noexcept {
 
 /// Finds every sign change of f on [lo, hi] (geometric or linear grid of n points) and refines
 /// it with the Illinois method. Calls out(T) for each root.
+/// rel_tol: the bracket is refined until it is that small relative to the root.
 template <typename F, typename Out>
-void find_roots(F&& f, double lo, double hi, int n, Out&& out) {
+void find_roots(F&& f, double lo, double hi, int n, Out&& out, double rel_tol = 1e-15) {
   if (!(hi >= lo)) return;
   const bool geo = hi > 4 * lo && lo > 0;
   auto at = [&](int i) {
@@ -98,7 +99,7 @@ void find_roots(F&& f, double lo, double hi, int n, Out&& out) {
     } else if (f0 * f1 < 0) {
       double a = t0, fa = f0, b = t1, fb = f1;
       int side = 0;
-      for (int it = 0; it < 100 && std::abs(b - a) > 1e-15 * std::abs(b); ++it) {
+      for (int it = 0; it < 100 && std::abs(b - a) > rel_tol * std::abs(b); ++it) {
         const double c = (fb * a - fa * b) / (fb - fa);
         const double fc = f(c);
         if (fc == 0) {
@@ -325,7 +326,8 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     // (phase <= 0.5 rad) brackets every root pair that is not a near-tangency.
     const double dB = std::abs(r * d0 * (hi - lo) / (2 * a));
     const int n_grid = std::clamp(6 + static_cast<int>(std::ceil(dB / 2)), 6, 64);
-    find_roots([&](double T) { return eval(T).g; }, lo, hi, n_grid, accept);
+    // 1e-12 s relative in T moves the end point by ~1e-12 |v| T: far inside lands()' 1e-7.
+    find_roots([&](double T) { return eval(T).g; }, lo, hi, n_grid, accept, 1e-12);
   }
   finish(out);
   if (!out.ok())
