@@ -122,6 +122,6 @@ TEST(MotionSolverSpiral, RandomTargetsCorrectAndBoundedWork) {
   // Work bounds measured on this seed (see docs/PERFORMANCE.md): a regression in the scan or
   // the root refinement shows here as counts, whatever the machine's load.
   std::printf("evaluations: total %zu, most in one solve %zu\n", evals, max_evals);
-  EXPECT_LE(evals, 1000000u);
-  EXPECT_LE(max_evals, 1000000u);
+  EXPECT_LE(evals, 24000u);  // 22184 measured
+  EXPECT_LE(max_evals, 520u);  // 483 measured
 }
