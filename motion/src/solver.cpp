@@ -1,5 +1,6 @@
 // Spiral synthesis (5)-(8), two-spiral moves, reachability regions and composite paths.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -240,8 +241,8 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
   }
   const double d0 = w_start.right_rad_s - w_start.left_rad_s;
   const double v0 = r * (w_start.left_rad_s + w_start.right_rad_s) / 2;
-  const cd zeta =
-      std::polar(1.0, -start.theta_rad) * cd(target.x_m - start.x_m, target.y_m - start.y_m);
+  const cd rot = std::polar(1.0, -start.theta_rad);
+  const cd zeta = rot * cd(target.x_m - start.x_m, target.y_m - start.y_m);
   const double base = wrap_angle_rad(target.theta_rad - start.theta_rad);
   const double scale = std::abs(zeta);
   bool any_root = false, any_turn = false;
@@ -250,10 +251,16 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     const double c = 4 * a * dth / r;
     // (6): D1 = c / T - D0; A = r F- T/(2a) = 2 dtheta - 2 B, B = r D0 T/(2a).
     struct Eval {
-      double g;
-      double w11;
+      double T = std::numeric_limits<double>::quiet_NaN();
+      double g = 0, w11 = 0;
+      detail::Moments m{};
     };
-    auto eval = [&](double T) {
+    // The two latest evaluations: the root find_roots reports is one of its bracket's ends,
+    // nearly always one of these, so accepting it costs no further evaluation.
+    std::array<Eval, 2> recent{};
+    auto eval = [&](double T) -> const Eval& {
+      for (const Eval& x : recent)
+        if (x.T == T) return x;
       const double d1 = c / T - d0, B = r * d0 * T / (2 * a), A = 2 * dth - 2 * B;
       ++stats.evaluations;
       const double bmax = std::max(std::abs(B), std::abs(A + B));
@@ -262,7 +269,9 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       const cd K = T * (v0 * (m.m0 - m.m1) + (r * d1 / 2) * m.m1);
       const cd N = T * r * m.m1;
       const cd e = zeta - K;
-      return Eval{cross(m.m1, e), dot(N, e) / std::norm(N)};
+      recent[1] = recent[0];
+      recent[0] = Eval{T, cross(m.m1, e), dot(N, e) / std::norm(N), m};
+      return recent[0];
     };
     const double lo = std::max(opt.min_time_s, min_time_for_turn(c, d0, wmax));
     // The segment's phase rate is max(|B|, |2 dtheta - B|) with B = r D0 T / (2a): past the
@@ -275,12 +284,20 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     any_turn = true;
     auto accept = [&](double T) {
       any_root = true;
-      const double w11 = eval(T).w11;
+      const Eval& ev = eval(T);
+      const double w11 = ev.w11;
       const WheelSpeeds w1{w11, w11 + c / T - d0};
       if (over(w1, wmax) || !std::isfinite(w11)) return;
       if (!(Segment::phase_bound_rad(g, w_start, w1, T) <= kMaxSegmentPhaseRad)) return;
-      const Segment s(g, start, w_start, w1, T);
-      if (lands(s.end_pose(), target, scale)) push(out, s);
+      // End point (4) from the moments of this evaluation (the same ones Segment's constructor
+      // would compute again): z = T [v0 (m0 - m1) + v1 m1] in the start frame.
+      const double v1 = r * (w1.left_rad_s + w1.right_rad_s) / 2;
+      const cd z = cd(start.x_m, start.y_m) +
+                   std::conj(rot) * (T * (v0 * (ev.m.m0 - ev.m.m1) + v1 * ev.m.m1));
+      const Pose end{z.real(), z.imag(), start.theta_rad + dth};
+      if (!std::isfinite(end.x_m) || !std::isfinite(end.y_m)) return;
+      if (lands(end, target, scale))
+        push(out, Segment(Segment::KnownEnd{}, g, start, w_start, w1, T, end));
     };
     if (d0 == 0) {
       // B = 0 for every T: m0, m1 are constants (A = 2 dtheta), so g(T) = g0 - T g1 is affine.
