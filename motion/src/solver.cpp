@@ -81,9 +81,11 @@ double min_time_for_turn(double c, double e, double wmax) noexcept {
 
 /// Finds every sign change of f on [lo, hi] (geometric or linear grid of n points) and refines
 /// it with the Illinois method. Calls out(T) for each root.
-/// rel_tol: the bracket is refined until it is that small relative to the root.
+/// rel_tol: the bracket is refined until it is that small relative to the root, or until
+/// |f| <= f_tol.
 template <typename F, typename Out>
-void find_roots(F&& f, double lo, double hi, int n, Out&& out, double rel_tol = 1e-15) {
+void find_roots(F&& f, double lo, double hi, int n, Out&& out, double rel_tol = 1e-15,
+                double f_tol = 0) {
   if (!(hi >= lo)) return;
   const bool geo = hi > 4 * lo && lo > 0;
   auto at = [&](int i) {
@@ -103,7 +105,7 @@ void find_roots(F&& f, double lo, double hi, int n, Out&& out, double rel_tol = 
       for (int it = 0; it < 100 && std::abs(b - a) > rel_tol * std::abs(b); ++it) {
         const double c = (fb * a - fa * b) / (fb - fa);
         const double fc = f(c);
-        if (fc == 0) {
+        if (std::abs(fc) <= f_tol) {
           a = b = c;
           break;
         }
@@ -270,7 +272,8 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       const cd N = T * r * m.m1;
       const cd e = zeta - K;
       recent[1] = recent[0];
-      recent[0] = Eval{T, cross(m.m1, e), dot(N, e) / std::norm(N), m};
+      // g / |m1|: the lateral miss in metres (e's part across m1; w11 moves the end along m1).
+      recent[0] = Eval{T, cross(m.m1, e) / std::abs(m.m1), dot(N, e) / std::norm(N), m};
       return recent[0];
     };
     const double lo = std::max(opt.min_time_s, min_time_for_turn(c, d0, wmax));
@@ -284,6 +287,7 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     any_turn = true;
     auto accept = [&](double T) {
       any_root = true;
+      ++stats.roots;
       const Eval& ev = eval(T);
       const double w11 = ev.w11;
       const WheelSpeeds w1{w11, w11 + c / T - d0};
@@ -343,8 +347,11 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     // (phase <= 0.5 rad) brackets every root pair that is not a near-tangency.
     const double dB = std::abs(r * d0 * (hi - lo) / (2 * a));
     const int n_grid = std::clamp(6 + static_cast<int>(std::ceil(dB / 2)), 6, 64);
-    // 1e-12 s relative in T moves the end point by ~1e-12 |v| T: far inside lands()' 1e-7.
-    find_roots([&](double T) { return eval(T).g; }, lo, hi, n_grid, accept, 1e-12);
+    stats.scan_evaluations += static_cast<std::size_t>(n_grid);
+    // Refined until the lateral miss is <= 1e-11 m (relative to max(1, |zeta|)), or the bracket
+    // is 1e-12 of T: far inside lands()' 1e-7.
+    find_roots([&](double T) { return eval(T).g; }, lo, hi, n_grid, accept, 1e-12,
+               1e-11 * std::max(1.0, scale));
   }
   finish(out);
   if (!out.ok())

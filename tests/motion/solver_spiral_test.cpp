@@ -97,7 +97,7 @@ TEST(MotionSolverSpiral, RandomTargetsCorrectAndBoundedWork) {
   std::uniform_real_distribution<double> uw(-20, 20), uT(0.1, 5.0), uh(-3.1, 3.1);
   const SolverOptions o;
   int solved = 0, expected = 0;
-  std::size_t evals = 0, max_evals = 0;
+  std::size_t evals = 0, max_evals = 0, scan = 0, roots = 0;
   constexpr int kTargets = 100;
   for (int i = 0; i < kTargets; ++i) {
     const WheelSpeeds w0{uw(rng), uw(rng)}, w1{uw(rng), uw(rng)};
@@ -111,6 +111,8 @@ TEST(MotionSolverSpiral, RandomTargetsCorrectAndBoundedWork) {
     SolveStats st;
     const auto sol = solve_spiral(kG, start, w0, target, o, st);
     evals += st.evaluations;
+    scan += st.scan_evaluations;
+    roots += st.roots;
     max_evals = std::max(max_evals, st.evaluations);
     solved += solvable && sol.ok();
     expect_sorted_within_limits(sol, 20);
@@ -121,7 +123,7 @@ TEST(MotionSolverSpiral, RandomTargetsCorrectAndBoundedWork) {
   EXPECT_GE(expected, kTargets * 9 / 10);
   // Work bounds measured on this seed (see docs/PERFORMANCE.md): a regression in the scan or
   // the root refinement shows here as counts, whatever the machine's load.
-  std::printf("evaluations: total %zu, most in one solve %zu\n", evals, max_evals);
+  std::printf("evaluations: total %zu (scan %zu), most in one solve %zu; roots %zu\n", evals, scan, max_evals, roots);
   EXPECT_LE(evals, 24000u);  // 22184 measured
   EXPECT_LE(max_evals, 520u);  // 483 measured
 }

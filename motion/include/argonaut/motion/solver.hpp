@@ -72,6 +72,8 @@ struct TwoSpiral {
 struct SolveStats {
   std::size_t evaluations = 0;    ///< evaluations of the lateral condition g(T)
   std::size_t moment_pieces = 0;  ///< approximate Taylor pieces those evaluations cost (~phase / 4)
+  std::size_t scan_evaluations = 0;  ///< of those, on the bracketing grid
+  std::size_t roots = 0;             ///< roots refined (before the wheel-limit check)
 };
 /// Same, also reporting the work done (stats is reset first).
 [[nodiscard]] Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
