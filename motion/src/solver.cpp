@@ -148,6 +148,95 @@ bool lands(const Pose& e, const Pose& t, double scale) noexcept {
 
 }  // namespace
 
+namespace detail {
+namespace {
+// h(x) = e^{-i pi x^2 / 2} ((1 + i) / 2 - F(x)), F(x) = int_0^x e^{i pi t^2 / 2} dt (x >= 0):
+// smooth and slowly varying (~ i / (pi x) for large x), so it interpolates well where the
+// Fresnel integral itself oscillates.
+constexpr int kChebPieces = 12, kChebDegree = 22;
+constexpr double kChebWidth = 0.5, kChebEnd = kChebPieces * kChebWidth;
+struct ChebTable {
+  std::array<std::array<cd, kChebDegree>, kChebPieces> c{};
+  ChebTable() {
+    const cd half(0.5, 0.5);
+    for (int p = 0; p < kChebPieces; ++p) {
+      std::array<cd, kChebDegree> f{};
+      for (int k = 0; k < kChebDegree; ++k) {
+        const double t = std::cos(std::numbers::pi * (k + 0.5) / kChebDegree);
+        const double x = (p + 0.5 * (t + 1)) * kChebWidth;
+        const cd F = x > 0 ? fresnel_moments(std::numbers::pi, 0.0, x).m0 : cd(0, 0);
+        f[static_cast<std::size_t>(k)] = std::polar(1.0, -std::numbers::pi * x * x / 2) * (half - F);
+      }
+      for (int j = 0; j < kChebDegree; ++j) {
+        cd sum(0, 0);
+        for (int k = 0; k < kChebDegree; ++k)
+          sum += f[static_cast<std::size_t>(k)] *
+                 std::cos(std::numbers::pi * j * (k + 0.5) / kChebDegree);
+        c[static_cast<std::size_t>(p)][static_cast<std::size_t>(j)] =
+            sum * (2.0 / kChebDegree) * (j == 0 ? 0.5 : 1.0);
+      }
+    }
+  }
+};
+const ChebTable& cheb() {
+  static const ChebTable table;  // built once (thread-safe static), ~300 Taylor evaluations
+  return table;
+}
+
+cd fresnel_aux(double x) noexcept {  // h(x), x >= 0
+  if (x < kChebEnd) {
+    const int p = std::min(kChebPieces - 1, static_cast<int>(x / kChebWidth));
+    const double t = 2 * (x / kChebWidth - p) - 1;
+    const auto& c = cheb().c[static_cast<std::size_t>(p)];
+    cd b1(0, 0), b2(0, 0);  // Clenshaw
+    for (int j = kChebDegree - 1; j >= 1; --j) {
+      const cd b0 = c[static_cast<std::size_t>(j)] + 2 * t * b1 - b2;
+      b2 = b1, b1 = b0;
+    }
+    return c[0] + t * b1 - b2;
+  }
+  // int_x^inf e^{i pi t^2/2} dt = e^{i pi x^2/2} (i / (pi x)) sum_n (2n-1)!! (1 / (i pi x^2))^n;
+  // at x >= 6 the smallest term is below e^-56, reached long before the series diverges.
+  const double z = std::numbers::pi * x * x;
+  cd term(1, 0), sum(1, 0);
+  for (int n = 1; n < 40; ++n) {
+    term *= cd(0, -(2 * n - 1) / z);  // (2n-1) / (i z)
+    sum += term;
+    if (std::abs(term) < 1e-17) break;
+  }
+  return cd(0, 1 / (std::numbers::pi * x)) * sum;
+}
+}  // namespace
+
+Moments fresnel_moments_fast(double A, double B) noexcept {
+  const double bmax = std::max(std::abs(B), std::abs(A + B));
+  // Below ~16 rad/unit the Taylor form costs <= 4 pieces; |A| >= |B| / 2 bounds the growth of
+  // m0's error through m1 = (...- B m0) / A to 2x.
+  if (!(bmax >= 16 && std::abs(A) >= 0.5 * std::abs(B)) || !std::isfinite(A) ||
+      !std::isfinite(B) || bmax > kMaxSegmentPhaseRad)
+    return fresnel_moments(A, B);
+  // phase a tau^2 + b tau; for a < 0 the conjugate of the problem with (-a, -b).
+  const bool neg = A < 0;
+  const double a = std::abs(A) / 2, b = neg ? -B : B;
+  const double scale = std::sqrt(2 * std::numbers::pi * a);
+  const double x0 = b / scale, x1 = (2 * a + b) / scale;  // p(tau) / sqrt(2 pi a)
+  const cd e1 = std::polar(1.0, a + b);                      // e^{i phi(1)}, phi(0) = 0
+  const cd h0 = fresnel_aux(std::abs(x0)), h1 = fresnel_aux(std::abs(x1));
+  const double s0 = x0 < 0 ? -1 : 1, s1 = x1 < 0 ? -1 : 1;
+  cd q;  // int_{x0}^{x1} e^{i pi x^2/2} dx times e^{-i b^2 / (4a)}
+  if (s0 == s1) {
+    q = -s1 * (e1 * h1 - h0);
+  } else {  // the stationary point is inside: F(x1) - F(x0) = (1 + i) - ...
+    q = std::polar(1.0, -b * b / (4 * a)) * cd(1, 1) - e1 * h1 - h0;
+  }
+  cd m0 = std::sqrt(std::numbers::pi / (2 * a)) * q;
+  cd m1 = (cd(0, -1) * (e1 - 1.0) - b * m0) / (2 * a);
+  if (neg) m0 = std::conj(m0), m1 = std::conj(m1);
+  return {m0, m1};
+}
+
+}  // namespace detail
+
 Solutions<Segment> solve_equal_start(const DriveGeometry& g, const Pose& start,
                                      double w_start_rad_s, const Pose& target,
                                      const SolverOptions& opt) {
@@ -266,8 +355,9 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       const double d1 = c / T - d0, B = r * d0 * T / (2 * a), A = 2 * dth - 2 * B;
       ++stats.evaluations;
       const double bmax = std::max(std::abs(B), std::abs(A + B));
-      stats.moment_pieces += static_cast<std::size_t>(std::ceil(bmax / 4)) + 1;
-      const detail::Moments m = detail::fresnel_moments(A, B);
+      const bool closed = bmax >= 16 && std::abs(A) >= 0.5 * std::abs(B);
+      stats.moment_pieces += closed ? 1 : static_cast<std::size_t>(std::ceil(bmax / 4)) + 1;
+      const detail::Moments m = detail::fresnel_moments_fast(A, B);
       const cd K = T * (v0 * (m.m0 - m.m1) + (r * d1 / 2) * m.m1);
       const cd N = T * r * m.m1;
       const cd e = zeta - K;

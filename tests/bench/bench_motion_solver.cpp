@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   std::mt19937 rng(seed);
   const Uniform uw{-wmax, wmax}, uT{0.1, 5.0}, uh{-3.14159, 3.14159};
   std::vector<double> t1, t3, d0s;
-  int solved1 = 0, solved3 = 0, truth3 = 0, bad = 0;
+  int solved1 = 0, solved3 = 0, truth3 = 0, bad = 0, missed = 0;
   std::size_t sols3 = 0;
   for (int i = 0; i < n; ++i) {
     const WheelSpeeds w0{uw(rng), uw(rng)}, w1{uw(rng), uw(rng)};
@@ -88,6 +88,10 @@ int main(int argc, char** argv) {
       if (std::abs(s.duration_s() - T) < 1e-6) has_truth = true;
     }
     truth3 += has_truth;
+    // the drawn spiral's own heading change is a branch k = -1..1 and fewer than kMax solutions
+    // came back, yet it is not among them: a root the bracketing grid missed
+    const bool in_branches = std::abs(target.theta_rad - start.theta_rad) <= 3 * M_PI;
+    if (in_branches && !has_truth && s3.count < Solutions<Segment>::kMax) ++missed;
   }
   std::printf("general spiral solve, %d random reachable targets (seed %u), thread CPU per solve:\n",
               n, seed);
@@ -95,8 +99,10 @@ int main(int argc, char** argv) {
               solved1, pct(t1, 0.5), pct(t1, 0.9), pct(t1, 0.99), pct(t1, 1.0));
   std::printf("  three branches: solved %d, p50 %.1f us, p90 %.1f us, p99 %.1f us, max %.1f us\n",
               solved3, pct(t3, 0.5), pct(t3, 0.9), pct(t3, 0.99), pct(t3, 1.0));
-  std::printf("  three branches: %zu solutions, truth among them %d/%d, end pose off by > 1e-6 "
-              "(forward integration): %d\n", sols3, truth3, n, bad);
+  std::printf("  three branches: %zu solutions, truth among them %d/%d (missed by the grid with "
+              "fewer than %zu solutions and its branch searched: %d), end pose off by > 1e-6 "
+              "(forward integration): %d\n",
+              sols3, truth3, n, Solutions<Segment>::kMax, missed, bad);
   const double edges[] = {0, 5, 15, 30, 60};
   for (int b = 0; b < 4; ++b) {
     std::vector<double> a, c;

@@ -127,3 +127,18 @@ TEST(MotionSolverSpiral, RandomTargetsCorrectAndBoundedWork) {
   EXPECT_LE(evals, 24000u);  // 22184 measured
   EXPECT_LE(max_evals, 520u);  // 483 measured
 }
+
+// The closed-form moments the solver evaluates agree with the Taylor moments Segment uses.
+TEST(MotionSolverSpiral, FastMomentsMatchTaylor) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> ua(-400, 400), ub(-400, 400);
+  double worst = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const double A = ua(rng), B = i % 2 ? ub(rng) : -A * std::uniform_real_distribution<>(0, 1)(rng);
+    const auto f = detail::fresnel_moments_fast(A, B), t = detail::fresnel_moments(A, B);
+    const double e = std::max(std::abs(f.m0 - t.m0), std::abs(f.m1 - t.m1));
+    worst = std::max(worst, e);
+    ASSERT_LE(e, 1e-12) << "A=" << A << " B=" << B;
+  }
+  std::printf("fast moments: worst difference from the Taylor moments %.2e\n", worst);
+}
