@@ -153,7 +153,7 @@ namespace {
 // h(x) = e^{-i pi x^2 / 2} ((1 + i) / 2 - F(x)), F(x) = int_0^x e^{i pi t^2 / 2} dt (x >= 0):
 // smooth and slowly varying (~ i / (pi x) for large x), so it interpolates well where the
 // Fresnel integral itself oscillates.
-constexpr int kChebPieces = 12, kChebDegree = 22;
+constexpr int kChebPieces = 12, kChebDegree = 16;
 constexpr double kChebWidth = 0.5, kChebEnd = kChebPieces * kChebWidth;
 struct ChebTable {
   std::array<std::array<cd, kChebDegree>, kChebPieces> c{};
@@ -208,11 +208,15 @@ cd fresnel_aux(double x) noexcept {  // h(x), x >= 0
 }
 }  // namespace
 
+bool closed_form_moments(double A, double B) noexcept {
+  return std::abs(A) >= 4 && std::abs(A) >= 0.5 * std::abs(B);
+}
+
 Moments fresnel_moments_fast(double A, double B) noexcept {
   const double bmax = std::max(std::abs(B), std::abs(A + B));
-  // Below ~16 rad/unit the Taylor form costs <= 4 pieces; |A| >= |B| / 2 bounds the growth of
-  // m0's error through m1 = (...- B m0) / A to 2x.
-  if (!(bmax >= 16 && std::abs(A) >= 0.5 * std::abs(B)) || !std::isfinite(A) ||
+  // |A| >= 4 keeps the two Fresnel ends >= 1.1 apart (no cancellation in their difference);
+  // |A| >= |B| / 2 bounds the growth of m0's error through m1 = (... - B m0) / A to 2x.
+  if (!(closed_form_moments(A, B)) || !std::isfinite(A) ||
       !std::isfinite(B) || bmax > kMaxSegmentPhaseRad)
     return fresnel_moments(A, B);
   // phase a tau^2 + b tau; for a < 0 the conjugate of the problem with (-a, -b).
@@ -355,7 +359,7 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       const double d1 = c / T - d0, B = r * d0 * T / (2 * a), A = 2 * dth - 2 * B;
       ++stats.evaluations;
       const double bmax = std::max(std::abs(B), std::abs(A + B));
-      const bool closed = bmax >= 16 && std::abs(A) >= 0.5 * std::abs(B);
+      const bool closed = detail::closed_form_moments(A, B);
       stats.moment_pieces += closed ? 1 : static_cast<std::size_t>(std::ceil(bmax / 4)) + 1;
       const detail::Moments m = detail::fresnel_moments_fast(A, B);
       const cd K = T * (v0 * (m.m0 - m.m1) + (r * d1 / 2) * m.m1);

@@ -134,7 +134,9 @@ TEST(MotionSolverSpiral, FastMomentsMatchTaylor) {
   std::uniform_real_distribution<double> ua(-400, 400), ub(-400, 400);
   double worst = 0;
   for (int i = 0; i < 20000; ++i) {
-    const double A = ua(rng), B = i % 2 ? ub(rng) : -A * std::uniform_real_distribution<>(0, 1)(rng);
+    const double k = i % 3 == 0 ? 0.02 : 1;  // a third of the draws with |A|, |B| <= 8
+    const double A = k * ua(rng);
+    const double B = i % 2 ? k * ub(rng) : -A * std::uniform_real_distribution<>(0, 1)(rng);
     const auto f = detail::fresnel_moments_fast(A, B), t = detail::fresnel_moments(A, B);
     const double e = std::max(std::abs(f.m0 - t.m0), std::abs(f.m1 - t.m1));
     worst = std::max(worst, e);
