@@ -124,8 +124,8 @@ TEST(MotionSolverSpiral, RandomTargetsCorrectAndBoundedWork) {
   // Work bounds measured on this seed (see docs/PERFORMANCE.md): a regression in the scan or
   // the root refinement shows here as counts, whatever the machine's load.
   std::printf("evaluations: total %zu (scan %zu), most in one solve %zu; roots %zu\n", evals, scan, max_evals, roots);
-  EXPECT_LE(evals, 24000u);  // 22184 measured
-  EXPECT_LE(max_evals, 520u);  // 483 measured
+  EXPECT_LE(evals, 18000u);  // 16458 measured
+  EXPECT_LE(max_evals, 450u);  // 412 measured
 }
 
 // The closed-form moments the solver evaluates agree with the Taylor moments Segment uses.
