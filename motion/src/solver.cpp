@@ -126,6 +126,29 @@ void find_roots(F&& f, double lo, double hi, int n, Out&& out, double rel_tol = 
   }
 }
 
+/// The grid of find_roots without its refinement: out(T) at exact zeros, bracket(t0, t1) for
+/// each sign change.
+template <typename F, typename Out, typename Bracket>
+void scan_brackets(F&& f, double lo, double hi, int n, Out&& out, Bracket&& bracket) {
+  if (!(hi >= lo)) return;
+  const bool geo = hi > 4 * lo && lo > 0;
+  auto at = [&](int i) {
+    const double u = static_cast<double>(i) / (n - 1);
+    return geo ? lo * std::pow(hi / lo, u) : lo + (hi - lo) * u;
+  };
+  double t0 = lo, f0 = f(lo);
+  if (f0 == 0) out(lo);
+  for (int i = 1; i < n; ++i) {
+    const double t1 = i == n - 1 ? hi : at(i);
+    const double f1 = f(t1);
+    if (f1 == 0)
+      out(t1);
+    else if (f0 * f1 < 0)
+      bracket(t0, t1);
+    t0 = t1, f0 = f1;
+  }
+}
+
 template <typename T>
 void push(Solutions<T>& s, const T& item) {
   if (s.count < Solutions<T>::kMax) s.items[s.count++] = item;
@@ -348,11 +371,12 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     struct Eval {
       double T = std::numeric_limits<double>::quiet_NaN();
       double g = 0, w11 = 0;
+      double G = 0, dG = 0;  // cross(m1, e) and dG/dT (NaN where not available)
       detail::Moments m{};
     };
-    // The two latest evaluations: the root find_roots reports is one of its bracket's ends,
-    // nearly always one of these, so accepting it costs no further evaluation.
-    std::array<Eval, 2> recent{};
+    // The latest evaluations: the refinement returns to its bracket's ends and the root it
+    // reports is one of them, so neither costs a further evaluation.
+    std::array<Eval, 4> recent{};
     auto eval = [&](double T) -> const Eval& {
       for (const Eval& x : recent)
         if (x.T == T) return x;
@@ -365,9 +389,24 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       const cd K = T * (v0 * (m.m0 - m.m1) + (r * d1 / 2) * m.m1);
       const cd N = T * r * m.m1;
       const cd e = zeta - K;
-      recent[1] = recent[0];
+      std::rotate(recent.rbegin(), recent.rbegin() + 1, recent.rend());
+      const double G = cross(m.m1, e);
+      // dG/dT for Newton steps: dm_k/dT = beta i (m_{k+1} - m_{k+2}) (B = beta T; A moves with
+      // B), m2 and m3 from k m_{k-1} + i (A m_{k+1} + B m_k) = e^{i phi(1)} - [k = 0]. The
+      // recurrence divides by A: only where |A| >= 1 (elsewhere the Illinois step is used).
+      double dG = std::numeric_limits<double>::quiet_NaN();
+      if (std::abs(A) >= 1) {
+        const double beta = r * d0 / (2 * a);
+        const cd E1 = std::polar(1.0, A / 2 + B), iA(0, A), iB(0, B);
+        const cd m2 = (E1 - m.m0 - iB * m.m1) / iA;
+        const cd m3 = (E1 - 2.0 * m.m1 - iB * m2) / iA;
+        const cd dm0 = beta * cd(0, 1) * (m.m1 - m2), dm1 = beta * cd(0, 1) * (m2 - m3);
+        const cd dK = v0 * (m.m0 - m.m1) + T * v0 * (dm0 - dm1) - (r * d0 / 2) * m.m1 +
+                      (r / 2) * (c - d0 * T) * dm1;
+        dG = cross(dm1, e) - cross(m.m1, dK);
+      }
       // g / |m1|: the lateral miss in metres (e's part across m1; w11 moves the end along m1).
-      recent[0] = Eval{T, cross(m.m1, e) / std::abs(m.m1), dot(N, e) / std::norm(N), m};
+      recent[0] = Eval{T, G / std::abs(m.m1), dot(N, e) / std::norm(N), G, dG, m};
       return recent[0];
     };
     const double lo = std::max(opt.min_time_s, min_time_for_turn(c, d0, wmax));
@@ -444,8 +483,32 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     stats.scan_evaluations += static_cast<std::size_t>(n_grid);
     // Refined until the lateral miss is <= 1e-11 m (relative to max(1, |zeta|)), or the bracket
     // is 1e-12 of T: far inside lands()' 1e-7.
-    find_roots([&](double T) { return eval(T).g; }, lo, hi, n_grid, accept, 1e-12,
-               1e-11 * std::max(1.0, scale));
+    const double f_tol = 1e-11 * std::max(1.0, scale);
+    // Safeguarded Newton inside each bracket the grid finds: a Newton step from the end with
+    // the smaller |g| when it stays inside the bracket, else the bracket's secant point.
+    auto refine = [&](double ta, double tb) {
+      double fa = eval(ta).g, fb = eval(tb).g;
+      for (int it = 0; it < 100; ++it) {
+        const bool from_a = std::abs(fa) < std::abs(fb);
+        const Eval& x = eval(from_a ? ta : tb);
+        if (std::abs(x.g) <= f_tol || std::abs(tb - ta) <= 1e-12 * std::abs(tb)) return x.T;
+        double t = x.T - x.G / x.dG;
+        const double lo_t = std::min(ta, tb), hi_t = std::max(ta, tb);
+        if (!(t > lo_t && t < hi_t)) {
+          t = (fb * ta - fa * tb) / (fb - fa);
+          if (!(t > lo_t && t < hi_t)) t = 0.5 * (ta + tb);
+        }
+        const double ft = eval(t).g;
+        if (ft == 0) return t;
+        if ((ft < 0) == (fa < 0))
+          ta = t, fa = ft;
+        else
+          tb = t, fb = ft;
+      }
+      return std::abs(fa) < std::abs(fb) ? ta : tb;
+    };
+    scan_brackets([&](double T) { return eval(T).g; }, lo, hi, n_grid, accept,
+                  [&](double t0, double t1) { accept(refine(t0, t1)); });
   }
   finish(out);
   if (!out.ok())
