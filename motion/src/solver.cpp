@@ -372,13 +372,34 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       double T = std::numeric_limits<double>::quiet_NaN();
       double g = 0, w11 = 0;
       double G = 0, dG = 0;  // cross(m1, e) and dG/dT (NaN where not available)
+      bool has_dG = false;   // dG is computed on demand (the grid does not need it)
+      double A = 0, B = 0;
+      cd e{};
       detail::Moments m{};
+    };
+    // dG/dT for Newton steps: dm_k/dT = beta i (m_{k+1} - m_{k+2}) (B = beta T; A moves with B),
+    // m2 and m3 from k m_{k-1} + i (A m_{k+1} + B m_k) = e^{i phi(1)} - [k = 0]. The recurrence
+    // divides by A: only where |A| >= 1 (elsewhere the secant step is used).
+    auto derivative = [&](Eval& x) {
+      if (x.has_dG) return x.dG;
+      x.has_dG = true;
+      x.dG = std::numeric_limits<double>::quiet_NaN();
+      if (!(std::abs(x.A) >= 1)) return x.dG;
+      const double beta = r * d0 / (2 * a), T = x.T;
+      const cd E1 = std::polar(1.0, x.A / 2 + x.B), iB(0, x.B), inv_iA(0, -1 / x.A);
+      const cd m2 = (E1 - x.m.m0 - iB * x.m.m1) * inv_iA;
+      const cd m3 = (E1 - 2.0 * x.m.m1 - iB * m2) * inv_iA;
+      const cd dm0 = cd(0, beta) * (x.m.m1 - m2), dm1 = cd(0, beta) * (m2 - m3);
+      const cd dK = v0 * (x.m.m0 - x.m.m1) + T * v0 * (dm0 - dm1) - (r * d0 / 2) * x.m.m1 +
+                    (r / 2) * (c - d0 * T) * dm1;
+      x.dG = cross(dm1, x.e) - cross(x.m.m1, dK);
+      return x.dG;
     };
     // The latest evaluations: the refinement returns to its bracket's ends and the root it
     // reports is one of them, so neither costs a further evaluation.
     std::array<Eval, 4> recent{};
-    auto eval = [&](double T) -> const Eval& {
-      for (const Eval& x : recent)
+    auto eval = [&](double T) -> Eval& {
+      for (Eval& x : recent)
         if (x.T == T) return x;
       const double d1 = c / T - d0, B = r * d0 * T / (2 * a), A = 2 * dth - 2 * B;
       ++stats.evaluations;
@@ -391,22 +412,8 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       const cd e = zeta - K;
       std::rotate(recent.rbegin(), recent.rbegin() + 1, recent.rend());
       const double G = cross(m.m1, e);
-      // dG/dT for Newton steps: dm_k/dT = beta i (m_{k+1} - m_{k+2}) (B = beta T; A moves with
-      // B), m2 and m3 from k m_{k-1} + i (A m_{k+1} + B m_k) = e^{i phi(1)} - [k = 0]. The
-      // recurrence divides by A: only where |A| >= 1 (elsewhere the Illinois step is used).
-      double dG = std::numeric_limits<double>::quiet_NaN();
-      if (std::abs(A) >= 1) {
-        const double beta = r * d0 / (2 * a);
-        const cd E1 = std::polar(1.0, A / 2 + B), iA(0, A), iB(0, B);
-        const cd m2 = (E1 - m.m0 - iB * m.m1) / iA;
-        const cd m3 = (E1 - 2.0 * m.m1 - iB * m2) / iA;
-        const cd dm0 = beta * cd(0, 1) * (m.m1 - m2), dm1 = beta * cd(0, 1) * (m2 - m3);
-        const cd dK = v0 * (m.m0 - m.m1) + T * v0 * (dm0 - dm1) - (r * d0 / 2) * m.m1 +
-                      (r / 2) * (c - d0 * T) * dm1;
-        dG = cross(dm1, e) - cross(m.m1, dK);
-      }
       // g / |m1|: the lateral miss in metres (e's part across m1; w11 moves the end along m1).
-      recent[0] = Eval{T, G / std::abs(m.m1), dot(N, e) / std::norm(N), G, dG, m};
+      recent[0] = Eval{T, G / std::abs(m.m1), dot(N, e) / std::norm(N), G, 0, false, A, B, e, m};
       return recent[0];
     };
     const double lo = std::max(opt.min_time_s, min_time_for_turn(c, d0, wmax));
@@ -490,9 +497,9 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       double fa = eval(ta).g, fb = eval(tb).g;
       for (int it = 0; it < 100; ++it) {
         const bool from_a = std::abs(fa) < std::abs(fb);
-        const Eval& x = eval(from_a ? ta : tb);
+        Eval& x = eval(from_a ? ta : tb);
         if (std::abs(x.g) <= f_tol || std::abs(tb - ta) <= 1e-12 * std::abs(tb)) return x.T;
-        double t = x.T - x.G / x.dG;
+        double t = x.T - x.G / derivative(x);
         const double lo_t = std::min(ta, tb), hi_t = std::max(ta, tb);
         if (!(t > lo_t && t < hi_t)) {
           t = (fb * ta - fa * tb) / (fb - fa);
