@@ -232,12 +232,13 @@ cd fresnel_aux(double x) noexcept {  // h(x), x >= 0
 }  // namespace
 
 bool closed_form_moments(double A, double B) noexcept {
-  return std::abs(A) >= 4 && std::abs(A) >= 0.5 * std::abs(B);
+  return std::abs(A) >= 1 && std::abs(A) >= 0.5 * std::abs(B);
 }
 
 Moments fresnel_moments_fast(double A, double B) noexcept {
   const double bmax = std::max(std::abs(B), std::abs(A + B));
-  // |A| >= 4 keeps the two Fresnel ends >= 1.1 apart (no cancellation in their difference);
+  // |A| >= 1 keeps the two Fresnel ends >= 0.56 apart (no cancellation to speak of in their
+  // difference: the test finds 5e-15 against the Taylor moments);
   // |A| >= |B| / 2 bounds the growth of m0's error through m1 = (... - B m0) / A to 2x.
   if (!(closed_form_moments(A, B)) || !std::isfinite(A) ||
       !std::isfinite(B) || bmax > kMaxSegmentPhaseRad)
