@@ -124,8 +124,8 @@ TEST(MotionSolverSpiral, RandomTargetsCorrectAndBoundedWork) {
   // Work bounds measured on this seed (see docs/PERFORMANCE.md): a regression in the scan or
   // the root refinement shows here as counts, whatever the machine's load.
   std::printf("evaluations: total %zu (scan %zu), most in one solve %zu; roots %zu\n", evals, scan, max_evals, roots);
-  EXPECT_LE(evals, 18000u);  // 16458 measured
-  EXPECT_LE(max_evals, 450u);  // 412 measured
+  EXPECT_LE(evals, 12000u);  // 11071 measured
+  EXPECT_LE(max_evals, 240u);  // 217 measured
 }
 
 // The closed-form moments the solver evaluates agree with the Taylor moments Segment uses.
