@@ -63,7 +63,10 @@ struct TwoSpiral {
 
 /// (5)-(7): general start speeds. Unknowns T and w11; w21 follows from (6). The feasible time
 /// window follows analytically from |w21 - w11| <= 2 w_max (T >= T_min); inside it the lateral
-/// condition g(T) = 0 is bracketed and solved (Illinois), w11 then follows linearly.
+/// condition g(T) = 0 is bracketed and solved (safeguarded Newton on closed-form moments), w11
+/// then follows linearly. With equal start speeds (D0 = 0) g is affine in T and solved exactly;
+/// where it vanishes for every T (straight-line targets, turning from rest onto the target's
+/// arc) the fastest T within the limits is returned first and the slowest last.
 [[nodiscard]] Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
                                               const WheelSpeeds& w_start, const Pose& target,
                                               const SolverOptions& opt);
