@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -83,14 +84,14 @@ int main(int argc, char** argv) {
       const double scale = std::max(1.0, std::hypot(target.x_m - start.x_m, target.y_m - start.y_m));
       const double dp = std::hypot(static_cast<double>(ref.x) - target.x_m,
                                    static_cast<double>(ref.y) - target.y_m);
-      const double dh = std::remainder(static_cast<double>(ref.theta) - target.theta_rad, 2 * M_PI);
+      const double dh = std::remainder(static_cast<double>(ref.theta) - target.theta_rad, 2 * std::numbers::pi);
       if (!(dp <= 1e-6 * scale && std::abs(dh) <= 1e-6)) ++bad;
       if (std::abs(s.duration_s() - T) < 1e-6) has_truth = true;
     }
     truth3 += has_truth;
     // the drawn spiral's own heading change is a branch k = -1..1 and fewer than kMax solutions
     // came back, yet it is not among them: a root the bracketing grid missed
-    const bool in_branches = std::abs(target.theta_rad - start.theta_rad) <= 3 * M_PI;
+    const bool in_branches = std::abs(target.theta_rad - start.theta_rad) <= 3 * std::numbers::pi;
     if (in_branches && !has_truth && s3.count < Solutions<Segment>::kMax) ++missed;
   }
   std::printf("general spiral solve, %d random reachable targets (seed %u), thread CPU per solve:\n",

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
+#include <numbers>
 #include <random>
 #include <gtest/gtest.h>
 
@@ -22,7 +23,7 @@ void expect_reaches(const Segment& s, const Pose& start, const WheelSpeeds& w0, 
   const auto ref = test::reference_end(kG, start, w0, s.end_wheels(), s.duration_s());
   EXPECT_NEAR(static_cast<double>(ref.x), t.x_m, tol);
   EXPECT_NEAR(static_cast<double>(ref.y), t.y_m, tol);
-  EXPECT_NEAR(std::remainder(static_cast<double>(ref.theta) - t.theta_rad, 2 * M_PI), 0, tol);
+  EXPECT_NEAR(std::remainder(static_cast<double>(ref.theta) - t.theta_rad, 2 * std::numbers::pi), 0, tol);
 }
 
 void expect_sorted_within_limits(const Solutions<Segment>& sol, double wmax) {
@@ -106,7 +107,7 @@ TEST(MotionSolverSpiral, RandomTargetsCorrectAndBoundedWork) {
     const Segment truth(kG, start, w0, w1, T);
     const Pose target = truth.end_pose();
     // heading branches base + 2 pi k, |k| <= 1, cover heading changes up to 3 pi
-    const bool solvable = std::abs(target.theta_rad - start.theta_rad) <= 3 * M_PI;
+    const bool solvable = std::abs(target.theta_rad - start.theta_rad) <= 3 * std::numbers::pi;
     expected += solvable;
     SolveStats st;
     const auto sol = solve_spiral(kG, start, w0, target, o, st);
