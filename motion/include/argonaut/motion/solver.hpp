@@ -77,7 +77,8 @@ namespace detail {
 /// integral (completed square; the Fresnel auxiliary function by Chebyshev pieces on [0, 6),
 /// fitted at start-up to the Taylor moments, and its asymptotic series beyond) and m1 from
 /// A m1 + B m0 = -i (e^{i (A/2 + B)} - 1); elsewhere the Taylor moments. Agrees with
-/// fresnel_moments to ~1e-13 (MotionSolverSpiral.FastMomentsMatchTaylor). RT-safe, noexcept.
+/// fresnel_moments to ~1e-13 (MotionSolverSpiral.FastMomentsMatchTaylor). noexcept; no allocation;
+/// the first call builds the table (~200 Taylor evaluations, a function-local static).
 [[nodiscard]] Moments fresnel_moments_fast(double A, double B) noexcept;
 [[nodiscard]] bool closed_form_moments(double A, double B) noexcept;
 }  // namespace detail
