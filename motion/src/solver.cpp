@@ -1,5 +1,6 @@
 // Spiral synthesis (5)-(8), two-spiral moves, reachability regions and composite paths.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -7,6 +8,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "argonaut/motion/solver.hpp"
 
@@ -79,8 +81,11 @@ double min_time_for_turn(double c, double e, double wmax) noexcept {
 
 /// Finds every sign change of f on [lo, hi] (geometric or linear grid of n points) and refines
 /// it with the Illinois method. Calls out(T) for each root.
+/// rel_tol: the bracket is refined until it is that small relative to the root, or until
+/// |f| <= f_tol.
 template <typename F, typename Out>
-void find_roots(F&& f, double lo, double hi, int n, Out&& out) {
+void find_roots(F&& f, double lo, double hi, int n, Out&& out, double rel_tol = 1e-15,
+                double f_tol = 0) {
   if (!(hi >= lo)) return;
   const bool geo = hi > 4 * lo && lo > 0;
   auto at = [&](int i) {
@@ -97,10 +102,10 @@ void find_roots(F&& f, double lo, double hi, int n, Out&& out) {
     } else if (f0 * f1 < 0) {
       double a = t0, fa = f0, b = t1, fb = f1;
       int side = 0;
-      for (int it = 0; it < 100 && std::abs(b - a) > 1e-15 * std::abs(b); ++it) {
+      for (int it = 0; it < 100 && std::abs(b - a) > rel_tol * std::abs(b); ++it) {
         const double c = (fb * a - fa * b) / (fb - fa);
         const double fc = f(c);
-        if (fc == 0) {
+        if (std::abs(fc) <= f_tol) {
           a = b = c;
           break;
         }
@@ -117,6 +122,29 @@ void find_roots(F&& f, double lo, double hi, int n, Out&& out) {
       }
       out(std::abs(fa) < std::abs(fb) ? a : b);
     }
+    t0 = t1, f0 = f1;
+  }
+}
+
+/// The grid of find_roots without its refinement: out(T) at exact zeros, bracket(t0, t1) for
+/// each sign change.
+template <typename F, typename Out, typename Bracket>
+void scan_brackets(F&& f, double lo, double hi, int n, Out&& out, Bracket&& bracket) {
+  if (!(hi >= lo)) return;
+  const bool geo = hi > 4 * lo && lo > 0;
+  auto at = [&](int i) {
+    const double u = static_cast<double>(i) / (n - 1);
+    return geo ? lo * std::pow(hi / lo, u) : lo + (hi - lo) * u;
+  };
+  double t0 = lo, f0 = f(lo);
+  if (f0 == 0) out(lo);
+  for (int i = 1; i < n; ++i) {
+    const double t1 = i == n - 1 ? hi : at(i);
+    const double f1 = f(t1);
+    if (f1 == 0)
+      out(t1);
+    else if (f0 * f1 < 0)
+      bracket(t0, t1);
     t0 = t1, f0 = f1;
   }
 }
@@ -142,6 +170,100 @@ bool lands(const Pose& e, const Pose& t, double scale) noexcept {
 }
 
 }  // namespace
+
+namespace detail {
+namespace {
+// h(x) = e^{-i pi x^2 / 2} ((1 + i) / 2 - F(x)), F(x) = int_0^x e^{i pi t^2 / 2} dt (x >= 0):
+// smooth and slowly varying (~ i / (pi x) for large x), so it interpolates well where the
+// Fresnel integral itself oscillates.
+constexpr int kChebPieces = 12, kChebDegree = 16;
+constexpr double kChebWidth = 0.5, kChebEnd = kChebPieces * kChebWidth;
+struct ChebTable {
+  std::array<std::array<cd, kChebDegree>, kChebPieces> c{};
+  ChebTable() {
+    const cd half(0.5, 0.5);
+    for (int p = 0; p < kChebPieces; ++p) {
+      std::array<cd, kChebDegree> f{};
+      for (int k = 0; k < kChebDegree; ++k) {
+        const double t = std::cos(std::numbers::pi * (k + 0.5) / kChebDegree);
+        const double x = (p + 0.5 * (t + 1)) * kChebWidth;
+        const cd F = x > 0 ? fresnel_moments(std::numbers::pi, 0.0, x).m0 : cd(0, 0);
+        f[static_cast<std::size_t>(k)] = std::polar(1.0, -std::numbers::pi * x * x / 2) * (half - F);
+      }
+      for (int j = 0; j < kChebDegree; ++j) {
+        cd sum(0, 0);
+        for (int k = 0; k < kChebDegree; ++k)
+          sum += f[static_cast<std::size_t>(k)] *
+                 std::cos(std::numbers::pi * j * (k + 0.5) / kChebDegree);
+        c[static_cast<std::size_t>(p)][static_cast<std::size_t>(j)] =
+            sum * (2.0 / kChebDegree) * (j == 0 ? 0.5 : 1.0);
+      }
+    }
+  }
+};
+const ChebTable& cheb() {
+  static const ChebTable table;  // built once (thread-safe static), ~300 Taylor evaluations
+  return table;
+}
+
+cd fresnel_aux(double x) noexcept {  // h(x), x >= 0
+  if (x < kChebEnd) {
+    const int p = std::min(kChebPieces - 1, static_cast<int>(x / kChebWidth));
+    const double t = 2 * (x / kChebWidth - p) - 1;
+    const auto& c = cheb().c[static_cast<std::size_t>(p)];
+    cd b1(0, 0), b2(0, 0);  // Clenshaw
+    for (int j = kChebDegree - 1; j >= 1; --j) {
+      const cd b0 = c[static_cast<std::size_t>(j)] + 2 * t * b1 - b2;
+      b2 = b1, b1 = b0;
+    }
+    return c[0] + t * b1 - b2;
+  }
+  // int_x^inf e^{i pi t^2/2} dt = e^{i pi x^2/2} (i / (pi x)) sum_n (2n-1)!! (1 / (i pi x^2))^n;
+  // at x >= 6 the smallest term is below e^-56, reached long before the series diverges.
+  const double z = std::numbers::pi * x * x;
+  cd term(1, 0), sum(1, 0);
+  for (int n = 1; n < 40; ++n) {
+    term *= cd(0, -(2 * n - 1) / z);  // (2n-1) / (i z)
+    sum += term;
+    if (std::abs(term) < 1e-17) break;
+  }
+  return cd(0, 1 / (std::numbers::pi * x)) * sum;
+}
+}  // namespace
+
+bool closed_form_moments(double A, double B) noexcept {
+  return std::abs(A) >= 1 && std::abs(A) >= 0.5 * std::abs(B);
+}
+
+Moments fresnel_moments_fast(double A, double B) noexcept {
+  const double bmax = std::max(std::abs(B), std::abs(A + B));
+  // |A| >= 1 keeps the two Fresnel ends >= 0.56 apart (no cancellation to speak of in their
+  // difference: the test finds 5e-15 against the Taylor moments);
+  // |A| >= |B| / 2 bounds the growth of m0's error through m1 = (... - B m0) / A to 2x.
+  if (!(closed_form_moments(A, B)) || !std::isfinite(A) ||
+      !std::isfinite(B) || bmax > kMaxSegmentPhaseRad)
+    return fresnel_moments(A, B);
+  // phase a tau^2 + b tau; for a < 0 the conjugate of the problem with (-a, -b).
+  const bool neg = A < 0;
+  const double a = std::abs(A) / 2, b = neg ? -B : B;
+  const double scale = std::sqrt(2 * std::numbers::pi * a);
+  const double x0 = b / scale, x1 = (2 * a + b) / scale;  // p(tau) / sqrt(2 pi a)
+  const cd e1 = std::polar(1.0, a + b);                      // e^{i phi(1)}, phi(0) = 0
+  const cd h0 = fresnel_aux(std::abs(x0)), h1 = fresnel_aux(std::abs(x1));
+  const double s0 = x0 < 0 ? -1 : 1, s1 = x1 < 0 ? -1 : 1;
+  cd q;  // int_{x0}^{x1} e^{i pi x^2/2} dx times e^{-i b^2 / (4a)}
+  if (s0 == s1) {
+    q = -s1 * (e1 * h1 - h0);
+  } else {  // the stationary point is inside: F(x1) - F(x0) = (1 + i) - ...
+    q = std::polar(1.0, -b * b / (4 * a)) * cd(1, 1) - e1 * h1 - h0;
+  }
+  cd m0 = std::sqrt(std::numbers::pi / (2 * a)) * q;
+  cd m1 = (cd(0, -1) * (e1 - 1.0) - b * m0) / (2 * a);
+  if (neg) m0 = std::conj(m0), m1 = std::conj(m1);
+  return {m0, m1};
+}
+
+}  // namespace detail
 
 Solutions<Segment> solve_equal_start(const DriveGeometry& g, const Pose& start,
                                      double w_start_rad_s, const Pose& target,
@@ -220,6 +342,14 @@ Solutions<Segment> solve_equal_start(const DriveGeometry& g, const Pose& start,
 Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
                                 const WheelSpeeds& w_start, const Pose& target,
                                 const SolverOptions& opt) {
+  SolveStats unused;
+  return solve_spiral(g, start, w_start, target, opt, unused);
+}
+
+Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
+                                const WheelSpeeds& w_start, const Pose& target,
+                                const SolverOptions& opt, SolveStats& stats) {
+  stats = {};
   check_inputs(g, start, target, opt);
   check_speeds(w_start, "start");
   Solutions<Segment> out;
@@ -230,8 +360,8 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
   }
   const double d0 = w_start.right_rad_s - w_start.left_rad_s;
   const double v0 = r * (w_start.left_rad_s + w_start.right_rad_s) / 2;
-  const cd zeta =
-      std::polar(1.0, -start.theta_rad) * cd(target.x_m - start.x_m, target.y_m - start.y_m);
+  const cd rot = std::polar(1.0, -start.theta_rad);
+  const cd zeta = rot * cd(target.x_m - start.x_m, target.y_m - start.y_m);
   const double base = wrap_angle_rad(target.theta_rad - start.theta_rad);
   const double scale = std::abs(zeta);
   bool any_root = false, any_turn = false;
@@ -240,16 +370,52 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     const double c = 4 * a * dth / r;
     // (6): D1 = c / T - D0; A = r F- T/(2a) = 2 dtheta - 2 B, B = r D0 T/(2a).
     struct Eval {
-      double g;
-      double w11;
+      double T = std::numeric_limits<double>::quiet_NaN();
+      double g = 0, w11 = 0;
+      double G = 0, dG = 0;  // cross(m1, e) and dG/dT (NaN where not available)
+      bool has_dG = false;   // dG is computed on demand (the grid does not need it)
+      double A = 0, B = 0;
+      cd e{};
+      detail::Moments m{};
     };
-    auto eval = [&](double T) {
+    // dG/dT for Newton steps: dm_k/dT = beta i (m_{k+1} - m_{k+2}) (B = beta T; A moves with B),
+    // m2 and m3 from k m_{k-1} + i (A m_{k+1} + B m_k) = e^{i phi(1)} - [k = 0]. The recurrence
+    // divides by A: only where |A| >= 1 (elsewhere the secant step is used).
+    auto derivative = [&](Eval& x) {
+      if (x.has_dG) return x.dG;
+      x.has_dG = true;
+      x.dG = std::numeric_limits<double>::quiet_NaN();
+      if (!(std::abs(x.A) >= 1)) return x.dG;
+      const double beta = r * d0 / (2 * a), T = x.T;
+      const cd E1 = std::polar(1.0, x.A / 2 + x.B), iB(0, x.B), inv_iA(0, -1 / x.A);
+      const cd m2 = (E1 - x.m.m0 - iB * x.m.m1) * inv_iA;
+      const cd m3 = (E1 - 2.0 * x.m.m1 - iB * m2) * inv_iA;
+      const cd dm0 = cd(0, beta) * (x.m.m1 - m2), dm1 = cd(0, beta) * (m2 - m3);
+      const cd dK = v0 * (x.m.m0 - x.m.m1) + T * v0 * (dm0 - dm1) - (r * d0 / 2) * x.m.m1 +
+                    (r / 2) * (c - d0 * T) * dm1;
+      x.dG = cross(dm1, x.e) - cross(x.m.m1, dK);
+      return x.dG;
+    };
+    // The latest evaluations: the refinement returns to its bracket's ends and the root it
+    // reports is one of them, so neither costs a further evaluation.
+    std::array<Eval, 4> recent{};
+    auto eval = [&](double T) -> Eval& {
+      for (Eval& x : recent)
+        if (x.T == T) return x;
       const double d1 = c / T - d0, B = r * d0 * T / (2 * a), A = 2 * dth - 2 * B;
-      const detail::Moments m = detail::fresnel_moments(A, B);
+      ++stats.evaluations;
+      const double bmax = std::max(std::abs(B), std::abs(A + B));
+      const bool closed = detail::closed_form_moments(A, B);
+      stats.moment_pieces += closed ? 1 : static_cast<std::size_t>(std::ceil(bmax / 4)) + 1;
+      const detail::Moments m = detail::fresnel_moments_fast(A, B);
       const cd K = T * (v0 * (m.m0 - m.m1) + (r * d1 / 2) * m.m1);
       const cd N = T * r * m.m1;
       const cd e = zeta - K;
-      return Eval{cross(m.m1, e), dot(N, e) / std::norm(N)};
+      std::rotate(recent.rbegin(), recent.rbegin() + 1, recent.rend());
+      const double G = cross(m.m1, e);
+      // g / |m1|: the lateral miss in metres (e's part across m1; w11 moves the end along m1).
+      recent[0] = Eval{T, G / std::abs(m.m1), dot(N, e) / std::norm(N), G, 0, false, A, B, e, m};
+      return recent[0];
     };
     const double lo = std::max(opt.min_time_s, min_time_for_turn(c, d0, wmax));
     // The segment's phase rate is max(|B|, |2 dtheta - B|) with B = r D0 T / (2a): past the
@@ -260,22 +426,97 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       hi = std::min(hi, (kMaxSegmentPhaseRad - 2 * std::abs(dth)) * 2 * a / (r * std::abs(d0)));
     if (lo > hi) continue;
     any_turn = true;
+    auto accept = [&](double T) {
+      any_root = true;
+      ++stats.roots;
+      const Eval& ev = eval(T);
+      const double w11 = ev.w11;
+      const WheelSpeeds w1{w11, w11 + c / T - d0};
+      if (over(w1, wmax) || !std::isfinite(w11)) return;
+      if (!(Segment::phase_bound_rad(g, w_start, w1, T) <= kMaxSegmentPhaseRad)) return;
+      // End point (4) from the moments of this evaluation (the same ones Segment's constructor
+      // would compute again): z = T [v0 (m0 - m1) + v1 m1] in the start frame.
+      const double v1 = r * (w1.left_rad_s + w1.right_rad_s) / 2;
+      const cd z = cd(start.x_m, start.y_m) +
+                   std::conj(rot) * (T * (v0 * (ev.m.m0 - ev.m.m1) + v1 * ev.m.m1));
+      const Pose end{z.real(), z.imag(), start.theta_rad + dth};
+      if (!std::isfinite(end.x_m) || !std::isfinite(end.y_m)) return;
+      if (lands(end, target, scale))
+        push(out, Segment(Segment::KnownEnd{}, g, start, w_start, w1, T, end));
+    };
+    if (d0 == 0) {
+      // B = 0 for every T: m0, m1 are constants (A = 2 dtheta), so g(T) = g0 - T g1 is affine.
+      // A grid would find no sign change where g is identically zero (straight on the axis,
+      // turning from rest onto the target's line): there every T in a window solves the lateral
+      // condition, and the wheel speeds are w_i(T) = alpha_i / T + beta_i.
+      const detail::Moments m = detail::fresnel_moments(2 * dth, 0.0);
+      const double n1 = std::abs(m.m1);
+      if (!(n1 > 1e-12)) continue;  // m1 = 0 (a full loop from equal speeds): w11 has no effect
+      const double g0 = cross(m.m1, zeta), g1 = v0 * cross(m.m1, m.m0);
+      const double tol = 1e-10 * n1 * std::max({1.0, std::abs(zeta), std::abs(v0) * hi});
+      if (std::abs(g1) * hi > tol || std::abs(g0) > tol) {
+        if (g1 != 0) {
+          const double T = g0 / g1;
+          if (T >= lo && T <= hi) accept(T);
+        }
+        continue;
+      }
+      // Identically zero: the admissible T form one interval in s = 1 / T; its ends are the
+      // fastest and the slowest solution (both listed, fastest first after sorting).
+      const double wa = eval(1.0).w11, wb = eval(2.0).w11;
+      const double alpha1 = 2 * (wa - wb), beta1 = 2 * wb - wa;
+      double s_lo = 1 / hi, s_hi = 1 / lo;
+      for (const auto& [al, be] : {std::pair{alpha1, beta1}, std::pair{alpha1 + c, beta1 - d0}}) {
+        // -wmax <= al s + be <= wmax
+        if (al == 0) {
+          if (std::abs(be) > wmax) s_hi = -1;
+          continue;
+        }
+        const double sa = (-wmax - be) / al, sb = (wmax - be) / al;
+        s_lo = std::max(s_lo, std::min(sa, sb));
+        s_hi = std::min(s_hi, std::max(sa, sb));
+      }
+      any_root = true;
+      if (!(s_hi >= s_lo && s_hi > 0)) continue;
+      accept(1 / s_hi);
+      if (s_lo < s_hi * (1 - 1e-9)) accept(1 / s_lo);
+      continue;
+    }
     // g(T) = cross(m1, zeta) - T v0 cross(m1, m0) with m0, m1 functions of B = r D0 T / (2a)
     // only (A = 2 dtheta - 2 B). The integrand's phase depends on B through B (tau - tau^2), at
     // most B / 4, so m0 and m1 vary on a scale of ~8 pi in B: a grid with |dB| <= 2 per step
     // (phase <= 0.5 rad) brackets every root pair that is not a near-tangency.
     const double dB = std::abs(r * d0 * (hi - lo) / (2 * a));
     const int n_grid = std::clamp(6 + static_cast<int>(std::ceil(dB / 2)), 6, 64);
-    find_roots([&](double T) { return eval(T).g; }, lo, hi, n_grid,
-               [&](double T) {
-                 any_root = true;
-                 const double w11 = eval(T).w11;
-                 const WheelSpeeds w1{w11, w11 + c / T - d0};
-                 if (over(w1, wmax) || !std::isfinite(w11)) return;
-                 if (!(Segment::phase_bound_rad(g, w_start, w1, T) <= kMaxSegmentPhaseRad)) return;
-                 const Segment s(g, start, w_start, w1, T);
-                 if (lands(s.end_pose(), target, scale)) push(out, s);
-               });
+    stats.scan_evaluations += static_cast<std::size_t>(n_grid);
+    // Refined until the lateral miss is <= 1e-11 m (relative to max(1, |zeta|)), or the bracket
+    // is 1e-12 of T: far inside lands()' 1e-7.
+    const double f_tol = 1e-11 * std::max(1.0, scale);
+    // Safeguarded Newton inside each bracket the grid finds: a Newton step from the end with
+    // the smaller |g| when it stays inside the bracket, else the bracket's secant point.
+    auto refine = [&](double ta, double tb) {
+      double fa = eval(ta).g, fb = eval(tb).g;
+      for (int it = 0; it < 100; ++it) {
+        const bool from_a = std::abs(fa) < std::abs(fb);
+        Eval& x = eval(from_a ? ta : tb);
+        if (std::abs(x.g) <= f_tol || std::abs(tb - ta) <= 1e-12 * std::abs(tb)) return x.T;
+        double t = x.T - x.G / derivative(x);
+        const double lo_t = std::min(ta, tb), hi_t = std::max(ta, tb);
+        if (!(t > lo_t && t < hi_t)) {
+          t = (fb * ta - fa * tb) / (fb - fa);
+          if (!(t > lo_t && t < hi_t)) t = 0.5 * (ta + tb);
+        }
+        const double ft = eval(t).g;
+        if (ft == 0) return t;
+        if ((ft < 0) == (fa < 0))
+          ta = t, fa = ft;
+        else
+          tb = t, fb = ft;
+      }
+      return std::abs(fa) < std::abs(fb) ? ta : tb;
+    };
+    scan_brackets([&](double T) { return eval(T).g; }, lo, hi, n_grid, accept,
+                  [&](double t0, double t1) { accept(refine(t0, t1)); });
   }
   finish(out);
   if (!out.ok())

@@ -63,10 +63,37 @@ struct TwoSpiral {
 
 /// (5)-(7): general start speeds. Unknowns T and w11; w21 follows from (6). The feasible time
 /// window follows analytically from |w21 - w11| <= 2 w_max (T >= T_min); inside it the lateral
-/// condition g(T) = 0 is bracketed and solved (Illinois), w11 then follows linearly.
+/// condition g(T) = 0 is bracketed and solved (safeguarded Newton on closed-form moments), w11
+/// then follows linearly. With equal start speeds (D0 = 0) g is affine in T and solved exactly;
+/// where it vanishes for every T (straight-line targets, turning from rest onto the target's
+/// arc) the fastest T within the limits is returned first and the slowest last.
 [[nodiscard]] Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
                                               const WheelSpeeds& w_start, const Pose& target,
                                               const SolverOptions& opt);
+
+namespace detail {
+/// The moments of fresnel_moments(A, B) (u = 1) at a cost that does not grow with the phase:
+/// where |A| >= max(1, |B| / 2) (closed_form_moments), m0 in closed form through the Fresnel
+/// integral (completed square; the Fresnel auxiliary function by Chebyshev pieces on [0, 6),
+/// fitted at start-up to the Taylor moments, and its asymptotic series beyond) and m1 from
+/// A m1 + B m0 = -i (e^{i (A/2 + B)} - 1); elsewhere the Taylor moments. Agrees with
+/// fresnel_moments to ~1e-13 (MotionSolverSpiral.FastMomentsMatchTaylor). noexcept; no allocation;
+/// the first call builds the table (~200 Taylor evaluations, a function-local static).
+[[nodiscard]] Moments fresnel_moments_fast(double A, double B) noexcept;
+[[nodiscard]] bool closed_form_moments(double A, double B) noexcept;
+}  // namespace detail
+
+/// Work counters of one solve_spiral call (machine-independent cost, for tests and benches).
+struct SolveStats {
+  std::size_t evaluations = 0;    ///< evaluations of the lateral condition g(T)
+  std::size_t moment_pieces = 0;  ///< approximate Taylor pieces those evaluations cost (~phase / 4)
+  std::size_t scan_evaluations = 0;  ///< of those, on the bracketing grid
+  std::size_t roots = 0;             ///< roots refined (before the wheel-limit check)
+};
+/// Same, also reporting the work done (stats is reset first).
+[[nodiscard]] Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
+                                              const WheelSpeeds& w_start, const Pose& target,
+                                              const SolverOptions& opt, SolveStats& stats);
 
 /// Two spirals start -> (intermediate wheel speeds) -> target with the final wheel speeds fixed
 /// (final speed and curvature). T1 = ratio T, T2 = (1 - ratio) T for each ratio given.
