@@ -5,6 +5,7 @@
     __has_include(<argonaut/sensornet.hpp>)
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -21,7 +22,7 @@ namespace {
 struct SeekOptions {
   WorldConfig world;
   std::string csv, svg;  // written only when given
-  bool quiet = false;
+  bool quiet = false, metrics = false;
 };
 
 // "a,b[,c]": between min_n and max_n comma-separated numbers, nothing else (CLI11 turns the
@@ -62,6 +63,19 @@ int run_seek(const SeekOptions& o) {
     write_world_svg(o.svg, o.world, r);
     wrote += (wrote.empty() ? "; wrote " : ", ") + o.svg;
   }
+  if (o.metrics) {
+    // One line for tools/bench-homing.sh, from the true path (the judge's view, after the run).
+    const HomingMetrics m = homing_metrics(o.world, r);
+    std::printf(
+        "homing: seed %llu room %.2fx%.2fx%.2f rt60 %.2f snr %.1f start %.2f final_error %.3f "
+        "path_ratio %.3f turning %.1f initial_turn %.1f min_wall %.3f min_caller %.3f "
+        "arrival %.2f budget %.2f latency_ms %.1f stopped %d straight %d\n",
+        static_cast<unsigned long long>(o.world.seed), o.world.room_x_m, o.world.room_y_m,
+        o.world.room_z_m, o.world.rt60_s, o.world.snr_db, m.start_distance_m, m.final_error_m,
+        m.path_ratio, m.turning_deg, m.initial_turn_deg, m.min_wall_m, m.min_caller_m,
+        m.arrival_s, m.arrival_budget_s, m.latency_s * 1000, m.stopped ? 1 : 0,
+        m.straight ? 1 : 0);
+  }
   std::printf("seek %s: %d bearing(s), %u re-plan(s), %.2f m from the source after %.1f s%s\n",
               r.arrived ? "arrived" : "FAILED", r.bearings, r.replans, r.final_distance_m, r.time_s,
               wrote.c_str());
@@ -80,7 +94,8 @@ const Registrar registrar{Command{
           "SoundSeeking drives it in closed loop to --stop m from the source.\n"
           "--fast takes each bearing and level from the TRUE pose plus --noise-deg noise (a test\n"
           "of the motion side only): no homing figure is to be quoted from it.\n"
-          "The room is 8 x 6 m (x 0..8, y 0..6); source and start lie 0.2 m or more inside it.\n"
+          "The room is 8 x 6 x 3 m unless --room or --scene says otherwise; source and start lie\n"
+          "0.2 m or more inside it.\n"
           "Limits: --max-time up to 120 s (3600 s with --fast; the audio is kept in memory),\n"
           "--period 0.5..60 s, --stop 0.05..5 m, --snr -30..120 dB, --noise-deg 0..90.\n"
           "Nothing is written unless --csv or --svg names a file.\n"
@@ -91,6 +106,22 @@ const Registrar registrar{Command{
           "  argonaut seek --fast --source 1.5,4.5 --start 6.5,1.5,1.2 --csv run.csv --svg "
           "run.svg\n"
           "  argonaut seek --source 1.5,4.5 --start 3,3.5,1.2 --rt60 0.3");
+      // --scene first: its callback runs before the other options', which then override it.
+      cmd->add_option_function<std::uint64_t>(
+             "--scene", [o](std::uint64_t n) { o->world = homing_scene(n); },
+             "Issue 14's random homing scene N (room, RT60, SNR, caller, start, seed); other "
+             "options override it")
+          ->type_name("N");
+      cmd->add_option_function<std::string>(
+             "--room",
+             [o](const std::string& s) {
+               const std::vector<double> v = parse_numbers(s, 3, 3, "--room");
+               o->world.room_x_m = v[0];
+               o->world.room_y_m = v[1];
+               o->world.room_z_m = v[2];
+             },
+             "Room size x,y,z (m)")
+          ->type_name("X,Y,Z");
       cmd->add_option_function<std::string>(
              "--source",
              [o](const std::string& s) {
@@ -120,6 +151,10 @@ const Registrar registrar{Command{
       cmd->add_option("--csv", o->csv, "Path CSV output");
       cmd->add_option("--svg", o->svg, "Path SVG output");
       cmd->add_flag("--quiet,-q", o->quiet, "Print only the summary");
+      cmd->add_flag("--metrics", o->metrics,
+                    "Print the homing benchmark's line (from the true path, after the run)");
+      cmd->add_flag("--ranging", o->world.ranging,
+                    "Range from the received level too (A's level at 1 m calibrated)");
       cmd->callback([o, &exit_code] {
         o->world.keep_audio = false;
         try {

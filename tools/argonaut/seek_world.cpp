@@ -504,6 +504,8 @@ WorldResult World::finish(std::chrono::steady_clock::time_point wall0) {
   const auto& sc_c = seeker_->counters();
   res_.rejected_bearings = sc_c.stale + sc_c.low_confidence + sc_c.contradictory;
   if (!cfg_.keep_audio || cfg_.fast) res_.heard = audio::Buffer();
+  res_.airtime_s = airtime_;
+  res_.call_s = said_at_;
   hearing_bus_->stop();
   motion_bus_->stop();
   res_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -520,6 +522,74 @@ WorldResult run_world(const WorldConfig& cfg,
   for (long k = 0; world->tick(k); ++k) {
   }
   return world->finish(wall0);
+}
+
+WorldConfig homing_scene(std::uint64_t n) {
+  std::mt19937_64 g(n);
+  auto u = [&g](double lo, double hi) {  // 53 random bits, the same on every library
+    return lo + (hi - lo) * static_cast<double>(g() >> 11) * 0x1.0p-53;
+  };
+  WorldConfig c;
+  c.seed = n;
+  c.room_x_m = u(5, 9), c.room_y_m = u(4, 7), c.room_z_m = u(2.5, 3.2);
+  c.rt60_s = u(0.2, 0.6);
+  c.snr_db = u(20, 30);
+  c.call_period_s = 3;
+  c.stop_distance_m = 0.5;
+  constexpr double wall = 0.8;
+  for (int tries = 0;; ++tries) {
+    c.caller_x_m = u(wall, c.room_x_m - wall), c.caller_y_m = u(wall, c.room_y_m - wall);
+    c.start.x_m = u(wall, c.room_x_m - wall), c.start.y_m = u(wall, c.room_y_m - wall);
+    const double d = std::hypot(c.caller_x_m - c.start.x_m, c.caller_y_m - c.start.y_m);
+    if ((d >= 2 && d <= 6) || tries > 10000) break;  // a 5 x 4 m room always has such pairs
+  }
+  c.start.theta_rad = u(-kPi, kPi);
+  return c;
+}
+
+HomingMetrics homing_metrics(const WorldConfig& c, const WorldResult& r) {
+  HomingMetrics m;
+  if (r.path.empty()) return m;
+  auto to_a = [&](const motion::Pose& p) { return std::hypot(c.caller_x_m - p.x_m, c.caller_y_m - p.y_m); };
+  const motion::Pose& p0 = r.path.front().truth;
+  m.start_distance_m = to_a(p0);
+  m.final_error_m = std::abs(to_a(r.path.back().truth) - c.stop_distance_m);
+  m.initial_turn_deg = std::abs(deg(motion::wrap_angle_rad(
+      std::atan2(c.caller_y_m - p0.y_m, c.caller_x_m - p0.x_m) - p0.theta_rad)));
+  m.min_wall_m = 1e9;
+  m.min_caller_m = 1e9;
+  for (std::size_t i = 0; i < r.path.size(); ++i) {
+    const motion::Pose& p = r.path[i].truth;
+    m.min_wall_m = std::min({m.min_wall_m, p.x_m, c.room_x_m - p.x_m, p.y_m, c.room_y_m - p.y_m});
+    m.min_caller_m = std::min(m.min_caller_m, to_a(p));
+    if (i == 0) continue;
+    const motion::Pose& q = r.path[i - 1].truth;
+    m.path_m += std::hypot(p.x_m - q.x_m, p.y_m - q.y_m);
+    m.turning_deg += std::abs(deg(motion::wrap_angle_rad(p.theta_rad - q.theta_rad)));
+  }
+  const double to_drive = m.start_distance_m - c.stop_distance_m;
+  m.path_ratio = m.path_m / to_drive;
+  m.stopped = r.arrived;
+  m.arrival_s = r.time_s;
+  m.arrival_budget_s = to_drive / 0.3 + 2 * c.call_period_s;  // 0.3 m/s: the seeker's cruise
+  if (!r.call_s.empty()) {
+    const double heard_end =
+        r.call_s.front() + r.airtime_s + m.start_distance_m / 343.0;
+    for (const PathSample& s : r.path) {
+      if (s.t_s < heard_end) continue;
+      const double bearing = motion::wrap_angle_rad(
+          std::atan2(c.caller_y_m - s.truth.y_m, c.caller_x_m - s.truth.x_m) - s.truth.theta_rad);
+      const double turn = s.right_rad_s - s.left_rad_s, ahead = s.right_rad_s + s.left_rad_s;
+      const bool toward = std::abs(bearing) < 10 * kPi / 180 ? ahead > 1e-3 : turn * bearing > 1e-3;
+      if (toward) {
+        m.latency_s = s.t_s - heard_end;
+        break;
+      }
+    }
+  }
+  m.straight = m.path_ratio <= 1.3 && m.turning_deg <= m.initial_turn_deg + 180 &&
+               m.min_wall_m >= c.robot_radius_m && r.arrived && m.arrival_s <= m.arrival_budget_s;
+  return m;
 }
 
 // write_world_svg: world_svg.cpp

@@ -45,7 +45,15 @@ struct WorldConfig {
   double radius_error = 0.01;  ///< plant: right wheel 1 % larger than nominal
   bool ranging = false;        ///< range from the received level (A's level at 1 m calibrated)
   bool keep_audio = true;      ///< keep B's 4-channel audio (heard.wav)
+  double robot_radius_m = 0.2;  ///< B's footprint (half track 0.15 m + wheels): wall clearance
 };
+
+/// Issue 14's homing scene number `n` (the homing benchmark, tools/bench-homing.sh): a shoebox
+/// room 5-9 x 4-7 x 2.5-3.2 m, RT60 0.2-0.6 s, caller and robot >= 0.8 m from every wall and
+/// 2-6 m apart, robot heading uniform, SNR 20-30 dB at 1 m, calls every 3 s, stop at 0.5 m.
+/// Drawn from mt19937_64(n) with hand-made uniforms (the same on every standard library); the
+/// world's own seed is n too.
+[[nodiscard]] WorldConfig homing_scene(std::uint64_t n);
 
 struct PathSample {
   double t_s;
@@ -84,7 +92,28 @@ struct WorldResult {
   std::vector<MessageRecord> messages;
   audio::Buffer heard;  ///< B's microphones (when keep_audio)
   double wall_s = 0;
+  double airtime_s = 0;        ///< one call's duration
+  std::vector<double> call_s;  ///< when A started each call
 };
+
+/// The homing benchmark's figures of one run, computed afterwards from the true path (the judge's
+/// view: nothing of this reaches the seeker).
+struct HomingMetrics {
+  double start_distance_m = 0;  ///< B's axle midpoint to A at the start
+  double final_error_m = 0;     ///< |distance to A - stop distance| at the end
+  double path_m = 0, path_ratio = 0;  ///< true path length; / (start distance - stop)
+  double initial_turn_deg = 0;        ///< |bearing of A| in B's frame at the start
+  double turning_deg = 0;             ///< total |heading change| of the true path
+  double min_wall_m = 0;              ///< closest approach of B's centre to a wall
+  double min_caller_m = 0;            ///< closest approach of B's centre to A
+  double arrival_s = 0, arrival_budget_s = 0;  ///< stop time; (start - stop) / cruise + 2 periods
+  /// From the last sample of A's first call at B's array (call end + propagation, on the sample
+  /// clock) to the first wheel command that turns B toward A (or drives it ahead when A is
+  /// within 10 degrees of the heading); negative: never.
+  double latency_s = -1;
+  bool stopped = false, straight = false;  ///< straight: ratio, turning, wall and time targets
+};
+[[nodiscard]] HomingMetrics homing_metrics(const WorldConfig& config, const WorldResult& r);
 
 /// Runs the world; `log` gets one human-readable line per event (nullptr: silent).
 /// @throws std::invalid_argument for a bad configuration.
