@@ -22,6 +22,13 @@ void SeekingConfig::validate() const {
   pos(gate_rad, "gate");
   pos(max_wheel_accel_rad_s2, "wheel acceleration");
   pos(control_period_s, "control period");
+  pos(bearing_sigma_rad, "bearing sigma");
+  pos(fix_sigma_fraction, "fix sigma fraction");
+  pos(max_turn_rate_rad_s, "turn rate");
+  pos(ray_memory_s, "ray memory");
+  if (!(approach_offset_rad >= 0 && approach_offset_rad <= 1.2))
+    throw std::invalid_argument("motion: seeking approach offset must be in [0, 1.2] rad, got " +
+                                std::to_string(approach_offset_rad));
   auto nonneg = [](double x, const char* what) {
     if (!(std::isfinite(x) && x >= 0))
       throw std::invalid_argument(std::string("motion: seeking ") + what +
@@ -49,7 +56,7 @@ SoundSeeking::SoundSeeking(const SeekingConfig& config)
   c_.validate();
 }
 
-void SoundSeeking::triangulate() noexcept {
+void SoundSeeking::triangulate(double now_s) noexcept {
   // Weighted least squares over rays: minimise sum w (n_i . (p - o_i))^2 (+ range priors).
   double a11 = 0, a12 = 0, a22 = 0, b1 = 0, b2 = 0;
   double cmin = 1e9, cmax = -1e9;
@@ -74,6 +81,8 @@ void SoundSeeking::triangulate() noexcept {
       baseline =
           std::max(baseline, std::hypot(rays_[i].ox - rays_[j].ox, rays_[i].oy - rays_[j].oy));
   const bool ranged = c_.source_level_db.has_value();
+  estimate_.reset();
+  range_sigma_m_ = 1e300;
   if (!ranged && baseline < c_.min_baseline_m) return;
   const double det = a11 * a22 - a12 * a12;
   if (ray_count_ < 1 || (!ranged && cmax - cmin < c_.min_spread_rad) || !(det > 1e-12)) return;
@@ -83,23 +92,30 @@ void SoundSeeking::triangulate() noexcept {
   // Gauss-Newton on the bearing residuals themselves (maximum likelihood for Gaussian bearing
   // noise): residual e_i = wrap(atan2(p - o_i) - angle_i), gradient n_i / rho_i, where rho_i is
   // the distance of p from o_i. Range priors, when there are any, stay in metres (1/rho weight).
-  for (int it = 0; it < 8; ++it) {
-    double h11 = 0, h12 = 0, h22 = 0, g1 = 0, g2 = 0;
+  // Robust: each ray's weight is scaled by a Cauchy factor of its residual (scale 2.5 sigma)
+  // re-computed every iteration (a reflection's bearing then counts little).
+  const double scale = 2.5 * c_.bearing_sigma_rad;
+  double h11 = 0, h12 = 0, h22 = 0;
+  for (int it = 0; it < 12; ++it) {
+    double g1 = 0, g2 = 0;
+    h11 = h12 = h22 = 0;
     for (std::size_t i = 0; i < ray_count_; ++i) {
       const Ray& r = rays_[i];
       const double dx = p.x_m - r.ox, dy = p.y_m - r.oy;
       const double rho2 = std::max(dx * dx + dy * dy, 1e-4);
       const double e = wrap_angle_rad(std::atan2(dy, dx) - r.angle);
+      const double w = r.weight * std::exp(-std::max(0.0, now_s - r.t_s) / c_.ray_memory_s) /
+                       (1 + (e / scale) * (e / scale));
       const double jx = -dy / rho2, jy = dx / rho2;  // d(bearing)/dp
-      h11 += r.weight * jx * jx, h12 += r.weight * jx * jy, h22 += r.weight * jy * jy;
-      g1 += r.weight * jx * e, g2 += r.weight * jy * e;
+      h11 += w * jx * jx, h12 += w * jx * jy, h22 += w * jy * jy;
+      g1 += w * jx * e, g2 += w * jy * e;
       if (r.range > 0) {  // range residual in units of the range (level ranging is relative)
         const double rho = std::sqrt(rho2);
         const double er = (rho - r.range) / r.range;
         const double kx = dx / (rho * r.range), ky = dy / (rho * r.range);
-        const double w = r.weight * 0.25;
-        h11 += w * kx * kx, h12 += w * kx * ky, h22 += w * ky * ky;
-        g1 += w * kx * er, g2 += w * ky * er;
+        const double wr = r.weight * 0.25;
+        h11 += wr * kx * kx, h12 += wr * kx * ky, h22 += wr * ky * ky;
+        g1 += wr * kx * er, g2 += wr * ky * er;
       }
     }
     const double dh = h11 * h22 - h12 * h12;
@@ -119,36 +135,77 @@ void SoundSeeking::triangulate() noexcept {
   const Ray& last = rays_[(ray_next_ + kRays - 1) % kRays];
   if ((p.x_m - last.ox) * std::cos(last.angle) + (p.y_m - last.oy) * std::sin(last.angle) <= 0)
     return;
+  // Range uncertainty along the latest ray: sigma^2 u' H^-1 u (weights ~1 per good ray).
+  const double dh = h11 * h22 - h12 * h12;
+  const double dx = p.x_m - last.ox, dy = p.y_m - last.oy, rho = std::hypot(dx, dy);
+  if (!(dh > 0) || !(rho > 1e-6)) return;
+  const double ux = dx / rho, uy = dy / rho;
+  const double var = (h22 * ux * ux - 2 * h12 * ux * uy + h11 * uy * uy) / dh;
+  range_sigma_m_ = c_.bearing_sigma_rad * std::sqrt(std::max(var, 0.0));
   estimate_ = p;
+}
+
+// The stand-off pose: where the circular arc tangent to the robot's heading through the
+// source meets the circle of `radius_m` around it, facing the source (a plan from the current
+// motion then bends gently instead of turning onto the straight line first). For a source more
+// than ~70 degrees off the heading the arc would swing wide: the point on the straight line.
+Pose SoundSeeking::stand_off_goal(const Pose& pose, double radius_m) const noexcept {
+  const double sx = estimate_->x_m, sy = estimate_->y_m;
+  const double c = std::hypot(sx - pose.x_m, sy - pose.y_m);
+  const double gamma = wrap_angle_rad(std::atan2(sy - pose.y_m, sx - pose.x_m) - pose.theta_rad);
+  auto on_arc = [&](double s_m) {
+    const double k = 2 * std::sin(gamma) / c;  // curvature of the arc
+    if (std::abs(k) < 1e-9)
+      return Point{pose.x_m + s_m * std::cos(pose.theta_rad),
+                   pose.y_m + s_m * std::sin(pose.theta_rad)};
+    return Point{pose.x_m + (std::sin(pose.theta_rad + k * s_m) - std::sin(pose.theta_rad)) / k,
+                 pose.y_m - (std::cos(pose.theta_rad + k * s_m) - std::cos(pose.theta_rad)) / k};
+  };
+  Point q{sx - radius_m * (sx - pose.x_m) / c, sy - radius_m * (sy - pose.y_m) / c};
+  if (std::abs(gamma) < 1.2) {
+    const double len = std::abs(gamma) > 1e-9 ? c * gamma / std::sin(gamma) : c;
+    double lo = 0, hi = len;  // |Q(s) - S| falls from c to 0 along the arc
+    for (int i = 0; i < 40; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      const Point m = on_arc(mid);
+      (std::hypot(sx - m.x_m, sy - m.y_m) > radius_m ? lo : hi) = mid;
+    }
+    q = on_arc(lo);
+  }
+  return {q.x_m, q.y_m, std::atan2(sy - q.y_m, sx - q.x_m)};
 }
 
 void SoundSeeking::replan(const Pose& pose, double now_s) noexcept {
   if (!estimate_) return;
-  const double dx = estimate_->x_m - pose.x_m, dy = estimate_->y_m - pose.y_m;
-  const double dist = std::hypot(dx, dy);
-  if (dist <= c_.stop_distance_m * 1.05) {
+  const double dist = std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m);
+  if (dist <= c_.stop_distance_m + 0.05) {
     phase_ = SeekPhase::arrived;
     plan_ = Trajectory{};
     return;
   }
-  const double heading = std::atan2(dy, dx);
-  const Pose goal{estimate_->x_m - c_.stop_distance_m * std::cos(heading),
-                  estimate_->y_m - c_.stop_distance_m * std::sin(heading), heading};
+  // Aim one range sd short of the stand-off while the fix is loose: the next call refines it
+  // before the robot gets there, and an error in range never drives it into the source.
+  const double radius =
+      std::min(c_.stop_distance_m + std::min(range_sigma_m_, 0.5), 0.5 * (dist + c_.stop_distance_m));
+  const Pose goal = stand_off_goal(pose, std::max(radius, c_.stop_distance_m));
   try {
     SolverOptions opt;
     opt.limits.max_rad_s = 0.8 * c_.limits.max_rad_s;
     opt.extra_turns = 0;
-    // keep the current motion: start from the last command (continuous wheel speeds)
+    // keep the current motion: start from the last command (continuous wheel speeds, so the
+    // curvature is continuous at the junction of the old path and the new)
     WheelSpeeds w0 = last_cmd_;
     limit_preserving_curvature(w0, opt.limits.max_rad_s);
-    // One leg to the stand-off pose, ending at rest: a spiral pair, or (when none fits, e.g.
-    // the source is beside or behind) a chain through poses on the shortest forward route.
     const Waypoint wp[] = {{goal, {0, 0}}};
-    opt.max_time_s = 60;
+    const double straight = std::hypot(goal.x_m - pose.x_m, goal.y_m - pose.y_m);
+    // no faster than cruise on average (the controller's margin), no slower than half of it
+    opt.min_time_s = std::max(0.2, straight / c_.cruise_m_s);
+    opt.max_time_s = std::max(1.0, 2.5 * straight / c_.cruise_m_s + 2);
     const PathPlan plan = plan_through_states(c_.geometry, pose, w0, wp, opt);
-    if (!plan.ok()) {
+    // a plan that swings wide (a loop, a detour) is refused: steering continues instead
+    if (!plan.ok() || plan.trajectory.length_m() > 1.3 * straight + 0.15) {
       ++counters_.plan_failures;
-      phase_ = SeekPhase::bearing_only;
+      if (phase_ != SeekPhase::homing) phase_ = SeekPhase::bearing_only;
       return;
     }
     plan_ = plan.trajectory;
@@ -176,14 +233,17 @@ WheelCommand SoundSeeking::update(const direction::BearingEvent& ev, const Pose&
     ++counters_.stale;
   } else {
     const double world = wrap_angle_rad(odo_at_event.theta_rad + ev.azimuth_robot_rad);
+    // Gate only against a fixed estimate: a loose one (or the last ray: near the source the
+    // bearing swings fast) would refuse the very rays that fix it; the estimator is robust.
     bool consistent = true;
-    if (estimate_) {
+    if (estimate_ && fixed_) {
       const double expect =
           std::atan2(estimate_->y_m - odo_at_event.y_m, estimate_->x_m - odo_at_event.x_m);
-      consistent = std::abs(wrap_angle_rad(world - expect)) <= c_.gate_rad;
-    } else if (have_bearing_ && ray_count_ > 0) {
-      const Ray& last = rays_[(ray_next_ + kRays - 1) % kRays];
-      consistent = std::abs(wrap_angle_rad(world - last.angle)) <= 2 * c_.gate_rad;
+      const double rho =
+          std::hypot(estimate_->x_m - odo_at_event.x_m, estimate_->y_m - odo_at_event.y_m);
+      // the estimate's own uncertainty seen from here widens the gate
+      const double slack = std::atan2(range_sigma_m_, std::max(rho, 1e-3));
+      consistent = std::abs(wrap_angle_rad(world - expect)) <= c_.gate_rad + slack;
     }
     if (!consistent && ++contradictions_ < c_.contradictions_to_reset) {
       ++counters_.contradictory;
@@ -192,20 +252,31 @@ WheelCommand SoundSeeking::update(const direction::BearingEvent& ev, const Pose&
         ++counters_.resets;
         ray_count_ = ray_next_ = 0;
         estimate_.reset();
+        fixed_ = false;
+        planned_for_.reset();
+        range_sigma_m_ = 1e300;
+        if (phase_ == SeekPhase::homing) phase_ = SeekPhase::bearing_only;
       }
       contradictions_ = 0;
       double range = -1;
       if (c_.source_level_db) range = std::pow(10.0, (*c_.source_level_db - ev.level_db) / 20.0);
       rays_[ray_next_] = {odo_at_event.x_m, odo_at_event.y_m, world,
-                          std::max(0.05, static_cast<double>(ev.confidence)), range};
+                          std::max(0.05, static_cast<double>(ev.confidence)), range, t_ev};
       ray_next_ = (ray_next_ + 1) % kRays;
       ray_count_ = std::min(ray_count_ + 1, kRays);
       last_bearing_world_ = world;
       have_bearing_ = true;
       ++counters_.accepted;
-      triangulate();
+      if (side_ == 0) side_ = ev.azimuth_robot_rad >= 0 ? 1.0 : -1.0;
+      triangulate(now_s);
       if (phase_ == SeekPhase::waiting) phase_ = SeekPhase::bearing_only;
-      if (estimate_ && phase_ != SeekPhase::arrived &&
+      if (estimate_ && !fixed_) {
+        const double to_go =
+            std::hypot(estimate_->x_m - last_pose_.x_m, estimate_->y_m - last_pose_.y_m) -
+            c_.stop_distance_m;
+        fixed_ = range_sigma_m_ <= c_.fix_sigma_fraction * std::max(to_go, 0.0) + 0.1;
+      }
+      if (estimate_ && fixed_ && phase_ != SeekPhase::arrived &&
           (!planned_for_ || std::hypot(estimate_->x_m - planned_for_->x_m,
                                        estimate_->y_m - planned_for_->y_m) > c_.replan_shift_m))
         replan(last_pose_, now_s);
@@ -226,6 +297,26 @@ WheelCommand SoundSeeking::slew(WheelSpeeds w, double now_s) noexcept {
   last_cmd_t_s_ = now_s;
   have_cmd_t_ = true;
   return cmd;
+}
+
+// Before the fix: turn toward the source (the estimate when there is one, else the latest ray)
+// and drive with it kept approach_offset_rad off the heading, on the side it was first heard:
+// the path is then an equiangular spiral about the source (length r / cos(offset), no loop:
+// it can only close in), and every call is heard from a new angle (baseline for the fix).
+WheelCommand SoundSeeking::steer(const Pose& pose, double now_s) noexcept {
+  double toward = last_bearing_world_;
+  double dist = 1e300;
+  if (estimate_) {
+    toward = std::atan2(estimate_->y_m - pose.y_m, estimate_->x_m - pose.x_m);
+    dist = std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m);
+  }
+  const double err = wrap_angle_rad(toward - side_ * c_.approach_offset_rad - pose.theta_rad);
+  const double omega =
+      std::clamp(3.0 * err, -c_.max_turn_rate_rad_s, c_.max_turn_rate_rad_s);
+  double v = c_.cruise_m_s * std::max(0.0, 1.0 - (err / 0.9) * (err / 0.9));
+  // a loose estimate that says the source is near: slow down (the next call fixes it)
+  if (dist - c_.stop_distance_m < 0.5) v *= 0.5;
+  return slew(inverse_kinematics(c_.geometry, {v, omega}), now_s);
 }
 
 WheelCommand SoundSeeking::step(const Pose& pose, double now_s) noexcept {
@@ -252,20 +343,15 @@ WheelCommand SoundSeeking::step(const Pose& pose, double now_s) noexcept {
     }
     case SeekPhase::bearing_only: {
       if (estimate_ && std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m) <=
-                           c_.stop_distance_m * 1.05) {
-        phase_ = SeekPhase::arrived;  // close enough already (e.g. after a failed plan)
+                           c_.stop_distance_m + 0.05) {
+        phase_ = SeekPhase::arrived;  // close enough already (e.g. after a refused plan)
         return step(pose, now_s);
       }
-      if (estimate_ && !planned_for_) replan(pose, now_s);
-      // Turn toward the last world bearing at reduced speed: the motion itself builds the
-      // baseline that triangulation needs.
-      // Driving straight at the source gives no baseline: aim 0.4 rad beside the bearing until
-      // the rays have spread enough to triangulate.
-      const double offset = estimate_ ? 0.0 : 0.4;
-      const double err = wrap_angle_rad(last_bearing_world_ + offset - pose.theta_rad);
-      const double omega = std::clamp(2.0 * err, -1.5, 1.5);
-      const double v = std::abs(err) < 0.5 ? 0.5 * c_.cruise_m_s : 0.1 * c_.cruise_m_s;
-      return slew(inverse_kinematics(c_.geometry, {v, omega}), now_s);
+      if (estimate_ && fixed_ && !planned_for_) {
+        replan(pose, now_s);
+        if (phase_ == SeekPhase::homing) return step(pose, now_s);
+      }
+      return steer(pose, now_s);
     }
     case SeekPhase::homing: {
       const double t = now_s - plan_t0_s_;
@@ -274,7 +360,7 @@ WheelCommand SoundSeeking::step(const Pose& pose, double now_s) noexcept {
         const double dist =
             estimate_ ? std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m) : 0.0;
         planned_for_.reset();
-        if (dist <= c_.stop_distance_m + 0.05) {
+        if (dist <= c_.stop_distance_m + 0.1) {
           phase_ = SeekPhase::arrived;
         } else {
           replan(pose, now_s);

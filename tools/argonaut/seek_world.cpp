@@ -258,13 +258,20 @@ class World {
     const double true_az = motion::wrap_angle_rad(
         std::atan2(cfg_.caller_y_m - tr.y_m, cfg_.caller_x_m - tr.x_m) - tr.theta_rad);
     res_.bearing_log.push_back({now_, ev.time_s(), deg(ev.azimuth_robot_rad),
-                                static_cast<double>(ev.confidence), deg(true_az), tr});
+                                static_cast<double>(ev.confidence), deg(true_az), tr,
+                                static_cast<double>(ev.level_db),
+                                std::pow(10.0, (level_1m_db_ - ev.level_db) / 20.0),
+                                dist_to_a(tr)});
     ++res_.bearings;
     if (seeker_->counters().replans != replans_seen_) {
       replans_seen_ = seeker_->counters().replans;
       if (auto e = seeker_->source_estimate())
         log(format("t=%.2f s motion: caller estimated at (%.2f, %.2f) m; new path, %.2f s", now_,
                    e->x_m, e->y_m, seeker_->plan().duration_s()));
+    } else if (auto e = seeker_->source_estimate()) {
+      log(format("t=%.2f s motion: caller estimated at (%.2f, %.2f) m, range sd %.2f m%s", now_,
+                 e->x_m, e->y_m, seeker_->range_sigma_m(),
+                 seeker_->fixed() ? "" : ": not fixed yet, steering"));
     }
   }
 
@@ -503,6 +510,7 @@ WorldResult World::finish(std::chrono::steady_clock::time_point wall0) {
   res_.replans = replans_before_restart_ + seeker_->counters().replans;
   const auto& sc_c = seeker_->counters();
   res_.rejected_bearings = sc_c.stale + sc_c.low_confidence + sc_c.contradictory;
+  res_.plan_failures = sc_c.plan_failures;
   if (!cfg_.keep_audio || cfg_.fast) res_.heard = audio::Buffer();
   res_.airtime_s = airtime_;
   res_.call_s = said_at_;

@@ -67,6 +67,8 @@ struct BearingRecord {
   double event_s;  ///< the event's own time (start of the message)
   double azimuth_robot_deg, confidence, true_deg;
   motion::Pose pose;  ///< B's true pose at the event
+  double level_db = 0, level_range_m = 0;  ///< received level; the range it implies (calibrated)
+  double true_range_m = 0;
 };
 
 struct MessageRecord {
@@ -86,7 +88,7 @@ struct WorldResult {
   std::uint64_t bus_frames = 0, bus_bytes = 0;
   double bus_max_latency_us = 0;
   std::optional<double> estimate_x_m, estimate_y_m;
-  unsigned replans = 0, rejected_bearings = 0;
+  unsigned replans = 0, rejected_bearings = 0, plan_failures = 0;
   std::vector<PathSample> path;
   std::vector<BearingRecord> bearing_log;
   std::vector<MessageRecord> messages;

@@ -23,12 +23,21 @@ struct SeekingConfig {
   double max_age_s = 1.5;              ///< bearings older than this (event time vs now) are stale
   double gate_rad = 0.35;              ///< a bearing this far from the estimate contradicts it
   int contradictions_to_reset = 3;     ///< consecutive contradictions that mean the source moved
-  double min_spread_rad = 0.3;         ///< angular spread of rays needed to triangulate
-  double min_baseline_m = 0.3;         ///< spread of the ray origins needed to triangulate
+  double min_spread_rad = 0.05;        ///< angular spread of rays needed to triangulate
+  double min_baseline_m = 0.2;         ///< spread of the ray origins needed to triangulate
   double max_wheel_accel_rad_s2 = 40;  ///< command slew limit per wheel
   double replan_shift_m = 0.05;        ///< re-plan when the estimate moves more than this
   std::optional<double> source_level_db;  ///< level at 1 m (same scale as level_db): ranging
   double control_period_s = 0.02;
+  // Homing that goes straight (issue 14). Constants fitted on tools/bench-homing.sh seeds
+  // 1000-1049 only (scored on 1-50, docs/MOTION.md "Homing").
+  double approach_offset_rad = 0.45;  ///< until fixed, the source is kept this far off the heading
+  double bearing_sigma_rad = 0.035;   ///< bearing noise assumed by the estimator (robust scale)
+  double fix_sigma_fraction = 0.25;   ///< fixed when range sd <= this x distance to go + 5 cm
+  double max_turn_rate_rad_s = 2.5;   ///< steering before the fix
+  /// Rays count less with age (weight exp(-age / this)): odometry heading drifts with distance
+  /// (a 1 % wheel-radius error: ~2 degrees per 0.9 m), so old rays disagree with new ones.
+  double ray_memory_s = 6.0;
   /// @throws std::invalid_argument for bad geometry, limits, non-positive distances/speeds,
   /// a confidence outside [0, 1], negative spreads/shifts, contradictions_to_reset < 1, or a
   /// non-finite source level.
@@ -59,12 +68,19 @@ class SoundSeeking {
   [[nodiscard]] SeekPhase phase() const noexcept { return phase_; }
   [[nodiscard]] const SeekingCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] const Trajectory& plan() const noexcept { return plan_; }
+  /// Standard deviation of the estimate's range from the latest ray's origin (m; infinite
+  /// without an estimate): the homing plan starts once it is small against the distance to go.
+  [[nodiscard]] double range_sigma_m() const noexcept { return range_sigma_m_; }
+  [[nodiscard]] bool fixed() const noexcept { return fixed_; }
 
  private:
   struct Ray {
     double ox, oy, angle, weight, range;  // range < 0: unknown
+    double t_s;                           // the event's time
   };
-  void triangulate() noexcept;
+  void triangulate(double now_s) noexcept;
+  [[nodiscard]] Pose stand_off_goal(const Pose& pose, double radius_m) const noexcept;
+  WheelCommand steer(const Pose& pose, double now_s) noexcept;
   void replan(const Pose& pose, double now_s) noexcept;
   WheelCommand slew(WheelSpeeds w, double now_s) noexcept;
   SeekingConfig c_;
@@ -84,6 +100,9 @@ class SoundSeeking {
   WheelSpeeds last_cmd_{};
   double last_cmd_t_s_ = 0;
   bool have_cmd_t_ = false;
+  double range_sigma_m_ = 1e300;
+  bool fixed_ = false;
+  double side_ = 0;  // +1: the source is kept on the left until fixed, -1 on the right
 };
 
 }  // namespace argonaut::motion
