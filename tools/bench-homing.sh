@@ -19,7 +19,7 @@ seq "$first" "$last" | xargs -P "$jobs" -I{} sh -c \
   "'$A' seek --scene {} --quiet --metrics --max-time 60 | grep '^homing:' || true" >> "$out"
 sort -n -k3 "$out"
 awk -v n_runs=$((last - first + 1)) '
-  function f(k) { for (i = 1; i < NF; ++i) if ($i == k) return $(i + 1); return "nan" }
+  function f(k) { for (i = 1; i < NF; ++i) if ($i == k) return $(i + 1) + 0; return -1 }
   { n++
     e = f("final_error"); r = f("path_ratio"); t = f("turning"); t0 = f("initial_turn")
     w = f("min_wall"); a = f("arrival"); b = f("budget"); l = f("latency_ms")

@@ -267,7 +267,12 @@ WheelCommand SoundSeeking::update(const direction::BearingEvent& ev, const Pose&
       last_bearing_world_ = world;
       have_bearing_ = true;
       ++counters_.accepted;
-      if (side_ == 0) side_ = ev.azimuth_robot_rad >= 0 ? 1.0 : -1.0;
+      if (side_ == 0) {
+        // Keep the source on the side it was heard, unless it is nearly ahead: then on the
+        // other side, so that the first turn is toward it either way.
+        const double b = ev.azimuth_robot_rad;
+        side_ = (b >= 0) == (std::abs(b) >= c_.approach_offset_rad) ? 1.0 : -1.0;
+      }
       triangulate(now_s);
       if (phase_ == SeekPhase::waiting) phase_ = SeekPhase::bearing_only;
       if (estimate_ && !fixed_) {
@@ -288,8 +293,13 @@ WheelCommand SoundSeeking::update(const direction::BearingEvent& ev, const Pose&
 WheelCommand SoundSeeking::slew(WheelSpeeds w, double now_s) noexcept {
   const double dt = have_cmd_t_ ? std::max(0.0, now_s - last_cmd_t_s_) : c_.control_period_s;
   const double m = c_.max_wheel_accel_rad_s2 * std::max(dt, 1e-3);
-  w.left_rad_s = std::clamp(w.left_rad_s, last_cmd_.left_rad_s - m, last_cmd_.left_rad_s + m);
-  w.right_rad_s = std::clamp(w.right_rad_s, last_cmd_.right_rad_s - m, last_cmd_.right_rad_s + m);
+  // Both wheels' changes scaled by one factor: a turn asked while speeding up is not lost to
+  // both wheels hitting the same limit (it starts with the first command).
+  const double dl = w.left_rad_s - last_cmd_.left_rad_s, dr = w.right_rad_s - last_cmd_.right_rad_s;
+  const double big = std::max(std::abs(dl), std::abs(dr));
+  const double f = big > m ? m / big : 1.0;
+  w.left_rad_s = last_cmd_.left_rad_s + f * dl;
+  w.right_rad_s = last_cmd_.right_rad_s + f * dr;
   WheelCommand cmd;
   cmd.limited = limit_preserving_curvature(w, c_.limits.max_rad_s);
   cmd.wheels = w;
@@ -310,9 +320,10 @@ WheelCommand SoundSeeking::steer(const Pose& pose, double now_s) noexcept {
     toward = std::atan2(estimate_->y_m - pose.y_m, estimate_->x_m - pose.x_m);
     dist = std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m);
   }
-  const double err = wrap_angle_rad(toward - side_ * c_.approach_offset_rad - pose.theta_rad);
-  const double omega =
-      std::clamp(3.0 * err, -c_.max_turn_rate_rad_s, c_.max_turn_rate_rad_s);
+  // fixed (a refused plan): straight at the stand-off; the check in step() stops the robot
+  const double offset = fixed_ ? 0.0 : side_ * c_.approach_offset_rad;
+  const double err = wrap_angle_rad(toward - offset - pose.theta_rad);
+  const double omega = std::clamp(3.0 * err, -c_.max_turn_rate_rad_s, c_.max_turn_rate_rad_s);
   double v = c_.cruise_m_s * std::max(0.0, 1.0 - (err / 0.9) * (err / 0.9));
   // a loose estimate that says the source is near: slow down (the next call fixes it)
   if (dist - c_.stop_distance_m < 0.5) v *= 0.5;
@@ -363,6 +374,7 @@ WheelCommand SoundSeeking::step(const Pose& pose, double now_s) noexcept {
         if (dist <= c_.stop_distance_m + 0.1) {
           phase_ = SeekPhase::arrived;
         } else {
+          phase_ = SeekPhase::bearing_only;  // steer on if no plan fits the short way left
           replan(pose, now_s);
           if (phase_ == SeekPhase::homing && plan_t0_s_ == now_s) return step(pose, now_s);
         }

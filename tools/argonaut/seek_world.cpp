@@ -155,7 +155,9 @@ class World {
   // B's calibration of A's voice: the level its array measures 1 m from A in the open (robots
   // of one team know each other's speaker level), so each bearing's level gives a rough range.
   void calibrate_level() {
-    const motion::Pose at{speaker_.x, speaker_.y - 1.0, kPi / 2};
+    // 1 m from A toward the room's centre (A may stand 0.8 m from a wall), facing A
+    const double to_c = std::atan2(cfg_.room_y_m / 2 - speaker_.y, cfg_.room_x_m / 2 - speaker_.x);
+    const motion::Pose at{speaker_.x + std::cos(to_c), speaker_.y + std::sin(to_c), to_c + kPi};
     const audio::Buffer b =
         room_.render(call_, speaker_, mic_positions(geo_, at, cfg_.mic_height_m));
     direction::Cue cue;
@@ -243,7 +245,9 @@ class World {
       // B stopped, yet A still calls: if A sounds farther than the stand-off (range from the
       // received level, calibrated 1 m from A in this room), seek again from here.
       const double range = std::pow(10.0, (level_1m_db_ - ev.level_db) / 20.0);
-      if (range > cfg_.stop_distance_m + 0.4) {
+      // (the level reads high near A and saturates in the reverberant field far from it: 0.7 m
+      // at 0.5 m, ~1 m at 0.7 m, 1.4-1.9 m beyond 2 m over the homing scenes; 0.8 m of margin)
+      if (range > cfg_.stop_distance_m + 0.8) {
         log(format("t=%.2f s motion: A still calls, about %.1f m away by its level: seeking again",
                    now_, range));
         replans_before_restart_ += seeker_->counters().replans;

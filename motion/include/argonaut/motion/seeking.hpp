@@ -31,13 +31,13 @@ struct SeekingConfig {
   double control_period_s = 0.02;
   // Homing that goes straight (issue 14). Constants fitted on tools/bench-homing.sh seeds
   // 1000-1049 only (scored on 1-50, docs/MOTION.md "Homing").
-  double approach_offset_rad = 0.45;  ///< until fixed, the source is kept this far off the heading
+  double approach_offset_rad = 0.35;  ///< until fixed, the source is kept this far off the heading
   double bearing_sigma_rad = 0.035;   ///< bearing noise assumed by the estimator (robust scale)
-  double fix_sigma_fraction = 0.25;   ///< fixed when range sd <= this x distance to go + 5 cm
-  double max_turn_rate_rad_s = 2.5;   ///< steering before the fix
+  double fix_sigma_fraction = 0.4;    ///< fixed when range sd <= this x distance to go + 5 cm
+  double max_turn_rate_rad_s = 3.5;   ///< steering before the fix
   /// Rays count less with age (weight exp(-age / this)): odometry heading drifts with distance
   /// (a 1 % wheel-radius error: ~2 degrees per 0.9 m), so old rays disagree with new ones.
-  double ray_memory_s = 6.0;
+  double ray_memory_s = 3.5;
   /// @throws std::invalid_argument for bad geometry, limits, non-positive distances/speeds,
   /// a confidence outside [0, 1], negative spreads/shifts, contradictions_to_reset < 1, or a
   /// non-finite source level.
