@@ -81,8 +81,18 @@ void SoundSeeking::triangulate(double now_s) noexcept {
       baseline =
           std::max(baseline, std::hypot(rays_[i].ox - rays_[j].ox, rays_[i].oy - rays_[j].oy));
   const bool ranged = c_.source_level_db.has_value();
+  // A degenerate ray set (e.g. after a straight run at the source) keeps the last estimate.
+  const std::optional<Point> kept = estimate_;
+  const double kept_sigma = range_sigma_m_;
+  struct Restore {
+    SoundSeeking& s;
+    std::optional<Point> e;
+    double sigma;
+    ~Restore() {
+      if (!s.estimate_) s.estimate_ = e, s.range_sigma_m_ = sigma;
+    }
+  } restore{*this, kept, kept_sigma};
   estimate_.reset();
-  range_sigma_m_ = 1e300;
   if (!ranged && baseline < c_.min_baseline_m) return;
   const double det = a11 * a22 - a12 * a12;
   if (ray_count_ < 1 || (!ranged && cmax - cmin < c_.min_spread_rad) || !(det > 1e-12)) return;
@@ -178,7 +188,7 @@ Pose SoundSeeking::stand_off_goal(const Pose& pose, double radius_m) const noexc
 void SoundSeeking::replan(const Pose& pose, double now_s) noexcept {
   if (!estimate_) return;
   const double dist = std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m);
-  if (dist <= c_.stop_distance_m + 0.05) {
+  if (dist <= c_.stop_distance_m + 0.02) {
     phase_ = SeekPhase::arrived;
     plan_ = Trajectory{};
     return;
@@ -244,6 +254,9 @@ WheelCommand SoundSeeking::update(const direction::BearingEvent& ev, const Pose&
       // the estimate's own uncertainty seen from here widens the gate
       const double slack = std::atan2(range_sigma_m_, std::max(rho, 1e-3));
       consistent = std::abs(wrap_angle_rad(world - expect)) <= c_.gate_rad + slack;
+    } else if (ray_count_ > 0) {  // loose: only against the last ray, twice as wide
+      const Ray& last = rays_[(ray_next_ + kRays - 1) % kRays];
+      consistent = std::abs(wrap_angle_rad(world - last.angle)) <= 2 * c_.gate_rad;
     }
     if (!consistent && ++contradictions_ < c_.contradictions_to_reset) {
       ++counters_.contradictory;
@@ -325,8 +338,10 @@ WheelCommand SoundSeeking::steer(const Pose& pose, double now_s) noexcept {
   const double err = wrap_angle_rad(toward - offset - pose.theta_rad);
   const double omega = std::clamp(3.0 * err, -c_.max_turn_rate_rad_s, c_.max_turn_rate_rad_s);
   double v = c_.cruise_m_s * std::max(0.0, 1.0 - (err / 0.9) * (err / 0.9));
-  // a loose estimate that says the source is near: slow down (the next call fixes it)
-  if (dist - c_.stop_distance_m < 0.5) v *= 0.5;
+  if (fixed_)  // straight in, braking at 0.3 m/s^2 to the stand-off (step() stops it 2 cm out)
+    v = std::min(v, std::max(0.03, std::sqrt(2 * 0.3 * std::max(0.0, dist - c_.stop_distance_m))));
+  else if (dist - c_.stop_distance_m < 0.5)  // a loose estimate says near: slow, the next call
+    v *= 0.5;                                 // fixes it
   return slew(inverse_kinematics(c_.geometry, {v, omega}), now_s);
 }
 
@@ -353,9 +368,10 @@ WheelCommand SoundSeeking::step(const Pose& pose, double now_s) noexcept {
       return c;
     }
     case SeekPhase::bearing_only: {
+      // close enough already (after a refused plan; a loose estimate is not trusted so near)
       if (estimate_ && std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m) <=
-                           c_.stop_distance_m + 0.05) {
-        phase_ = SeekPhase::arrived;  // close enough already (e.g. after a refused plan)
+                           c_.stop_distance_m + (fixed_ ? 0.02 : -0.1)) {
+        phase_ = SeekPhase::arrived;
         return step(pose, now_s);
       }
       if (estimate_ && fixed_ && !planned_for_) {
@@ -371,7 +387,7 @@ WheelCommand SoundSeeking::step(const Pose& pose, double now_s) noexcept {
         const double dist =
             estimate_ ? std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m) : 0.0;
         planned_for_.reset();
-        if (dist <= c_.stop_distance_m + 0.1) {
+        if (dist <= c_.stop_distance_m + 0.02) {
           phase_ = SeekPhase::arrived;
         } else {
           phase_ = SeekPhase::bearing_only;  // steer on if no plan fits the short way left

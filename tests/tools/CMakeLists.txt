@@ -93,6 +93,10 @@ if(TARGET argonaut)
   add_test(NAME seek_fast COMMAND $<TARGET_FILE:argonaut> seek --fast --quiet
            --csv ${CMAKE_CURRENT_BINARY_DIR}/seek.csv --svg ${CMAKE_CURRENT_BINARY_DIR}/seek.svg)
   set_tests_properties(seek_fast PROPERTIES LABELS integration TIMEOUT 120)
+  # homing on the audio path, a few fixed scenes (issue 14; the full run: tools/bench-homing.sh)
+  add_test(NAME seek_homing COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/seek_homing_test.sh
+           $<TARGET_FILE:argonaut> 1002 1008 1011)
+  set_tests_properties(seek_homing PROPERTIES LABELS integration TIMEOUT 180)
   # the SVGs those two wrote are well-formed XML
   set_tests_properties(demo_end_to_end PROPERTIES FIXTURES_SETUP demo_out)
   set_tests_properties(seek_fast PROPERTIES FIXTURES_SETUP seek_out)
