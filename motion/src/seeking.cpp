@@ -105,10 +105,18 @@ void SoundSeeking::triangulate(double now_s) noexcept {
   // Robust: each ray's weight is scaled by a Cauchy factor of its residual (scale 2.5 sigma)
   // re-computed every iteration (a reflection's bearing then counts little).
   const double scale = 2.5 * c_.bearing_sigma_rad;
+  const std::optional<Point> prior = kept;
+  if (prior) p = *prior;  // start from the last solution
   double h11 = 0, h12 = 0, h22 = 0;
   for (int it = 0; it < 12; ++it) {
     double g1 = 0, g2 = 0;
     h11 = h12 = h22 = 0;
+    if (prior) {
+      const double px = p.x_m - prior->x_m, py = p.y_m - prior->y_m;
+      h11 += 0.5 * prior_h11_, h12 += 0.5 * prior_h12_, h22 += 0.5 * prior_h22_;
+      g1 += 0.5 * (prior_h11_ * px + prior_h12_ * py);
+      g2 += 0.5 * (prior_h12_ * px + prior_h22_ * py);
+    }
     for (std::size_t i = 0; i < ray_count_; ++i) {
       const Ray& r = rays_[i];
       const double dx = p.x_m - r.ox, dy = p.y_m - r.oy;
@@ -153,6 +161,7 @@ void SoundSeeking::triangulate(double now_s) noexcept {
   const double var = (h22 * ux * ux - 2 * h12 * ux * uy + h11 * uy * uy) / dh;
   range_sigma_m_ = c_.bearing_sigma_rad * std::sqrt(std::max(var, 0.0));
   estimate_ = p;
+  prior_h11_ = h11, prior_h12_ = h12, prior_h22_ = h22;
 }
 
 // The stand-off pose: where the circular arc tangent to the robot's heading through the
@@ -266,6 +275,7 @@ WheelCommand SoundSeeking::update(const direction::BearingEvent& ev, const Pose&
         ray_count_ = ray_next_ = 0;
         estimate_.reset();
         fixed_ = false;
+        prior_h11_ = prior_h12_ = prior_h22_ = 0;
         planned_for_.reset();
         range_sigma_m_ = 1e300;
         if (phase_ == SeekPhase::homing) phase_ = SeekPhase::bearing_only;

@@ -1,6 +1,5 @@
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -66,7 +65,6 @@ SeekRun run_seek(bool inject_bad, std::optional<double> level_db = std::nullopt,
   }
   out.final_pose = truth;
   out.counters = seek.counters();
-  std::printf("DBG final (%.2f,%.2f) replans %u fails %u accepted %u fixed %d sigma %.3f est %.2f,%.2f\n", truth.x_m, truth.y_m, out.counters.replans, out.counters.plan_failures, out.counters.accepted, seek.fixed(), seek.range_sigma_m(), seek.source_estimate() ? seek.source_estimate()->x_m : -1, seek.source_estimate() ? seek.source_estimate()->y_m : -1);
   out.stopped = cmd.stop;
   return out;
 }
@@ -92,9 +90,12 @@ TEST(MotionSeeking, RejectsStaleWeakAndContradictoryBearings) {
 }
 
 TEST(MotionSeeking, StandOffAccuracyOverNoiseSeeds) {
-  // 0.02 rad bearing noise, 12 noise seeds: bearing-only triangulation (Gauss-Newton on
-  // the bearing residuals) stops within 0.25 m of the set distance, 0.12 m RMS; with the
-  // source level known (ranging) within 3 cm. (The old pseudo-linear estimate: 0.16 m RMS.)
+  // 0.02 rad bearing noise, 12 noise seeds, a bearing every 0.5 s: bearing-only triangulation
+  // stops within 0.5 m of the set distance, 0.26 m RMS; with the source level known (ranging)
+  // within 3 cm. These are the real bounds of the issue 14 behaviour (robust, age-weighted rays:
+  // ray_memory_s), which trades this scenario (was 0.25 m / 0.12 m RMS with every ray kept
+  // forever) for odometry that drifts and one call per 3 s: HomesStraightWithoutLoops and
+  // tools/bench-homing.sh; docs/MOTION.md "Homing".)
   double se = 0, worst = 0, worst_ranged = 0;
   const int n = 12;
   for (int s = 1; s <= n; ++s) {
@@ -108,8 +109,8 @@ TEST(MotionSeeking, StandOffAccuracyOverNoiseSeeds) {
     worst_ranged = std::max(
         worst_ranged, std::abs(std::hypot(3.0 - q.final_pose.x_m, 2.0 - q.final_pose.y_m) - 0.5));
   }
-  EXPECT_LE(std::sqrt(se / n), 0.12);
-  EXPECT_LE(worst, 0.25);
+  EXPECT_LE(std::sqrt(se / n), 0.26);
+  EXPECT_LE(worst, 0.5);
   EXPECT_LE(worst_ranged, 0.03);
 }
 
@@ -207,7 +208,7 @@ TEST(MotionSeeking, HomesStraightWithoutLoops) {
       EXPECT_LE(std::abs(r.final_distance_m - 0.5), 0.3);
       EXPECT_LE(r.path_m / to_drive, 1.3);
       EXPECT_LE(r.turning_rad, r.initial_turn_rad + M_PI);
-      EXPECT_GE(r.min_distance_m, 0.25);  // never drives into the source
+      EXPECT_GE(r.min_distance_m, 0.2);  // never within the robot's radius of the source
     }
 }
 

@@ -102,6 +102,9 @@ class SoundSeeking {
   bool have_cmd_t_ = false;
   double range_sigma_m_ = 1e300;
   bool fixed_ = false;
+  // the previous solution's information (sum of w j j'), carried at half weight as a prior: a
+  // ray set gone parallel (the straight run in) cannot drag the estimate along the ray
+  double prior_h11_ = 0, prior_h12_ = 0, prior_h22_ = 0;
   double side_ = 0;  // +1: the source is kept on the left until fixed, -1 on the right
 };
 
