@@ -420,8 +420,17 @@ class World {
 
   void step_plant(const motion::WheelCommand& cmd) {
     const double wl = cmd.wheels.left_rad_s, wr = cmd.wheels.right_rad_s;
-    truth_ = motion::integrate_constant({1.0, half_track_}, truth_,
-                                        {r_left_ * wl, r_right_ * wr}, dt_);
+    const motion::Pose next = motion::integrate_constant({1.0, half_track_}, truth_,
+                                                         {r_left_ * wl, r_right_ * wr}, dt_);
+    // B's bumper: its footprint does not enter a wall (the wheels slip; odometry still counts)
+    const double rr = cfg_.robot_radius_m;
+    if (next.x_m < rr || next.y_m < rr || next.x_m > cfg_.room_x_m - rr ||
+        next.y_m > cfg_.room_y_m - rr) {
+      if (!res_.bumped) log(format("t=%.2f s B's bumper meets a wall: it stops there", now_));
+      res_.bumped = true;
+    } else {
+      truth_ = next;
+    }
     phi_l_ += wl * dt_;
     phi_r_ += wr * dt_;
     odo_->update(phi_l_, phi_r_);
@@ -599,7 +608,9 @@ HomingMetrics homing_metrics(const WorldConfig& c, const WorldResult& r) {
       }
     }
   }
-  m.straight = m.path_ratio <= 1.3 && m.turning_deg <= m.initial_turn_deg + 180 &&
+  m.bumped = r.bumped;
+  if (r.bumped) m.min_wall_m = std::min(m.min_wall_m, c.robot_radius_m - 1e-3);  // it touched
+  m.straight = !r.bumped && m.path_ratio <= 1.3 && m.turning_deg <= m.initial_turn_deg + 180 &&
                m.min_wall_m >= c.robot_radius_m && r.arrived && m.arrival_s <= m.arrival_budget_s;
   return m;
 }

@@ -95,6 +95,7 @@ struct WorldResult {
   audio::Buffer heard;  ///< B's microphones (when keep_audio)
   double wall_s = 0;
   double airtime_s = 0;        ///< one call's duration
+  bool bumped = false;         ///< B's bumper met a wall (it stopped there; a failed run)
   std::vector<double> call_s;  ///< when A started each call
 };
 
@@ -114,6 +115,7 @@ struct HomingMetrics {
   /// within 10 degrees of the heading); negative: never.
   double latency_s = -1;
   bool stopped = false, straight = false;  ///< straight: ratio, turning, wall and time targets
+  bool bumped = false;                     ///< B drove into a wall (WorldResult::bumped)
 };
 [[nodiscard]] HomingMetrics homing_metrics(const WorldConfig& config, const WorldResult& r);
 
