@@ -292,9 +292,9 @@ WheelCommand SoundSeeking::update(const direction::BearingEvent& ev, const Pose&
       ++counters_.accepted;
       if (side_ == 0) {
         // Keep the source on the side it was heard, unless it is nearly ahead: then on the
-        // other side, so that the first turn is toward it either way.
+        // other side, so that the first turn is toward it (by 0.15 rad or more) either way.
         const double b = ev.azimuth_robot_rad;
-        side_ = (b >= 0) == (std::abs(b) >= c_.approach_offset_rad) ? 1.0 : -1.0;
+        side_ = (b >= 0) == (std::abs(b) >= c_.approach_offset_rad + 0.15) ? 1.0 : -1.0;
       }
       triangulate(now_s);
       if (phase_ == SeekPhase::waiting) phase_ = SeekPhase::bearing_only;
