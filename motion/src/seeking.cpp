@@ -204,8 +204,8 @@ void SoundSeeking::replan(const Pose& pose, double now_s) noexcept {
   }
   // Aim one range sd short of the stand-off while the fix is loose: the next call refines it
   // before the robot gets there, and an error in range never drives it into the source.
-  const double radius =
-      std::min(c_.stop_distance_m + std::min(range_sigma_m_, 0.5), 0.5 * (dist + c_.stop_distance_m));
+  const double radius = std::min(c_.stop_distance_m + std::min(range_sigma_m_, 0.5),
+                                 0.5 * (dist + c_.stop_distance_m));
   const Pose goal = stand_off_goal(pose, std::max(radius, c_.stop_distance_m));
   try {
     SolverOptions opt;
@@ -283,8 +283,12 @@ WheelCommand SoundSeeking::update(const direction::BearingEvent& ev, const Pose&
       contradictions_ = 0;
       double range = -1;
       if (c_.source_level_db) range = std::pow(10.0, (*c_.source_level_db - ev.level_db) / 20.0);
-      rays_[ray_next_] = {odo_at_event.x_m, odo_at_event.y_m, world,
-                          std::max(0.05, static_cast<double>(ev.confidence)), range, t_ev};
+      rays_[ray_next_] = {odo_at_event.x_m,
+                          odo_at_event.y_m,
+                          world,
+                          std::max(0.05, static_cast<double>(ev.confidence)),
+                          range,
+                          t_ev};
       ray_next_ = (ray_next_ + 1) % kRays;
       ray_count_ = std::min(ray_count_ + 1, kRays);
       last_bearing_world_ = world;
@@ -351,7 +355,7 @@ WheelCommand SoundSeeking::steer(const Pose& pose, double now_s) noexcept {
   if (fixed_)  // straight in, braking at 0.3 m/s^2 to the stand-off (step() stops it 2 cm out)
     v = std::min(v, std::max(0.03, std::sqrt(2 * 0.3 * std::max(0.0, dist - c_.stop_distance_m))));
   else if (dist - c_.stop_distance_m < 0.5)  // a loose estimate says near: slow, the next call
-    v *= 0.5;                                 // fixes it
+    v *= 0.5;                                // fixes it
   return slew(inverse_kinematics(c_.geometry, {v, omega}), now_s);
 }
 

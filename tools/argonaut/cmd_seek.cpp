@@ -72,16 +72,8 @@ int run_seek(const SeekOptions& o) {
         "arrival %.2f budget %.2f latency_ms %.1f stopped %d straight %d\n",
         static_cast<unsigned long long>(o.world.seed), o.world.room_x_m, o.world.room_y_m,
         o.world.room_z_m, o.world.rt60_s, o.world.snr_db, m.start_distance_m, m.final_error_m,
-        m.path_ratio, m.turning_deg, m.initial_turn_deg, m.min_wall_m, m.min_caller_m,
-        m.arrival_s, m.arrival_budget_s, m.latency_s * 1000, m.stopped ? 1 : 0,
-        m.straight ? 1 : 0);
-    if (std::getenv("ARGONAUT_SEEK_DEBUG"))
-      std::printf("plan failures %u, A at (%.2f, %.2f)\n", r.plan_failures, o.world.caller_x_m,
-                  o.world.caller_y_m);
-    if (std::getenv("ARGONAUT_SEEK_DEBUG"))
-      for (const BearingRecord& b : r.bearing_log)
-        std::printf("bearing: t %.2f az_err %.1f range %.2f level_range %.2f\n", b.event_s,
-                    b.azimuth_robot_deg - b.true_deg, b.true_range_m, b.level_range_m);
+        m.path_ratio, m.turning_deg, m.initial_turn_deg, m.min_wall_m, m.min_caller_m, m.arrival_s,
+        m.arrival_budget_s, m.latency_s * 1000, m.stopped ? 1 : 0, m.straight ? 1 : 0);
   }
   std::printf("seek %s: %d bearing(s), %u re-plan(s), %.2f m from the source after %.1f s%s\n",
               r.arrived ? "arrived" : "FAILED", r.bearings, r.replans, r.final_distance_m, r.time_s,
