@@ -62,7 +62,8 @@ for bad in "--max-time 1e9" "--max-time nan" "--max-time -1" "--max-time inf" "-
            "--noise-deg -1" "--noise-deg nan" "--rt60 nan" "--rt60 -1" "--start 1" \
            "--start 1,2,3,4" "--start 1,1,nan" "--start 1,1,1e9" "--start nan,1" "--start 0,0" \
            "--start 1,x" "--source 4,3,1" "--source 4" "--source 100,3" "--source inf,3" \
-           "--seed -1"; do
+           "--seed -1" "--scene -1" "--scene x" "--scene 1.5" "--room 1,2" "--room 0.5,3,3" \
+           "--room 60,3,3" "--room nan,3,3" "--scene 1 --source 9.9,1"; do
   # shellcheck disable=SC2086
   expect 2 "$A" seek --fast --quiet $bad
   [ -s "$work/err" ] || fail "seek $bad: no message"

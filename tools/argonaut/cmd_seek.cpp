@@ -110,7 +110,8 @@ const Registrar registrar{Command{
              "--scene", [o](std::uint64_t n) { o->world = homing_scene(n); },
              "Issue 14's random homing scene N (room, RT60, SNR, caller, start, seed); other "
              "options override it")
-          ->type_name("N");
+          ->type_name("N")
+          ->check(CLI::NonNegativeNumber);
       cmd->add_option_function<std::string>(
              "--room",
              [o](const std::string& s) {
