@@ -1,5 +1,10 @@
 #include <fcntl.h>
 #include <linux/serial.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/socket.h>
 #include <sys/ioctl.h>
 #include <termios.h>
 #include <unistd.h>
@@ -228,7 +233,11 @@ StreamLink::StreamLink(boost::asio::io_context& io, std::string name, const Seri
       sd_(io),
       reconnect_timer_(io),
       writer_(io, config.tx_queue_bytes, config.pace_baud, config.clock) {
-  if (config_.path.empty()) throw std::invalid_argument("StreamLink: empty device path");
+  if (config_.path.empty() && !config_.tcp)
+    throw std::invalid_argument("StreamLink: empty device path");
+  if (config_.tcp && config_.tcp->port == 0)
+    throw std::invalid_argument("StreamLink: TCP port 0");
+  backoff_ = config_.reconnect_period;
   if (config_.tx_queue_bytes < 2 * kMaxFrameBytes)
     throw std::invalid_argument("StreamLink: tx_queue_bytes must be >= 2 * kMaxFrameBytes");
   writer_.attach(&sd_);
@@ -278,10 +287,96 @@ void StreamLink::stop() {
   writer_.clear();
   boost::system::error_code ignored;
   if (sd_.is_open()) sd_.close(ignored);
+  close_tcp();
   up_ = false;
 }
 
+void StreamLink::close_tcp() noexcept {
+  if (listen_fd_ >= 0) ::close(listen_fd_);
+  if (connecting_fd_ >= 0) ::close(connecting_fd_);
+  listen_fd_ = connecting_fd_ = -1;
+}
+
+bool StreamLink::try_tcp() {
+  const TcpEndpoint& t = *config_.tcp;
+  auto fail = [this](int e) {
+    last_error_ = std::error_code(e, std::generic_category());
+    return false;
+  };
+  auto adopt = [this](int fd) {
+    const int one = 1;
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+    sd_.assign(fd);
+    return true;
+  };
+  if (t.listen) {
+    if (listen_fd_ < 0) {
+      addrinfo hints{};
+      hints.ai_family = AF_UNSPEC;
+      hints.ai_socktype = SOCK_STREAM;
+      hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+      addrinfo* res = nullptr;
+      const std::string port = std::to_string(t.port);
+      if (::getaddrinfo(t.host.c_str(), port.c_str(), &hints, &res) != 0 || !res)
+        return fail(EADDRNOTAVAIL);
+      const int s =
+          ::socket(res->ai_family, res->ai_socktype | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+      const int one = 1;
+      if (s >= 0) ::setsockopt(s, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+      const bool ok = s >= 0 && ::bind(s, res->ai_addr, res->ai_addrlen) == 0 && ::listen(s, 4) == 0;
+      const int e = errno;
+      ::freeaddrinfo(res);
+      if (!ok) {
+        if (s >= 0) ::close(s);
+        return fail(e);
+      }
+      listen_fd_ = s;
+    }
+    const int c = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
+    if (c < 0) return fail(errno == EAGAIN || errno == EWOULDBLOCK ? ENOTCONN : errno);
+    return adopt(c);
+  }
+  if (connecting_fd_ >= 0) {
+    pollfd p{connecting_fd_, POLLOUT, 0};
+    if (::poll(&p, 1, 0) == 0) return fail(EINPROGRESS);
+    int err = 0;
+    socklen_t len = sizeof err;
+    ::getsockopt(connecting_fd_, SOL_SOCKET, SO_ERROR, &err, &len);
+    const int fd = connecting_fd_;
+    connecting_fd_ = -1;
+    if (err == 0) return adopt(fd);
+    ::close(fd);
+    return fail(err);
+  }
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_NUMERICSERV;
+  addrinfo* res = nullptr;
+  const std::string port = std::to_string(t.port);
+  if (::getaddrinfo(t.host.c_str(), port.c_str(), &hints, &res) != 0 || !res)
+    return fail(EADDRNOTAVAIL);
+  const int s = ::socket(res->ai_family, res->ai_socktype | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  if (s < 0) {
+    const int e = errno;
+    ::freeaddrinfo(res);
+    return fail(e);
+  }
+  const int rc = ::connect(s, res->ai_addr, res->ai_addrlen);
+  const int e = errno;
+  ::freeaddrinfo(res);
+  if (rc == 0) return adopt(s);
+  if (e == EINPROGRESS) {
+    connecting_fd_ = s;
+    return fail(EINPROGRESS);
+  }
+  ::close(s);
+  return fail(e);
+}
+
 bool StreamLink::try_open() {
+  if (config_.tcp) return try_tcp();
   std::error_code ec;
   const int fd = detail::open_serial(config_.path, config_.baud, config_.rs485, rs485_mode_, ec);
   if (fd < 0) {
@@ -294,6 +389,7 @@ bool StreamLink::try_open() {
 
 void StreamLink::go_up() {
   up_ = true;
+  backoff_ = config_.reconnect_period;
   if (ever_up_) ++counters_.reconnects;
   ever_up_ = true;
   acc_len_ = 0;
@@ -309,6 +405,8 @@ void StreamLink::go_down(const boost::system::error_code& ec) {
   if (!up_) return;
   up_ = false;
   last_error_ = std::error_code(ec.value(), std::generic_category());
+  if (ec == boost::asio::error::eof)
+    last_error_ = make_error_code(errc::eof);  // the peer closed (generic 2 would read ENOENT)
   ++counters_.disconnects;
   if (acc_len_ > 0) ++counters_.cut_frames;
   acc_len_ = 0;
@@ -317,11 +415,15 @@ void StreamLink::go_down(const boost::system::error_code& ec) {
   boost::system::error_code ignored;
   sd_.close(ignored);
   notify_state(LinkState::down);
-  if (running_ && !config_.path.empty()) schedule_reconnect();
+  if (running_ && (!config_.path.empty() || config_.tcp)) schedule_reconnect();
 }
 
 void StreamLink::schedule_reconnect() {
-  reconnect_timer_.expires_after(config_.reconnect_period);
+  // A TCP connect backs off (a peer that is down is not hammered); a listener and a device path
+  // poll at the base period (an accept or an open is cheap and local).
+  reconnect_timer_.expires_after(backoff_);
+  if (config_.tcp && !config_.tcp->listen)
+    backoff_ = std::min(backoff_ * 2, std::max(config_.reconnect_max, config_.reconnect_period));
   reconnect_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (ec || !running_) return;
     if (try_open())

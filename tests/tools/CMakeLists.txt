@@ -155,6 +155,11 @@ if(TARGET argonaut)
   add_test(NAME cli_robot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_test.sh
            $<TARGET_FILE:argonaut> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli_robot PROPERTIES LABELS integration TIMEOUT 180)
+  # `argonaut bus send / echo / nodes / --monitor --json` over loopback TCP links (connect,
+  # listen, reconnect), config errors, and `bus send --estop` into a running robot (about 20 s).
+  add_test(NAME cli_bus COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bus_cli_test.sh
+           $<TARGET_FILE:argonaut> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_bus PROPERTIES LABELS cli TIMEOUT 120)
 endif()
 if(TARGET argonaut)
   # `argonaut robot --extsim -` stepped by the example simulator (tools/examples/extsim_client.py),

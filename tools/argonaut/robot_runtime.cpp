@@ -141,59 +141,6 @@ audio::Buffer render_simulated(const RobotConfig& c) {
   return tl;
 }
 
-/// A connected TCP socket for a `tcp` bus: connects (retrying for 10 s while the peer starts)
-/// or, with "listen", accepts one peer (waiting up to 60 s). Returns the descriptor.
-int tcp_connect(const BusConfig& b) {
-  addrinfo hints{};
-  hints.ai_family = AF_UNSPEC;
-  hints.ai_socktype = SOCK_STREAM;
-  if (b.listen) hints.ai_flags = AI_PASSIVE;
-  addrinfo* res = nullptr;
-  const std::string port = std::to_string(b.port);
-  if (const int rc = ::getaddrinfo(b.host.c_str(), port.c_str(), &hints, &res); rc != 0)
-    throw InputError("bus '" + b.name + "': " + b.host + ": " + ::gai_strerror(rc));
-  struct Free {
-    addrinfo* p;
-    ~Free() { ::freeaddrinfo(p); }
-  } free_res{res};
-  const auto deadline = SteadyClock::now() + std::chrono::seconds(b.listen ? 60 : 10);
-  if (b.listen) {
-    const int s = ::socket(res->ai_family, res->ai_socktype | SOCK_CLOEXEC, res->ai_protocol);
-    if (s < 0) throw InputError("bus '" + b.name + "': socket: " + std::strerror(errno));
-    const int one = 1;
-    ::setsockopt(s, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-    if (::bind(s, res->ai_addr, res->ai_addrlen) != 0 || ::listen(s, 1) != 0) {
-      const std::string why = std::strerror(errno);
-      ::close(s);
-      throw InputError("bus '" + b.name + "': cannot listen on " + b.host + ":" + port + ": " +
-                       why);
-    }
-    while (SteadyClock::now() < deadline && !stop_requested()) {
-      pollfd p{s, POLLIN, 0};
-      if (::poll(&p, 1, 100) > 0) {
-        const int c = ::accept4(s, nullptr, nullptr, SOCK_CLOEXEC);
-        if (c >= 0) {
-          ::close(s);
-          return c;
-        }
-      }
-    }
-    ::close(s);
-    throw InputError("bus '" + b.name + "': no peer connected to " + b.host + ":" + port);
-  }
-  while (!stop_requested()) {
-    for (addrinfo* a = res; a; a = a->ai_next) {
-      const int s = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
-      if (s < 0) continue;
-      if (::connect(s, a->ai_addr, a->ai_addrlen) == 0) return s;
-      ::close(s);
-    }
-    if (SteadyClock::now() >= deadline) break;
-    ::usleep(100'000);
-  }
-  throw InputError("bus '" + b.name + "': cannot connect to " + b.host + ":" + port);
-}
-
 /// The links of the buses one process attaches, in attach order per bus.
 class Links {
  public:
@@ -225,8 +172,15 @@ class Links {
       return *owned_.back();
     }
     if (b.kind == BusKind::tcp) {
-      auto l = std::make_unique<sn::StreamLink>(io_, name, tcp_connect(b));
+      // Connects (backing off up to 1 s between attempts) or listens and accepts one peer at a
+      // time; a peer that goes away is reconnected, so either process may start first or
+      // restart (sensornet's restart detection resynchronises the sequence numbers).
+      sn::SerialConfig sc;
+      sc.tcp = sn::TcpEndpoint{b.host, b.port, b.listen};
+      sc.reconnect_period = std::chrono::milliseconds(20);
+      auto l = std::make_unique<sn::StreamLink>(io_, name, sc);
       streams_.push_back(l.get());
+      tcp_.push_back({l.get(), &b});
       owned_.push_back(std::move(l));
       return *owned_.back();
     }
@@ -241,8 +195,22 @@ class Links {
     owned_.push_back(std::make_unique<sn::CanLink>(io_, name, *media_.back(), cc));
     return *owned_.back();
   }
+  /// Starts every link, then waits for the TCP ones as a blocking connect did (a connecting
+  /// side up to 10 s while its peer starts, a listening side up to 60 s for its peer), so the
+  /// first frames are not published into a link that is still coming up.
+  /// @throws InputError naming the bus and the reason when one does not come up.
   void start() {
     for (sn::StreamLink* s : streams_) s->start();
+    for (const auto& [l, b] : tcp_) {
+      const auto deadline = SteadyClock::now() + std::chrono::seconds(b->listen ? 60 : 10);
+      while (l->state() != sn::LinkState::up && SteadyClock::now() < deadline &&
+             !stop_requested())
+        io_.run_for(std::chrono::milliseconds(10));
+      if (l->state() != sn::LinkState::up && !stop_requested())
+        throw InputError("bus '" + b->name + "': " +
+                         (b->listen ? "no peer connected to " : "cannot connect to ") + b->host +
+                         ":" + std::to_string(b->port) + " (" + l->last_error().message() + ")");
+    }
   }
   void stop() {
     for (sn::StreamLink* s : streams_) s->stop();
@@ -259,6 +227,7 @@ class Links {
   std::vector<std::unique_ptr<sn::CanMedia>> media_;
   std::vector<std::unique_ptr<sn::Link>> owned_;
   std::vector<sn::StreamLink*> streams_;
+  std::vector<std::pair<sn::StreamLink*, const BusConfig*>> tcp_;
   std::map<std::string, std::pair<sn::Link*, sn::Link*>> loop_;
 };
 

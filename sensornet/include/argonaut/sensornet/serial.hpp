@@ -25,14 +25,25 @@ namespace argonaut::sensornet {
 /// What the port said about the kernel's RS-485 mode (TIOCSRS485: RTS drives the transceiver).
 enum class Rs485Mode : std::uint8_t { not_requested, kernel, unsupported };
 
+/// A TCP endpoint for a StreamLink: connect to host:port, or listen there and accept one peer at
+/// a time (the next one after the current peer goes away).
+struct TcpEndpoint {
+  std::string host = "127.0.0.1";  ///< numeric address or name (resolved at each attempt)
+  std::uint16_t port = 0;          ///< 1..65535
+  bool listen = false;
+};
+
 struct SerialConfig {
-  std::string path;             ///< device or pty path; empty when adopting an fd
+  std::string path;             ///< device or pty path; empty when adopting an fd or for tcp
+  std::optional<TcpEndpoint> tcp;  ///< set: a TCP link (path ignored) that connects or listens
   std::uint32_t baud = 115200;  ///< termios speed (ignored by ptys); 0 leaves the speed alone
   std::uint32_t pace_baud =
       0;               ///< emulate this line rate on writes (8N1: baud/10 bytes/s); 0 = unpaced
   bool rs485 = false;  ///< request the kernel's RS-485 mode (TIOCSRS485)
   std::size_t tx_queue_bytes = 64 * 1024;
   std::chrono::milliseconds reconnect_period{5};  ///< retry period while the path is gone
+  /// TCP connect: the retry period doubles after each failed attempt up to this (back-off).
+  std::chrono::milliseconds reconnect_max{1000};
   const TimeSource* clock = nullptr;  ///< paces the writes; must outlive the link; nullptr = steady
 };
 
@@ -122,10 +133,14 @@ class PacedWriter {
 /// COBS-encoded and terminated by 0x00; the receiver resynchronises at the next 0x00, checks the
 /// CRC and counts every bad frame. On a read or write error the link goes down at once
 /// (on_state(down)), discards the partial frame (counted in cut_frames) and the TX queue
-/// (tx_dropped), then retries opening `path` every reconnect_period.
+/// (tx_dropped), then retries opening `path` every reconnect_period. With `config.tcp` it
+/// connects (non-blocking; retries back off from reconnect_period to reconnect_max) or listens
+/// and accepts one peer at a time; a peer that closes takes the link down and the next
+/// connection (or accepted peer) brings it up again. last_error() says why the link is down.
 class StreamLink final : public Link {
  public:
-  /// Opens `config.path` at start(). @throws std::invalid_argument if the path is empty.
+  /// Opens `config.path` (or the TCP endpoint) at start(). @throws std::invalid_argument if the
+  /// path is empty and no TCP endpoint is given, or the TCP port is 0.
   StreamLink(boost::asio::io_context& io, std::string name, const SerialConfig& config);
   /// Adopts an open descriptor (pty master/slave, connected socket); no reconnect.
   StreamLink(boost::asio::io_context& io, std::string name, int fd,
@@ -146,6 +161,8 @@ class StreamLink final : public Link {
 
  private:
   bool try_open();
+  bool try_tcp();
+  void close_tcp() noexcept;
   void go_up();
   void go_down(const boost::system::error_code& ec);
   void read();
@@ -157,6 +174,9 @@ class StreamLink final : public Link {
   boost::asio::steady_timer reconnect_timer_;
   detail::PacedWriter writer_;
   int adopted_fd_ = -1;
+  int listen_fd_ = -1;      // tcp listen: the listening socket
+  int connecting_fd_ = -1;  // tcp connect: a non-blocking connect in flight
+  std::chrono::milliseconds backoff_{0};
   bool up_ = false, running_ = false, ever_up_ = false;
   std::error_code last_error_;
   Rs485Mode rs485_mode_ = Rs485Mode::not_requested;

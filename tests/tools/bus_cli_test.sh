@@ -1,0 +1,206 @@
+#!/usr/bin/env bash
+# `argonaut bus send / echo / nodes / --monitor --json` end to end over loopback TCP links
+# (issue 11, "The CLI that users expect"):
+#  1. TCP links: a listening node and a connecting node find each other whichever starts first
+#     (the connecting side backs off and retries); a link that is down says why.
+#  2. send -> echo: text and hex payloads arrive as JSON lines (source, subject, payload_hex,
+#     payload_text); two sends in a row from the same address are both delivered (each send is a
+#     new boot: restart detection); --reliable --to is acknowledged; to nobody it exits 1.
+#  3. nodes: the peer is listed alive with the link it was heard on.
+#  4. --monitor --json: one counters object a second, filters, the reason of a down link.
+#  5. Bad configs (tcp keys) exit 2 naming the key; bad options exit 2.
+#  6. --estop / --reset from `bus send` stop and release a running `argonaut robot` (TCP bus).
+# Usage: bus_cli_test.sh ARGONAUT SOURCE_DIR
+set -euo pipefail
+bin=$1
+src=$2
+tmp=$(mktemp -d)
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+  rm -rf "$tmp"
+}
+trap cleanup EXIT
+fail() { echo "bus_cli_test: FAIL: $*"; exit 1; }
+free_port() { python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
+wait_for() {  # file pattern (a loaded machine: up to 30 s)
+  for _ in $(seq 300); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.1; done
+  fail "timed out waiting for '$2' in $1: $(cat "$1" 2>/dev/null)"
+}
+expect_rc() {  # rc message-part command...
+  local want=$1 part=$2
+  shift 2
+  set +e
+  out=$("$@" 2>&1)
+  rc=$?
+  set -e
+  [ "$rc" -eq "$want" ] || fail "expected exit $want from [$*], got $rc: $out"
+  [[ "$out" == *"$part"* ]] || fail "expected '$part' from [$*], got: $out"
+}
+
+port=$(free_port)
+cat > "$tmp/a.json" <<EOF
+{"role": "node", "address": "2", "links": [{"tcp": "127.0.0.1:$port", "mode": "listen"}]}
+EOF
+cat > "$tmp/b.json" <<EOF
+{"role": "node", "address": "3",
+ "links": [{"tcp": "127.0.0.1:$port", "mode": "connect", "reconnect_max_ms": 50}]}
+EOF
+
+# --- 1 + 4. a connecting node with nobody listening: down, and why --------------------------
+"$bin" bus -c "$tmp/b.json" --monitor --json --duration 1.5 > "$tmp/down.jsonl" ||
+  fail "monitor exit $?"
+python3 - "$tmp/down.jsonl" <<'PY' || fail "monitor of a down link: $(cat "$tmp/down.jsonl")"
+import json, sys
+objs = [json.loads(l) for l in open(sys.argv[1])]
+c = [o for o in objs if "links" in o]
+assert c, objs
+l = c[-1]["links"][0]
+assert l["state"] == "down" and l["reason"] == "Connection refused", l
+for k in ("frames_tx", "crc_errors", "version_errors", "tx_dropped", "disconnects", "reconnects"):
+    assert k in l, k
+for k in ("published", "delivered", "duplicates", "restarts", "sources_full", "stale_acks"):
+    assert k in c[-1]["node"], k
+PY
+
+# --- 2. send -> echo ----------------------------------------------------------------------
+"$bin" bus echo -c "$tmp/b.json" --json --count 4 --duration 30 > "$tmp/echo.jsonl" &
+epid=$!
+pids+=($epid)
+sleep 0.3  # echo starts first: its connects are refused and back off until a sender listens
+"$bin" bus send -c "$tmp/a.json" --subject 0x0100 --payload hello > "$tmp/send1.txt" ||
+  fail "send 1: $(cat "$tmp/send1.txt")"
+grep -q "sent message subject 256 (5 bytes) from 2" "$tmp/send1.txt" || fail "send 1 said: $(cat "$tmp/send1.txt")"
+"$bin" bus send -c "$tmp/a.json" --subject 0x0100 --payload hello > /dev/null || fail "send 2 (same text)"
+"$bin" bus send -c "$tmp/a.json" --subject 7 --hex 00ff10 --json > "$tmp/send3.json" || fail "send 3"
+grep -q '"sent":true' "$tmp/send3.json" || fail "send 3 said: $(cat "$tmp/send3.json")"
+"$bin" bus send -c "$tmp/a.json" --subject 9 --payload acked --to 3 --reliable > "$tmp/send4.txt" ||
+  fail "reliable send: $(cat "$tmp/send4.txt")"
+grep -q "acknowledged" "$tmp/send4.txt" || fail "reliable send not acknowledged: $(cat "$tmp/send4.txt")"
+wait "$epid" || fail "echo exit $?"
+python3 - "$tmp/echo.jsonl" <<'PY' || fail "echo output: $(cat "$tmp/echo.jsonl")"
+import json, sys
+ev = [json.loads(l) for l in open(sys.argv[1])]
+assert len(ev) == 4, ev
+assert [e["subject"] for e in ev] == [256, 256, 7, 9], ev
+assert all(e["source"] == "2" for e in ev), ev
+assert ev[0]["payload_text"] == "hello" and ev[0]["payload_hex"] == "68656c6c6f", ev[0]
+assert ev[1]["payload_text"] == "hello", ev[1]  # a second send of the same text: not a duplicate
+assert ev[2]["payload_hex"] == "00ff10" and "payload_text" not in ev[2], ev[2]
+assert ev[3]["payload_text"] == "acked", ev[3]
+assert all(isinstance(e["time"], float) and e["link"] == "link0" for e in ev), ev
+PY
+# --subject filter: only subject 5 is printed
+"$bin" bus echo -c "$tmp/b.json" --subject 5 --count 1 --duration 30 > "$tmp/echo5.txt" &
+epid=$!
+pids+=($epid)
+sleep 0.3
+"$bin" bus send -c "$tmp/a.json" --subject 4 --payload four > /dev/null || fail "send subject 4"
+"$bin" bus send -c "$tmp/a.json" --subject 5 --payload five > /dev/null || fail "send subject 5"
+wait "$epid" || fail "echo --subject exit $?"
+[ "$(cat "$tmp/echo5.txt")" = "2 subject 5 seq 0: five" ] || fail "echo --subject 5 printed: $(cat "$tmp/echo5.txt")"
+# reliable to an address nobody has: exit 1 (the link is up, no ack comes)
+"$bin" bus echo -c "$tmp/b.json" --duration 6 > /dev/null &
+epid=$!
+pids+=($epid)
+expect_rc 1 "did not acknowledge" "$bin" bus send -c "$tmp/a.json" --subject 9 --payload x --to 9 --reliable
+# no peer at all: exit 1 with the reason
+expect_rc 1 "no link came up" "$bin" bus send -c "$tmp/b.json" --subject 9 --payload x --wait 0.3
+kill "$epid" 2>/dev/null || true
+
+# --- 3. nodes ------------------------------------------------------------------------------
+"$bin" bus -c "$tmp/a.json" --duration 8 > /dev/null &
+apid=$!
+pids+=($apid)
+"$bin" bus nodes -c "$tmp/b.json" --wait 1.5 --json > "$tmp/nodes.json" || fail "nodes exit $?"
+python3 - "$tmp/nodes.json" <<'PY' || fail "nodes: $(cat "$tmp/nodes.json")"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["self"]["address"] == "3", j
+assert j["links"][0]["state"] == "up", j
+p = [x for x in j["peers"] if x["address"] == "2"]
+assert p and p[0]["alive"] and p[0]["via"] == "link0" and p[0]["heartbeats"] >= 3, j
+assert p[0]["boot_id"] > 0, p
+PY
+"$bin" bus nodes -c "$tmp/b.json" --wait 0.5 > "$tmp/nodes.txt" || fail "nodes (text) exit $?"
+grep -q "^peer 2 alive via link0" "$tmp/nodes.txt" || fail "nodes text: $(cat "$tmp/nodes.txt")"
+# --monitor --json --source filter: frames from 2 only (heartbeats are frames of kind 3)
+"$bin" bus -c "$tmp/b.json" --monitor --json --source 2 --duration 1.2 > "$tmp/mon.jsonl" || fail "monitor"
+python3 - "$tmp/mon.jsonl" <<'PY' || fail "monitor --source: $(head -c 2000 "$tmp/mon.jsonl")"
+import json, sys
+objs = [json.loads(l) for l in open(sys.argv[1])]
+frames = [o for o in objs if "kind" in o]
+assert frames and all(o["source"] == "2" for o in frames), objs[:5]
+assert any("links" in o and o["links"][0]["state"] == "up" for o in objs), objs[-1]
+PY
+kill "$apid" 2>/dev/null || true
+wait "$apid" 2>/dev/null || true
+
+# --- 5. config and option errors ------------------------------------------------------------
+cfg() { echo "$1" > "$tmp/bad.json"; }
+cfg '{"role": "node", "address": "2", "links": [{"tcp": "localhost"}]}'
+expect_rc 2 'links[0].tcp: must be "host:port"' "$bin" bus -c "$tmp/bad.json"
+cfg '{"role": "node", "address": "2", "links": [{"tcp": "127.0.0.1:70000"}]}'
+expect_rc 2 'links[0].tcp: must be "host:port" with port 1..65535' "$bin" bus -c "$tmp/bad.json"
+cfg '{"role": "node", "address": "2", "links": [{"tcp": "127.0.0.1:7000", "mode": "accept"}]}'
+expect_rc 2 'links[0].mode: must be "connect" or "listen"' "$bin" bus -c "$tmp/bad.json"
+cfg '{"role": "node", "address": "2", "links": [{"tcp": "127.0.0.1:7000", "baud": 9600}]}'
+expect_rc 2 'links[0].baud' "$bin" bus -c "$tmp/bad.json"
+cfg '{"role": "node", "address": "2", "links": [{"tcp": "127.0.0.1:7000", "path": "/dev/null"}]}'
+expect_rc 2 'exactly one of "path"' "$bin" bus -c "$tmp/bad.json"
+cfg '{"role": "node", "address": "2", "links": [{"tcp": "127.0.0.1:7000", "reconnect_max_ms": 0}]}'
+expect_rc 2 'links[0].reconnect_max_ms: must be an integer in 1..60000' "$bin" bus -c "$tmp/bad.json"
+expect_rc 2 "--subject is required" "$bin" bus send -c "$tmp/a.json" --payload x
+expect_rc 2 "--reliable needs --to" "$bin" bus send -c "$tmp/a.json" --subject 1 --payload x --reliable
+expect_rc 2 "not 0..65535" "$bin" bus send -c "$tmp/a.json" --subject 65536 --payload x
+expect_rc 2 "hex digits" "$bin" bus send -c "$tmp/a.json" --subject 1 --hex abc
+expect_rc 2 "excludes" "$bin" bus send -c "$tmp/a.json" --estop --reset
+expect_rc 2 "go with --monitor" "$bin" bus -c "$tmp/a.json" --json
+expect_rc 2 "--config is required" "$bin" bus
+cfg '{"role": "bridge", "a": "/dev/null", "b": "/dev/null"}'
+expect_rc 2 "need a node config" "$bin" bus echo -c "$tmp/bad.json"
+
+# --- 6. e-stop from `bus send` into a running robot (motion node listens on TCP) -------------
+rport=$(free_port)
+python3 - "$src/tools/examples/robot-motion.json" "$tmp/robot.json" "$rport" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))
+c["buses"] = [{"name": "link", "kind": "tcp", "host": "127.0.0.1", "port": int(sys.argv[3]), "listen": True}]
+c["nodes"].pop("central", None)
+json.dump(c, open(sys.argv[2], "w"))
+PY
+cat > "$tmp/op.json" <<EOF
+{"role": "node", "address": "7",
+ "links": [{"tcp": "127.0.0.1:$rport", "mode": "connect", "reconnect_max_ms": 50}]}
+EOF
+"$bin" robot -c "$tmp/robot.json" --json --no-stdin --seconds 12 > "$tmp/robot.jsonl" 2>&1 &
+rpid=$!
+pids+=($rpid)
+# the robot's listener waits for its first peer before it runs: the first send connects it
+"$bin" bus send -c "$tmp/op.json" --estop --wait 20 > "$tmp/estop.txt" || fail "send --estop: $(cat "$tmp/estop.txt")"
+grep -q "sent e-stop subject 769" "$tmp/estop.txt" || fail "send --estop said: $(cat "$tmp/estop.txt")"
+# the first send may land before the motion node has started (its listener waits for a first
+# peer before the nodes start): send again until the robot reports it
+for _ in $(seq 20); do
+  grep -q '"event":"estop"' "$tmp/robot.jsonl" && break
+  sleep 0.3
+  "$bin" bus send -c "$tmp/op.json" --estop > /dev/null || fail "--estop again"
+done
+wait_for "$tmp/robot.jsonl" '"event":"estop"'
+sleep 0.3
+"$bin" bus send -c "$tmp/op.json" --reset > /dev/null || fail "send --reset"
+wait_for "$tmp/robot.jsonl" '"event":"reset"'
+kill -TERM "$rpid"
+wait "$rpid" || fail "robot exit $?: $(tail -5 "$tmp/robot.jsonl")"
+python3 - "$tmp/robot.jsonl" <<'PY' || fail "robot e-stop events: $(grep -E 'estop|reset' "$tmp/robot.jsonl")"
+import json, sys
+ev = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{")]
+kinds = [(e.get("event"), e.get("reason")) for e in ev]
+i = kinds.index(("estop", "operator"))
+assert ev[i]["source"] == "7", ev[i]
+assert ("stop", "estop") in kinds[i:], kinds
+j = kinds.index(("reset", "operator"))
+assert j > i, kinds
+PY
+echo "bus_cli_test: ok"
