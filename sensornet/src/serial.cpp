@@ -303,6 +303,8 @@ bool StreamLink::try_tcp() {
     last_error_ = std::error_code(e, std::generic_category());
     return false;
   };
+  // While an attempt is in flight the reason of the last finished one stays (refused, ...).
+  auto in_progress = [this, &fail] { return last_error_ ? false : fail(EINPROGRESS); };
   auto adopt = [this](int fd) {
     const int one = 1;
     ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
@@ -339,7 +341,7 @@ bool StreamLink::try_tcp() {
   }
   if (connecting_fd_ >= 0) {
     pollfd p{connecting_fd_, POLLOUT, 0};
-    if (::poll(&p, 1, 0) == 0) return fail(EINPROGRESS);
+    if (::poll(&p, 1, 0) == 0) return in_progress();
     int err = 0;
     socklen_t len = sizeof err;
     ::getsockopt(connecting_fd_, SOL_SOCKET, SO_ERROR, &err, &len);
@@ -369,7 +371,7 @@ bool StreamLink::try_tcp() {
   if (rc == 0) return adopt(s);
   if (e == EINPROGRESS) {
     connecting_fd_ = s;
-    return fail(EINPROGRESS);
+    return in_progress();
   }
   ::close(s);
   return fail(e);
