@@ -260,7 +260,8 @@ def shell_form(example):
     """The example as it runs here: a player is replaced by a file; `argonaut bus` without a
     --duration gets a bounded one."""
     cmd = re.sub(r"\|\s*aplay\s*$", "> played.wav", example)
-    if re.match(r"argonaut bus\b", cmd) and "--duration" not in cmd:
+    if (re.match(r"argonaut bus\b(?! (send|nodes)\b)", cmd) and "--duration" not in cmd and
+            "--help" not in cmd):
         cmd += " --duration 2"
     return cmd
 

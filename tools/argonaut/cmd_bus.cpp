@@ -39,12 +39,24 @@ const char* kHelp =
     "Fault bridge between two pty masters' peers:  {\"role\": \"bridge\", \"a\": \"/tmp/a\", "
     "\"b\": \"/tmp/b\",\n"
     "   \"faults\": {\"drop\": 0.01, \"bit_error_rate\": 1e-3, \"seed\": 1}}\n"
+    "Node 3 joining node 2 over TCP (node 2: \"mode\": \"listen\"; the connecting side retries\n"
+    "with back-off, either may start first or restart):\n"
+    "  {\"role\": \"node\", \"address\": \"3\", \"links\": [{\"tcp\": \"127.0.0.1:7000\", "
+    "\"mode\": \"connect\"}]}\n"
     "  argonaut bus --config node.json --monitor --duration 10\n"
+    "  argonaut bus send -c node.json --subject 0x0100 --payload hello\n"
+    "  argonaut bus echo -c node.json --json --duration 1\n"
+    "  argonaut bus nodes -c node.json --wait 0.5\n"
+    "  argonaut bus send -c node.json --estop\n"
+    "(`argonaut bus send --help` etc. for each.) --monitor --json prints one JSON object of every\n"
+    "counter a second and one per frame (filters: --subject, --source); a link that is down\n"
+    "carries its \"reason\".\n"
     "Every key is checked (unknown keys, types and ranges are errors: exit 2, with the key's "
     "path).\nKeys: role (node|hub|bridge), address (node, hub), telemetry_port (node, 0..65535), "
-    "links[]\n(path: must exist; baud: 0 or a standard rate; pace_baud: 0..10000000; rs485; hub: "
-    "uplink or\nchild 1..254), a and b (bridge paths), faults (drop, corrupt, truncate, duplicate, "
-    "garbage,\nbit_error_rate: 0..1; seed: 0..4294967295).";
+    "links[]\n(exactly one of path: must exist, or tcp: \"host:port\" with mode connect|listen "
+    "and\nreconnect_max_ms 1..60000; serial only: baud: 0 or a standard rate; pace_baud: "
+    "0..10000000; rs485;\nhub: uplink or child 1..254), a and b (bridge paths), faults (drop, "
+    "corrupt, truncate,\nduplicate, garbage, bit_error_rate: 0..1; seed: 0..4294967295).";
 
 constexpr std::size_t kMaxConfigBytes = 1 << 20;  // a bus config is a few hundred bytes
 
