@@ -105,18 +105,26 @@ struct TelemetryServer::Client {
   Client(boost::asio::io_context& io, int fd) : link(io, "telemetry", fd) {}
   StreamLink link;
   std::vector<std::uint16_t> subjects;
-  bool subscribed = false, all = false, dead = false;
+  bool subscribed = false, all = false, dead = false, authed = false;
 };
 
 TelemetryServer::TelemetryServer(boost::asio::io_context& io, const std::string& bind_address,
                                  std::uint16_t port, std::size_t max_clients)
-    : io_(io), acceptor_(io), max_clients_(max_clients) {
+    : TelemetryServer(io, bind_address, port, TelemetryOptions{max_clients, ""}) {}
+
+TelemetryServer::TelemetryServer(boost::asio::io_context& io, const std::string& bind_address,
+                                 std::uint16_t port, const TelemetryOptions& options)
+    : io_(io), acceptor_(io), max_clients_(options.max_clients), token_(options.token) {
   boost::system::error_code ec;
   const auto addr = boost::asio::ip::make_address(bind_address, ec);
   if (ec) throw std::invalid_argument("telemetry: bad bind address '" + bind_address + "'");
-  if (!addr.is_loopback())
+  if (!addr.is_loopback() && token_.empty())
     throw std::invalid_argument("telemetry: bind address " + bind_address +
-                                " is not a loopback address (only 127.0.0.0/8 or ::1 are allowed)");
+                                " is not a loopback address: a token is required (only "
+                                "127.0.0.0/8 or ::1 may go without)");
+  if (token_.size() > kMaxPayloadBytes)
+    throw std::invalid_argument("telemetry: the token is longer than " +
+                                std::to_string(kMaxPayloadBytes) + " bytes");
   const boost::asio::ip::tcp::endpoint ep(addr, port);
   acceptor_.open(ep.protocol(), ec);
   if (!ec) acceptor_.set_option(boost::asio::ip::tcp::acceptor::reuse_address(true), ec);
@@ -184,8 +192,29 @@ void TelemetryServer::accept() {
             ++counters_.disconnects;
           }
         });
+        raw->authed = token_.empty();
         raw->link.on_frame([this, raw](std::span<const std::byte> f) {
           FrameView v;
+          if (raw->dead) return;  // the rest of a read after the client was refused
+          if (!raw->authed) {
+            // The first frame must be the token; anything else closes the client. The compare
+            // looks at every byte whatever the first mismatch (no timing hint of a prefix).
+            bool ok = !decode_frame(f, v) && v.header.kind == Kind::data &&
+                      v.header.subject == kSubjectTelemetryAuth &&
+                      v.payload.size() == token_.size();
+            unsigned diff = 0;
+            for (std::size_t i = 0; ok && i < token_.size(); ++i)
+              diff |= std::to_integer<unsigned>(v.payload[i]) ^
+                      static_cast<unsigned char>(token_[i]);
+            if (!ok || diff != 0) {
+              ++counters_.auth_failed;
+              raw->dead = true;
+              raw->link.stop();
+              return;
+            }
+            raw->authed = true;
+            return;
+          }
           if (decode_frame(f, v) || v.header.kind != Kind::subscribe || v.payload.size() % 2 != 0 ||
               v.payload.size() > 128) {
             ++counters_.bad_requests;
@@ -239,7 +268,8 @@ void TelemetryServer::publish(Address src, std::uint16_t subject,
 }
 
 TelemetryClient::TelemetryClient(boost::asio::io_context& io, std::uint16_t port,
-                                 std::vector<std::uint16_t> subjects, Handler h)
+                                 std::vector<std::uint16_t> subjects, Handler h,
+                                 const std::string& token)
     : handler_(std::move(h)) {
   boost::asio::ip::tcp::socket s(io);
   boost::system::error_code ec;
@@ -261,6 +291,17 @@ TelemetryClient::TelemetryClient(boost::asio::io_context& io, std::uint16_t port
     if (handler_) handler_(d, v.payload);
   });
   link_->start();
+  if (!token.empty()) {
+    FrameHeader ah;
+    ah.kind = Kind::data;
+    ah.subject = kSubjectTelemetryAuth;
+    std::array<std::byte, kMaxFrameBytes> af{};
+    const std::size_t an = encode_frame(
+        ah, std::span<const std::byte>(reinterpret_cast<const std::byte*>(token.data()), token.size()),
+        af);
+    if (an == 0) throw std::invalid_argument("telemetry: the token is too long");
+    (void)link_->push({af.data(), an});
+  }
   std::vector<std::byte> p;
   for (const std::uint16_t sub : subjects) {
     p.push_back(static_cast<std::byte>(sub & 0xFF));

@@ -211,6 +211,45 @@ TEST(Telemetry, NonLoopbackOrMalformedAddressIsRefused) {
   EXPECT_THROW(TelemetryServer(io, "127.0.0.1", s.port()), std::system_error);
 }
 
+// Remote telemetry (issue 11): a server that requires a token serves a client that sends it
+// first, and refuses and counts one that sends a wrong token or none; a non-loopback bind
+// without a token is refused at construction. Loopback only here (the token path is the same).
+TEST(Telemetry, TokenRequiredRefusesAndCountsWrongTokens) {
+  boost::asio::io_context io;
+  TelemetryOptions o;
+  o.token = "s3cret-token";
+  TelemetryServer server(io, "127.0.0.1", 0, o);
+  std::vector<std::uint16_t> good, wrong, none;
+  TelemetryClient g(
+      io, server.port(), {}, [&](const Delivery& d, std::span<const std::byte>) {
+        good.push_back(d.subject);
+      },
+      "s3cret-token");
+  TelemetryClient w(
+      io, server.port(), {}, [&](const Delivery& d, std::span<const std::byte>) {
+        wrong.push_back(d.subject);
+      },
+      "s3cret-tokeN");
+  TelemetryClient n(io, server.port(), {}, [&](const Delivery& d, std::span<const std::byte>) {
+    none.push_back(d.subject);
+  });
+  ASSERT_TRUE(run_until(io, [&] {
+    const auto c = server.counters();
+    return c.subscriptions == 1 && c.auth_failed == 2;
+  }));
+  EXPECT_EQ(server.clients(), 1u);
+  const std::byte x{1};
+  server.publish(A("1"), 5, {&x, 1});
+  ASSERT_TRUE(run_until(io, [&] { return good.size() == 1; }));
+  io.run_for(20ms);
+  EXPECT_TRUE(wrong.empty());
+  EXPECT_TRUE(none.empty());
+  EXPECT_EQ(server.counters().forwarded, 1u);
+  EXPECT_EQ(server.counters().auth_failed, 2u);
+  TelemetryOptions no_token;
+  EXPECT_THROW(TelemetryServer(io, "0.0.0.0", 0, no_token), std::invalid_argument);
+}
+
 // Before: the hub cut broadcast copies under a flood and nothing counted them. Every copy a
 // port refuses is counted (HubCounters::broadcast_dropped and the port's cut_frames).
 TEST(Star, FloodDropsOfBroadcastCopiesAreCounted) {

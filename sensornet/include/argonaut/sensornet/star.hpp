@@ -78,6 +78,19 @@ struct TelemetryCounters {
   /// clients' streams (kept when the client goes away).
   std::uint64_t garbage_frames = 0;
   std::uint64_t too_large = 0;  ///< publish() payloads larger than a frame: not sent, counted
+  std::uint64_t auth_failed = 0;  ///< token required: a client whose first frame was not the token
+};
+
+/// The telemetry client's first frame when the server requires a token: a data frame on this
+/// subject whose payload is the token (docs/SENSORNET.md "Telemetry").
+inline constexpr std::uint16_t kSubjectTelemetryAuth = 0xFFFF;
+
+struct TelemetryOptions {
+  std::size_t max_clients = 8;
+  /// Non-empty: every client must send it first (kSubjectTelemetryAuth); a client that sends
+  /// anything else is counted (auth_failed) and closed. Required when the bind address is not a
+  /// loopback address.
+  std::string token;
 };
 
 class TelemetryServer {
@@ -87,6 +100,9 @@ class TelemetryServer {
   /// std::system_error when the port is taken.
   TelemetryServer(boost::asio::io_context& io, const std::string& bind_address, std::uint16_t port,
                   std::size_t max_clients = 8);
+  /// Binds any address; a non-loopback one needs `options.token` (else std::invalid_argument).
+  TelemetryServer(boost::asio::io_context& io, const std::string& bind_address, std::uint16_t port,
+                  const TelemetryOptions& options);
   ~TelemetryServer();
   /// Forwards everything `node` receives to subscribed clients.
   void attach(Node& node);
@@ -105,6 +121,7 @@ class TelemetryServer {
   boost::asio::io_context& io_;
   boost::asio::ip::tcp::acceptor acceptor_;
   std::size_t max_clients_;
+  std::string token_;
   std::uint16_t port_ = 0;
   std::vector<std::unique_ptr<Client>> clients_;
   TelemetryCounters counters_;
@@ -116,10 +133,11 @@ class TelemetryServer {
 class TelemetryClient {
  public:
   using Handler = std::function<void(const Delivery&, std::span<const std::byte> payload)>;
-  /// Connects to 127.0.0.1:`port` and subscribes to `subjects` (empty = all).
+  /// Connects to 127.0.0.1:`port`, sends `token` first when it is not empty, and subscribes to
+  /// `subjects` (empty = all).
   /// @throws std::system_error when the connection fails.
   TelemetryClient(boost::asio::io_context& io, std::uint16_t port,
-                  std::vector<std::uint16_t> subjects, Handler h);
+                  std::vector<std::uint16_t> subjects, Handler h, const std::string& token = "");
   ~TelemetryClient();
   [[nodiscard]] LinkState state() const noexcept { return link_->state(); }
   [[nodiscard]] const LinkCounters& counters() const noexcept { return link_->counters(); }
