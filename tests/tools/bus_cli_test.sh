@@ -8,7 +8,8 @@
 #     new boot: restart detection); --reliable --to is acknowledged; to nobody it exits 1.
 #  3. nodes: the peer is listed alive with the link it was heard on.
 #  4. --monitor --json: one counters object a second, filters, the reason of a down link.
-#  5. Bad configs (tcp keys) exit 2 naming the key; bad options exit 2.
+#  5. Bad configs (tcp and telemetry keys) exit 2 naming the key; bad options exit 2; a token
+#     required on loopback runs.
 #  6. --estop / --reset from `bus send` stop and release a running `argonaut robot` (TCP bus).
 # Usage: bus_cli_test.sh ARGONAUT SOURCE_DIR
 set -euo pipefail
@@ -158,6 +159,24 @@ expect_rc 2 "hex digits" "$bin" bus send -c "$tmp/a.json" --subject 1 --hex abc
 expect_rc 2 "excludes" "$bin" bus send -c "$tmp/a.json" --estop --reset
 expect_rc 2 "go with --monitor" "$bin" bus -c "$tmp/a.json" --json
 expect_rc 2 "--config is required" "$bin" bus
+cfg '{"role": "node", "address": "2", "telemetry_port": 0, "telemetry_bind": "0.0.0.0", "links": []}'
+expect_rc 2 'telemetry_token: is required when telemetry_bind is not a loopback address' "$bin" bus -c "$tmp/bad.json"
+cfg '{"role": "node", "address": "2", "telemetry_port": 0, "telemetry_require_token": true, "links": []}'
+expect_rc 2 'telemetry_token: is required' "$bin" bus -c "$tmp/bad.json"
+cfg '{"role": "node", "address": "2", "telemetry_port": 0, "telemetry_token": "short", "links": []}'
+expect_rc 2 'telemetry_token: must be at least 16 characters' "$bin" bus -c "$tmp/bad.json"
+cfg '{"role": "node", "address": "2", "telemetry_port": 0, "telemetry_bind": "localhost", "links": []}'
+expect_rc 2 'telemetry_bind: ' "$bin" bus -c "$tmp/bad.json"
+cfg '{"role": "node", "address": "2", "telemetry_token": "0123456789abcdef", "links": []}'
+expect_rc 2 'telemetry_port: is required with' "$bin" bus -c "$tmp/bad.json"
+# a token required on loopback (the remote path, tested on 127.0.0.1): the server says so and
+# counts auth_failed (clients with a wrong token or none: Telemetry.TokenRequired... in
+# sensornet_star_test)
+cfg '{"role": "node", "address": "2", "telemetry_port": 0, "telemetry_require_token": true,
+      "telemetry_token": "0123456789abcdef", "links": []}'
+"$bin" bus -c "$tmp/bad.json" --monitor --duration 1.2 > "$tmp/tele.txt" || fail "token telemetry exit $?"
+grep -q "^telemetry on 127.0.0.1:[0-9]* (token required)" "$tmp/tele.txt" || fail "telemetry: $(cat "$tmp/tele.txt")"
+grep -q "auth_failed 0" "$tmp/tele.txt" || fail "no auth_failed counter: $(cat "$tmp/tele.txt")"
 cfg '{"role": "bridge", "a": "/dev/null", "b": "/dev/null"}'
 expect_rc 2 "need a node config" "$bin" bus echo -c "$tmp/bad.json"
 

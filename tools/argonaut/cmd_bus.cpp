@@ -17,6 +17,7 @@
 
 #include <argonaut/motion/wire.hpp>
 #include <argonaut/sensornet.hpp>
+#include <boost/asio/ip/address.hpp>
 #include <boost/asio/signal_set.hpp>
 
 #include "command.hpp"
@@ -53,7 +54,9 @@ const char* kHelp =
     "carries its \"reason\".\n"
     "Every key is checked (unknown keys, types and ranges are errors: exit 2, with the key's "
     "path).\nKeys: role (node|hub|bridge), address (node, hub), telemetry_port (node, 0..65535), "
-    "links[]\n(exactly one of path: must exist, or tcp: \"host:port\" with mode connect|listen "
+    "telemetry_bind\n(a numeric address, default 127.0.0.1; any other than loopback needs "
+    "telemetry_token), telemetry_token\n(16..256 characters: clients send it first), "
+    "telemetry_require_token (a token even on loopback), links[]\n(exactly one of path: must exist, or tcp: \"host:port\" with mode connect|listen "
     "and\nreconnect_max_ms 1..60000; serial only: baud: 0 or a standard rate; pace_baud: "
     "0..10000000; rs485;\nhub: uplink or child 1..254), a and b (bridge paths), faults (drop, "
     "corrupt, truncate,\nduplicate, garbage, bit_error_rate: 0..1; seed: 0..4294967295).";
@@ -71,6 +74,8 @@ struct BusSpec {
   std::string role;
   sn::Address address{};
   std::optional<std::uint16_t> telemetry_port;
+  std::string telemetry_bind = "127.0.0.1";
+  std::string telemetry_token;  // empty: none (loopback only)
   std::vector<LinkSpec> links;
   std::string a, b;  // bridge
   sn::FaultConfig faults;
@@ -183,6 +188,26 @@ BusSpec parse_bus_config(const std::string& text, const std::string& file) {
       top.fail_at("address", "a hub's address must leave a level for its children (<= 3 levels)");
     if (!hub && top.has("telemetry_port"))
       spec.telemetry_port = static_cast<std::uint16_t>(top.integer("telemetry_port", 0, 0, 65535));
+    if (!hub) {
+      const std::string bind = top.string("telemetry_bind", false, 64);
+      if (!bind.empty()) {
+        boost::system::error_code ec;
+        const auto a = boost::asio::ip::make_address(bind, ec);
+        if (ec)
+          top.fail_at("telemetry_bind", "'" + bind + "' is not a numeric IPv4 or IPv6 address");
+        spec.telemetry_bind = bind;
+        if (!a.is_loopback() && !top.has("telemetry_token"))
+          top.fail_at("telemetry_token",
+                      "is required when telemetry_bind is not a loopback address (" + bind + ")");
+      }
+      const bool require = top.boolean("telemetry_require_token", false);
+      spec.telemetry_token = top.string("telemetry_token", require, 256);
+      if (!spec.telemetry_token.empty() && spec.telemetry_token.size() < 16)
+        top.fail_at("telemetry_token", "must be at least 16 characters (a guessable token is no "
+                                       "protection)");
+      if ((top.has("telemetry_bind") || top.has("telemetry_token")) && !spec.telemetry_port)
+        top.fail_at("telemetry_port", "is required with telemetry_bind or telemetry_token");
+    }
     const auto& links = top.array("links");
     std::set<int> children;
     for (std::size_t i = 0; i < links.size(); ++i) {
@@ -373,9 +398,14 @@ int run(const BusSpec& spec, const BusAction& act) {
     node = std::make_unique<sn::Node>(io, nc);
     for (auto& l : links) node->add_link(*l);
     if (spec.telemetry_port && act.kind == K::run) {
-      telemetry = std::make_unique<sn::TelemetryServer>(io, "127.0.0.1", *spec.telemetry_port);
+      sn::TelemetryOptions to;
+      to.token = spec.telemetry_token;
+      telemetry =
+          std::make_unique<sn::TelemetryServer>(io, spec.telemetry_bind, *spec.telemetry_port, to);
       telemetry->attach(*node);
-      if (!act.json) std::printf("telemetry on 127.0.0.1:%u\n", telemetry->port());
+      if (!act.json)
+        std::printf("telemetry on %s:%u%s\n", spec.telemetry_bind.c_str(), telemetry->port(),
+                    spec.telemetry_token.empty() ? "" : " (token required)");
     }
     node->on_frame([&](sn::Link& l, const sn::FrameView& f) {
       if (f.header.src == node->address()) return;
@@ -596,7 +626,8 @@ int run(const BusSpec& spec, const BusAction& act) {
                             {"dropped", c.dropped},
                             {"bad_requests", c.bad_requests},
                             {"garbage_frames", c.garbage_frames},
-                            {"too_large", c.too_large}};
+                            {"too_large", c.too_large},
+                            {"auth_failed", c.auth_failed}};
         }
         if (bridge) {
           const auto& c = bridge->counters();
@@ -623,9 +654,10 @@ int run(const BusSpec& spec, const BusAction& act) {
         const auto c = telemetry->counters();
         std::printf(
             "  telemetry clients %zu accepted %llu rejected %llu disconnects %llu forwarded %llu "
-            "dropped %llu bad_requests %llu garbage %llu too_large %llu\n",
+            "dropped %llu bad_requests %llu garbage %llu too_large %llu auth_failed %llu\n",
             telemetry->clients(), u(c.accepted), u(c.rejected), u(c.disconnects), u(c.forwarded),
-            u(c.dropped), u(c.bad_requests), u(c.garbage_frames), u(c.too_large));
+            u(c.dropped), u(c.bad_requests), u(c.garbage_frames), u(c.too_large),
+            u(c.auth_failed));
       }
       if (bridge) {
         const auto& c = bridge->counters();
