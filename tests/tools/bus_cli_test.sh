@@ -180,6 +180,46 @@ grep -q "auth_failed 0" "$tmp/tele.txt" || fail "no auth_failed counter: $(cat "
 cfg '{"role": "bridge", "a": "/dev/null", "b": "/dev/null"}'
 expect_rc 2 "need a node config" "$bin" bus echo -c "$tmp/bad.json"
 
+# --- 7. RS-485 master polling over a socat pty pair: the master's broadcast reaches the polled
+# station, and the station's reliable send (it may talk only when polled) is acknowledged
+command -v socat >/dev/null || fail "socat is required (tools/install-deps.sh)"
+socat pty,raw,echo=0,link="$tmp/p0" pty,raw,echo=0,link="$tmp/p1" &
+pids+=($!)
+for _ in $(seq 100); do [ -e "$tmp/p0" ] && [ -e "$tmp/p1" ] && break; sleep 0.05; done
+cat > "$tmp/m485.json" <<EOF
+{"role": "node", "address": "2",
+ "links": [{"path": "$tmp/p0", "rs485_poll": {"master": true, "stations": ["3"]}}]}
+EOF
+cat > "$tmp/s485.json" <<EOF
+{"role": "node", "address": "3", "links": [{"path": "$tmp/p1", "rs485_poll": {}}]}
+EOF
+"$bin" bus echo -c "$tmp/s485.json" --json --count 1 --duration 30 > "$tmp/e485.jsonl" &
+epid=$!
+pids+=($epid)
+sleep 0.3
+"$bin" bus send -c "$tmp/m485.json" --subject 12 --payload polled > /dev/null || fail "rs485 master send"
+wait "$epid" || fail "rs485 echo exit $?"
+grep -q '"payload_text":"polled"' "$tmp/e485.jsonl" || fail "rs485: $(cat "$tmp/e485.jsonl")"
+"$bin" bus echo -c "$tmp/m485.json" --json --count 1 --duration 30 > "$tmp/e485m.jsonl" &
+epid=$!
+pids+=($epid)
+sleep 0.3
+"$bin" bus send -c "$tmp/s485.json" --subject 13 --payload answer --to 2 --reliable > "$tmp/s485.txt" ||
+  fail "rs485 station send: $(cat "$tmp/s485.txt")"
+wait "$epid" || fail "rs485 master echo exit $?"
+grep '"source":"3"' "$tmp/e485m.jsonl" | grep -q '"payload_text":"answer"' || fail "rs485 station: $(cat "$tmp/e485m.jsonl")"
+cat > "$tmp/bad.json" <<EOF
+{"role": "node", "address": "2", "links": [{"path": "$tmp/p0", "rs485_poll": {"master": true}}]}
+EOF
+expect_rc 2 'links[0].rs485_poll.stations: a master needs' "$bin" bus -c "$tmp/bad.json"
+cat > "$tmp/bad.json" <<EOF
+{"role": "node", "address": "2",
+ "links": [{"path": "$tmp/p0", "rs485_poll": {"master": true, "stations": ["2"]}}]}
+EOF
+expect_rc 2 'links[0].rs485_poll.stations[0]: must be another' "$bin" bus -c "$tmp/bad.json"
+cfg '{"role": "node", "address": "2", "links": [{"can": "nosuchcan0"}]}'
+expect_rc 1 'link0: ' "$bin" bus -c "$tmp/bad.json" --duration 0.5
+
 # --- 6. e-stop from `bus send` into a running robot (motion node listens on TCP) -------------
 rport=$(free_port)
 python3 - "$src/tools/examples/robot-motion.json" "$tmp/robot.json" "$rport" <<'PY'

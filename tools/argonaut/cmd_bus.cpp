@@ -65,6 +65,8 @@ constexpr std::size_t kMaxConfigBytes = 1 << 20;  // a bus config is a few hundr
 
 struct LinkSpec {
   sn::SerialConfig serial;
+  std::string can;                                 // a SocketCAN interface (instead of serial)
+  std::optional<sn::Rs485Link::Config> rs485_poll;  // half-duplex multi-drop with master polling
   bool uplink = false;
   int child = 0;  // hub: 1..254, 0 = none
 };
@@ -136,11 +138,17 @@ sn::TcpEndpoint tcp_endpoint(StrictObject& l) {
   return t;
 }
 
-LinkSpec link_spec(StrictObject l, bool hub) {
+LinkSpec link_spec(StrictObject l, bool hub, sn::Address self) {
   LinkSpec spec;
-  if (l.has("tcp") == l.has("path"))
-    l.fail("a link needs exactly one of \"path\" (serial, pty) or \"tcp\" (\"host:port\")");
-  if (l.has("tcp")) {
+  if (int{l.has("tcp")} + int{l.has("path")} + int{l.has("can")} != 1)
+    l.fail("a link needs exactly one of \"path\" (serial, pty), \"tcp\" (\"host:port\") or "
+           "\"can\" (a SocketCAN interface)");
+  if (l.has("can")) {
+    if (hub) l.fail_at(l.at("can"), "CAN links are for nodes (a hub's ports are byte streams)");
+    spec.can = l.string("can", true, 15);  // IFNAMSIZ - 1
+    if (self.leaf() == 0 || self.leaf() == 255)
+      l.fail_at(l.at("can"), "a CAN node needs an address whose last level is 1..254");
+  } else if (l.has("tcp")) {
     spec.serial.tcp = tcp_endpoint(l);
     const long long ms = l.integer("reconnect_max_ms", 1000, 1, 60'000);
     spec.serial.reconnect_max = std::chrono::milliseconds(ms);
@@ -157,6 +165,33 @@ LinkSpec link_spec(StrictObject l, bool hub) {
     spec.serial.baud = static_cast<std::uint32_t>(baud);
     spec.serial.pace_baud = static_cast<std::uint32_t>(l.integer("pace_baud", 0, 0, 10'000'000));
     spec.serial.rs485 = l.boolean("rs485", false);
+    if (l.has("rs485_poll")) {
+      if (hub) l.fail_at(l.at("rs485_poll"), "RS-485 polling is for nodes");
+      StrictObject p = l.object("rs485_poll");
+      sn::Rs485Link::Config rc;
+      rc.self = self;
+      rc.master = p.boolean("master", false);
+      if (p.has("stations")) {
+        if (!rc.master) p.fail_at(p.at("stations"), "only the master polls stations");
+        const auto& st = p.array("stations");
+        for (std::size_t i = 0; i < st.size(); ++i) {
+          const std::string key = "stations[" + std::to_string(i) + "]";
+          const auto a = st[i].is_string() ? sn::Address::parse(st[i].get<std::string>())
+                                           : std::nullopt;
+          if (!a || a->is_broadcast() || *a == self)
+            p.fail_at(p.at(key), "must be another station's address (\"3\", \"1.4\")");
+          rc.poll_list.push_back(*a);
+        }
+      }
+      if (rc.master && rc.poll_list.empty())
+        p.fail_at(p.at("stations"), "a master needs a non-empty list of stations to poll");
+      rc.poll_timeout =
+          std::chrono::microseconds(1000 * p.integer("poll_timeout_ms", 20, 1, 10'000));
+      rc.max_frames_per_poll =
+          static_cast<std::size_t>(p.integer("max_frames_per_poll", 8, 1, 64));
+      p.done();
+      spec.rs485_poll = rc;
+    }
   }
   if (hub) {
     spec.uplink = l.boolean("uplink", false);
@@ -212,7 +247,8 @@ BusSpec parse_bus_config(const std::string& text, const std::string& file) {
     std::set<int> children;
     for (std::size_t i = 0; i < links.size(); ++i) {
       spec.links.push_back(
-          link_spec(StrictObject(links[i], "links[" + std::to_string(i) + "]", file), hub));
+          link_spec(StrictObject(links[i], "links[" + std::to_string(i) + "]", file), hub,
+                    spec.address));
       const int c = spec.links.back().child;
       if (c && !children.insert(c).second)
         top.fail_at("links[" + std::to_string(i) + "].child",
@@ -379,16 +415,41 @@ int run(const BusSpec& spec, const BusAction& act) {
   using K = BusAction::Kind;
   const bool monitor = act.monitor;
   boost::asio::io_context io;
-  std::vector<std::unique_ptr<sn::StreamLink>> links;
+  std::vector<std::unique_ptr<sn::StreamLink>> streams;  // byte media (started and stopped)
+  std::vector<std::unique_ptr<sn::Rs485Link>> rs485;
+  std::vector<std::unique_ptr<sn::CanMedia>> can_media;
+  std::vector<std::unique_ptr<sn::CanLink>> can_links;
+  std::vector<sn::Link*> links;  // what the node or hub attaches, in config order
   std::unique_ptr<sn::Node> node;
   std::unique_ptr<sn::Hub> hub;
   std::unique_ptr<sn::TelemetryServer> telemetry;
   std::unique_ptr<sn::LineSim> bridge;
   std::map<std::string, PeerSeen> peers;
   long long echoed = 0;
-  for (std::size_t i = 0; i < spec.links.size(); ++i)
-    links.push_back(
-        std::make_unique<sn::StreamLink>(io, "link" + std::to_string(i), spec.links[i].serial));
+  for (std::size_t i = 0; i < spec.links.size(); ++i) {
+    const LinkSpec& ls = spec.links[i];
+    const std::string name = "link" + std::to_string(i);
+    if (!ls.can.empty()) {
+      try {
+        can_media.push_back(std::make_unique<sn::SocketCanMedia>(io, ls.can));
+      } catch (const std::exception& e) {
+        throw InputError(name + ": " + e.what());
+      }
+      sn::CanLink::Config cc;
+      cc.node = spec.address.leaf();
+      can_links.push_back(std::make_unique<sn::CanLink>(io, name, *can_media.back(), cc));
+      links.push_back(can_links.back().get());
+      continue;
+    }
+    streams.push_back(std::make_unique<sn::StreamLink>(
+        io, ls.rs485_poll ? name + "-line" : name, ls.serial));
+    if (ls.rs485_poll) {
+      rs485.push_back(std::make_unique<sn::Rs485Link>(io, name, *streams.back(), *ls.rs485_poll));
+      links.push_back(rs485.back().get());
+    } else {
+      links.push_back(streams.back().get());
+    }
+  }
   auto filtered = [&](std::uint16_t subject, sn::Address src) {
     return (act.subject && *act.subject != subject) || (act.source && !(*act.source == src));
   };
@@ -507,10 +568,12 @@ int run(const BusSpec& spec, const BusAction& act) {
     bridge = std::make_unique<sn::LineSim>(io, fds, spec.faults);
     bridge->start();
   }
-  for (auto& l : links) l->start();
+  for (auto& l : streams) l->start();
+  for (auto& l : rs485) l->start();
   auto stop_all = [&] {
     if (node) node->stop();
-    for (auto& l : links) l->stop();
+    for (auto& l : rs485) l->stop();
+    for (auto& l : streams) l->stop();
     io.run_for(std::chrono::milliseconds(10));
   };
   auto any_up = [&] {
