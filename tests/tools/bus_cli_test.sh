@@ -220,6 +220,41 @@ expect_rc 2 'links[0].rs485_poll.stations[0]: must be another' "$bin" bus -c "$t
 cfg '{"role": "node", "address": "2", "links": [{"can": "nosuchcan0"}]}'
 expect_rc 1 'link0: ' "$bin" bus -c "$tmp/bad.json" --duration 0.5
 
+# --- 8. Modbus RTU: a modbus_slave serving a register map file, `bus modbus` as the master
+socat pty,raw,echo=0,link="$tmp/m0" pty,raw,echo=0,link="$tmp/m1" &
+pids+=($!)
+for _ in $(seq 100); do [ -e "$tmp/m0" ] && [ -e "$tmp/m1" ] && break; sleep 0.05; done
+echo '{"holding": [1, 2, 3, 4], "input": [100, 200]}' > "$tmp/map.json"
+cat > "$tmp/slave.json" <<EOF
+{"role": "modbus_slave", "path": "$tmp/m0", "baud": 19200, "unit": 5, "registers": "map.json"}
+EOF
+cat > "$tmp/master.json" <<EOF
+{"role": "modbus_master", "path": "$tmp/m1", "baud": 19200, "response_timeout_ms": 300}
+EOF
+"$bin" bus -c "$tmp/slave.json" --monitor --json --duration 20 > "$tmp/slave.jsonl" &
+spid=$!
+pids+=($spid)
+sleep 0.3
+mb() { "$bin" bus modbus -c "$tmp/master.json" --unit 5 "$@"; }
+[ "$(mb --read-holding 0 --count 4)" = '{"address":0,"registers":[1,2,3,4],"unit":5}' ] || fail "modbus read holding: $(mb --read-holding 0 --count 4 2>&1)"
+mb --write 1=42,43 > /dev/null || fail "modbus write"
+[ "$(mb --read-holding 1 --count 2)" = '{"address":1,"registers":[42,43],"unit":5}' ] || fail "modbus read after write"
+[ "$(mb --read-input 1)" = '{"address":1,"registers":[200],"unit":5}' ] || fail "modbus read input"
+expect_rc 1 "unit 5: " mb --read-holding 3 --count 2   # past the map: an exception reply
+expect_rc 1 "unit 6: " "$bin" bus modbus -c "$tmp/master.json" --unit 6 --read-holding 0   # nobody: timeout
+expect_rc 2 "give --read-holding" mb
+expect_rc 2 "is not 0..65535" mb --write 1=70000
+expect_rc 2 "goes with a modbus_master" "$bin" bus -c "$tmp/master.json"
+sleep 1.2  # the monitor prints its counters once a second
+kill "$spid" 2>/dev/null || true
+wait "$spid" 2>/dev/null || true
+grep -q '"write":1' "$tmp/slave.jsonl" || fail "the slave's monitor shows no write: $(cat "$tmp/slave.jsonl")"
+grep -q '"modbus_slave":{' "$tmp/slave.jsonl" || fail "no slave counters: $(cat "$tmp/slave.jsonl")"
+echo '{"holding": [1, -2]}' > "$tmp/map.json"
+expect_rc 2 "holding[1]: must be an integer in 0..65535" "$bin" bus -c "$tmp/slave.json" --duration 0.5
+echo '{"holding": [1], "coils": [1]}' > "$tmp/map.json"
+expect_rc 2 "coils" "$bin" bus -c "$tmp/slave.json" --duration 0.5
+
 # --- 6. e-stop from `bus send` into a running robot (motion node listens on TCP) -------------
 rport=$(free_port)
 python3 - "$src/tools/examples/robot-motion.json" "$tmp/robot.json" "$rport" <<'PY'

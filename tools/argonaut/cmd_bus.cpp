@@ -81,7 +81,38 @@ struct BusSpec {
   std::vector<LinkSpec> links;
   std::string a, b;  // bridge
   sn::FaultConfig faults;
+  // modbus_slave / modbus_master: one RTU port
+  sn::ModbusConfig modbus;
+  std::vector<std::uint16_t> holding, input;  // modbus_slave: the register map file's values
 };
+
+std::string read_config(const std::string& path);
+
+/// A register map file: {"holding": [v0, v1, ...], "input": [...]} (values 0..65535, at most
+/// 65536 of each; register n is element n).
+void read_register_map(BusSpec& spec, const std::string& path) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_config(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigError(path + ": not JSON: " + e.what());
+  }
+  StrictObject m(j, "", path);
+  for (const char* key : {"holding", "input"}) {
+    if (!m.has(key)) continue;
+    const auto& a = m.array(key);
+    if (a.size() > 65536) m.fail_at(key, "has more than 65536 registers");
+    auto& out = std::string(key) == "holding" ? spec.holding : spec.input;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (!a[i].is_number_unsigned() || a[i].get<unsigned long long>() > 65535)
+        m.fail_at(std::string(key) + "[" + std::to_string(i) + "]", "must be an integer in 0..65535");
+      out.push_back(static_cast<std::uint16_t>(a[i].get<unsigned long long>()));
+    }
+  }
+  m.done();
+  if (spec.holding.empty() && spec.input.empty())
+    throw ConfigError(path + ": (top level): needs \"holding\" or \"input\" registers");
+}
 
 std::string read_config(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -213,10 +244,33 @@ BusSpec parse_bus_config(const std::string& text, const std::string& file) {
   StrictObject top(j, "", file);
   BusSpec spec;
   const nlohmann::json& role = top.need("role");
-  if (!role.is_string() || (role != "node" && role != "hub" && role != "bridge"))
-    top.fail_at("role", "must be one of node, hub, bridge (got " + role.dump() + ")");
+  if (!role.is_string() || (role != "node" && role != "hub" && role != "bridge" &&
+                            role != "modbus_slave" && role != "modbus_master"))
+    top.fail_at("role", "must be one of node, hub, bridge, modbus_slave, modbus_master (got " +
+                            role.dump() + ")");
   spec.role = role.get<std::string>();
-  if (spec.role == "node" || spec.role == "hub") {
+  if (spec.role == "modbus_slave" || spec.role == "modbus_master") {
+    spec.modbus.path = existing_path(top, "path");
+    const long long baud = top.integer("baud", 9600, 1200, 1'000'000);
+    if (!sn::is_supported_baud(static_cast<std::uint32_t>(baud)))
+      top.fail_at("baud", "must be a standard rate 1200..1000000 (got " + std::to_string(baud) + ")");
+    spec.modbus.baud = static_cast<std::uint32_t>(baud);
+    spec.modbus.pace_baud = static_cast<std::uint32_t>(top.integer("pace_baud", 0, 0, 10'000'000));
+    spec.modbus.rs485 = top.boolean("rs485", false);
+    if (spec.role == "modbus_slave") {
+      spec.modbus.unit = static_cast<std::uint8_t>(top.integer("unit", 1, 1, 247));
+      std::string map = top.string("registers", true);
+      std::filesystem::path mp(map);
+      if (mp.is_relative()) mp = std::filesystem::path(file).parent_path() / mp;
+      std::error_code ec;
+      if (!std::filesystem::exists(mp, ec))
+        top.fail_at("registers", "'" + map + "' does not exist (a register map file)");
+      read_register_map(spec, mp.string());
+    } else {
+      spec.modbus.response_timeout =
+          std::chrono::microseconds(1000 * top.integer("response_timeout_ms", 200, 1, 60'000));
+    }
+  } else if (spec.role == "node" || spec.role == "hub") {
     spec.address = address_of(top, "address");
     const bool hub = spec.role == "hub";
     if (hub && spec.address.depth() >= sn::Address::kMaxDepth)
@@ -363,7 +417,7 @@ void print_node(const sn::Node& n) {
 
 /// What `argonaut bus` is asked to do besides running the config's role.
 struct BusAction {
-  enum class Kind { run, send, echo, nodes } kind = Kind::run;
+  enum class Kind { run, send, echo, nodes, modbus } kind = Kind::run;
   bool monitor = false, json = false;
   double duration_s = 0;
   std::optional<std::uint16_t> subject;  // send: the subject; echo, monitor: a filter
@@ -373,6 +427,11 @@ struct BusAction {
   bool reliable = false;
   std::optional<motion::EStopAction> estop;  // send: the robot runtime's e-stop message
   long long count = 0;  // echo: stop after this many (0: run on)
+  // modbus (a modbus_master config): one transaction
+  enum class Op { read_holding, read_input, write } op = Op::read_holding;
+  std::uint8_t unit = 1;
+  std::uint16_t address = 0, quantity = 1;
+  std::vector<std::uint16_t> values;
   double wait_s = 3;    // send, nodes: how long to wait for a link / for peers
 };
 
@@ -411,7 +470,99 @@ struct PeerSeen {
   double last_s = 0;
 };
 
+nlohmann::json modbus_json(const sn::ModbusCounters& c) {
+  return {{"frames_rx", c.frames_rx},     {"frames_tx", c.frames_tx},
+          {"crc_errors", c.crc_errors},   {"resyncs", c.resyncs},
+          {"exceptions", c.exceptions},   {"other_unit", c.other_unit},
+          {"timeouts", c.timeouts},       {"bad_responses", c.bad_responses},
+          {"disconnects", c.disconnects}, {"reconnects", c.reconnects},
+          {"refused_down", c.refused_down}, {"dropped", c.dropped}};
+}
+
+/// modbus_slave: serve the register map until --duration / SIGINT (writes are kept in memory
+/// and, with --monitor, printed); modbus_master with `bus modbus`: one transaction, printed as
+/// one JSON line.
+int run_modbus(const BusSpec& spec, const BusAction& act) {
+  boost::asio::io_context io;
+  if (spec.role == "modbus_master") {
+    if (act.kind != BusAction::Kind::modbus)
+      throw UsageError("a modbus_master config runs with `argonaut bus modbus` (one request)");
+    sn::ModbusRtuMaster master(io, spec.modbus);
+    master.start();
+    bool done = false;
+    std::error_code result;
+    std::vector<std::uint16_t> regs;
+    auto cb = [&](std::error_code ec, std::span<const std::uint16_t> r) {
+      result = ec;
+      regs.assign(r.begin(), r.end());
+      done = true;
+    };
+    std::error_code ec;
+    using Op = BusAction::Op;
+    if (act.op == Op::read_holding)
+      ec = master.read_holding(act.unit, act.address, act.quantity, cb);
+    else if (act.op == Op::read_input)
+      ec = master.read_input(act.unit, act.address, act.quantity, cb);
+    else if (act.values.size() == 1)
+      ec = master.write_single(act.unit, act.address, act.values[0], cb);
+    else
+      ec = master.write_multiple(act.unit, act.address, act.values, cb);
+    if (ec) throw InputError("modbus: " + ec.message());
+    while (!done) io.run_for(std::chrono::milliseconds(5));
+    master.stop();
+    if (result) throw InputError("modbus: unit " + std::to_string(act.unit) + ": " + result.message());
+    nlohmann::json j = {{"unit", act.unit}, {"address", act.address}};
+    if (act.op == Op::write)
+      j["written"] = act.values;
+    else
+      j["registers"] = regs;
+    print_json_line(j);
+    return kOk;
+  }
+  if (act.kind != BusAction::Kind::run)
+    throw UsageError("a modbus_slave config runs with `argonaut bus -c` only");
+  sn::RegisterBank bank(spec.holding.size(), spec.input.size());
+  std::copy(spec.holding.begin(), spec.holding.end(), bank.holding().begin());
+  std::copy(spec.input.begin(), spec.input.end(), bank.input().begin());
+  bank.on_write = [&](std::uint16_t address, std::uint16_t count) {
+    if (!act.monitor) return;
+    std::vector<std::uint16_t> v(bank.holding().begin() + address,
+                                 bank.holding().begin() + address + count);
+    if (act.json)
+      print_json_line({{"time", wall_time_s()}, {"write", address}, {"values", v}});
+    else
+      std::printf("write holding %u: %s\n", address, nlohmann::json(v).dump().c_str());
+    std::fflush(stdout);
+  };
+  sn::ModbusRtuSlave slave(io, spec.modbus, bank);
+  slave.start();
+  boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+  signals.async_wait([&](const boost::system::error_code&, int) { io.stop(); });
+  const auto t0 = std::chrono::steady_clock::now();
+  auto next = t0 + std::chrono::seconds(1);
+  while (!io.stopped()) {
+    io.run_for(std::chrono::milliseconds(50));
+    const auto now = std::chrono::steady_clock::now();
+    if (act.duration_s > 0 && now - t0 > std::chrono::duration<double>(act.duration_s)) break;
+    if (act.monitor && now >= next) {
+      next += std::chrono::seconds(1);
+      nlohmann::json j = {{"time", wall_time_s()},
+                          {"state", slave.state() == sn::LinkState::up ? "up" : "down"},
+                          {"modbus_slave", modbus_json(slave.counters())}};
+      if (slave.state() != sn::LinkState::up) j["reason"] = slave.reopen_error().message();
+      if (act.json)
+        print_json_line(j);
+      else
+        std::printf("counters: %s\n", j.dump().c_str());
+      std::fflush(stdout);
+    }
+  }
+  slave.stop();
+  return kOk;
+}
+
 int run(const BusSpec& spec, const BusAction& act) {
+  if (spec.role.rfind("modbus_", 0) == 0) return run_modbus(spec, act);
   using K = BusAction::Kind;
   const bool monitor = act.monitor;
   boost::asio::io_context io;
@@ -883,6 +1034,33 @@ const Registrar reg{
               nodes->add_option("--wait", *n_wait, "seconds to listen (heartbeats every 0.1 s)")
                   ->check(finite_range(0.2, 600, "s"));
 
+              auto* mb = cmd->add_subcommand("modbus", "One Modbus RTU request (a modbus_master config)");
+              mb->footer(
+                  "Read or write a slave's registers through the port of a modbus_master config:\n"
+                  "  {\"role\": \"modbus_master\", \"path\": \"/dev/ttyUSB0\", \"baud\": 9600}\n"
+                  "  argonaut bus modbus -c master.json --unit 1 --read-holding 0 --count 4\n"
+                  "  argonaut bus modbus -c master.json --unit 1 --write 10=7,8,9\n"
+                  "Prints one JSON line ({\"unit\", \"address\", \"registers\"} or \"written\"). "
+                  "Exit 1 on a\ntimeout, an exception reply or a bad reply; 2 on bad options.");
+              auto m_config = std::make_shared<std::string>();
+              auto m_unit = std::make_shared<int>(1);
+              auto m_rh = std::make_shared<int>(-1);
+              auto m_ri = std::make_shared<int>(-1);
+              auto m_count = std::make_shared<int>(1);
+              auto m_write = std::make_shared<std::string>();
+              mb->add_option("-c,--config", *m_config, "JSON config file (a modbus_master)")
+                  ->required();
+              mb->add_option("--unit", *m_unit, "slave unit id")->check(CLI::Range(1, 247));
+              auto* o_rh = mb->add_option("--read-holding", *m_rh, "read holding registers from")
+                               ->check(CLI::Range(0, 65535));
+              auto* o_ri = mb->add_option("--read-input", *m_ri, "read input registers from")
+                               ->check(CLI::Range(0, 65535));
+              auto* o_w = mb->add_option("--write", *m_write,
+                                         "ADDRESS=V[,V...]: write holding registers");
+              o_rh->excludes(o_ri)->excludes(o_w);
+              o_ri->excludes(o_w);
+              mb->add_option("--count", *m_count, "registers to read")->check(CLI::Range(1, 125));
+
               // A config that is not valid is a usage error (exit 2, the key's path in the
               // message); an unreadable config or a failure of the line is exit 1.
               cmd->callback([=, &exit_code] {
@@ -926,6 +1104,47 @@ const Registrar reg{
                     a.count = *e_count;
                     a.duration_s = *e_duration;
                     if (!e_subject->empty()) a.subject = parse_subject(*e_subject);
+                  } else if (mb->parsed()) {
+                    file = *m_config;
+                    a.kind = BusAction::Kind::modbus;
+                    a.unit = static_cast<std::uint8_t>(*m_unit);
+                    a.quantity = static_cast<std::uint16_t>(*m_count);
+                    if (o_rh->count()) {
+                      a.op = BusAction::Op::read_holding;
+                      a.address = static_cast<std::uint16_t>(*m_rh);
+                    } else if (o_ri->count()) {
+                      a.op = BusAction::Op::read_input;
+                      a.address = static_cast<std::uint16_t>(*m_ri);
+                    } else if (o_w->count()) {
+                      a.op = BusAction::Op::write;
+                      const auto eq = m_write->find('=');
+                      auto num = [&](const std::string& t) -> std::uint16_t {
+                        std::size_t used = 0;
+                        unsigned long v = 0;
+                        try {
+                          v = std::stoul(t, &used, 0);
+                        } catch (const std::exception&) {
+                          used = 0;
+                        }
+                        if (t.empty() || used != t.size() || t[0] == '-' || v > 0xFFFF)
+                          throw UsageError("--write: '" + t + "' is not 0..65535");
+                        return static_cast<std::uint16_t>(v);
+                      };
+                      if (eq == std::string::npos)
+                        throw UsageError("--write: expected ADDRESS=V[,V...], got '" + *m_write +
+                                         "'");
+                      a.address = num(m_write->substr(0, eq));
+                      std::string rest = m_write->substr(eq + 1) + ",";
+                      for (std::size_t p = 0, q; (q = rest.find(',', p)) != std::string::npos;
+                           p = q + 1)
+                        a.values.push_back(num(rest.substr(p, q - p)));
+                      if (a.values.size() > 123)
+                        throw UsageError("--write: at most 123 registers in one request");
+                      if (a.address + a.values.size() > 65536)
+                        throw UsageError("--write: the registers run past 65535");
+                    } else {
+                      throw UsageError("modbus: give --read-holding, --read-input or --write");
+                    }
                   } else if (nodes->parsed()) {
                     file = *n_config;
                     a.kind = BusAction::Kind::nodes;
@@ -939,7 +1158,13 @@ const Registrar reg{
                       throw UsageError("--json, --subject and --source go with --monitor");
                   }
                   const BusSpec spec = parse_bus_config(read_config(file), file);
-                  if (a.kind != BusAction::Kind::run && spec.role != "node")
+                  const bool mbs = spec.role.rfind("modbus_", 0) == 0;
+                  if ((a.kind == BusAction::Kind::modbus) != (spec.role == "modbus_master") ||
+                      (spec.role == "modbus_slave" && a.kind != BusAction::Kind::run))
+                    throw UsageError("`bus modbus` goes with a modbus_master config, a "
+                                     "modbus_slave config with `bus -c` (got a " +
+                                     spec.role + ")");
+                  if (a.kind != BusAction::Kind::run && !mbs && spec.role != "node")
                     throw UsageError("bus send, echo and nodes need a node config (\"role\": "
                                      "\"node\"), not a " +
                                      spec.role);
