@@ -53,13 +53,17 @@ const char* kHelp =
     "counter a second and one per frame (filters: --subject, --source); a link that is down\n"
     "carries its \"reason\".\n"
     "Every key is checked (unknown keys, types and ranges are errors: exit 2, with the key's "
-    "path).\nKeys: role (node|hub|bridge), address (node, hub), telemetry_port (node, 0..65535), "
+    "path).\nKeys: role (node|hub|bridge|modbus_slave|modbus_master), address (node, hub), telemetry_port (node, 0..65535), "
     "telemetry_bind\n(a numeric address, default 127.0.0.1; any other than loopback needs "
     "telemetry_token), telemetry_token\n(16..256 characters: clients send it first), "
     "telemetry_require_token (a token even on loopback), links[]\n(exactly one of path: must exist, or tcp: \"host:port\" with mode connect|listen "
     "and\nreconnect_max_ms 1..60000; serial only: baud: 0 or a standard rate; pace_baud: "
-    "0..10000000; rs485;\nhub: uplink or child 1..254), a and b (bridge paths), faults (drop, "
-    "corrupt, truncate,\nduplicate, garbage, bit_error_rate: 0..1; seed: 0..4294967295).";
+    "0..10000000; rs485;\nrs485_poll: {master, stations: [addresses], poll_timeout_ms, "
+    "max_frames_per_poll} for\nhalf-duplex polling; or can: a SocketCAN interface; hub: uplink or "
+    "child 1..254), a and b\n(bridge paths), faults (drop, corrupt, truncate, duplicate, garbage, "
+    "bit_error_rate: 0..1;\nseed: 0..4294967295). modbus_slave: path, baud, pace_baud, rs485, unit "
+    "1..247, registers (a file:\n{\"holding\": [...], \"input\": [...]}); modbus_master: path, "
+    "baud, pace_baud, rs485,\nresponse_timeout_ms (then `argonaut bus modbus`).";
 
 constexpr std::size_t kMaxConfigBytes = 1 << 20;  // a bus config is a few hundred bytes
 
