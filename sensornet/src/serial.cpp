@@ -4,8 +4,8 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
-#include <sys/socket.h>
 #include <sys/ioctl.h>
+#include <sys/socket.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -235,8 +235,7 @@ StreamLink::StreamLink(boost::asio::io_context& io, std::string name, const Seri
       writer_(io, config.tx_queue_bytes, config.pace_baud, config.clock) {
   if (config_.path.empty() && !config_.tcp)
     throw std::invalid_argument("StreamLink: empty device path");
-  if (config_.tcp && config_.tcp->port == 0)
-    throw std::invalid_argument("StreamLink: TCP port 0");
+  if (config_.tcp && config_.tcp->port == 0) throw std::invalid_argument("StreamLink: TCP port 0");
   backoff_ = config_.reconnect_period;
   if (config_.tx_queue_bytes < 2 * kMaxFrameBytes)
     throw std::invalid_argument("StreamLink: tx_queue_bytes must be >= 2 * kMaxFrameBytes");
@@ -322,11 +321,11 @@ bool StreamLink::try_tcp() {
       const std::string port = std::to_string(t.port);
       if (::getaddrinfo(t.host.c_str(), port.c_str(), &hints, &res) != 0 || !res)
         return fail(EADDRNOTAVAIL);
-      const int s =
-          ::socket(res->ai_family, res->ai_socktype | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+      const int s = ::socket(res->ai_family, res->ai_socktype | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
       const int one = 1;
       if (s >= 0) ::setsockopt(s, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-      const bool ok = s >= 0 && ::bind(s, res->ai_addr, res->ai_addrlen) == 0 && ::listen(s, 4) == 0;
+      const bool ok =
+          s >= 0 && ::bind(s, res->ai_addr, res->ai_addrlen) == 0 && ::listen(s, 4) == 0;
       const int e = errno;
       ::freeaddrinfo(res);
       if (!ok) {

@@ -171,68 +171,66 @@ void TelemetryServer::reap() {
 }
 
 void TelemetryServer::accept() {
-  acceptor_.async_accept(
-      [this, alive = alive_](const boost::system::error_code& ec, boost::asio::ip::tcp::socket s) {
-        if (!*alive || ec) return;
-        reap();
-        if (clients() >= max_clients_) {
-          ++counters_.rejected;
-          boost::system::error_code ignored;
-          s.close(ignored);
-          accept();
+  acceptor_.async_accept([this, alive = alive_](const boost::system::error_code& ec,
+                                                boost::asio::ip::tcp::socket s) {
+    if (!*alive || ec) return;
+    reap();
+    if (clients() >= max_clients_) {
+      ++counters_.rejected;
+      boost::system::error_code ignored;
+      s.close(ignored);
+      accept();
+      return;
+    }
+    ++counters_.accepted;
+    s.set_option(boost::asio::ip::tcp::no_delay(true));
+    auto c = std::make_unique<Client>(io_, s.release());
+    Client* raw = c.get();
+    raw->link.on_state([this, raw](LinkState st) {
+      if (st == LinkState::down && !raw->dead) {
+        raw->dead = true;
+        ++counters_.disconnects;
+      }
+    });
+    raw->authed = token_.empty();
+    raw->link.on_frame([this, raw](std::span<const std::byte> f) {
+      FrameView v;
+      if (raw->dead) return;  // the rest of a read after the client was refused
+      if (!raw->authed) {
+        // The first frame must be the token; anything else closes the client. The compare
+        // looks at every byte whatever the first mismatch (no timing hint of a prefix).
+        bool ok = !decode_frame(f, v) && v.header.kind == Kind::data &&
+                  v.header.subject == kSubjectTelemetryAuth && v.payload.size() == token_.size();
+        unsigned diff = 0;
+        for (std::size_t i = 0; ok && i < token_.size(); ++i)
+          diff |= std::to_integer<unsigned>(v.payload[i]) ^ static_cast<unsigned char>(token_[i]);
+        if (!ok || diff != 0) {
+          ++counters_.auth_failed;
+          raw->dead = true;
+          raw->link.stop();
           return;
         }
-        ++counters_.accepted;
-        s.set_option(boost::asio::ip::tcp::no_delay(true));
-        auto c = std::make_unique<Client>(io_, s.release());
-        Client* raw = c.get();
-        raw->link.on_state([this, raw](LinkState st) {
-          if (st == LinkState::down && !raw->dead) {
-            raw->dead = true;
-            ++counters_.disconnects;
-          }
-        });
-        raw->authed = token_.empty();
-        raw->link.on_frame([this, raw](std::span<const std::byte> f) {
-          FrameView v;
-          if (raw->dead) return;  // the rest of a read after the client was refused
-          if (!raw->authed) {
-            // The first frame must be the token; anything else closes the client. The compare
-            // looks at every byte whatever the first mismatch (no timing hint of a prefix).
-            bool ok = !decode_frame(f, v) && v.header.kind == Kind::data &&
-                      v.header.subject == kSubjectTelemetryAuth &&
-                      v.payload.size() == token_.size();
-            unsigned diff = 0;
-            for (std::size_t i = 0; ok && i < token_.size(); ++i)
-              diff |= std::to_integer<unsigned>(v.payload[i]) ^
-                      static_cast<unsigned char>(token_[i]);
-            if (!ok || diff != 0) {
-              ++counters_.auth_failed;
-              raw->dead = true;
-              raw->link.stop();
-              return;
-            }
-            raw->authed = true;
-            return;
-          }
-          if (decode_frame(f, v) || v.header.kind != Kind::subscribe || v.payload.size() % 2 != 0 ||
-              v.payload.size() > 128) {
-            ++counters_.bad_requests;
-            return;
-          }
-          raw->subjects.clear();
-          for (std::size_t i = 0; i + 1 < v.payload.size(); i += 2)
-            raw->subjects.push_back(
-                static_cast<std::uint16_t>(std::to_integer<unsigned>(v.payload[i]) |
-                                           (std::to_integer<unsigned>(v.payload[i + 1]) << 8)));
-          raw->all = raw->subjects.empty();
-          raw->subscribed = true;
-          ++counters_.subscriptions;
-        });
-        clients_.push_back(std::move(c));
-        raw->link.start();
-        accept();
-      });
+        raw->authed = true;
+        return;
+      }
+      if (decode_frame(f, v) || v.header.kind != Kind::subscribe || v.payload.size() % 2 != 0 ||
+          v.payload.size() > 128) {
+        ++counters_.bad_requests;
+        return;
+      }
+      raw->subjects.clear();
+      for (std::size_t i = 0; i + 1 < v.payload.size(); i += 2)
+        raw->subjects.push_back(
+            static_cast<std::uint16_t>(std::to_integer<unsigned>(v.payload[i]) |
+                                       (std::to_integer<unsigned>(v.payload[i + 1]) << 8)));
+      raw->all = raw->subjects.empty();
+      raw->subscribed = true;
+      ++counters_.subscriptions;
+    });
+    clients_.push_back(std::move(c));
+    raw->link.start();
+    accept();
+  });
 }
 
 void TelemetryServer::attach(Node& node) {
@@ -297,7 +295,8 @@ TelemetryClient::TelemetryClient(boost::asio::io_context& io, std::uint16_t port
     ah.subject = kSubjectTelemetryAuth;
     std::array<std::byte, kMaxFrameBytes> af{};
     const std::size_t an = encode_frame(
-        ah, std::span<const std::byte>(reinterpret_cast<const std::byte*>(token.data()), token.size()),
+        ah,
+        std::span<const std::byte>(reinterpret_cast<const std::byte*>(token.data()), token.size()),
         af);
     if (an == 0) throw std::invalid_argument("telemetry: the token is too long");
     (void)link_->push({af.data(), an});

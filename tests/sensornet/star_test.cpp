@@ -14,7 +14,8 @@ using sensornet_test::settle;
 
 namespace {
 template <class Pred>
-bool run_until(boost::asio::io_context& io, Pred pred, std::chrono::milliseconds limit = 15000ms) {  // generous: CI machines are loaded
+bool run_until(boost::asio::io_context& io, Pred pred,
+               std::chrono::milliseconds limit = 15000ms) {  // generous: CI machines are loaded
   const auto end = Clock::now() + limit;
   while (!pred() && Clock::now() < end) io.run_for(1ms);
   return pred();
@@ -221,14 +222,12 @@ TEST(Telemetry, TokenRequiredRefusesAndCountsWrongTokens) {
   TelemetryServer server(io, "127.0.0.1", 0, o);
   std::vector<std::uint16_t> good, wrong, none;
   TelemetryClient g(
-      io, server.port(), {}, [&](const Delivery& d, std::span<const std::byte>) {
-        good.push_back(d.subject);
-      },
+      io, server.port(), {},
+      [&](const Delivery& d, std::span<const std::byte>) { good.push_back(d.subject); },
       "s3cret-token");
   TelemetryClient w(
-      io, server.port(), {}, [&](const Delivery& d, std::span<const std::byte>) {
-        wrong.push_back(d.subject);
-      },
+      io, server.port(), {},
+      [&](const Delivery& d, std::span<const std::byte>) { wrong.push_back(d.subject); },
       "s3cret-tokeN");
   TelemetryClient n(io, server.port(), {}, [&](const Delivery& d, std::span<const std::byte>) {
     none.push_back(d.subject);
@@ -284,7 +283,7 @@ TEST(Telemetry, AbuseOfThePortIsCounted) {
   s.connect({boost::asio::ip::address_v4::loopback(), server.port()});
   ASSERT_TRUE(run_until(io, [&] { return server.clients() == 1; }));
   std::vector<std::uint8_t> junk = {0x11, 0x22, 0x33, 0x00};  // not COBS of a frame
-  junk.insert(junk.end(), 3000, 0x41);                       // longer than any frame
+  junk.insert(junk.end(), 3000, 0x41);                        // longer than any frame
   junk.push_back(0x00);
   // A frame of another kind (a heartbeat, valid) is a bad request, not a subscription.
   FrameHeader h;

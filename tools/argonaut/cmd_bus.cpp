@@ -8,10 +8,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <map>
 #include <set>
 #include <stdexcept>
 
@@ -53,10 +53,12 @@ const char* kHelp =
     "counter a second and one per frame (filters: --subject, --source); a link that is down\n"
     "carries its \"reason\".\n"
     "Every key is checked (unknown keys, types and ranges are errors: exit 2, with the key's "
-    "path).\nKeys: role (node|hub|bridge|modbus_slave|modbus_master), address (node, hub), telemetry_port (node, 0..65535), "
+    "path).\nKeys: role (node|hub|bridge|modbus_slave|modbus_master), address (node, hub), "
+    "telemetry_port (node, 0..65535), "
     "telemetry_bind\n(a numeric address, default 127.0.0.1; any other than loopback needs "
     "telemetry_token), telemetry_token\n(16..256 characters: clients send it first), "
-    "telemetry_require_token (a token even on loopback), links[]\n(exactly one of path: must exist, or tcp: \"host:port\" with mode connect|listen "
+    "telemetry_require_token (a token even on loopback), links[]\n(exactly one of path: must "
+    "exist, or tcp: \"host:port\" with mode connect|listen "
     "and\nreconnect_max_ms 1..60000; serial only: baud: 0 or a standard rate; pace_baud: "
     "0..10000000; rs485;\nrs485_poll: {master, stations: [addresses], poll_timeout_ms, "
     "max_frames_per_poll} for\nhalf-duplex polling; or can: a SocketCAN interface; hub: uplink or "
@@ -69,7 +71,7 @@ constexpr std::size_t kMaxConfigBytes = 1 << 20;  // a bus config is a few hundr
 
 struct LinkSpec {
   sn::SerialConfig serial;
-  std::string can;                                 // a SocketCAN interface (instead of serial)
+  std::string can;                                  // a SocketCAN interface (instead of serial)
   std::optional<sn::Rs485Link::Config> rs485_poll;  // half-duplex multi-drop with master polling
   bool uplink = false;
   int child = 0;  // hub: 1..254, 0 = none
@@ -109,7 +111,8 @@ void read_register_map(BusSpec& spec, const std::string& path) {
     auto& out = std::string(key) == "holding" ? spec.holding : spec.input;
     for (std::size_t i = 0; i < a.size(); ++i) {
       if (!a[i].is_number_unsigned() || a[i].get<unsigned long long>() > 65535)
-        m.fail_at(std::string(key) + "[" + std::to_string(i) + "]", "must be an integer in 0..65535");
+        m.fail_at(std::string(key) + "[" + std::to_string(i) + "]",
+                  "must be an integer in 0..65535");
       out.push_back(static_cast<std::uint16_t>(a[i].get<unsigned long long>()));
     }
   }
@@ -176,8 +179,9 @@ sn::TcpEndpoint tcp_endpoint(StrictObject& l) {
 LinkSpec link_spec(StrictObject l, bool hub, sn::Address self) {
   LinkSpec spec;
   if (int{l.has("tcp")} + int{l.has("path")} + int{l.has("can")} != 1)
-    l.fail("a link needs exactly one of \"path\" (serial, pty), \"tcp\" (\"host:port\") or "
-           "\"can\" (a SocketCAN interface)");
+    l.fail(
+        "a link needs exactly one of \"path\" (serial, pty), \"tcp\" (\"host:port\") or "
+        "\"can\" (a SocketCAN interface)");
   if (l.has("can")) {
     if (hub) l.fail_at(l.at("can"), "CAN links are for nodes (a hub's ports are byte streams)");
     spec.can = l.string("can", true, 15);  // IFNAMSIZ - 1
@@ -211,8 +215,8 @@ LinkSpec link_spec(StrictObject l, bool hub, sn::Address self) {
         const auto& st = p.array("stations");
         for (std::size_t i = 0; i < st.size(); ++i) {
           const std::string key = "stations[" + std::to_string(i) + "]";
-          const auto a = st[i].is_string() ? sn::Address::parse(st[i].get<std::string>())
-                                           : std::nullopt;
+          const auto a =
+              st[i].is_string() ? sn::Address::parse(st[i].get<std::string>()) : std::nullopt;
           if (!a || a->is_broadcast() || *a == self)
             p.fail_at(p.at(key), "must be another station's address (\"3\", \"1.4\")");
           rc.poll_list.push_back(*a);
@@ -222,8 +226,7 @@ LinkSpec link_spec(StrictObject l, bool hub, sn::Address self) {
         p.fail_at(p.at("stations"), "a master needs a non-empty list of stations to poll");
       rc.poll_timeout =
           std::chrono::microseconds(1000 * p.integer("poll_timeout_ms", 20, 1, 10'000));
-      rc.max_frames_per_poll =
-          static_cast<std::size_t>(p.integer("max_frames_per_poll", 8, 1, 64));
+      rc.max_frames_per_poll = static_cast<std::size_t>(p.integer("max_frames_per_poll", 8, 1, 64));
       p.done();
       spec.rs485_poll = rc;
     }
@@ -257,7 +260,8 @@ BusSpec parse_bus_config(const std::string& text, const std::string& file) {
     spec.modbus.path = existing_path(top, "path");
     const long long baud = top.integer("baud", 9600, 1200, 1'000'000);
     if (!sn::is_supported_baud(static_cast<std::uint32_t>(baud)))
-      top.fail_at("baud", "must be a standard rate 1200..1000000 (got " + std::to_string(baud) + ")");
+      top.fail_at("baud",
+                  "must be a standard rate 1200..1000000 (got " + std::to_string(baud) + ")");
     spec.modbus.baud = static_cast<std::uint32_t>(baud);
     spec.modbus.pace_baud = static_cast<std::uint32_t>(top.integer("pace_baud", 0, 0, 10'000'000));
     spec.modbus.rs485 = top.boolean("rs485", false);
@@ -296,17 +300,17 @@ BusSpec parse_bus_config(const std::string& text, const std::string& file) {
       const bool require = top.boolean("telemetry_require_token", false);
       spec.telemetry_token = top.string("telemetry_token", require, 256);
       if (!spec.telemetry_token.empty() && spec.telemetry_token.size() < 16)
-        top.fail_at("telemetry_token", "must be at least 16 characters (a guessable token is no "
-                                       "protection)");
+        top.fail_at("telemetry_token",
+                    "must be at least 16 characters (a guessable token is no "
+                    "protection)");
       if ((top.has("telemetry_bind") || top.has("telemetry_token")) && !spec.telemetry_port)
         top.fail_at("telemetry_port", "is required with telemetry_bind or telemetry_token");
     }
     const auto& links = top.array("links");
     std::set<int> children;
     for (std::size_t i = 0; i < links.size(); ++i) {
-      spec.links.push_back(
-          link_spec(StrictObject(links[i], "links[" + std::to_string(i) + "]", file), hub,
-                    spec.address));
+      spec.links.push_back(link_spec(
+          StrictObject(links[i], "links[" + std::to_string(i) + "]", file), hub, spec.address));
       const int c = spec.links.back().child;
       if (c && !children.insert(c).second)
         top.fail_at("links[" + std::to_string(i) + "].child",
@@ -430,18 +434,17 @@ struct BusAction {
   std::optional<sn::Address> to;         // send: unicast destination (needed by --reliable)
   bool reliable = false;
   std::optional<motion::EStopAction> estop;  // send: the robot runtime's e-stop message
-  long long count = 0;  // echo: stop after this many (0: run on)
+  long long count = 0;                       // echo: stop after this many (0: run on)
   // modbus (a modbus_master config): one transaction
   enum class Op { read_holding, read_input, write } op = Op::read_holding;
   std::uint8_t unit = 1;
   std::uint16_t address = 0, quantity = 1;
   std::vector<std::uint16_t> values;
-  double wait_s = 3;    // send, nodes: how long to wait for a link / for peers
+  double wait_s = 3;  // send, nodes: how long to wait for a link / for peers
 };
 
 double wall_time_s() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 std::string hex_of(std::span<const std::byte> p) {
@@ -475,11 +478,11 @@ struct PeerSeen {
 };
 
 nlohmann::json modbus_json(const sn::ModbusCounters& c) {
-  return {{"frames_rx", c.frames_rx},     {"frames_tx", c.frames_tx},
-          {"crc_errors", c.crc_errors},   {"resyncs", c.resyncs},
-          {"exceptions", c.exceptions},   {"other_unit", c.other_unit},
-          {"timeouts", c.timeouts},       {"bad_responses", c.bad_responses},
-          {"disconnects", c.disconnects}, {"reconnects", c.reconnects},
+  return {{"frames_rx", c.frames_rx},       {"frames_tx", c.frames_tx},
+          {"crc_errors", c.crc_errors},     {"resyncs", c.resyncs},
+          {"exceptions", c.exceptions},     {"other_unit", c.other_unit},
+          {"timeouts", c.timeouts},         {"bad_responses", c.bad_responses},
+          {"disconnects", c.disconnects},   {"reconnects", c.reconnects},
           {"refused_down", c.refused_down}, {"dropped", c.dropped}};
 }
 
@@ -514,7 +517,8 @@ int run_modbus(const BusSpec& spec, const BusAction& act) {
     if (ec) throw InputError("modbus: " + ec.message());
     while (!done) io.run_for(std::chrono::milliseconds(5));
     master.stop();
-    if (result) throw InputError("modbus: unit " + std::to_string(act.unit) + ": " + result.message());
+    if (result)
+      throw InputError("modbus: unit " + std::to_string(act.unit) + ": " + result.message());
     nlohmann::json j = {{"unit", act.unit}, {"address", act.address}};
     if (act.op == Op::write)
       j["written"] = act.values;
@@ -596,8 +600,8 @@ int run(const BusSpec& spec, const BusAction& act) {
       links.push_back(can_links.back().get());
       continue;
     }
-    streams.push_back(std::make_unique<sn::StreamLink>(
-        io, ls.rs485_poll ? name + "-line" : name, ls.serial));
+    streams.push_back(
+        std::make_unique<sn::StreamLink>(io, ls.rs485_poll ? name + "-line" : name, ls.serial));
     if (ls.rs485_poll) {
       rs485.push_back(std::make_unique<sn::Rs485Link>(io, name, *streams.back(), *ls.rs485_poll));
       links.push_back(rs485.back().get());
@@ -668,17 +672,16 @@ int run(const BusSpec& spec, const BusAction& act) {
           print_json_line(j);
         } else {
           std::printf("%s subject %u seq %u: %s\n", d.src.to_string().c_str(), d.subject, d.seq,
-                      printable(p) ? std::string(reinterpret_cast<const char*>(p.data()), p.size())
-                                         .c_str()
-                                   : ("hex " + hex).c_str());
+                      printable(p)
+                          ? std::string(reinterpret_cast<const char*>(p.data()), p.size()).c_str()
+                          : ("hex " + hex).c_str());
           std::fflush(stdout);
         }
       });
     if (act.kind == K::run) {
       node->on_peer([&](sn::Address a, bool alive) {
         if (act.json)
-          print_json_line(
-              {{"time", wall_time_s()}, {"peer", a.to_string()}, {"alive", alive}});
+          print_json_line({{"time", wall_time_s()}, {"peer", a.to_string()}, {"alive", alive}});
         else
           std::printf("peer %s %s\n", a.to_string().c_str(), alive ? "alive" : "DEAD");
       });
@@ -798,11 +801,11 @@ int run(const BusSpec& spec, const BusAction& act) {
                        {"acked", acked},
                        {"source", node->address().to_string()}});
     else
-      std::printf("sent %s subject %u (%zu bytes) from %s%s\n",
-                  act.estop ? (*act.estop == motion::EStopAction::engage ? "e-stop" : "reset")
-                            : "message",
-                  *act.subject, payload.size(),
-                  node->address().to_string().c_str(), acked ? ", acknowledged" : "");
+      std::printf(
+          "sent %s subject %u (%zu bytes) from %s%s\n",
+          act.estop ? (*act.estop == motion::EStopAction::engage ? "e-stop" : "reset") : "message",
+          *act.subject, payload.size(), node->address().to_string().c_str(),
+          acked ? ", acknowledged" : "");
     return kOk;
   }
   boost::asio::signal_set signals(io, SIGINT, SIGTERM);
@@ -836,16 +839,11 @@ int run(const BusSpec& spec, const BusAction& act) {
         }
         if (telemetry) {
           const auto c = telemetry->counters();
-          j["telemetry"] = {{"clients", telemetry->clients()},
-                            {"accepted", c.accepted},
-                            {"rejected", c.rejected},
-                            {"disconnects", c.disconnects},
-                            {"forwarded", c.forwarded},
-                            {"dropped", c.dropped},
-                            {"bad_requests", c.bad_requests},
-                            {"garbage_frames", c.garbage_frames},
-                            {"too_large", c.too_large},
-                            {"auth_failed", c.auth_failed}};
+          j["telemetry"] = {{"clients", telemetry->clients()}, {"accepted", c.accepted},
+                            {"rejected", c.rejected},          {"disconnects", c.disconnects},
+                            {"forwarded", c.forwarded},        {"dropped", c.dropped},
+                            {"bad_requests", c.bad_requests},  {"garbage_frames", c.garbage_frames},
+                            {"too_large", c.too_large},        {"auth_failed", c.auth_failed}};
         }
         if (bridge) {
           const auto& c = bridge->counters();
@@ -874,8 +872,7 @@ int run(const BusSpec& spec, const BusAction& act) {
             "  telemetry clients %zu accepted %llu rejected %llu disconnects %llu forwarded %llu "
             "dropped %llu bad_requests %llu garbage %llu too_large %llu auth_failed %llu\n",
             telemetry->clients(), u(c.accepted), u(c.rejected), u(c.disconnects), u(c.forwarded),
-            u(c.dropped), u(c.bad_requests), u(c.garbage_frames), u(c.too_large),
-            u(c.auth_failed));
+            u(c.dropped), u(c.bad_requests), u(c.garbage_frames), u(c.too_large), u(c.auth_failed));
       }
       if (bridge) {
         const auto& c = bridge->counters();
@@ -911,9 +908,10 @@ int run(const BusSpec& spec, const BusAction& act) {
                     l->state() == sn::LinkState::up ? "" : ": ", down_reason(*l).c_str());
       for (const auto& p : j["peers"])
         std::printf("peer %s %s via %s frames %llu heartbeats %llu last heard %.2f s ago\n",
-                    p["address"].get<std::string>().c_str(), p["alive"].get<bool>() ? "alive" : "DEAD",
-                    p["via"].get<std::string>().c_str(), u(p["frames"].get<std::uint64_t>()),
-                    u(p["heartbeats"].get<std::uint64_t>()), p["last_heard_s_ago"].get<double>());
+                    p["address"].get<std::string>().c_str(),
+                    p["alive"].get<bool>() ? "alive" : "DEAD", p["via"].get<std::string>().c_str(),
+                    u(p["frames"].get<std::uint64_t>()), u(p["heartbeats"].get<std::uint64_t>()),
+                    p["last_heard_s_ago"].get<double>());
       if (peers.empty()) std::printf("no peers heard in %.1f s\n", act.wait_s);
     }
   }
@@ -968,213 +966,211 @@ const char* kNodesHelp =
     "was heard on, its boot id and counters, and this node's links (state, reason when down).\n"
     "  argonaut bus nodes -c node.json --wait 1 --json";
 
-const Registrar reg{
-    Command{"bus", 50, [](CLI::App& app, int& exit_code) {
-              auto* cmd = app.add_subcommand("bus", "Run a sensornet node, hub or bridge");
-              cmd->footer(kHelp);
-              auto config = std::make_shared<std::string>();
-              auto act = std::make_shared<BusAction>();
-              auto subject = std::make_shared<std::string>();
-              auto source = std::make_shared<std::string>();
-              cmd->add_option("-c,--config", *config, "JSON config file");
-              cmd->add_flag("--monitor", act->monitor, "print traffic and counters every second");
-              cmd->add_flag("--json", act->json, "--monitor: JSON lines");
-              cmd->add_option("--subject", *subject, "--monitor: only this subject");
-              cmd->add_option("--source", *source, "--monitor: only frames from this address");
-              cmd->add_option("--duration", act->duration_s,
-                              "stop after this many seconds (0 = run until SIGINT)")
-                  ->check(finite_range(0, kMaxDurationS, "s"));
-              cmd->require_subcommand(0, 1);
+const Registrar reg{Command{
+    "bus", 50, [](CLI::App& app, int& exit_code) {
+      auto* cmd = app.add_subcommand("bus", "Run a sensornet node, hub or bridge");
+      cmd->footer(kHelp);
+      auto config = std::make_shared<std::string>();
+      auto act = std::make_shared<BusAction>();
+      auto subject = std::make_shared<std::string>();
+      auto source = std::make_shared<std::string>();
+      cmd->add_option("-c,--config", *config, "JSON config file");
+      cmd->add_flag("--monitor", act->monitor, "print traffic and counters every second");
+      cmd->add_flag("--json", act->json, "--monitor: JSON lines");
+      cmd->add_option("--subject", *subject, "--monitor: only this subject");
+      cmd->add_option("--source", *source, "--monitor: only frames from this address");
+      cmd->add_option("--duration", act->duration_s,
+                      "stop after this many seconds (0 = run until SIGINT)")
+          ->check(finite_range(0, kMaxDurationS, "s"));
+      cmd->require_subcommand(0, 1);
 
-              auto* send = cmd->add_subcommand("send", "Publish one message");
-              send->footer(kSendHelp);
-              auto s_config = std::make_shared<std::string>();
-              auto s_subject = std::make_shared<std::string>();
-              auto s_text = std::make_shared<std::string>();
-              auto s_hex = std::make_shared<std::string>();
-              auto s_to = std::make_shared<std::string>();
-              auto s_estop = std::make_shared<bool>(false);
-              auto s_reset = std::make_shared<bool>(false);
-              auto s_reliable = std::make_shared<bool>(false);
-              auto s_json = std::make_shared<bool>(false);
-              auto s_wait = std::make_shared<double>(3);
-              send->add_option("-c,--config", *s_config, "JSON config file (a node)")->required();
-              send->add_option("--subject", *s_subject, "subject 0..65535 (decimal or 0x hex)");
-              auto* o_text = send->add_option("--payload", *s_text, "payload text");
-              auto* o_hex = send->add_option("--hex", *s_hex, "payload as hex digits");
-              auto* o_estop = send->add_flag("--estop", *s_estop, "the robot runtime's e-stop");
-              auto* o_reset = send->add_flag("--reset", *s_reset, "the robot runtime's e-stop reset");
-              o_text->excludes(o_hex)->excludes(o_estop)->excludes(o_reset);
-              o_hex->excludes(o_estop)->excludes(o_reset);
-              o_estop->excludes(o_reset);
-              send->add_option("--to", *s_to, "unicast destination address (default broadcast)");
-              send->add_flag("--reliable", *s_reliable, "acknowledged delivery (needs --to)");
-              send->add_flag("--json", *s_json, "print the result as one JSON line");
-              send->add_option("--wait", *s_wait, "seconds to wait for a link to come up")
-                  ->check(finite_range(0, 600, "s"));
+      auto* send = cmd->add_subcommand("send", "Publish one message");
+      send->footer(kSendHelp);
+      auto s_config = std::make_shared<std::string>();
+      auto s_subject = std::make_shared<std::string>();
+      auto s_text = std::make_shared<std::string>();
+      auto s_hex = std::make_shared<std::string>();
+      auto s_to = std::make_shared<std::string>();
+      auto s_estop = std::make_shared<bool>(false);
+      auto s_reset = std::make_shared<bool>(false);
+      auto s_reliable = std::make_shared<bool>(false);
+      auto s_json = std::make_shared<bool>(false);
+      auto s_wait = std::make_shared<double>(3);
+      send->add_option("-c,--config", *s_config, "JSON config file (a node)")->required();
+      send->add_option("--subject", *s_subject, "subject 0..65535 (decimal or 0x hex)");
+      auto* o_text = send->add_option("--payload", *s_text, "payload text");
+      auto* o_hex = send->add_option("--hex", *s_hex, "payload as hex digits");
+      auto* o_estop = send->add_flag("--estop", *s_estop, "the robot runtime's e-stop");
+      auto* o_reset = send->add_flag("--reset", *s_reset, "the robot runtime's e-stop reset");
+      o_text->excludes(o_hex)->excludes(o_estop)->excludes(o_reset);
+      o_hex->excludes(o_estop)->excludes(o_reset);
+      o_estop->excludes(o_reset);
+      send->add_option("--to", *s_to, "unicast destination address (default broadcast)");
+      send->add_flag("--reliable", *s_reliable, "acknowledged delivery (needs --to)");
+      send->add_flag("--json", *s_json, "print the result as one JSON line");
+      send->add_option("--wait", *s_wait, "seconds to wait for a link to come up")
+          ->check(finite_range(0, 600, "s"));
 
-              auto* echo = cmd->add_subcommand("echo", "Print what arrives on the bus");
-              echo->footer(kEchoHelp);
-              auto e_config = std::make_shared<std::string>();
-              auto e_subject = std::make_shared<std::string>();
-              auto e_json = std::make_shared<bool>(false);
-              auto e_count = std::make_shared<long long>(0);
-              auto e_duration = std::make_shared<double>(0);
-              echo->add_option("-c,--config", *e_config, "JSON config file (a node)")->required();
-              echo->add_option("--subject", *e_subject, "only this subject");
-              echo->add_flag("--json", *e_json, "JSON lines");
-              echo->add_option("--count", *e_count, "stop after this many messages (0: run on)")
-                  ->check(CLI::Range(0LL, 1'000'000'000LL));
-              echo->add_option("--duration", *e_duration, "stop after this many seconds (0: run on)")
-                  ->check(finite_range(0, kMaxDurationS, "s"));
+      auto* echo = cmd->add_subcommand("echo", "Print what arrives on the bus");
+      echo->footer(kEchoHelp);
+      auto e_config = std::make_shared<std::string>();
+      auto e_subject = std::make_shared<std::string>();
+      auto e_json = std::make_shared<bool>(false);
+      auto e_count = std::make_shared<long long>(0);
+      auto e_duration = std::make_shared<double>(0);
+      echo->add_option("-c,--config", *e_config, "JSON config file (a node)")->required();
+      echo->add_option("--subject", *e_subject, "only this subject");
+      echo->add_flag("--json", *e_json, "JSON lines");
+      echo->add_option("--count", *e_count, "stop after this many messages (0: run on)")
+          ->check(CLI::Range(0LL, 1'000'000'000LL));
+      echo->add_option("--duration", *e_duration, "stop after this many seconds (0: run on)")
+          ->check(finite_range(0, kMaxDurationS, "s"));
 
-              auto* nodes = cmd->add_subcommand("nodes", "List the nodes heard on the bus");
-              nodes->footer(kNodesHelp);
-              auto n_config = std::make_shared<std::string>();
-              auto n_json = std::make_shared<bool>(false);
-              auto n_wait = std::make_shared<double>(1.5);
-              nodes->add_option("-c,--config", *n_config, "JSON config file (a node)")->required();
-              nodes->add_flag("--json", *n_json, "one JSON object");
-              nodes->add_option("--wait", *n_wait, "seconds to listen (heartbeats every 0.1 s)")
-                  ->check(finite_range(0.2, 600, "s"));
+      auto* nodes = cmd->add_subcommand("nodes", "List the nodes heard on the bus");
+      nodes->footer(kNodesHelp);
+      auto n_config = std::make_shared<std::string>();
+      auto n_json = std::make_shared<bool>(false);
+      auto n_wait = std::make_shared<double>(1.5);
+      nodes->add_option("-c,--config", *n_config, "JSON config file (a node)")->required();
+      nodes->add_flag("--json", *n_json, "one JSON object");
+      nodes->add_option("--wait", *n_wait, "seconds to listen (heartbeats every 0.1 s)")
+          ->check(finite_range(0.2, 600, "s"));
 
-              auto* mb = cmd->add_subcommand("modbus", "One Modbus RTU request (a modbus_master config)");
-              mb->footer(
-                  "Read or write a slave's registers through the port of a modbus_master config:\n"
-                  "  {\"role\": \"modbus_master\", \"path\": \"/dev/ttyUSB0\", \"baud\": 9600}\n"
-                  "  argonaut bus modbus -c master.json --unit 1 --read-holding 0 --count 4\n"
-                  "  argonaut bus modbus -c master.json --unit 1 --write 10=7,8,9\n"
-                  "Prints one JSON line ({\"unit\", \"address\", \"registers\"} or \"written\"). "
-                  "Exit 1 on a\ntimeout, an exception reply or a bad reply; 2 on bad options.");
-              auto m_config = std::make_shared<std::string>();
-              auto m_unit = std::make_shared<int>(1);
-              auto m_rh = std::make_shared<int>(-1);
-              auto m_ri = std::make_shared<int>(-1);
-              auto m_count = std::make_shared<int>(1);
-              auto m_write = std::make_shared<std::string>();
-              mb->add_option("-c,--config", *m_config, "JSON config file (a modbus_master)")
-                  ->required();
-              mb->add_option("--unit", *m_unit, "slave unit id")->check(CLI::Range(1, 247));
-              auto* o_rh = mb->add_option("--read-holding", *m_rh, "read holding registers from")
-                               ->check(CLI::Range(0, 65535));
-              auto* o_ri = mb->add_option("--read-input", *m_ri, "read input registers from")
-                               ->check(CLI::Range(0, 65535));
-              auto* o_w = mb->add_option("--write", *m_write,
-                                         "ADDRESS=V[,V...]: write holding registers");
-              o_rh->excludes(o_ri)->excludes(o_w);
-              o_ri->excludes(o_w);
-              mb->add_option("--count", *m_count, "registers to read")->check(CLI::Range(1, 125));
+      auto* mb = cmd->add_subcommand("modbus", "One Modbus RTU request (a modbus_master config)");
+      mb->footer(
+          "Read or write a slave's registers through the port of a modbus_master config:\n"
+          "  {\"role\": \"modbus_master\", \"path\": \"/dev/ttyUSB0\", \"baud\": 9600}\n"
+          "  argonaut bus modbus -c master.json --unit 1 --read-holding 0 --count 4\n"
+          "  argonaut bus modbus -c master.json --unit 1 --write 10=7,8,9\n"
+          "Prints one JSON line ({\"unit\", \"address\", \"registers\"} or \"written\"). "
+          "Exit 1 on a\ntimeout, an exception reply or a bad reply; 2 on bad options.");
+      auto m_config = std::make_shared<std::string>();
+      auto m_unit = std::make_shared<int>(1);
+      auto m_rh = std::make_shared<int>(-1);
+      auto m_ri = std::make_shared<int>(-1);
+      auto m_count = std::make_shared<int>(1);
+      auto m_write = std::make_shared<std::string>();
+      mb->add_option("-c,--config", *m_config, "JSON config file (a modbus_master)")->required();
+      mb->add_option("--unit", *m_unit, "slave unit id")->check(CLI::Range(1, 247));
+      auto* o_rh = mb->add_option("--read-holding", *m_rh, "read holding registers from")
+                       ->check(CLI::Range(0, 65535));
+      auto* o_ri = mb->add_option("--read-input", *m_ri, "read input registers from")
+                       ->check(CLI::Range(0, 65535));
+      auto* o_w = mb->add_option("--write", *m_write, "ADDRESS=V[,V...]: write holding registers");
+      o_rh->excludes(o_ri)->excludes(o_w);
+      o_ri->excludes(o_w);
+      mb->add_option("--count", *m_count, "registers to read")->check(CLI::Range(1, 125));
 
-              // A config that is not valid is a usage error (exit 2, the key's path in the
-              // message); an unreadable config or a failure of the line is exit 1.
-              cmd->callback([=, &exit_code] {
-                exit_code = run_guarded("bus", [&] {
-                  BusAction a = *act;
-                  std::string file = *config;
-                  if (send->parsed()) {
-                    file = *s_config;
-                    a.kind = BusAction::Kind::send;
-                    a.json = *s_json;
-                    a.wait_s = *s_wait;
-                    a.reliable = *s_reliable;
-                    if (*s_estop || *s_reset) {
-                      if (!s_subject->empty())
-                        throw UsageError("--estop/--reset use the robot's e-stop subject: no "
-                                         "--subject");
-                      a.estop = *s_estop ? motion::EStopAction::engage
-                                         : motion::EStopAction::reset;
-                      a.subject = kSubjectEStop;
-                    } else {
-                      if (s_subject->empty())
-                        throw UsageError("send: --subject is required (or --estop / --reset)");
-                      if (o_text->count() == 0 && o_hex->count() == 0)
-                        throw UsageError("send: give --payload TEXT or --hex HEX");
-                      a.subject = parse_subject(*s_subject);
-                      if (o_hex->count())
-                        a.payload = parse_hex(*s_hex);
-                      else
-                        for (char c : *s_text) a.payload.push_back(static_cast<std::byte>(c));
-                    }
-                    if (a.payload.size() > sn::kMaxPayloadBytes)
-                      throw UsageError("send: the payload is " + std::to_string(a.payload.size()) +
-                                       " bytes, more than " + std::to_string(sn::kMaxPayloadBytes));
-                    if (!s_to->empty()) a.to = parse_address("--to", *s_to);
-                    if (a.reliable && !a.to)
-                      throw UsageError("send: --reliable needs --to ADDRESS (acks are unicast)");
-                  } else if (echo->parsed()) {
-                    file = *e_config;
-                    a.kind = BusAction::Kind::echo;
-                    a.json = *e_json;
-                    a.count = *e_count;
-                    a.duration_s = *e_duration;
-                    if (!e_subject->empty()) a.subject = parse_subject(*e_subject);
-                  } else if (mb->parsed()) {
-                    file = *m_config;
-                    a.kind = BusAction::Kind::modbus;
-                    a.unit = static_cast<std::uint8_t>(*m_unit);
-                    a.quantity = static_cast<std::uint16_t>(*m_count);
-                    if (o_rh->count()) {
-                      a.op = BusAction::Op::read_holding;
-                      a.address = static_cast<std::uint16_t>(*m_rh);
-                    } else if (o_ri->count()) {
-                      a.op = BusAction::Op::read_input;
-                      a.address = static_cast<std::uint16_t>(*m_ri);
-                    } else if (o_w->count()) {
-                      a.op = BusAction::Op::write;
-                      const auto eq = m_write->find('=');
-                      auto num = [&](const std::string& t) -> std::uint16_t {
-                        std::size_t used = 0;
-                        unsigned long v = 0;
-                        try {
-                          v = std::stoul(t, &used, 0);
-                        } catch (const std::exception&) {
-                          used = 0;
-                        }
-                        if (t.empty() || used != t.size() || t[0] == '-' || v > 0xFFFF)
-                          throw UsageError("--write: '" + t + "' is not 0..65535");
-                        return static_cast<std::uint16_t>(v);
-                      };
-                      if (eq == std::string::npos)
-                        throw UsageError("--write: expected ADDRESS=V[,V...], got '" + *m_write +
-                                         "'");
-                      a.address = num(m_write->substr(0, eq));
-                      std::string rest = m_write->substr(eq + 1) + ",";
-                      for (std::size_t p = 0, q; (q = rest.find(',', p)) != std::string::npos;
-                           p = q + 1)
-                        a.values.push_back(num(rest.substr(p, q - p)));
-                      if (a.values.size() > 123)
-                        throw UsageError("--write: at most 123 registers in one request");
-                      if (a.address + a.values.size() > 65536)
-                        throw UsageError("--write: the registers run past 65535");
-                    } else {
-                      throw UsageError("modbus: give --read-holding, --read-input or --write");
-                    }
-                  } else if (nodes->parsed()) {
-                    file = *n_config;
-                    a.kind = BusAction::Kind::nodes;
-                    a.json = *n_json;
-                    a.wait_s = *n_wait;
-                  } else {
-                    if (file.empty()) throw UsageError("--config is required");
-                    if (!subject->empty()) a.subject = parse_subject(*subject);
-                    if (!source->empty()) a.source = parse_address("--source", *source);
-                    if ((a.json || a.subject || a.source) && !a.monitor)
-                      throw UsageError("--json, --subject and --source go with --monitor");
-                  }
-                  const BusSpec spec = parse_bus_config(read_config(file), file);
-                  const bool mbs = spec.role.rfind("modbus_", 0) == 0;
-                  if ((a.kind == BusAction::Kind::modbus) != (spec.role == "modbus_master") ||
-                      (spec.role == "modbus_slave" && a.kind != BusAction::Kind::run))
-                    throw UsageError("`bus modbus` goes with a modbus_master config, a "
-                                     "modbus_slave config with `bus -c` (got a " +
-                                     spec.role + ")");
-                  if (a.kind != BusAction::Kind::run && !mbs && spec.role != "node")
-                    throw UsageError("bus send, echo and nodes need a node config (\"role\": "
-                                     "\"node\"), not a " +
-                                     spec.role);
-                  return reading_input([&] { return run(spec, a); });
-                });
-              });
-            }}};
+      // A config that is not valid is a usage error (exit 2, the key's path in the
+      // message); an unreadable config or a failure of the line is exit 1.
+      cmd->callback([=, &exit_code] {
+        exit_code = run_guarded("bus", [&] {
+          BusAction a = *act;
+          std::string file = *config;
+          if (send->parsed()) {
+            file = *s_config;
+            a.kind = BusAction::Kind::send;
+            a.json = *s_json;
+            a.wait_s = *s_wait;
+            a.reliable = *s_reliable;
+            if (*s_estop || *s_reset) {
+              if (!s_subject->empty())
+                throw UsageError(
+                    "--estop/--reset use the robot's e-stop subject: no "
+                    "--subject");
+              a.estop = *s_estop ? motion::EStopAction::engage : motion::EStopAction::reset;
+              a.subject = kSubjectEStop;
+            } else {
+              if (s_subject->empty())
+                throw UsageError("send: --subject is required (or --estop / --reset)");
+              if (o_text->count() == 0 && o_hex->count() == 0)
+                throw UsageError("send: give --payload TEXT or --hex HEX");
+              a.subject = parse_subject(*s_subject);
+              if (o_hex->count())
+                a.payload = parse_hex(*s_hex);
+              else
+                for (char c : *s_text) a.payload.push_back(static_cast<std::byte>(c));
+            }
+            if (a.payload.size() > sn::kMaxPayloadBytes)
+              throw UsageError("send: the payload is " + std::to_string(a.payload.size()) +
+                               " bytes, more than " + std::to_string(sn::kMaxPayloadBytes));
+            if (!s_to->empty()) a.to = parse_address("--to", *s_to);
+            if (a.reliable && !a.to)
+              throw UsageError("send: --reliable needs --to ADDRESS (acks are unicast)");
+          } else if (echo->parsed()) {
+            file = *e_config;
+            a.kind = BusAction::Kind::echo;
+            a.json = *e_json;
+            a.count = *e_count;
+            a.duration_s = *e_duration;
+            if (!e_subject->empty()) a.subject = parse_subject(*e_subject);
+          } else if (mb->parsed()) {
+            file = *m_config;
+            a.kind = BusAction::Kind::modbus;
+            a.unit = static_cast<std::uint8_t>(*m_unit);
+            a.quantity = static_cast<std::uint16_t>(*m_count);
+            if (o_rh->count()) {
+              a.op = BusAction::Op::read_holding;
+              a.address = static_cast<std::uint16_t>(*m_rh);
+            } else if (o_ri->count()) {
+              a.op = BusAction::Op::read_input;
+              a.address = static_cast<std::uint16_t>(*m_ri);
+            } else if (o_w->count()) {
+              a.op = BusAction::Op::write;
+              const auto eq = m_write->find('=');
+              auto num = [&](const std::string& t) -> std::uint16_t {
+                std::size_t used = 0;
+                unsigned long v = 0;
+                try {
+                  v = std::stoul(t, &used, 0);
+                } catch (const std::exception&) {
+                  used = 0;
+                }
+                if (t.empty() || used != t.size() || t[0] == '-' || v > 0xFFFF)
+                  throw UsageError("--write: '" + t + "' is not 0..65535");
+                return static_cast<std::uint16_t>(v);
+              };
+              if (eq == std::string::npos)
+                throw UsageError("--write: expected ADDRESS=V[,V...], got '" + *m_write + "'");
+              a.address = num(m_write->substr(0, eq));
+              std::string rest = m_write->substr(eq + 1) + ",";
+              for (std::size_t p = 0, q; (q = rest.find(',', p)) != std::string::npos; p = q + 1)
+                a.values.push_back(num(rest.substr(p, q - p)));
+              if (a.values.size() > 123)
+                throw UsageError("--write: at most 123 registers in one request");
+              if (a.address + a.values.size() > 65536)
+                throw UsageError("--write: the registers run past 65535");
+            } else {
+              throw UsageError("modbus: give --read-holding, --read-input or --write");
+            }
+          } else if (nodes->parsed()) {
+            file = *n_config;
+            a.kind = BusAction::Kind::nodes;
+            a.json = *n_json;
+            a.wait_s = *n_wait;
+          } else {
+            if (file.empty()) throw UsageError("--config is required");
+            if (!subject->empty()) a.subject = parse_subject(*subject);
+            if (!source->empty()) a.source = parse_address("--source", *source);
+            if ((a.json || a.subject || a.source) && !a.monitor)
+              throw UsageError("--json, --subject and --source go with --monitor");
+          }
+          const BusSpec spec = parse_bus_config(read_config(file), file);
+          const bool mbs = spec.role.rfind("modbus_", 0) == 0;
+          if ((a.kind == BusAction::Kind::modbus) != (spec.role == "modbus_master") ||
+              (spec.role == "modbus_slave" && a.kind != BusAction::Kind::run))
+            throw UsageError(
+                "`bus modbus` goes with a modbus_master config, a "
+                "modbus_slave config with `bus -c` (got a " +
+                spec.role + ")");
+          if (a.kind != BusAction::Kind::run && !mbs && spec.role != "node")
+            throw UsageError(
+                "bus send, echo and nodes need a node config (\"role\": "
+                "\"node\"), not a " +
+                spec.role);
+          return reading_input([&] { return run(spec, a); });
+        });
+      });
+    }}};
 }  // namespace
 }  // namespace argonaut::tools

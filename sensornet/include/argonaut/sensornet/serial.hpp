@@ -34,9 +34,9 @@ struct TcpEndpoint {
 };
 
 struct SerialConfig {
-  std::string path;             ///< device or pty path; empty when adopting an fd or for tcp
+  std::string path;                ///< device or pty path; empty when adopting an fd or for tcp
   std::optional<TcpEndpoint> tcp;  ///< set: a TCP link (path ignored) that connects or listens
-  std::uint32_t baud = 115200;  ///< termios speed (ignored by ptys); 0 leaves the speed alone
+  std::uint32_t baud = 115200;     ///< termios speed (ignored by ptys); 0 leaves the speed alone
   std::uint32_t pace_baud =
       0;               ///< emulate this line rate on writes (8N1: baud/10 bytes/s); 0 = unpaced
   bool rs485 = false;  ///< request the kernel's RS-485 mode (TIOCSRS485)

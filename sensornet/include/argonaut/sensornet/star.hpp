@@ -77,7 +77,7 @@ struct TelemetryCounters {
   /// Bytes from clients that were no frame at all: CRC, COBS, version and oversize errors of the
   /// clients' streams (kept when the client goes away).
   std::uint64_t garbage_frames = 0;
-  std::uint64_t too_large = 0;  ///< publish() payloads larger than a frame: not sent, counted
+  std::uint64_t too_large = 0;    ///< publish() payloads larger than a frame: not sent, counted
   std::uint64_t auth_failed = 0;  ///< token required: a client whose first frame was not the token
 };
 
