@@ -15,6 +15,9 @@ argonaut_module(audio SOURCES
   src/simulate.cpp
   src/diffuse.cpp
   src/live.cpp
+  src/portaudio_loader.cpp
 )
 target_link_libraries(argonaut_audio PRIVATE PkgConfig::SNDFILE PkgConfig::SOXR PkgConfig::FFTW3F
-                                             PkgConfig::PORTAUDIO Threads::Threads)
+                                             Threads::Threads ${CMAKE_DL_LIBS})
+# PortAudio's headers only: src/portaudio_loader.cpp opens the library when a live command runs.
+target_include_directories(argonaut_audio PRIVATE ${PORTAUDIO_INCLUDE_DIRS})
