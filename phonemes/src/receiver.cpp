@@ -5,7 +5,9 @@
 //   after the header: a (offset, drift) timing fit over all symbols so far, calibrated soft
 //   decisions, Viterbi, header check -> at the end of the frame the same for the payload,
 //   Reed-Solomon, CRC-24 -> Frame.
+#include <mutex>
 #include <numeric>
+#include <utility>
 #include <stdexcept>
 #include <string>
 
@@ -104,35 +106,52 @@ Receiver::Impl::Impl(const Profile& p, double rate, const ReceiverOptions& o)
     // of it, the Hann spectra averaged over at least 32 frames.
     std::vector<double> gain(nfft / 2 + 1, 1.0);
     if (resampler) {
-      audio::Resampler probe(rate, internal_rate_hz,
-                             roomy ? audio::ResampleQuality::low : audio::ResampleQuality::medium);
-      const std::size_t want = std::max<std::size_t>(32 * n, 16384);
-      std::vector<float> in(static_cast<std::size_t>(
-                                std::ceil(static_cast<double>(want) * rate / internal_rate_hz)) +
-                            4096),
-          out(want + 8192);
-      std::uint32_t state = 12345;
-      for (float& v : in) {
-        state = state * 1664525u + 1013904223u;  // Numerical Recipes' LCG: white enough
-        v = static_cast<float>(static_cast<double>(state >> 8) / 16777216.0 - 0.5);
+      // The raw per-bin gain depends only on the rates, the recipe and the FFT sizes: measured
+      // once per process and shared (a receiver per channel or profile, the Python module's
+      // one-shot decodes: the probe was a fifth of a receiver's construction). Construction
+      // is not a real-time path, so the lock is fine here.
+      static std::mutex probe_mutex;
+      static std::vector<std::pair<std::array<double, 5>, std::vector<double>>> probe_cache;
+      const std::array<double, 5> key{rate, internal_rate_hz, roomy ? 1.0 : 0.0,
+                                      static_cast<double>(n), static_cast<double>(nfft)};
+      std::lock_guard lock(probe_mutex);
+      const auto hit = std::find_if(probe_cache.begin(), probe_cache.end(),
+                                    [&](const auto& e) { return e.first == key; });
+      if (hit != probe_cache.end()) {
+        gain = hit->second;
+      } else {
+        audio::Resampler probe(rate, internal_rate_hz,
+                               roomy ? audio::ResampleQuality::low : audio::ResampleQuality::medium);
+        const std::size_t want = std::max<std::size_t>(32 * n, 16384);
+        std::vector<float> in(static_cast<std::size_t>(
+                                  std::ceil(static_cast<double>(want) * rate / internal_rate_hz)) +
+                              4096),
+            out(want + 8192);
+        std::uint32_t state = 12345;
+        for (float& v : in) {
+          state = state * 1664525u + 1013904223u;  // Numerical Recipes' LCG: white enough
+          v = static_cast<float>(static_cast<double>(state >> 8) / 16777216.0 - 0.5);
+        }
+        const std::size_t got = probe.process(in, out);
+        std::fill(gain.begin(), gain.end(), 0.0);
+        std::size_t frames = 0;
+        for (std::size_t t = 2048; t + n <= got; t += n, ++frames) {
+          for (std::size_t k = 0; k < n; ++k) fft_in[k] = out[t + k] * hann[k];
+          fftwf_execute(plan);
+          for (std::size_t b = 0; b <= nfft / 2; ++b)
+            gain[b] += static_cast<double>(fft_out[b][0]) * fft_out[b][0] +
+                       static_cast<double>(fft_out[b][1]) * fft_out[b][1];
+        }
+        std::fill(fft_in, fft_in + nfft, 0.0f);
+        if (frames == 0) std::fill(gain.begin(), gain.end(), 0.0);  // then every gain is 0
+        if (probe_cache.size() < 16) probe_cache.emplace_back(key, gain);
       }
-      const std::size_t got = probe.process(in, out);
-      std::fill(gain.begin(), gain.end(), 0.0);
-      std::size_t frames = 0;
-      for (std::size_t t = 2048; t + n <= got; t += n, ++frames) {
-        for (std::size_t k = 0; k < n; ++k) fft_in[k] = out[t + k] * hann[k];
-        fftwf_execute(plan);
-        for (std::size_t b = 0; b <= nfft / 2; ++b)
-          gain[b] += static_cast<double>(fft_out[b][0]) * fft_out[b][0] +
-                     static_cast<double>(fft_out[b][1]) * fft_out[b][1];
-      }
-      std::fill(fft_in, fft_in + nfft, 0.0f);
       double band = 0;
       for (std::size_t k = 0; k < profile.tone_count; ++k)
         band += gain[std::min(nfft / 2, static_cast<std::size_t>(
                                             std::lround(profile.tone_hz(k) / bin_hz)))];
       band /= static_cast<double>(profile.tone_count);
-      for (double& g : gain) g = band > 0 && frames > 0 ? g / band : 0.0;
+      for (double& g : gain) g = band > 0 ? g / band : 0.0;
     }
     quiet_lo = std::min(nfft / 2, static_cast<std::size_t>(std::ceil(low_hz / bin_hz)));
     quiet_hi = quiet_lo;
