@@ -2,7 +2,7 @@
 // The phoneme benchmark: message success through simulated channels (the targets),
 // false messages in long stretches of noise, speech and music, speed and memory.
 //   bench_phonemes [--trials N] [--section NAME[,NAME...]] [--seed S] [--condition TEXT] [--fit]
-// Sections: noise room drift interference two false speed memory (default: all).
+// Sections: noise room drift interference two false speed oneshot memory (default: all).
 // --condition runs only the conditions whose name contains TEXT.
 // A message counts only if recovered exactly; a wrong accepted message is reported loudly.
 //
@@ -393,6 +393,41 @@ void section_speed() {
   }
 }
 
+// One-shot decode of 10 s at 48 kHz holding one message, as the Python module's decode() does
+// it (a fresh receiver, the whole signal, flush): the receiver's construction counts. Not
+// inlined, so that tools/bench-decode-speed.sh can count its instructions alone with
+// valgrind --toggle-collect=*decode_once*.
+[[gnu::noinline]] int decode_once(const Profile& p, const audio::Buffer& sound) {
+  Receiver rx(p, sound.sample_rate_hz);
+  struct Count final : FrameSink {
+    int ok = 0;
+    void on_frame(const Frame& f) override { ok += f.ok; }
+  } sink;
+  audio::BlockCutter cut(sound);
+  while (const auto* v = cut.next(4096)) rx.process(*v, sink);
+  rx.flush(sink);
+  return sink.ok;
+}
+
+void section_oneshot() {
+  std::printf("\n### Speed (one core): one-shot decode of 10 s at 48 kHz holding one message\n\n");
+  std::printf("| profile | runs | best x real time | messages |\n|---|---|---|---|\n");
+  const Profile p = profile_by_name("default");
+  audio::Buffer sound(1, 48000 * 10, 48000);
+  audio::mix_into(sound, synthesize(p, Message{1, 2, "speed test 12345", {}}, 48000), 48000, 1.0);
+  audio::add_noise(sound, 1e-4, audio::NoiseColour::white, 3);
+  const int runs = std::max(1, g_trials);
+  double best_s = 1e9;
+  int ok = 0;
+  for (int r = 0; r < runs; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ok = decode_once(p, sound);
+    best_s = std::min(best_s,
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::printf("| default | %d | %.0f | %d |\n", runs, 10.0 / best_s, ok);
+}
+
 void section_memory() {
   header("Memory: the receiver's own state");
   std::printf("mallinfo2 counts blocks in glibc's per-thread cache as in use, so it may overstate;\n"
@@ -439,7 +474,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: bench_phonemes [--trials N] [--seed S] [--section "
-                   "noise,room,drift,interference,two,false,speed,memory] [--condition TEXT] "
+                   "noise,room,drift,interference,two,false,speed,oneshot,memory] [--condition TEXT] "
                    "[--fit]\n");
       return 2;
     }
@@ -457,6 +492,7 @@ int main(int argc, char** argv) {
               static_cast<unsigned long long>(g_seed));
   if (want("memory")) section_memory();
   if (want("speed")) section_speed();
+  if (want("oneshot")) section_oneshot();
   if (want("noise")) section_noise();
   if (want("room")) section_room();
   if (want("drift")) section_drift();
