@@ -71,6 +71,14 @@ if(ARGONAUT_BUILD_INTEGRATION_TESTS AND TARGET argonaut AND TARGET argonaut::dir
   target_compile_options(tools_svg_test PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 if(TARGET argonaut)
+  # Issue 13: start-up and decode cost in callgrind instructions (never wall time), under 10 s.
+  # The bounds are for the optimised build (sanitizers multiply the counts; valgrind cannot run
+  # them).
+  if(NOT ARGONAUT_SANITIZE AND CMAKE_BUILD_TYPE STREQUAL "Release")
+    add_test(NAME decode_instructions COMMAND bash
+             ${CMAKE_CURRENT_SOURCE_DIR}/decode_instructions_test.sh $<TARGET_FILE:argonaut>)
+    set_tests_properties(decode_instructions PROPERTIES LABELS integration TIMEOUT 120)
+  endif()
   # Never a wrong text: spliced, jammed and mixed multi-frame texts, wrong alphabets, binary.
   add_test(NAME cli_trust COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trust_cli_test.sh
            $<TARGET_FILE:argonaut>)
