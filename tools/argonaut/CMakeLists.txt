@@ -28,6 +28,12 @@ endforeach()
 argonaut_warnings(argonaut_tools)
 add_executable(argonaut main.cpp ${command_sources})
 target_link_libraries(argonaut PRIVATE argonaut_tools)
+# Start-up (issue 13): the C++ runtime linked in resolves its symbols at link time, not at every
+# run (21.0 -> 18.8 M instructions for `listen` on 0.1 s); -O1 makes the linker optimise the
+# symbol tables. The sanitizer builds keep the shared runtime (ASan needs it).
+if(NOT ARGONAUT_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_link_options(argonaut PRIVATE -static-libstdc++ -static-libgcc -Wl,-O1)
+endif()
 target_include_directories(argonaut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 # `argonaut robot --print-example NAME`: the shipped tools/examples/robot-NAME.json compiled in.
 set(robot_examples "")
