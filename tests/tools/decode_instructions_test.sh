@@ -6,13 +6,13 @@
 # - start-up: `listen` on 0.1 s of silence at 48 kHz costs at most kStartupMax instructions;
 # - decoding: `listen` on a 16-character message (48 kHz, `say`'s own file, 1.81 s) decodes it
 #   exactly and costs at most kPerSecondMax instructions per second of audio beyond start-up.
-# The bounds sit about 15 % above what this commit measures (18.7 M and 1.47e7/s here; see
+# The bounds sit about 15 % above what this commit measures (16.4 M and 1.37e7/s here; see
 # docs/PERFORMANCE.md, "Decode speed and start-up") so that a regression fails, not a
 # library update's drift.
 set -euo pipefail
 argonaut=$1
-kStartupMax=21500000
-kPerSecondMax=17000000
+kStartupMax=19000000
+kPerSecondMax=15500000
 command -v valgrind >/dev/null || { echo "FAIL: valgrind missing (tools/install-deps.sh)"; exit 1; }
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT

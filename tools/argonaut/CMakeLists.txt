@@ -35,6 +35,17 @@ if(NOT ARGONAUT_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_link_options(argonaut PRIVATE -static-libstdc++ -static-libgcc -Wl,-O1)
 endif()
 target_include_directories(argonaut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+# FFTW wisdom for the receivers' FFTs, made at build time and imported by main.cpp (start-up:
+# FFTW_ESTIMATE rebuilds the plans from it instead of searching; fftw_wisdom_gen.cpp says why).
+pkg_check_modules(TOOLS_FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+add_executable(argonaut_fftw_wisdom fftw_wisdom_gen.cpp)
+target_link_libraries(argonaut_fftw_wisdom PRIVATE argonaut::phonemes PkgConfig::TOOLS_FFTW3F)
+argonaut_warnings(argonaut_fftw_wisdom)
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/fftw_wisdom.inc
+                   COMMAND argonaut_fftw_wisdom ${CMAKE_CURRENT_BINARY_DIR}/fftw_wisdom.inc
+                   DEPENDS argonaut_fftw_wisdom VERBATIM)
+target_sources(argonaut PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/fftw_wisdom.inc)
+target_link_libraries(argonaut PRIVATE PkgConfig::TOOLS_FFTW3F)
 # `argonaut robot --print-example NAME`: the shipped tools/examples/robot-NAME.json compiled in.
 set(robot_examples "")
 foreach(name sim hearing motion modbus)

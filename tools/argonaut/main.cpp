@@ -2,8 +2,12 @@
 #include <algorithm>
 #include <cstdio>
 #include <exception>
+#include <string_view>
+
+#include <fftw3.h>
 
 #include "command.hpp"
+#include "fftw_wisdom.inc"
 
 namespace argonaut::tools {
 std::vector<Command>& registry() {
@@ -14,6 +18,14 @@ std::vector<Command>& registry() {
 
 int main(int argc, char** argv) {
   using namespace argonaut::tools;
+  // The receivers' FFT plans from build-time wisdom (fftw_wisdom_gen.cpp): start-up. Wisdom
+  // that does not apply is ignored and FFTW plans as without it. Importing costs about 3 M
+  // instructions (FFTW sets up its planner), so only the commands that hear pay for it.
+  if (argc > 1) {
+    const std::string_view command = argv[1];
+    for (const std::string_view hears : {"listen", "locate", "demo", "seek", "robot"})
+      if (command == hears) fftwf_import_wisdom_from_string(kFftwWisdom);
+  }
   CLI::App app{
       "argonaut: ears and a tonal voice for mobile robots.\n"
       "Robots talk in frequency-coded artificial phonemes, find the bearing of sounds and of\n"
