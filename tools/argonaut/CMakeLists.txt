@@ -40,6 +40,10 @@ target_include_directories(argonaut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_
 pkg_check_modules(TOOLS_FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 add_executable(argonaut_fftw_wisdom fftw_wisdom_gen.cpp)
 target_link_libraries(argonaut_fftw_wisdom PRIVATE argonaut::phonemes PkgConfig::TOOLS_FFTW3F)
+if(TARGET argonaut::direction)
+  target_link_libraries(argonaut_fftw_wisdom PRIVATE argonaut_tools)
+  target_compile_definitions(argonaut_fftw_wisdom PRIVATE ARGONAUT_WISDOM_DIRECTION)
+endif()
 argonaut_warnings(argonaut_fftw_wisdom)
 add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/fftw_wisdom.inc
                    COMMAND argonaut_fftw_wisdom ${CMAKE_CURRENT_BINARY_DIR}/fftw_wisdom.inc

@@ -1,5 +1,6 @@
 // Build step (issue 13, start-up): plans, as the program will, the FFTs of the phoneme
-// receivers (every profile at common input rates) and writes FFTW's wisdom for them as a C++
+// receivers (every profile at common input rates) and of the hearing pipeline's bearing
+// (common arrays, every estimator) and writes FFTW's wisdom for them as a C++
 // string, which main.cpp imports before a command runs. FFTW_ESTIMATE then rebuilds the same
 // plans from the wisdom instead of searching (about 2.4 M instructions less per start); where
 // the wisdom does not apply (another FFTW, a CPU without the codelets' SIMD), FFTW plans as
@@ -13,6 +14,9 @@
 
 #include "argonaut/phonemes/profile.hpp"
 #include "argonaut/phonemes/receiver.hpp"
+#ifdef ARGONAUT_WISDOM_DIRECTION
+#include "hearing_pipeline.hpp"
+#endif
 
 int main(int argc, char** argv) {
   if (argc != 2) {
@@ -27,6 +31,22 @@ int main(int argc, char** argv) {
       } catch (const std::exception&) {  // a rate below the profile's band: nothing to plan
       }
     }
+#ifdef ARGONAUT_WISDOM_DIRECTION
+  using argonaut::direction::ArrayGeometry;
+  for (double rate : {48000.0, 44100.0, 16000.0})
+    for (const ArrayGeometry& array :
+         {ArrayGeometry::pair(0.1), ArrayGeometry::square(0.1), ArrayGeometry::square(0.2),
+          ArrayGeometry::circle(8, 0.05), ArrayGeometry::circle(8, 0.1)})
+      for (const char* estimator : {"SRP-PHAT", "GCC-PHAT", "MUSIC", "NormMUSIC"}) {
+        try {
+          argonaut::tools::HearingConfig config;
+          config.estimator = estimator;
+          config.frames_hint = static_cast<std::int64_t>(rate);
+          const argonaut::tools::HearingPipeline pipeline(rate, array, config);
+        } catch (const std::exception&) {  // a combination the pipeline refuses
+        }
+      }
+#endif
   char* wisdom = fftwf_export_wisdom_to_string();
   if (!wisdom) return 1;
   std::FILE* out = std::fopen(argv[1], "w");
