@@ -5,9 +5,11 @@
 # Corpora (48 kHz mono, 16-bit, 16-character random messages at half scale in white noise of
 # RMS 0.01, made by `argonaut say` and numpy from the seeds below, so every run sees the same
 # files): 0.1 s of noise (start-up), 3 s holding one message, 60 s holding 20, 10 s holding one.
-# Reports, per file: the whole process `argonaut listen FILE` as a multiple of real time (the
-# best of `runs`: load only ever adds time) and callgrind's instruction count (stable under
-# load), with instructions per second of audio after the 0.1 s file's start-up is taken off;
+# Reports, per file: the whole process `argonaut listen FILE` as a multiple of real time, from
+# its wall time (the best of `runs`: load only ever adds time) and from its CPU time (perf stat
+# task-clock, mean of `runs`; on a loaded machine the process waits for a core, so this is the
+# figure to compare), and callgrind's instruction count (stable under load), with instructions
+# per second of audio after the 0.1 s file's start-up is taken off;
 # then the library's one-shot decode of 10 s (bench_phonemes --section oneshot) both ways.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -59,8 +61,8 @@ instructions() {  # callgrind's total for one command
     awk '/Collected :/ {print $4}'
 }
 echo "load average: $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) cores"
-echo "| file | audio s | messages decoded / sent | best x real time (process) | instructions | per s of audio (start-up off) |"
-echo "|---|---|---|---|---|---|"
+echo "| file | audio s | messages decoded / sent | x real time, wall (best) | x real time, CPU (perf task-clock) | instructions | per s of audio (start-up off) |"
+echo "|---|---|---|---|---|---|---|"
 start_ir=0
 while read -r name seconds messages seed; do
   decoded=$("$argonaut" listen "$dir/$name.wav" | grep -cxFf "$dir/$name.txt" || true)
@@ -71,12 +73,18 @@ while read -r name seconds messages seed; do
     t1=$(date +%s%N)
     best=$(awk -v a="$best" -v b="$(( (t1 - t0) / 1000 ))" 'BEGIN {print (b < a ? b : a)}')
   done
+  cpu_ms=nan
+  if command -v perf >/dev/null; then
+    cpu_ms=$(perf stat -r "$runs" -x, -e task-clock "$argonaut" listen "$dir/$name.wav" 2>&1 \
+      >/dev/null | awk -F, '/task-clock/ {print $1}')
+  fi
   ir=$(instructions "$argonaut" listen "$dir/$name.wav")
   [ "$name" = start ] && start_ir=$ir
   awk -v n="$name" -v s="$seconds" -v d="$decoded" -v m="$messages" -v us="$best" -v ir="$ir" \
-    -v st="$start_ir" 'BEGIN {
+    -v st="$start_ir" -v cpu="$cpu_ms" 'BEGIN {
       per = (n == "start") ? "(start-up)" : sprintf("%.3g", (ir - st) / s);
-      printf "| %s | %s | %d / %d | %.0fx (%.2f ms) | %.3g | %s |\n", n, s, d, m, s / (us / 1e6), us / 1000, ir, per }'
+      printf "| %s | %s | %d / %d | %.0fx (%.2f ms) | %.0fx (%.2f ms) | %.3g | %s |\n", n, s, d, m,
+             s / (us / 1e6), us / 1000, s / (cpu / 1e3), cpu, ir, per }'
 done <<<"$corpora"
 
 echo
