@@ -13,7 +13,7 @@ if(NOT DEFINED ARGONAUT_BUILD_INTEGRATION_TESTS OR ARGONAUT_BUILD_INTEGRATION_TE
   add_test(NAME audio_live_overrun
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_loopback.sh $<TARGET_FILE:audio_live_overrun>)
   set_tests_properties(audio_live_overrun PROPERTIES LABELS "integration" SKIP_RETURN_CODE 77
-                       TIMEOUT 120)
+                       TIMEOUT 120 RUN_SERIAL TRUE)
 endif()
 # Allocation counting with the malloc replacement (label alloc; not in the ASan build).
 argonaut_alloc_test(audio_alloc_test SOURCES nomalloc_test.cpp LIBS argonaut::audio)

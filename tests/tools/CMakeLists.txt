@@ -96,13 +96,15 @@ if(TARGET argonaut)
   # No leak check: PortAudio's dlopened ALSA/JACK plugins leak from an "<unknown module>".
   add_test(NAME cli_live COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_cli_test.sh
            $<TARGET_FILE:argonaut>)
-  set_tests_properties(cli_live PROPERTIES LABELS "cli" TIMEOUT 180 SKIP_RETURN_CODE 77
+  # RUN_SERIAL (also cli_link, audio_live_overrun): real-time audio keeps its margins when the
+  # suite's own other test does not compete for the second core.
+  set_tests_properties(cli_live PROPERTIES LABELS "cli" TIMEOUT 180 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
                        ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   # The link layer live: say --ack and its peer listen --live --ack-as through a private
   # PulseAudio null sink; no peer: exit 1 after the retries (77 only without PulseAudio).
   add_test(NAME cli_link COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/link_cli_test.sh
            $<TARGET_FILE:argonaut>)
-  set_tests_properties(cli_link PROPERTIES LABELS "cli" TIMEOUT 180 SKIP_RETURN_CODE 77
+  set_tests_properties(cli_link PROPERTIES LABELS "cli" TIMEOUT 180 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
                        ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   # The CLI on real users' inputs: streams, cut files, endless stdin, stereo (runs the binary).
   argonaut_test(listen_input_test SOURCES listen_input_test.cpp
