@@ -193,17 +193,17 @@ EOF
 cat > "$tmp/s485.json" <<EOF
 {"role": "node", "address": "3", "links": [{"path": "$tmp/p1", "rs485_poll": {}}]}
 EOF
-"$bin" bus echo -c "$tmp/s485.json" --json --count 1 --duration 30 > "$tmp/e485.jsonl" &
+"$bin" bus echo -c "$tmp/s485.json" --json --count 1 --duration 30 > "$tmp/e485.jsonl" 2> "$tmp/e485.err" &
 epid=$!
 pids+=($epid)
-sleep 0.3
+wait_for "$tmp/e485.err" "argonaut bus echo: ready"  # its port is open: no fixed sleep
 "$bin" bus send -c "$tmp/m485.json" --subject 12 --payload polled > /dev/null || fail "rs485 master send"
 wait "$epid" || fail "rs485 echo exit $?"
 grep -q '"payload_text":"polled"' "$tmp/e485.jsonl" || fail "rs485: $(cat "$tmp/e485.jsonl")"
-"$bin" bus echo -c "$tmp/m485.json" --json --count 1 --duration 30 > "$tmp/e485m.jsonl" &
+"$bin" bus echo -c "$tmp/m485.json" --json --count 1 --duration 30 > "$tmp/e485m.jsonl" 2> "$tmp/e485m.err" &
 epid=$!
 pids+=($epid)
-sleep 0.3
+wait_for "$tmp/e485m.err" "argonaut bus echo: ready"
 "$bin" bus send -c "$tmp/s485.json" --subject 13 --payload answer --to 2 --reliable > "$tmp/s485.txt" ||
   fail "rs485 station send: $(cat "$tmp/s485.txt")"
 wait "$epid" || fail "rs485 master echo exit $?"

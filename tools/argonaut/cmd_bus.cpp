@@ -2,6 +2,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -814,9 +815,19 @@ int run(const BusSpec& spec, const BusAction& act) {
   auto next = t0 + std::chrono::seconds(1);
   auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
   const double duration_s = act.kind == K::nodes ? act.wait_s : act.duration_s;
+  bool announced_ready = false;
   while (!io.stopped()) {
     io.run_for(std::chrono::milliseconds(50));
     const auto now = std::chrono::steady_clock::now();
+    // Once every link is up, echo says so on stderr (once): scripts that start a sender after
+    // an echo wait for this line instead of sleeping.
+    if (act.kind == K::echo && !announced_ready &&
+        std::all_of(links.begin(), links.end(),
+                    [](const auto& l) { return l->state() == sn::LinkState::up; })) {
+      announced_ready = true;
+      std::fprintf(stderr, "argonaut bus echo: ready (%zu link(s) up)\n", links.size());
+      std::fflush(stderr);
+    }
     if (duration_s > 0 && now - t0 > std::chrono::duration<double>(duration_s)) break;
     if (act.kind == K::echo && act.count > 0 && echoed >= act.count) break;
     if (monitor && now >= next) {

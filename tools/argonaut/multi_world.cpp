@@ -369,16 +369,23 @@ void MultiWorld::speak(std::size_t s, const phonemes::Message& message) {
       }
       heard = convolve(sound.channel[0], rc.h, fs);
     } else {
-      // Relative motion: the source's path minus the listener's displacement since the start
-      // (exact for the direct path's length under translation).
+      // Relative motion: the source where it is in the listener's own frame at each instant,
+      // placed back around the listener's pose at the start (the microphones stay there). Exact
+      // for the direct path's length and direction under the listener's translation and
+      // rotation (a robot turning while it listens hears the source swing round), approximate
+      // for the reflections.
       std::vector<audio::Waypoint> path;
       const double dur = sound.duration_s();
       for (double t = 0;; t += kPathStepS) {
         const double tt = std::min(t, dur);
         const motion::Pose ps = predict(sp, tt), pl = predict(li, tt);
-        audio::Vec3 p = speaker_at(ps, config_.speaker_height_m);
-        p.x -= pl.x_m - li.truth.x_m;
-        p.y -= pl.y_m - li.truth.y_m;
+        const audio::Vec3 q = speaker_at(ps, config_.speaker_height_m);
+        const double turned_rad = pl.theta_rad - li.truth.theta_rad;
+        const double c = std::cos(turned_rad), sn = std::sin(turned_rad);
+        const double dx = q.x - pl.x_m, dy = q.y - pl.y_m;
+        audio::Vec3 p = q;
+        p.x = li.truth.x_m + c * dx + sn * dy;  // R(-turned) (q - listener now)
+        p.y = li.truth.y_m - sn * dx + c * dy;
         path.push_back({tt, clamp_inside(p)});
         if (tt >= dur) break;
       }
