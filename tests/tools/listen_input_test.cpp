@@ -342,7 +342,13 @@ TEST(ListenInput, EndlessStdinInConstantMemory) {
       EXPECT_EQ(r.signal, 0);
       rss_kb[k++] = r.max_rss_kb;
     }
+#if defined(__SANITIZE_ADDRESS__)
+    // Under ASan the sanitizer's shadow memory and allocator pools are most of the peak: argonaut
+    // peaks at about 99 MB on a 0.1 s file there (10 MB in release), so the absolute bound is the
+    // release build's; the growth bound below (constant memory) holds in both.
+#else
     EXPECT_LT(rss_kb[1], 100 * 1024);
+#endif
     EXPECT_LT(rss_kb[1] - rss_kb[0], 8 * 1024) << "20 s: " << rss_kb[0] << " kB, 150 s: " << rss_kb[1] << " kB";
   }
 }
