@@ -37,14 +37,15 @@ struct Result {
 };
 
 struct Feed {
-  std::vector<std::byte> head;                                // written first
+  std::vector<std::byte> head;                               // written first
   std::function<std::size_t(std::byte*, std::size_t)> more;  // then this, until it gives 0
   std::string stdin_path;  // instead of a pipe: this file on standard input
   std::string wait_for;    // keep standard input open until stdout holds this
 };
 
 fs::path temp_dir() {
-  const fs::path d = fs::temp_directory_path() / ("argonaut_listen_input_" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("argonaut_listen_input_" + std::to_string(::getpid()));
   fs::create_directories(d);
   // One folder per test process (ctest runs each test in its own), removed when it exits.
   static const struct Remove {
@@ -209,7 +210,7 @@ std::string lines(int first, int last) {
 
 // Endless-looking audio: `seconds` of quiet white noise, 16-bit, `channels` at `rate_hz`.
 std::function<std::size_t(std::byte*, std::size_t)> noise(double seconds, int channels,
-                                                         double rate_hz) {
+                                                          double rate_hz) {
   auto left = std::make_shared<std::size_t>(static_cast<std::size_t>(seconds * rate_hz) *
                                             static_cast<std::size_t>(channels) * 2);
   auto rng = std::make_shared<std::mt19937>(3);
@@ -263,10 +264,11 @@ TEST(ListenInput, SoxPipes) {
       run({"/bin/sh", "-c", "sox '" + wav.string() + "' -t wav - | '" + kCli + "' listen -"});
   EXPECT_EQ(known.rc, 0) << known.err;
   EXPECT_EQ(known.out, lines(1, 3));
-  const Result unknown = run(
-      {"/bin/sh", "-c",
-       "sox '" + wav.string() + "' -t raw - | sox -q -t raw -r 16000 -e signed -b 16 -c 1 - -t wav - | '" +
-           kCli + "' listen -"});
+  const Result unknown =
+      run({"/bin/sh", "-c",
+           "sox '" + wav.string() +
+               "' -t raw - | sox -q -t raw -r 16000 -e signed -b 16 -c 1 - -t wav - | '" + kCli +
+               "' listen -"});
   EXPECT_EQ(unknown.rc, 0) << unknown.err;
   EXPECT_EQ(unknown.out, lines(1, 3));
   EXPECT_EQ(unknown.err.find("warning"), std::string::npos) << unknown.err;
@@ -287,7 +289,8 @@ TEST(ListenInput, CutFileGivesTheMessagesBeforeTheCut) {
   const std::size_t cut_frame = 3 * (one + static_cast<std::size_t>(0.3 * 16000)) + 4800;
   const auto wav = audio::write_memory(five, audio::Container::wav);
   const std::size_t cut_byte = data_chunk(wav) + 8 + 2 * cut_frame;
-  const std::vector<std::byte> cut(wav.begin(), wav.begin() + static_cast<std::ptrdiff_t>(cut_byte));
+  const std::vector<std::byte> cut(wav.begin(),
+                                   wav.begin() + static_cast<std::ptrdiff_t>(cut_byte));
   const double share = static_cast<double>(cut.size()) / static_cast<double>(wav.size());
   EXPECT_GT(share, 0.6);
   EXPECT_LT(share, 0.75);
@@ -330,7 +333,8 @@ TEST(ListenInput, EndlessStdinInConstantMemory) {
   }
   for (const bool locate : {false, true}) {
     SCOPED_TRACE(locate ? "locate" : "listen");
-    const auto args = locate ? cli({"locate", "-", "--array", array.string()}) : cli({"listen", "-"});
+    const auto args =
+        locate ? cli({"locate", "-", "--array", array.string()}) : cli({"listen", "-"});
     long rss_kb[2] = {0, 0};
     int k = 0;
     for (const double seconds : {20.0, 150.0}) {
@@ -349,7 +353,8 @@ TEST(ListenInput, EndlessStdinInConstantMemory) {
 #else
     EXPECT_LT(rss_kb[1], 100 * 1024);
 #endif
-    EXPECT_LT(rss_kb[1] - rss_kb[0], 8 * 1024) << "20 s: " << rss_kb[0] << " kB, 150 s: " << rss_kb[1] << " kB";
+    EXPECT_LT(rss_kb[1] - rss_kb[0], 8 * 1024)
+        << "20 s: " << rss_kb[0] << " kB, 150 s: " << rss_kb[1] << " kB";
   }
 }
 
@@ -436,8 +441,10 @@ TEST(ListenInput, IntactCopyWinsOverADamagedOne) {
   const audio::Buffer m = messages(1);
   audio::Buffer damaged = m;
   const double rate = m.sample_rate_hz;
-  for (std::size_t i = static_cast<std::size_t>(0.6 * rate); i < static_cast<std::size_t>(1.2 * rate); ++i)
-    damaged.channel[0][i] = static_cast<float>(std::sin(2 * M_PI * 3000.0 * static_cast<double>(i) / rate));
+  for (std::size_t i = static_cast<std::size_t>(0.6 * rate);
+       i < static_cast<std::size_t>(1.2 * rate); ++i)
+    damaged.channel[0][i] =
+        static_cast<float>(std::sin(2 * M_PI * 3000.0 * static_cast<double>(i) / rate));
   const fs::path alone = temp_dir() / "damaged.wav";
   audio::write_file(alone, damaged);
   const Result a = run(cli({"listen", alone.string()}));
