@@ -1,5 +1,7 @@
 #include "multi_world.hpp"
 
+#include "seek_world.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -310,15 +312,6 @@ audio::Vec3 speaker_at(const motion::Pose& p, double height) {
   return {p.x_m, p.y_m, height};
 }
 
-std::vector<audio::Vec3> mics_at(const direction::ArrayGeometry& geo, const motion::Pose& p,
-                                 double height) {
-  std::vector<audio::Vec3> out;
-  const double c = std::cos(p.theta_rad), s = std::sin(p.theta_rad);
-  for (const audio::Vec3& m : geo.mics())
-    out.push_back({p.x_m + c * m.x - s * m.y, p.y_m + s * m.x + c * m.y, height + m.z});
-  return out;
-}
-
 bool moving(const motion::WheelSpeeds& w) {
   return w.left_rad_s != 0 || w.right_rad_s != 0;
 }
@@ -353,7 +346,7 @@ void MultiWorld::speak(std::size_t s, const phonemes::Message& message) {
   for (std::size_t l = 0; l < robots_.size(); ++l) {
     Robot& li = *robots_[l];
     const std::vector<audio::Vec3> mics =
-        mics_at(shared_->geometry, li.truth, config_.mic_height_m);
+        mic_positions(shared_->geometry, li.truth, config_.mic_height_m);
     audio::Buffer heard;
     // Its own speaker rides with the robot: no relative motion (its own reflections are taken
     // from where it starts speaking).
@@ -487,8 +480,9 @@ std::optional<double> MultiWorld::calibrate_level_db(std::size_t s,
                         sp.y_m + distance_m * std::sin(to_centre),
                         to_centre + 3.14159265358979323846};
   const audio::Buffer sound = phonemes::synthesize(shared_->profile, message, config_.rate_hz);
-  audio::Buffer heard = shared_->room.render(sound, speaker_at(sp, config_.speaker_height_m),
-                                             mics_at(shared_->geometry, at, config_.mic_height_m));
+  audio::Buffer heard =
+      shared_->room.render(sound, speaker_at(sp, config_.speaker_height_m),
+                           mic_positions(shared_->geometry, at, config_.mic_height_m));
   for (auto& c : heard.channel)
     c.resize(c.size() + static_cast<std::size_t>(config_.rate_hz / 2), 0.0f);
   HearingConfig hc;

@@ -34,15 +34,6 @@ double deg(double rad) {
   return rad * 180.0 / kPi;
 }
 
-std::vector<audio::Vec3> mic_positions(const direction::ArrayGeometry& geo, const motion::Pose& p,
-                                       double height) {
-  std::vector<audio::Vec3> out;
-  const double c = std::cos(p.theta_rad), s = std::sin(p.theta_rad);
-  for (const audio::Vec3& m : geo.mics())
-    out.push_back({p.x_m + c * m.x - s * m.y, p.y_m + s * m.x + c * m.y, height + m.z});
-  return out;
-}
-
 void validate(const WorldConfig& c) {
   auto inside = [&](double x, double y, const char* what) {
     if (!(x > 0.2 && x < c.room_x_m - 0.2 && y > 0.2 && y < c.room_y_m - 0.2))
@@ -78,6 +69,15 @@ void validate(const WorldConfig& c) {
 
 }  // namespace
 
+std::vector<audio::Vec3> mic_positions(const direction::ArrayGeometry& geo, const motion::Pose& p,
+                                       double height) {
+  std::vector<audio::Vec3> out;
+  const double c = std::cos(p.theta_rad), s = std::sin(p.theta_rad);
+  for (const audio::Vec3& m : geo.mics())
+    out.push_back({p.x_m + c * m.x - s * m.y, p.y_m + s * m.x + c * m.y, height + m.z});
+  return out;
+}
+
 namespace {
 
 // The world in named steps: the scene (constructor), A's call schedule (call_if_due), B's ears
@@ -87,8 +87,12 @@ namespace {
 class World {
  public:
   World(const WorldConfig& cfg, const std::function<void(const std::string&)>& log_fn)
-      : cfg_(cfg), log_fn_(log_fn), fs_(cfg.rate_hz), profile_(phonemes::profile_by_name(cfg.profile)),
-        geo_(direction::ArrayGeometry::square(cfg.array_side_m)), room_(room_config(cfg)),
+      : cfg_(cfg),
+        log_fn_(log_fn),
+        fs_(cfg.rate_hz),
+        profile_(phonemes::profile_by_name(cfg.profile)),
+        geo_(direction::ArrayGeometry::square(cfg.array_side_m)),
+        room_(room_config(cfg)),
         speaker_{cfg.caller_x_m, cfg.caller_y_m, cfg.speaker_height_m} {
     set_up_call();
     calibrate_level();
@@ -132,8 +136,7 @@ class World {
   double dist_to_a(const motion::Pose& p) const {
     return std::hypot(cfg_.caller_x_m - p.x_m, cfg_.caller_y_m - p.y_m);
   }
-  static motion::Pose pose_at(const std::vector<std::pair<double, motion::Pose>>& hist,
-                              double t) {
+  static motion::Pose pose_at(const std::vector<std::pair<double, motion::Pose>>& hist, double t) {
     auto it = std::lower_bound(hist.begin(), hist.end(), t,
                                [](const auto& a, double x) { return a.first < x; });
     if (it == hist.end()) return hist.back().second;
@@ -186,9 +189,8 @@ class World {
     hearing_bus_->start();
     motion_bus_->start();
     // The hearing node's clock is the simulation's: register ages in simulated seconds.
-    hearing_ = std::make_unique<HearingNode>(profile_, fs_, geo_,
-                                             static_cast<std::uint8_t>(cfg_.to),
-                                             [this] { return now_; });
+    hearing_ = std::make_unique<HearingNode>(
+        profile_, fs_, geo_, static_cast<std::uint8_t>(cfg_.to), [this] { return now_; });
     hearing_->attach_bus(*hearing_bus_, motion_address_);
   }
 
@@ -206,37 +208,36 @@ class World {
 
   // The motion node's side of the bus: messages are logged, bearings drive the seeker.
   void subscribe_motion() {
-    motion_bus_->subscribe(kSubjectHeard, [this](const sensornet::Delivery& d,
-                                                 std::span<const std::byte> payload) {
-      const auto m = phonemes::decode(payload);
-      count_bus(d, payload);
-      if (!m) {
-        log("bus: undecodable message payload dropped");
-        return;
-      }
-      log(format("bus: message -> motion (%zu bytes, %lld us): '%.*s' from %u", payload.size(),
-                 static_cast<long long>(d.age.count()), static_cast<int>(m->length),
-                 m->text_bytes.data(), m->from));
-    });
-    motion_bus_->subscribe(kSubjectBearing, [this](const sensornet::Delivery& d,
-                                                   std::span<const std::byte> payload) {
-      const auto ev = direction::decode(payload);
-      count_bus(d, payload);
-      if (!ev) {
-        log("bus: undecodable bearing payload dropped");
-        return;
-      }
-      log(format("bus: bearing event -> motion (%zu bytes, %lld us)", payload.size(),
-                 static_cast<long long>(d.age.count())));
-      bearing_to_motion(*ev);
-    });
+    motion_bus_->subscribe(
+        kSubjectHeard, [this](const sensornet::Delivery& d, std::span<const std::byte> payload) {
+          const auto m = phonemes::decode(payload);
+          count_bus(d, payload);
+          if (!m) {
+            log("bus: undecodable message payload dropped");
+            return;
+          }
+          log(format("bus: message -> motion (%zu bytes, %lld us): '%.*s' from %u", payload.size(),
+                     static_cast<long long>(d.age.count()), static_cast<int>(m->length),
+                     m->text_bytes.data(), m->from));
+        });
+    motion_bus_->subscribe(
+        kSubjectBearing, [this](const sensornet::Delivery& d, std::span<const std::byte> payload) {
+          const auto ev = direction::decode(payload);
+          count_bus(d, payload);
+          if (!ev) {
+            log("bus: undecodable bearing payload dropped");
+            return;
+          }
+          log(format("bus: bearing event -> motion (%zu bytes, %lld us)", payload.size(),
+                     static_cast<long long>(d.age.count())));
+          bearing_to_motion(*ev);
+        });
   }
 
   void count_bus(const sensornet::Delivery& d, std::span<const std::byte> payload) {
     res_.bus_frames += 1;
     res_.bus_bytes += payload.size();
-    res_.bus_max_latency_us =
-        std::max(res_.bus_max_latency_us, static_cast<double>(d.age.count()));
+    res_.bus_max_latency_us = std::max(res_.bus_max_latency_us, static_cast<double>(d.age.count()));
   }
 
   void bearing_to_motion(const direction::BearingEvent& ev) {
@@ -261,11 +262,10 @@ class World {
     const motion::Pose tr = pose_at(truth_hist_, ev.time_s());
     const double true_az = motion::wrap_angle_rad(
         std::atan2(cfg_.caller_y_m - tr.y_m, cfg_.caller_x_m - tr.x_m) - tr.theta_rad);
-    res_.bearing_log.push_back({now_, ev.time_s(), deg(ev.azimuth_robot_rad),
-                                static_cast<double>(ev.confidence), deg(true_az), tr,
-                                static_cast<double>(ev.level_db),
-                                std::pow(10.0, (level_1m_db_ - ev.level_db) / 20.0),
-                                dist_to_a(tr)});
+    res_.bearing_log.push_back(
+        {now_, ev.time_s(), deg(ev.azimuth_robot_rad), static_cast<double>(ev.confidence),
+         deg(true_az), tr, static_cast<double>(ev.level_db),
+         std::pow(10.0, (level_1m_db_ - ev.level_db) / 20.0), dist_to_a(tr)});
     ++res_.bearings;
     if (seeker_->counters().replans != replans_seen_) {
       replans_seen_ = seeker_->counters().replans;
@@ -301,8 +301,8 @@ class World {
       }
       res_.decoded = true;
       if (r.bearing)
-        log(format("t=%.2f s B heard '%s' from %u, SNR %.1f dB; bearing %.1f deg (conf %.2f)",
-                   now_, text.c_str(), f.from, static_cast<double>(f.snr_db),
+        log(format("t=%.2f s B heard '%s' from %u, SNR %.1f dB; bearing %.1f deg (conf %.2f)", now_,
+                   text.c_str(), f.from, static_cast<double>(f.snr_db),
                    deg(r.bearing->azimuth_robot_rad), static_cast<double>(r.bearing->confidence)));
       else
         log(format("t=%.2f s B heard '%s' from %u, SNR %.1f dB; no bearing", now_, text.c_str(),
@@ -395,8 +395,8 @@ class World {
   // ---- one control tick: the seeker's command, the judge, then the plant ------------------
   bool control() {
     const motion::WheelCommand cmd = seeker_->step(odo_->pose(), now_);
-    res_.path.push_back({now_, truth_, odo_->pose(), cmd.wheels.left_rad_s,
-                         cmd.wheels.right_rad_s, static_cast<int>(seeker_->phase())});
+    res_.path.push_back({now_, truth_, odo_->pose(), cmd.wheels.left_rad_s, cmd.wheels.right_rad_s,
+                         static_cast<int>(seeker_->phase())});
     if (now_ >= next_progress_ && seeker_->phase() != motion::SeekPhase::waiting && !stopped_) {
       const motion::BodyVelocity bv = motion::forward_kinematics(sc_.geometry, cmd.wheels);
       log(format("t=%.2f s B drives: %.2f m to go (%.2f m from A), v %.2f m/s", now_,
@@ -420,8 +420,8 @@ class World {
 
   void step_plant(const motion::WheelCommand& cmd) {
     const double wl = cmd.wheels.left_rad_s, wr = cmd.wheels.right_rad_s;
-    const motion::Pose next = motion::integrate_constant({1.0, half_track_}, truth_,
-                                                         {r_left_ * wl, r_right_ * wr}, dt_);
+    const motion::Pose next =
+        motion::integrate_constant({1.0, half_track_}, truth_, {r_left_ * wl, r_right_ * wr}, dt_);
     // B's bumper: its footprint does not enter a wall (the wheels slip; odometry still counts)
     const double rr = cfg_.robot_radius_m;
     if (next.x_m < rr || next.y_m < rr || next.x_m > cfg_.room_x_m - rr ||
@@ -460,9 +460,10 @@ class World {
     if (!(timed_out_ && stopped_ && quiet_bearings_while_stopped_ > 0)) return;
     res_.arrived = near_enough();
     res_.time_s = stopped_at_;
-    log(format(res_.arrived ? "t=%.2f s time limit: B stopped at t=%.2f s, %.2f m from A, and A's "
-                              "calls since gave no reason to move: arrived"
-                            : "t=%.2f s time limit: B stopped at t=%.2f s, %.2f m from A: not there",
+    log(format(res_.arrived
+                   ? "t=%.2f s time limit: B stopped at t=%.2f s, %.2f m from A, and A's "
+                     "calls since gave no reason to move: arrived"
+                   : "t=%.2f s time limit: B stopped at t=%.2f s, %.2f m from A: not there",
                now_, stopped_at_, dist_to_a(truth_)));
   }
 
@@ -571,7 +572,9 @@ WorldConfig homing_scene(std::uint64_t n) {
 HomingMetrics homing_metrics(const WorldConfig& c, const WorldResult& r) {
   HomingMetrics m;
   if (r.path.empty()) return m;
-  auto to_a = [&](const motion::Pose& p) { return std::hypot(c.caller_x_m - p.x_m, c.caller_y_m - p.y_m); };
+  auto to_a = [&](const motion::Pose& p) {
+    return std::hypot(c.caller_x_m - p.x_m, c.caller_y_m - p.y_m);
+  };
   const motion::Pose& p0 = r.path.front().truth;
   m.start_distance_m = to_a(p0);
   m.final_error_m = std::abs(to_a(r.path.back().truth) - c.stop_distance_m);
@@ -594,8 +597,7 @@ HomingMetrics homing_metrics(const WorldConfig& c, const WorldResult& r) {
   m.arrival_s = r.time_s;
   m.arrival_budget_s = to_drive / 0.3 + 2 * c.call_period_s;  // 0.3 m/s: the seeker's cruise
   if (!r.call_s.empty()) {
-    const double heard_end =
-        r.call_s.front() + r.airtime_s + m.start_distance_m / 343.0;
+    const double heard_end = r.call_s.front() + r.airtime_s + m.start_distance_m / 343.0;
     for (const PathSample& s : r.path) {
       if (s.t_s < heard_end) continue;
       const double bearing = motion::wrap_angle_rad(

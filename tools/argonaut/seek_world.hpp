@@ -14,6 +14,8 @@
 #include <vector>
 
 #include <argonaut/audio/block.hpp>
+#include <argonaut/audio/channel_sim.hpp>
+#include <argonaut/direction/geometry.hpp>
 #include <argonaut/motion/types.hpp>
 
 namespace argonaut::tools {
@@ -40,11 +42,11 @@ struct WorldConfig {
   /// --fast's 3 degree bearing noise, see docs/MOTION.md "Sound seeking: the arrival judge".
   double arrival_tolerance_m = 0.4;
   double max_time_s = 80;
-  bool fast = false;           ///< seek --fast: a bearing model instead of audio
-  double fast_noise_deg = 3;   ///< its noise
-  double radius_error = 0.01;  ///< plant: right wheel 1 % larger than nominal
-  bool ranging = false;        ///< range from the received level (A's level at 1 m calibrated)
-  bool keep_audio = true;      ///< keep B's 4-channel audio (heard.wav)
+  bool fast = false;            ///< seek --fast: a bearing model instead of audio
+  double fast_noise_deg = 3;    ///< its noise
+  double radius_error = 0.01;   ///< plant: right wheel 1 % larger than nominal
+  bool ranging = false;         ///< range from the received level (A's level at 1 m calibrated)
+  bool keep_audio = true;       ///< keep B's 4-channel audio (heard.wav)
   double robot_radius_m = 0.2;  ///< B's footprint (half track 0.15 m + wheels): wall clearance
 };
 
@@ -66,7 +68,7 @@ struct BearingRecord {
   double t_s;      ///< when the motion node received it
   double event_s;  ///< the event's own time (start of the message)
   double azimuth_robot_deg, confidence, true_deg;
-  motion::Pose pose;  ///< B's true pose at the event
+  motion::Pose pose;                       ///< B's true pose at the event
   double level_db = 0, level_range_m = 0;  ///< received level; the range it implies (calibrated)
   double true_range_m = 0;
 };
@@ -102,13 +104,13 @@ struct WorldResult {
 /// The homing benchmark's figures of one run, computed afterwards from the true path (the judge's
 /// view: nothing of this reaches the seeker).
 struct HomingMetrics {
-  double start_distance_m = 0;  ///< B's axle midpoint to A at the start
-  double final_error_m = 0;     ///< |distance to A - stop distance| at the end
-  double path_m = 0, path_ratio = 0;  ///< true path length; / (start distance - stop)
-  double initial_turn_deg = 0;        ///< |bearing of A| in B's frame at the start
-  double turning_deg = 0;             ///< total |heading change| of the true path
-  double min_wall_m = 0;              ///< closest approach of B's centre to a wall
-  double min_caller_m = 0;            ///< closest approach of B's centre to A
+  double start_distance_m = 0;                 ///< B's axle midpoint to A at the start
+  double final_error_m = 0;                    ///< |distance to A - stop distance| at the end
+  double path_m = 0, path_ratio = 0;           ///< true path length; / (start distance - stop)
+  double initial_turn_deg = 0;                 ///< |bearing of A| in B's frame at the start
+  double turning_deg = 0;                      ///< total |heading change| of the true path
+  double min_wall_m = 0;                       ///< closest approach of B's centre to a wall
+  double min_caller_m = 0;                     ///< closest approach of B's centre to A
   double arrival_s = 0, arrival_budget_s = 0;  ///< stop time; (start - stop) / cruise + 2 periods
   /// From the last sample of A's first call at B's array (call end + propagation, on the sample
   /// clock) to the first wheel command that turns B toward A (or drives it ahead when A is
@@ -118,6 +120,11 @@ struct HomingMetrics {
   bool bumped = false;                     ///< B drove into a wall (WorldResult::bumped)
 };
 [[nodiscard]] HomingMetrics homing_metrics(const WorldConfig& config, const WorldResult& r);
+
+/// Where the array's microphones are in the room for a robot at pose p (array centred on the
+/// axle midpoint, turned with the heading), at `height` plus each microphone's own z.
+[[nodiscard]] std::vector<audio::Vec3> mic_positions(const direction::ArrayGeometry& geo,
+                                                     const motion::Pose& p, double height);
 
 /// Runs the world; `log` gets one human-readable line per event (nullptr: silent).
 /// @throws std::invalid_argument for a bad configuration.
