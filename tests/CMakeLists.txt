@@ -48,7 +48,7 @@ function(argonaut_alloc_test name)
 endfunction()
 
 # One folder per module, mirroring the module's headers.
-foreach(module support audio phonemes direction sensornet motion tools python)
+foreach(module support audio phonemes direction sensornet motion tools fleet python)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -27,6 +27,10 @@ packages=(
   bc
   # the Python module (tools/python): bindings, its tests, type-stub check and examples' plots
   pybind11-dev python3-numpy python3-pytest python3-mypy python3-matplotlib
+  # the fleet bridges (tools/fleet, docs/FLEET.md): Cyclone DDS and its idlc type generator,
+  # libmosquitto with a broker and clients for the tests (the tests start their own broker on
+  # loopback; Debian's service is not used), node/npm for the Foxglove client test
+  cyclonedds-dev cyclonedds-tools libmosquitto-dev mosquitto mosquitto-clients
   # SVG checks in tests (xmllint) and looking at plots as PNG (rsvg-convert)
   libxml2-utils librsvg2-bin
 )

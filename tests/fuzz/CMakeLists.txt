@@ -28,7 +28,11 @@ endforeach()
 if(TARGET fuzz_robot_config)
   find_package(nlohmann_json CONFIG REQUIRED)
   target_sources(fuzz_robot_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut/robot_config.cpp)
-  target_include_directories(fuzz_robot_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut)
+  foreach(f events fleet_config dds_config mqtt_config foxglove_config)  # its "fleet" section
+    target_sources(fuzz_robot_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/fleet/${f}.cpp)
+  endforeach()
+  target_include_directories(fuzz_robot_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/argonaut
+                             ${PROJECT_SOURCE_DIR}/tools/fleet)
   target_link_libraries(fuzz_robot_config PRIVATE argonaut::phonemes argonaut::motion
                         argonaut::sensornet nlohmann_json::nlohmann_json)
 endif()

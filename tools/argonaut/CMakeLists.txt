@@ -7,7 +7,7 @@ file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cp
 # program and the tests link, so each source is compiled once per build. (The cmd_*.cpp files
 # register themselves from static initialisers, which a static library would drop: they stay in
 # the program.)
-set(tools_sources svg.cpp plots.cpp file_source.cpp live_source.cpp live_link.cpp)
+set(tools_sources svg.cpp plots.cpp file_source.cpp live_source.cpp live_link.cpp fleet_client.cpp)
 if(TARGET argonaut::direction)
   # listen --array, and the hearing node / simulated world behind `demo` and `seek`
   list(APPEND tools_sources listen_direction.cpp hearing_pipeline.cpp hearing_node.cpp
@@ -20,9 +20,13 @@ add_library(argonaut_tools STATIC ${tools_sources})
 # multi_world convolves the room's cached responses (FFTW, as audio does)
 pkg_check_modules(TOOLS_FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 target_link_libraries(argonaut_tools PRIVATE PkgConfig::TOOLS_FFTW3F)
+include(GNUInstallDirs)
+target_compile_definitions(argonaut_tools PRIVATE
+                           ARGONAUT_FLEET_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}")
 target_include_directories(argonaut_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(argonaut_tools PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(argonaut_tools PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json
+                      argonaut_fleet_common ${CMAKE_DL_LIBS})
 foreach(module audio phonemes direction direction_events sensornet motion)
   if(TARGET argonaut::${module})
     target_link_libraries(argonaut_tools PUBLIC argonaut::${module})
@@ -31,6 +35,7 @@ endforeach()
 argonaut_warnings(argonaut_tools)
 add_executable(argonaut main.cpp ${command_sources})
 target_link_libraries(argonaut PRIVATE argonaut_tools)
+add_dependencies(argonaut argonaut_fleet)  # the plugin it loads for "fleet" configs
 # Start-up (issue 13): the C++ runtime linked in resolves its symbols at link time, not at every
 # run (21.0 -> 18.8 M instructions for `listen` on 0.1 s); -O1 makes the linker optimise the
 # symbol tables. The sanitizer builds keep the shared runtime (ASan needs it).

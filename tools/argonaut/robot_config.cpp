@@ -11,6 +11,8 @@
 #include <argonaut/phonemes/profile.hpp>
 #include <argonaut/sensornet/frame.hpp>
 
+#include "fleet_config.hpp"
+
 namespace argonaut::tools {
 namespace {
 
@@ -341,6 +343,14 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
     c.limits.max_rad_s = w->num("max_rad_s", c.limits.max_rad_s, 0, 1000, true);
     c.max_wheel_accel_rad_s2 = w->num("max_accel_rad_s2", c.max_wheel_accel_rad_s2, 0, 1e4, true);
     w->done();
+  }
+  if (const json* f = top.get("fleet")) {
+    try {
+      c.fleet = fleet::parse_fleet_config(*f, c.name, c.file);
+    } catch (const ConfigError& e) {  // json_strict.hpp's: the same "<file>: <key>: why" text
+      throw RobotConfigError(e.what());
+    }
+    c.fleet_json = f->dump();
   }
   if (const json* b = top.get("buses")) {
     if (!b->is_array()) top.fail_at("buses", "must be a list of buses");

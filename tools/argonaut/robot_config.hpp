@@ -14,6 +14,8 @@
 #include <argonaut/motion/seeking.hpp>
 #include <argonaut/motion/types.hpp>
 
+#include "fleet_config.hpp"
+
 namespace argonaut::tools {
 
 /// A bad robot.json: the message is "<file>: <key path>: <reason>".
@@ -137,6 +139,10 @@ struct RobotConfig {
   BehaviourKind behaviour = BehaviourKind::idle;
   motion::SeekingConfig seek;  ///< geometry, limits and control period filled from above
   SafetyConfig safety;
+  /// "fleet": the DDS, MQTT and Foxglove bridges (docs/FLEET.md), started from the fleet
+  /// plugin (fleet_client.hpp). fleet_json is the section's text, as the plugin takes it.
+  std::optional<fleet::FleetConfig> fleet;
+  std::string fleet_json;
 
   [[nodiscard]] const BusConfig* bus(std::string_view name) const noexcept;
 };

@@ -1,0 +1,26 @@
+# The fleet bridges (issue 11, docs/FLEET.md): DDS (Cyclone DDS with ROS 2's wire conventions),
+# MQTT (libmosquitto) and a Foxglove WebSocket server (Boost.Beast).
+#
+# argonaut_fleet_common: the events, commands and the strict "fleet" config reader, which need no
+#   engine; robot.json's loader (argonaut_tools) and the plugin both use it.
+# argonaut_fleet: the plugin (a MODULE library next to the argonaut program) holding the bridges
+#   and their engines. argonaut loads it with dlopen only when a config has a "fleet" section
+#   (fleet_abi.h says why), so no other command pays for Cyclone's dozen libraries at start-up.
+add_library(argonaut_fleet_common STATIC events.cpp fleet_config.cpp dds_config.cpp
+                                         mqtt_config.cpp foxglove_config.cpp)
+set_target_properties(argonaut_fleet_common PROPERTIES POSITION_INDEPENDENT_CODE ON
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(argonaut_fleet_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                                        ${PROJECT_SOURCE_DIR}/tools/argonaut)
+target_link_libraries(argonaut_fleet_common PUBLIC nlohmann_json::nlohmann_json)
+argonaut_warnings(argonaut_fleet_common)
+
+add_library(argonaut_fleet MODULE fleet_plugin.cpp dds_backend.cpp mqtt_backend.cpp
+                                  foxglove_backend.cpp)
+target_link_libraries(argonaut_fleet PRIVATE argonaut_fleet_common Threads::Threads)
+# Only the C interface is exported; the plugin sits next to the program that loads it.
+set_target_properties(argonaut_fleet PROPERTIES CXX_VISIBILITY_PRESET hidden
+                      VISIBILITY_INLINES_HIDDEN ON
+                      LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools/argonaut)
+argonaut_warnings(argonaut_fleet)
+install(TARGETS argonaut_fleet LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/argonaut)
