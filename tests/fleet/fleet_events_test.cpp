@@ -26,8 +26,8 @@ TEST(FleetEvents, LogLinesBecomeEventsAndBack) {
   EXPECT_EQ(back["event"], "heard");
   EXPECT_EQ(event_from_json(back)->index(), e->index());
 
-  const auto b = event_from_json(json::parse(
-      R"({"event":"bearing","azimuth_deg":-41.5,"confidence":0.9,"track":3,"t_s":1})"));
+  const auto b = event_from_json(
+      json::parse(R"({"event":"bearing","azimuth_deg":-41.5,"confidence":0.9,"track":3,"t_s":1})"));
   ASSERT_TRUE(b);
   EXPECT_DOUBLE_EQ(std::get<Bearing>(*b).azimuth_deg, -41.5);
   EXPECT_EQ(std::get<Bearing>(*b).track, 3);

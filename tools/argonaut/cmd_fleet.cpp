@@ -106,8 +106,8 @@ void print_line(const json& j) {
 /// Sleeps until `until` or a stop request, in short steps.
 void sleep_until(Clock::time_point until) {
   while (!stop_requested() && Clock::now() < until)
-    std::this_thread::sleep_for(std::min<Clock::duration>(until - Clock::now(),
-                                                          std::chrono::milliseconds(20)));
+    std::this_thread::sleep_for(
+        std::min<Clock::duration>(until - Clock::now(), std::chrono::milliseconds(20)));
 }
 
 int run(const Options& o) {
@@ -127,10 +127,9 @@ int run(const Options& o) {
   install_stop_handler();
   auto fleet = FleetClient::open(f.fleet_json, f.robot, [](const json& c) { print_line(c); });
   const Clock::time_point t0 = Clock::now();
-  const Clock::time_point end =
-      o.seconds > 0 ? t0 + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(o.seconds))
-                    : Clock::time_point::max();
+  const Clock::time_point end = o.seconds > 0 ? t0 + std::chrono::duration_cast<Clock::duration>(
+                                                         std::chrono::duration<double>(o.seconds))
+                                              : Clock::time_point::max();
   std::uint64_t lines = 0, events = 0, bad_lines = 0, queue_full = 0;
   if (log) {
     std::string line;
@@ -154,17 +153,14 @@ int run(const Options& o) {
     }
     if (log->bad()) throw InputError(o.replay + ": read error");
   }
-  if (o.seconds > 0) sleep_until(end);
+  if (o.seconds > 0)
+    sleep_until(end);
   else if (!log) {
     while (!stop_requested()) sleep_until(Clock::now() + std::chrono::milliseconds(200));
   }
   fleet->close(o.linger_s);
-  json summary{{"event", "summary"},
-               {"lines", lines},
-               {"events_offered", events},
-               {"bad_lines", bad_lines},
-               {"queue_full", queue_full},
-               {"fleet", fleet->counters()}};
+  json summary{{"event", "summary"},     {"lines", lines},           {"events_offered", events},
+               {"bad_lines", bad_lines}, {"queue_full", queue_full}, {"fleet", fleet->counters()}};
   print_line(summary);
   return kOk;
 }

@@ -38,7 +38,8 @@ std::string exe_dir() {
 template <class F>
 F symbol(void* h, const char* name, const std::string& path) {
   void* s = ::dlsym(h, name);
-  if (!s) throw InputError("fleet: " + path + " has no " + name + " (not an argonaut fleet plugin)");
+  if (!s)
+    throw InputError("fleet: " + path + " has no " + name + " (not an argonaut fleet plugin)");
   return reinterpret_cast<F>(s);
 }
 
@@ -57,7 +58,8 @@ const FleetClient::Api& load_api() {
   else {
     const std::string dir = exe_dir();
     candidates.push_back(dir + "/libargonaut_fleet.so");
-    candidates.push_back(dir + "/../" ARGONAUT_FLEET_INSTALL_LIBDIR "/argonaut/libargonaut_fleet.so");
+    candidates.push_back(dir + "/../" ARGONAUT_FLEET_INSTALL_LIBDIR
+                               "/argonaut/libargonaut_fleet.so");
   }
   std::string tried;
   for (const std::string& path : candidates) {
@@ -70,9 +72,9 @@ const FleetClient::Api& load_api() {
     auto a = std::make_unique<FleetClient::Api>();
     a->abi_version = symbol<int (*)()>(h, "argonaut_fleet_abi_version", path);
     if (a->abi_version() != ARGONAUT_FLEET_ABI_VERSION)
-      throw InputError("fleet: " + path + " speaks fleet ABI " +
-                       std::to_string(a->abi_version()) + ", this argonaut " +
-                       std::to_string(ARGONAUT_FLEET_ABI_VERSION) + " (a plugin of another build)");
+      throw InputError("fleet: " + path + " speaks fleet ABI " + std::to_string(a->abi_version()) +
+                       ", this argonaut " + std::to_string(ARGONAUT_FLEET_ABI_VERSION) +
+                       " (a plugin of another build)");
     a->open = symbol<decltype(a->open)>(h, "argonaut_fleet_open", path);
     a->publish = symbol<decltype(a->publish)>(h, "argonaut_fleet_publish", path);
     a->counters = symbol<decltype(a->counters)>(h, "argonaut_fleet_counters", path);
@@ -81,8 +83,10 @@ const FleetClient::Api& load_api() {
     api = std::move(a);
     return *api;
   }
-  failure = "fleet: cannot load the fleet plugin (libargonaut_fleet.so; set ARGONAUT_FLEET_PLUGIN "
-            "to its path):" + tried;
+  failure =
+      "fleet: cannot load the fleet plugin (libargonaut_fleet.so; set ARGONAUT_FLEET_PLUGIN "
+      "to its path):" +
+      tried;
   throw InputError(failure);
 }
 
@@ -112,7 +116,9 @@ void FleetClient::trampoline(void* user, const char* command_json) {
   }
 }
 
-FleetClient::~FleetClient() { close(1.0); }
+FleetClient::~FleetClient() {
+  close(1.0);
+}
 
 bool FleetClient::publish(const nlohmann::json& event) {
   if (!fleet_) return false;

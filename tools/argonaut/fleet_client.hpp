@@ -22,8 +22,8 @@ class FleetClient {
   /// Loads the plugin (ARGONAUT_FLEET_PLUGIN, else next to the program, else the install's
   /// lib/argonaut) and starts the bridges `fleet_json` names. @throws InputError saying why
   /// (no plugin, a bridge that cannot start).
-  static std::unique_ptr<FleetClient> open(const std::string& fleet_json,
-                                           const std::string& robot, OnCommand on_command);
+  static std::unique_ptr<FleetClient> open(const std::string& fleet_json, const std::string& robot,
+                                           OnCommand on_command);
   ~FleetClient();
   FleetClient(const FleetClient&) = delete;
   FleetClient& operator=(const FleetClient&) = delete;

@@ -85,8 +85,8 @@ std::optional<Event> event_from_json(const json& line) {
       if (!q.is_array() || q.size() < 2 || q.size() > 3) return std::nullopt;
       for (const json& v : q)
         if (!v.is_number() || !std::isfinite(v.get<double>())) return std::nullopt;
-      p.poses.push_back({q[0].get<double>(), q[1].get<double>(),
-                         q.size() == 3 ? q[2].get<double>() : 0.0});
+      p.poses.push_back(
+          {q[0].get<double>(), q[1].get<double>(), q.size() == 3 ? q[2].get<double>() : 0.0});
     }
     return p;
   }

@@ -39,8 +39,7 @@ ARGONAUT_FLEET_EXPORT int argonaut_fleet_abi_version(void);
 
 /** Starts the bridges that `fleet_json` (the "fleet" object of robot.json) names, for the robot
  * called `robot`. NULL on failure, with the reason in err (at most err_len bytes, NUL ended). */
-ARGONAUT_FLEET_EXPORT argonaut_fleet* argonaut_fleet_open(const char* fleet_json,
-                                                          const char* robot,
+ARGONAUT_FLEET_EXPORT argonaut_fleet* argonaut_fleet_open(const char* fleet_json, const char* robot,
                                                           argonaut_fleet_command_fn on_command,
                                                           void* user, char* err, size_t err_len);
 
@@ -51,7 +50,8 @@ ARGONAUT_FLEET_EXPORT int argonaut_fleet_publish(argonaut_fleet* fleet, const ch
 
 /** The bridges' counters and endpoints as a JSON object ({"dds": {...}, "mqtt": {...}}), into
  * out (NUL ended). Returns the length the full text needs (excluding the NUL). */
-ARGONAUT_FLEET_EXPORT size_t argonaut_fleet_counters(const argonaut_fleet* fleet, char* out, size_t out_len);
+ARGONAUT_FLEET_EXPORT size_t argonaut_fleet_counters(const argonaut_fleet* fleet, char* out,
+                                                     size_t out_len);
 
 /** Flushes what the bridges have queued (waiting at most linger_s seconds), stops them and frees
  * the fleet. */
