@@ -10,5 +10,16 @@ endif()
 # --- DDS (helper dds) ---
 
 # --- MQTT (helper mqtt) ---
+# The bridge against a real mosquitto (its own, on 127.0.0.1 and a free port, persistence in a
+# temporary folder): 3000 messages across a SIGKILL and restart of the broker with nothing lost,
+# commands, the last will, an unreachable broker, bad keys (tests/fleet/mqtt_broker_test.py;
+# tools/bench-mqtt.sh runs its restart part with 10 000). "integration": not under ASan.
+if(TARGET argonaut AND TARGET argonaut_fleet)
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  add_test(NAME fleet_mqtt_broker
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_broker_test.py
+            --argonaut $<TARGET_FILE:argonaut> --messages 3000)
+  set_tests_properties(fleet_mqtt_broker PROPERTIES LABELS integration TIMEOUT 180)
+endif()
 
 # --- Foxglove (helper foxglove) ---

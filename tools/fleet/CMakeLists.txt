@@ -18,6 +18,10 @@ argonaut_warnings(argonaut_fleet_common)
 add_library(argonaut_fleet MODULE fleet_plugin.cpp dds_backend.cpp mqtt_backend.cpp
                                   foxglove_backend.cpp)
 target_link_libraries(argonaut_fleet PRIVATE argonaut_fleet_common Threads::Threads)
+# MQTT: libmosquitto (Debian libmosquitto-dev), found through pkg-config.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
+target_link_libraries(argonaut_fleet PRIVATE PkgConfig::MOSQUITTO)
 # Only the C interface is exported; the plugin sits next to the program that loads it.
 set_target_properties(argonaut_fleet PROPERTIES CXX_VISIBILITY_PRESET hidden
                       VISIBILITY_INLINES_HIDDEN ON
