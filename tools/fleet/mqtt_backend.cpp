@@ -41,7 +41,9 @@ namespace {
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+std::string dump(const json& j) {
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
+}
 
 /// mosquitto's error text; for MOSQ_ERR_ERRNO the system's (e.g. "Connection refused").
 std::string error_text(int rc) {
@@ -58,8 +60,8 @@ class MqttBackend final : public Backend {
     robot_ = fleet.robot;
     base_ = c_.topic_prefix + "/" + fleet.robot + "/";
     client_id_ = c_.client_id.empty() ? "argonaut-" + fleet.robot : c_.client_id;
-    endpoint_ = std::string(uses_tls() ? "mqtts://" : "mqtt://") + c_.host + ":" +
-                std::to_string(c_.port);
+    endpoint_ =
+        std::string(uses_tls() ? "mqtts://" : "mqtt://") + c_.host + ":" + std::to_string(c_.port);
     // clean_session false: the broker keeps this client's session (subscriptions, messages
     // owed to it) while it is away; it is found again by its client id.
     m_ = mosquitto_new(client_id_.c_str(), false, this);
@@ -274,8 +276,7 @@ class MqttBackend final : public Backend {
 
   void on_connect(int rc) {
     if (rc != 0) {  // refused: bad credentials, an id the broker does not take
-      set_error("broker " + endpoint_ + " refused the connection: " +
-                mosquitto_connack_string(rc));
+      set_error("broker " + endpoint_ + " refused the connection: " + mosquitto_connack_string(rc));
       return;  // the broker closes the socket; the loop backs off and retries
     }
     const bool again = connects_.fetch_add(1) > 0;
@@ -334,14 +335,15 @@ class MqttBackend final : public Backend {
     const std::string kind =
         topic.compare(0, prefix.size(), prefix) == 0 ? topic.substr(prefix.size()) : "";
     const char* bytes = static_cast<const char*>(msg.payload);
-    json j = json::parse(bytes, bytes + (msg.payloadlen > 0 ? msg.payloadlen : 0), nullptr,
-                         false);
+    json j = json::parse(bytes, bytes + (msg.payloadlen > 0 ? msg.payloadlen : 0), nullptr, false);
     // The topic names the command; a body may repeat it but not contradict it.
     if (kind.empty()) j = json();  // not a command topic of this robot
     if (j.is_object()) {
       const auto it = j.find("command");
-      if (it == j.end()) j["command"] = kind;
-      else if (!it->is_string() || it->get<std::string>() != kind) j = json();
+      if (it == j.end())
+        j["command"] = kind;
+      else if (!it->is_string() || it->get<std::string>() != kind)
+        j = json();
     }
     const auto cmd = j.is_object() ? command_from_json(j) : std::nullopt;
     if (!cmd) {
@@ -376,11 +378,11 @@ class MqttBackend final : public Backend {
       connects_{0}, attempts_{0}, disconnects_{0}, commands_in_{0}, bad_commands_{0},
       unacked_at_close_{0}, resent_{0}, window_evicted_{0};
   std::atomic<bool> connected_{false}, stopped_{false};
-  bool reset_delay_ = false;         // network thread only
-  Clock::time_point lost_at_{};     // network thread only: when the connection was last lost
-  std::mutex messages_mutex_;       // pending_ and recent_
+  bool reset_delay_ = false;     // network thread only
+  Clock::time_point lost_at_{};  // network thread only: when the connection was last lost
+  std::mutex messages_mutex_;    // pending_ and recent_
   std::unordered_map<int, Message> pending_;  ///< by message id, until the broker's PUBACK
-  std::deque<Message> recent_;      ///< acknowledged within resend_window_s
+  std::deque<Message> recent_;                ///< acknowledged within resend_window_s
   mutable std::mutex error_mutex_;
   std::string last_error_;
   std::mutex wait_mutex_;

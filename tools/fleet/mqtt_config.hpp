@@ -25,9 +25,9 @@ struct MqttConfig {
   /// acknowledged since its last save (mosquitto saves every autosave_interval s, not at each
   /// PUBACK). Set it above the broker's save interval; 0: off.
   double resend_window_s = 5;
-  int max_inflight = 100;          ///< QoS 1 messages on the wire before their PUBACK
-  double reconnect_min_s = 0.25;   ///< back-off after a failed connect, doubling ...
-  double reconnect_max_s = 5;      ///< ... up to this
+  int max_inflight = 100;         ///< QoS 1 messages on the wire before their PUBACK
+  double reconnect_min_s = 0.25;  ///< back-off after a failed connect, doubling ...
+  double reconnect_max_s = 5;     ///< ... up to this
   /// TLS (off unless cafile or capath is set): the broker's CA, and a client certificate and
   /// key (both or neither) when the broker asks for one.
   std::string cafile, capath, certfile, keyfile;
