@@ -278,12 +278,13 @@ def test_commands_and_will(a, tmp, broker):
     online_out = os.path.join(tmp, "online.txt")
     watcher = sub(port, online_out, None, f"argonaut/{ROBOT}/online")
     cfg = fleet_config(tmp, port)
-    fleet = subprocess.Popen([a, "fleet", "-c", cfg, "--seconds", "4"], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
+    # Runs until Ctrl-C (SIGINT: exit 0 with its summary), once the commands are in.
+    fleet_out = os.path.join(tmp, "commands.jsonl")
+    fleet = subprocess.Popen([a, "fleet", "-c", cfg, "--seconds", "120"],
+                             stdout=open(fleet_out, "w"), stderr=subprocess.PIPE, text=True)
     check(wait_for(lambda: any('"online": true' in l or '"online":true' in l
                                for l in lines_of(online_out)), 10),
           "commands: the bridge says online (retained) when connected")
-    time.sleep(0.3)  # its subscriptions are in
 
     def pub(kind, body, qos="1"):
         subprocess.run(["mosquitto_pub", "-h", "127.0.0.1", "-p", str(port), "-q", qos, "-t",
@@ -293,7 +294,10 @@ def test_commands_and_will(a, tmp, broker):
     pub("twist", "not json at all", "0")
     pub("goal", '{"command": "twist", "x_m": 1, "y_m": 2}', "0")  # body contradicts topic
     pub("estop", '{"engage": true}')
-    out, err = fleet.communicate(timeout=30)
+    wait_for(lambda: any('"estop"' in l for l in lines_of(fleet_out)), 20)
+    fleet.send_signal(signal.SIGINT)
+    _, err = fleet.communicate(timeout=30)
+    out = "\n".join(lines_of(fleet_out))
     cmds = [json.loads(l) for l in out.splitlines() if l.startswith('{"command"')]
     s = summary_of(out) or {}
     m = s.get("fleet", {}).get("mqtt", {})
@@ -305,13 +309,14 @@ def test_commands_and_will(a, tmp, broker):
     check(len(cmds) == 2 and m.get("commands") == 4 and m.get("bad_commands") == 2,
           f"commands: 2 bad bodies counted, not obeyed (commands {m.get('commands')}, "
           f"bad {m.get('bad_commands')}, printed {len(cmds)})")
-    check(any('"reason": "closed"' in l or '"reason":"closed"' in l
-              for l in lines_of(online_out)), "commands: a clean close says offline (closed)")
+    check(wait_for(lambda: any('"reason":"closed"' in l.replace(" ", "")
+                               for l in lines_of(online_out)), 10),
+          "commands: a clean close says offline (closed)")
 
     # The last will: a bridge killed outright.
+    n0 = len(lines_of(online_out))
     fleet = subprocess.Popen([a, "fleet", "-c", cfg, "--seconds", "60"],
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    n0 = len(lines_of(online_out))
     check(wait_for(lambda: any('"online":true' in l.replace(" ", "")
                                for l in lines_of(online_out)[n0:]), 10),
           "will: the second bridge is online")
@@ -337,8 +342,7 @@ def test_offline(a, tmp):
     port = free_port()  # nothing listens there
     log = os.path.join(tmp, "small.jsonl")
     make_log(log, 50, 1000)
-    extra = {} if resend_window_s is None else {"resend_window_s": resend_window_s}
-    cfg = fleet_config(tmp, port, **extra)
+    cfg = fleet_config(tmp, port)
     t0 = time.monotonic()
     r = subprocess.run([a, "fleet", "-c", cfg, "--replay", log, "--seconds", "2", "--linger",
                         "0.5"], capture_output=True, text=True, timeout=30)
