@@ -368,6 +368,71 @@ def test_offline(a, tmp):
           f"{m.get('dropped')} of 50, queued {m.get('queued')})")
 
 
+def make_certs(d):
+    """A CA and a server certificate for 127.0.0.1 (openssl, a few seconds)."""
+    def run(*args):
+        subprocess.run(["openssl"] + list(args), check=True, capture_output=True, timeout=60)
+    ca_key, ca, key, csr, crt = (os.path.join(d, n) for n in
+                                 ("ca.key", "ca.pem", "server.key", "server.csr", "server.pem"))
+    run("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", ca_key, "-out", ca,
+        "-days", "2", "-subj", "/CN=argonaut test CA")
+    run("req", "-newkey", "rsa:2048", "-nodes", "-keyout", key, "-out", csr, "-subj",
+        "/CN=127.0.0.1")
+    ext = os.path.join(d, "san.cnf")
+    with open(ext, "w") as f:
+        f.write("subjectAltName=IP:127.0.0.1\n")
+    run("x509", "-req", "-in", csr, "-CA", ca, "-CAkey", ca_key, "-CAcreateserial", "-out", crt,
+        "-days", "2", "-extfile", ext)
+    return ca, crt, key
+
+
+def test_tls_and_credentials(a, tmp):
+    """A TLS listener that wants a user and password: the right ones connect (the bridge's
+    online message arrives over TLS); a wrong password is refused, reported, and retried."""
+    d = os.path.join(tmp, "tls")
+    os.makedirs(d)
+    ca, crt, key = make_certs(d)
+    pw = os.path.join(d, "passwd")
+    subprocess.run(["mosquitto_passwd", "-c", "-b", pw, "r1", "s3cret"], check=True,
+                   capture_output=True, timeout=30)
+    port = free_port()
+    conf = os.path.join(d, "mosquitto.conf")
+    with open(conf, "w") as f:
+        f.write(f"listener {port} 127.0.0.1\nallow_anonymous false\npassword_file {pw}\n"
+                f"user {getpass.getuser()}\ncafile {ca}\ncertfile {crt}\nkeyfile {key}\n")
+    broker = subprocess.Popen(["mosquitto", "-c", conf], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+    try:
+        if not check(wait_port(port), "tls: a TLS broker with a password file starts"):
+            return
+        out = os.path.join(d, "online.txt")
+        watcher = sub(port, out, None, f"argonaut/{ROBOT}/online",
+                      ["--cafile", ca, "-u", "r1", "-P", "s3cret"])
+        cfg = fleet_config(tmp, port, username="r1", password="s3cret", cafile=ca)
+        r = subprocess.run([a, "fleet", "-c", cfg, "--seconds", "2", "--linger", "2"],
+                           capture_output=True, text=True, timeout=60)
+        m = (summary_of(r.stdout) or {}).get("fleet", {}).get("mqtt", {})
+        check(r.returncode == 0 and m.get("connects") == 1 and
+              m.get("endpoint", "").startswith("mqtts://") and m.get("unacked_at_close") == 0,
+              f"tls: user and password over TLS connect (connects {m.get('connects')}, "
+              f"endpoint {m.get('endpoint')}, error {m.get('last_error')!r})")
+        check(wait_for(lambda: any('"online":true' in l.replace(" ", "") for l in lines_of(out)),
+                       10), "tls: its online message arrives over TLS")
+        watcher.terminate()
+        watcher.wait()
+        cfg = fleet_config(tmp, port, username="r1", password="wrong", cafile=ca)
+        r = subprocess.run([a, "fleet", "-c", cfg, "--seconds", "2", "--linger", "0"],
+                           capture_output=True, text=True, timeout=60)
+        m = (summary_of(r.stdout) or {}).get("fleet", {}).get("mqtt", {})
+        check(r.returncode == 0 and m.get("connects") == 0 and m.get("connect_attempts", 0) >= 2
+              and "not authorised" in m.get("last_error", ""),
+              f"tls: a wrong password is refused, reported and retried (attempts "
+              f"{m.get('connect_attempts')}, error {m.get('last_error')!r})")
+    finally:
+        broker.terminate()
+        broker.wait(timeout=10)
+
+
 def test_config(a, tmp):
     cases = [({"port": 70000}, "fleet.mqtt.port"),
              ({"port": "1883"}, "fleet.mqtt.port"),
@@ -421,6 +486,7 @@ def main():
         if o.only != "restart":
             test_commands_and_will(o.argonaut, tmp, broker)
             test_offline(o.argonaut, tmp)
+            test_tls_and_credentials(o.argonaut, tmp)
             test_config(o.argonaut, tmp)
         if o.json:
             print(json.dumps(figures), flush=True)

@@ -263,7 +263,9 @@ class MqttBackend final : public Backend {
         if (connected_.load()) lost_at_ = Clock::now();
         have_socket = false;
         connected_.store(false);
-        set_error("connection to " + endpoint_ + ": " + error_text(rc));
+        // A refusal's reason (bad credentials...) was set by on_connect from the CONNACK.
+        if (rc != MOSQ_ERR_CONN_REFUSED)
+          set_error("connection to " + endpoint_ + ": " + error_text(rc));
         back_off();
       }
     }
@@ -297,7 +299,8 @@ class MqttBackend final : public Backend {
     if (connected_.load()) lost_at_ = Clock::now();
     connected_.store(false);
     disconnects_.fetch_add(1);
-    if (rc != 0) set_error("disconnected from " + endpoint_ + ": " + error_text(rc));
+    if (rc != 0 && rc != MOSQ_ERR_CONN_REFUSED)  // a refusal's reason is on_connect's
+      set_error("disconnected from " + endpoint_ + ": " + error_text(rc));
   }
 
   void on_publish(int mid) {
