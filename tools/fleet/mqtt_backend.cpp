@@ -243,9 +243,11 @@ class MqttBackend final : public Backend {
     while (!stopping()) {
       if (!have_socket) {
         attempts_.fetch_add(1);
-        // mosquitto_connect stores host and port even when it fails; reconnect reuses them.
-        const int rc = first ? mosquitto_connect(m_, c_.host.c_str(), c_.port, c_.keepalive_s)
-                             : mosquitto_reconnect(m_);
+        // Non-blocking connects, so that a host that never answers cannot hold up the stop.
+        // mosquitto_connect_async stores host and port even when it fails; reconnect reuses
+        // them.
+        const int rc = first ? mosquitto_connect_async(m_, c_.host.c_str(), c_.port, c_.keepalive_s)
+                             : mosquitto_reconnect_async(m_);
         first = false;
         if (rc != MOSQ_ERR_SUCCESS) {
           set_error("connect " + endpoint_ + ": " + error_text(rc));
