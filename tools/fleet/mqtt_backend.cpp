@@ -86,7 +86,7 @@ class MqttBackend final : public Backend {
     const char* kind = event_kind(e);
     // Status is retained: a dashboard that subscribes later sees the robot's last state.
     const bool retain = std::holds_alternative<Status>(e);
-    if (sent() - acked_.load() >= static_cast<std::uint64_t>(c_.max_queued)) {
+    if (unacked() >= static_cast<std::uint64_t>(c_.max_queued)) {
       dropped_.fetch_add(1);  // the broker has been away too long: counted, never blocking
       return;
     }
@@ -102,12 +102,13 @@ class MqttBackend final : public Backend {
     std::unique_lock lock(wait_mutex_);
     acked_cv_.wait_until(lock, until, [this] { return acked_.load() >= sent(); });
     lock.unlock();
-    unacked_at_close_ = sent() - acked_.load();
+    unacked_at_close_ = unacked();
     stop_network();
   }
 
   json counters() const override {
-    const std::uint64_t pub = published_.load(), resent = resent_.load(), ack = acked_.load();
+    const std::uint64_t ack = acked_.load();  // first: acked <= published + resent at any time
+    const std::uint64_t pub = published_.load(), resent = resent_.load();
     json j{{"endpoint", endpoint_},
            {"client_id", client_id_},
            {"connected", connected_.load()},
@@ -133,6 +134,12 @@ class MqttBackend final : public Backend {
  private:
   /// Messages handed to libmosquitto: new ones and those sent again after a reconnect.
   std::uint64_t sent() const { return published_.load() + resent_.load(); }
+  /// Sent and not yet acknowledged. acked_ is read first: published_ and resent_ grow under
+  /// messages_mutex_ before the PUBACK of the same message can be counted, so this never wraps.
+  std::uint64_t unacked() const {
+    const std::uint64_t ack = acked_.load();
+    return sent() - ack;
+  }
 
   bool uses_tls() const { return !c_.cafile.empty() || !c_.capath.empty(); }
 
