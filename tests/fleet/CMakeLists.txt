@@ -14,7 +14,7 @@ endif()
 # temporary folder): 3000 messages across a SIGKILL and restart of the broker with nothing lost,
 # commands, the last will, an unreachable broker, bad keys (tests/fleet/mqtt_broker_test.py;
 # tools/bench-mqtt.sh runs its restart part with 10 000). "integration": not under ASan.
-if(TARGET argonaut AND TARGET argonaut_fleet)
+if(TARGET argonaut AND TARGET argonaut_fleet AND ARGONAUT_BUILD_INTEGRATION_TESTS)
   find_package(Python3 COMPONENTS Interpreter REQUIRED)
   add_test(NAME fleet_mqtt_broker
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_broker_test.py
