@@ -63,6 +63,10 @@ struct Receiver::Impl {
   static constexpr double kMinPreambleQuality = 3.0;
   // Tone energies above this many times (signal + noise) are clipped in the likelihoods.
   static constexpr double kEnergyClip = 1.5;
+  // A symbol with two or more cells above this share of (signal + noise) is jammed
+  // (likelihoods()); jam energies are spread log-uniformly over this many nepers (1e6).
+  static constexpr double kJamLitShare = 0.5;
+  static constexpr double kJamLogRange = 13.8;
   // The share of a tone's calibrated energy that the second decoding round (the reverberant
   // one) takes as known. Gains come from two or three symbols per tone, or from a preamble that
   // samples a few tones, and a room without a direct path makes each tone's gain Rayleigh:

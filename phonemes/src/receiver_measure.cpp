@@ -205,14 +205,23 @@ double Receiver::Impl::calibrate(const Slot& s, std::size_t count) noexcept {
   // average signal energy. Per-tone gain = average energy x the preamble's shape, shrunk
   // toward flat (square root) and bounded, so that noise in a few preamble symbols does not
   // mislead the likelihoods.
+  // Each symbol's peak counts at most twice the median peak: an interferer louder than the
+  // signal in a third of the symbols (a sweep or another robot's tones on one of the robust
+  // profile's three sub-bands) would otherwise double the gain.
   double es = 0;
   std::size_t used = 0;
   for (std::size_t j = preamble_count; j < count; ++j) {
     double peak = 0;
     for (std::size_t c = 0; c < candidates; ++c)
       peak = std::max(peak, static_cast<double>(s.energy[j * candidates + c]));
-    es += peak;
-    ++used;
+    noise_scratch[used++] = static_cast<float>(peak);
+  }
+  if (used > 0) {
+    std::nth_element(noise_scratch.begin(),
+                     noise_scratch.begin() + static_cast<std::ptrdiff_t>(used / 2),
+                     noise_scratch.begin() + static_cast<std::ptrdiff_t>(used));
+    const double cap = 2.0 * noise_scratch[used / 2];
+    for (std::size_t k = 0; k < used; ++k) es += std::min(cap, static_cast<double>(noise_scratch[k]));
   }
   if (used > 0) {
     es = std::max(es / static_cast<double>(used) - floor, 0.05 * floor);

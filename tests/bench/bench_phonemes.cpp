@@ -2,7 +2,7 @@
 // The phoneme benchmark: message success through simulated channels (the issue's targets),
 // false messages in long stretches of noise, speech and music, speed and memory.
 //   bench_phonemes [--trials N] [--section NAME[,NAME...]] [--seed S] [--condition TEXT] [--fit]
-// Sections: noise room drift interference two false speed oneshot memory (default: all).
+// Sections: noise room drift interference jammers two false speed oneshot memory (default: all).
 // --condition runs only the conditions whose name contains TEXT.
 // A message counts only if recovered exactly; a wrong accepted message is reported loudly.
 //
@@ -19,7 +19,9 @@
 //   to the bench seed (seeds 1000001 and up), which no fitting run uses.
 #include <malloc.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <random>
@@ -45,6 +47,8 @@ std::string g_condition_filter;  // --condition: run only conditions whose name 
 constexpr std::uint64_t kScoringSeedOffset = 1000000;
 constexpr std::uint64_t kMaxFittingSeed = 999;
 bool g_fit = false;
+bool g_counters = false;     // --counters: print the receivers' counters per condition
+ReceiverCounters g_counts;  // summed over the current condition's trials
 std::uint64_t g_section_seed = 1;  // the seed of the section being run
 
 // FNV-1a, 64 bit: a hash that is the same on every platform and standard library.
@@ -86,10 +90,57 @@ struct Condition {
   bool direct_path = true;
   double drift = 0;
   std::optional<double> clip_db;
-  enum class Interferer { none, babble, sweep } interferer = Interferer::none;
+  enum class Interferer { none, babble, sweep, span_sweep, chirps } interferer = Interferer::none;
   double sir_db = 0;
+  int talkers = 4;                  ///< babble
+  double sweep_cycles = 1;          ///< span_sweep: up-down cycles per message span
+  double burst_min_s = 0.030, burst_max_s = 0.080, gap_max_s = 0.030;  ///< chirps
+  bool sir_over_message_span = false;  ///< interferer power over the message's active span
   bool one_metre = false;  ///< source 1 m from the microphone (rooms)
 };
+
+// A pure tone sweeping linearly up and down across the profile's band, one up-down cycle per
+// period_s (at least 0.5 s), from a random point of its cycle.
+audio::Buffer span_sweep(const Profile& p, double period_s, double seconds, std::mt19937_64& rng) {
+  period_s = std::max(0.5, period_s);
+  const double lo = p.band_low_hz(), hi = p.band_high_hz();
+  audio::Buffer out(1, static_cast<std::size_t>(seconds * 48000), 48000);
+  const double u0 = unit(rng);
+  double phase = 2 * 3.14159265358979 * unit(rng);
+  for (std::size_t k = 0; k < out.channel[0].size(); ++k) {
+    const double u = std::fmod(u0 + static_cast<double>(k) / 48000 / period_s, 1.0);
+    const double f = lo + (hi - lo) * (u < 0.5 ? 2 * u : 2 * (1 - u));
+    out.channel[0][k] = static_cast<float>(0.5 * std::sin(phase));
+    phase = std::fmod(phase + 2 * 3.14159265358979 * f / 48000, 2 * 3.14159265358979);
+  }
+  return out;
+}
+
+// Another robot's chirps: a stream of pure-tone bursts of random length (burst_min_s to
+// burst_max_s) at random frequencies in the profile's band, with random gaps (0 to gap_max_s),
+// each burst with 2 ms raised-cosine ramps.
+audio::Buffer robot_chirps(const Profile& p, const Condition& c, double seconds,
+                           std::mt19937_64& rng) {
+  const double lo = p.band_low_hz(), hi = p.band_high_hz(), rate = 48000;
+  audio::Buffer out(1, static_cast<std::size_t>(seconds * rate), rate);
+  auto& x = out.channel[0];
+  std::size_t at = 0;
+  const double ramp = 0.002 * rate;
+  while (at < x.size()) {
+    const double f = lo + (hi - lo) * unit(rng);
+    const auto n = static_cast<std::size_t>(
+        (c.burst_min_s + (c.burst_max_s - c.burst_min_s) * unit(rng)) * rate);
+    const double phase = 2 * 3.14159265358979 * unit(rng);
+    for (std::size_t k = 0; k < n && at + k < x.size(); ++k) {
+      const double t = static_cast<double>(k);
+      const double edge = std::min(t, static_cast<double>(n) - t);
+      const double w = edge < ramp ? 0.5 - 0.5 * std::cos(3.14159265358979 * edge / ramp) : 1.0;
+      x[at + k] = static_cast<float>(0.5 * w * std::sin(phase + 2 * 3.14159265358979 * f * t / rate));
+    }
+    at += n + static_cast<std::size_t>(c.gap_max_s * unit(rng) * rate);
+  }
+  return out;
+}
 
 // Runs g_trials random 16-character messages through the condition; returns messages recovered.
 int run_condition(const Condition& c) {
@@ -138,12 +189,38 @@ int run_condition(const Condition& c) {
     if (c.interferer != Condition::Interferer::none) {
       audio::Emitter i;
       const double seconds = e.signal.duration_s() + 2;
-      i.signal = c.interferer == Condition::Interferer::babble
-                     ? audio::speech_babble(4, seconds, 48000, rng())
-                     : audio::tone_sweep(p.band_low_hz(), p.band_high_hz(), 1.7, seconds, 48000);
-      // SIR: the interferer's active power against the clean message's, both as emitted.
+      constexpr double kMessageStartS = 0.7;
+      switch (c.interferer) {
+        case Condition::Interferer::babble:
+          i.signal = audio::speech_babble(c.talkers, seconds, 48000, rng());
+          break;
+        case Condition::Interferer::sweep:
+          i.signal = audio::tone_sweep(p.band_low_hz(), p.band_high_hz(), 1.7, seconds, 48000);
+          break;
+        case Condition::Interferer::span_sweep:
+          i.signal = span_sweep(p, e.signal.duration_s() / c.sweep_cycles, seconds, rng);
+          break;
+        case Condition::Interferer::chirps:
+          i.signal = robot_chirps(p, c, seconds, rng);
+          break;
+        case Condition::Interferer::none:
+          break;
+      }
+      // SIR: the interferer's active power against the clean message's, both as emitted; or
+      // (sir_over_message_span) the interferer's mean power over the samples where the
+      // message is active.
       const double ps = audio::active_power(e.signal.channel[0], 48000);
-      const double pi = audio::active_power(i.signal.channel[0], 48000);
+      double pi = audio::active_power(i.signal.channel[0], 48000);
+      if (c.sir_over_message_span) {
+        const audio::SampleSpan span = audio::active_span(e.signal.channel[0], 48000);
+        const auto offset = static_cast<std::size_t>(kMessageStartS * 48000);
+        double sum = 0;
+        for (std::size_t k = span.begin; k < span.end; ++k) {
+          const double v = i.signal.channel[0][offset + k];
+          sum += v * v;
+        }
+        pi = sum / static_cast<double>(std::max<std::size_t>(1, span.end - span.begin));
+      }
       i.gain = std::sqrt(ps / pi * std::pow(10.0, -c.sir_db / 10));
       // As far from the microphone as the sender (the mirror image through the microphone), so
       // that the SIR at the microphone is the SIR as emitted.
@@ -151,12 +228,32 @@ int run_condition(const Condition& c) {
       i.position_m = {2 * mic.x - e.position_m.x, 2 * mic.y - e.position_m.y, e.position_m.z};
       // The interferer starts first and outlasts the message.
       i.start_s = 0;
-      emitters[0].start_s = 0.7;
+      emitters[0].start_s = kMessageStartS;
       emitters.push_back(i);
+    }
+    if (std::getenv("ARGONAUT_DIAG")) {
+      std::fprintf(stderr, "--- trial %d clean\n", t);
+      audio::ChannelConfig clean = cfg;
+      (void)decode_buffer(p, audio::simulate(clean, std::vector<audio::Emitter>{e}));
+      std::fprintf(stderr, "--- trial %d jammed\n", t);
     }
     const audio::Buffer heard = audio::simulate(cfg, emitters);
     bool got = false;
-    for (const auto& f : decode_buffer(p, heard)) {
+    struct Collect final : FrameSink {
+      std::vector<Frame> frames;
+      void on_frame(const Frame& f) override { frames.push_back(f); }
+    } collect;
+    Receiver rx(p, heard.sample_rate_hz);
+    audio::BlockCutter cut(heard);
+    while (const auto* view = cut.next(4096)) rx.process(*view, collect);
+    rx.flush(collect);
+    const auto& k = rx.counters();
+    g_counts.detections += k.detections;
+    g_counts.rejected_detections += k.rejected_detections;
+    g_counts.header_failures += k.header_failures;
+    g_counts.headers_ok += k.headers_ok;
+    g_counts.frames_damaged += k.frames_damaged;
+    for (const auto& f : collect.frames) {
       if (!f.ok) continue;
       if (f.text() == m.text && f.from == m.from && f.to == m.to)
         got = true;
@@ -174,10 +271,19 @@ int run_condition(const Condition& c) {
 void row(const Condition& c) {
   if (c.name.find(g_condition_filter) == std::string::npos) return;
   const auto t0 = std::chrono::steady_clock::now();
+  g_counts = {};
   const int ok = run_condition(c);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("| %-44s | %-9s | %2d/%-2d | %5.1f s |\n", c.name.c_str(), c.profile.c_str(), ok,
+  std::printf("| %-44s | %-9s | %2d/%-2d | %5.1f s |", c.name.c_str(), c.profile.c_str(), ok,
               g_trials, s);
+  if (g_counters)
+    std::printf(" detections %llu, rejected %llu, headers failed %llu / ok %llu, damaged %llu |",
+                static_cast<unsigned long long>(g_counts.detections),
+                static_cast<unsigned long long>(g_counts.rejected_detections),
+                static_cast<unsigned long long>(g_counts.header_failures),
+                static_cast<unsigned long long>(g_counts.headers_ok),
+                static_cast<unsigned long long>(g_counts.frames_damaged));
+  std::printf("\n");
   std::fflush(stdout);
 }
 
@@ -293,6 +399,60 @@ void section_interference() {
   k2.clip_db = 20;
   k2.snr_db = -10;
   row(k2);
+}
+
+// The independent benchmark's interference conditions as issue 13 words them (SIR over the
+// message's active span), and variants of our own (the independent runs use others). Fitting
+// range: bench seeds 1 to 999 with --fit; scoring: seed + kScoringSeedOffset (the default).
+void section_jammers() {
+  g_section_seed = g_fit ? g_seed : g_seed + kScoringSeedOffset;
+  std::printf("\njammers section: seed %llu (%s range)\n",
+              static_cast<unsigned long long>(g_section_seed), g_fit ? "fitting" : "scoring");
+  header("In-band jammers, SIR over the message's active span");
+  for (const std::string name : {"robust", "default"}) {
+    for (double cycles : {1.0, 0.5, 2.0, 4.0}) {
+      for (double sir : {-4.0, -8.0, -10.0, -15.0}) {
+        if (cycles != 1.0 && sir != -10.0) continue;
+        Condition c{fmt("sweep %.1f cycles/message, ", cycles) + fmt("SIR %.0f dB", sir), name};
+        c.interferer = Condition::Interferer::span_sweep;
+        c.sweep_cycles = cycles;
+        c.sir_db = sir;
+        c.sir_over_message_span = true;
+        row(c);
+      }
+    }
+    struct Bursts {
+      double min_s, max_s, gap_s;
+    };
+    for (const Bursts b : {Bursts{0.030, 0.080, 0.030}, Bursts{0.010, 0.030, 0.010},
+                           Bursts{0.080, 0.200, 0.050}, Bursts{0.030, 0.080, 0.0}}) {
+      for (double sir : {-10.0, -15.0}) {
+        if (sir != -10.0 && b.min_s != 0.030) continue;
+        Condition c{fmt("chirps %.0f-", b.min_s * 1000) + fmt("%.0f ms, ", b.max_s * 1000) +
+                        fmt("gaps 0-%.0f ms, ", b.gap_s * 1000) + fmt("SIR %.0f dB", sir),
+                    name};
+        c.interferer = Condition::Interferer::chirps;
+        c.burst_min_s = b.min_s;
+        c.burst_max_s = b.max_s;
+        c.gap_max_s = b.gap_s;
+        c.sir_db = sir;
+        c.sir_over_message_span = true;
+        row(c);
+      }
+    }
+    for (int talkers : {5, 3, 8}) {
+      for (double sir : {-15.0, -18.0}) {
+        if (talkers != 5 && sir != -15.0) continue;
+        Condition c{fmt("babble %.0f talkers, ", talkers) + fmt("SIR %.0f dB", sir), name};
+        c.interferer = Condition::Interferer::babble;
+        c.talkers = talkers;
+        c.sir_db = sir;
+        c.sir_over_message_span = true;
+        row(c);
+      }
+    }
+  }
+  g_section_seed = g_seed;
 }
 
 void section_two() {
@@ -462,6 +622,8 @@ int main(int argc, char** argv) {
       g_condition_filter = argv[++i];
     else if (!std::strcmp(argv[i], "--fit"))
       g_fit = true;
+    else if (!std::strcmp(argv[i], "--counters"))
+      g_counters = true;
     else if (!std::strcmp(argv[i], "--section") && i + 1 < argc) {
       std::string list = argv[++i];
       std::size_t start = 0;
@@ -474,8 +636,8 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: bench_phonemes [--trials N] [--seed S] [--section "
-                   "noise,room,drift,interference,two,false,speed,oneshot,memory] [--condition TEXT] "
-                   "[--fit]\n");
+                   "noise,room,drift,interference,jammers,two,false,speed,oneshot,memory] [--condition TEXT] "
+                   "[--fit] [--counters]\n");
       return 2;
     }
   }
@@ -497,6 +659,7 @@ int main(int argc, char** argv) {
   if (want("room")) section_room();
   if (want("drift")) section_drift();
   if (want("interference")) section_interference();
+  if (want("jammers")) section_jammers();
   if (want("two")) section_two();
   if (want("false")) section_false();
   std::printf("\nwrong messages accepted: %ld\n", g_wrong);
