@@ -108,25 +108,29 @@ void Receiver::Impl::likelihoods(const Slot& s, std::size_t j, double floor) noe
   }
   tail_mean /= static_cast<double>(candidates);
   gain_mean /= static_cast<double>(candidates);
-  // Jammed symbols. Noise lights one cell far above half the signal's energy in a few
-  // symbols per thousand; an in-band interferer (a sweep crossing a long symbol, another
-  // robot's tone bursts, a voice's harmonics) lights several at once, louder than the signal.
-  // The mean of the weaker cells then measures the interferer, not the noise, and with it the
-  // lit cells look like confident signal. In such a symbol the noise is taken from the median
-  // cell instead, and every cell may hold an interferer (jam_share: the share of lit cells
-  // beyond one), so that lit cells weigh little either way and the symbol is nearly erased.
+  // Jammed symbols: two or more cells above half of (signal + noise). An in-band interferer
+  // (a sweep crossing a long symbol, another robot's tone bursts, a voice's harmonics) lights
+  // cells as loud as the signal or louder; the clip below then still lets them win the symbol
+  // with confidence (the robust profile's 3 sub-bands put a third of its symbols under a
+  // sweep). The mean of the weaker cells measures the interferer rather than the noise, so
+  // where it is more than twice the median cell's the median serves; and every cell may hold
+  // an interferer (jam_share: the share of lit cells beyond one), so that lit cells weigh
+  // little either way. Noise near the AWGN threshold lights two cells in a few % of symbols,
+  // where this changes the likelihoods little.
   double jam_share = 0;
   if (profile.mode == Mode::coded && candidates > 2) {
     double* sorted = noise_of.data();  // scratch until the loop below
     for (std::size_t c = 0; c < candidates; ++c) sorted[c] = s.energy[j * candidates + c];
     std::nth_element(sorted, sorted + candidates / 2, sorted + candidates);
-    const double robust = std::max(floor, std::min(local, sorted[candidates / 2] / std::numbers::ln2));
+    const double robust =
+        std::max(floor, std::min(local, sorted[candidates / 2] / std::numbers::ln2));
     std::size_t lit = 0;
     for (std::size_t c = 0; c < candidates; ++c)
       lit += s.energy[j * candidates + c] > kJamLitShare * (gain_mean + robust);
     if (lit >= 2) {
       jam_share = std::min(0.5, static_cast<double>(lit - 1) / static_cast<double>(candidates));
-      local = robust;
+      // Only an interferer moves the mean this far from the median (noise: within ~15 %).
+      if (robust < 0.5 * local) local = robust;
     }
   }
   const double ln_jam_share = jam_share > 0 ? std::log(jam_share / kJamLogRange) : 0.0;
@@ -141,32 +145,29 @@ void Receiver::Impl::likelihoods(const Slot& s, std::size_t j, double floor) noe
   for (std::size_t c = 0; c < candidates; ++c) {
     const double g = tone_gain[candidate_tone(s, j, c)];
     noise[c] = base + tail[c];
-    const double e = s.energy[j * candidates + c];
-    energy[c] = std::min(e, kEnergyClip * (g + noise[c]));
+    // Energy far above what this tone's signal and the noise can give is an interferer (a
+    // whistle, a sweep, a voice): clipped, so that it cannot make a confident wrong decision.
+    energy[c] =
+        std::min(static_cast<double>(s.energy[j * candidates + c]), kEnergyClip * (g + noise[c]));
     // The gain is known only in part (known_gain_share): the rest of the tone's energy is
     // taken as Rayleigh-distributed, i.e. as noise on this candidate under "c was sent".
     // ln [p(E | c sent) / p(E | noise)], E non-central chi-square with 2 degrees of freedom.
     const double specular = known_gain_share * g;
     const double spread = noise[c] + (1 - known_gain_share) * g;
-    const auto ln_ratio = [&](double x) {
-      return detail::log_bessel_i0(2 * std::sqrt(specular * x) / spread) - specular / spread -
-             std::log(spread / noise[c]) - x / spread + x / noise[c];
-    };
-    // Energy far above what this tone's signal and the noise can give is an interferer:
-    // clipped, so that it cannot make a confident wrong decision.
-    const double ratio_clipped = jam_share > 0 ? 0.0 : ln_ratio(energy[c]);
-    // In a jammed symbol, a mixture instead: p(E | c) = p_c(E) + jam(E) under either
-    // hypothesis, jam(E) = jam_share / ((E + N) kJamLogRange), a log-uniform spread of
-    // energies over kJamLogRange nepers. A cell far above what the signal and the noise can
-    // give then weighs nothing either way instead of winning the symbol.
-    const double ratio = jam_share > 0 ? ln_ratio(e) : 0.0;
+    const double ratio = detail::log_bessel_i0(2 * std::sqrt(specular * energy[c]) / spread) -
+                         specular / spread - std::log(spread / noise[c]) - energy[c] / spread +
+                         energy[c] / noise[c];
+    // In a jammed symbol, a mixture: p(E | c) = p_c(E) + jam(E) under either hypothesis,
+    // jam(E) = jam_share / ((E + N) kJamLogRange), a log-uniform spread of energies over
+    // kJamLogRange nepers. A lit cell well above what the signal and the (median) noise give
+    // then weighs little either way instead of winning the symbol. The clipped energy is
+    // used: unclipped, noise spikes in the symbols noise flags cost 0.3 dB in white noise.
     if (jam_share > 0) {
-      const double ln_not = -std::log(noise[c]) - e / noise[c];
-      const double ln_jam = ln_jam_share - std::log(e + noise[c]);
-      lambda[c] =
-          detail::log_sum_exp(ratio + ln_not, ln_jam) - detail::log_sum_exp(ln_not, ln_jam);
+      const double ln_not = -std::log(noise[c]) - energy[c] / noise[c];
+      const double ln_jam = ln_jam_share - std::log(energy[c] + noise[c]);
+      lambda[c] = detail::log_sum_exp(ratio + ln_not, ln_jam) - detail::log_sum_exp(ln_not, ln_jam);
     } else {
-      lambda[c] = ratio_clipped;
+      lambda[c] = ratio;
     }
   }
   if (!reverberant || !(leak_ratio > 0) || profile.mode != Mode::coded) return;
@@ -572,8 +573,7 @@ bool Receiver::Impl::decode_letters(const Slot& s, std::size_t first, double flo
   // The segment header's digits sit between the header and the letters.
   std::uint8_t segment[kSegmentHeaderBytes] = {};
   if (s.shape.segment)
-    letter_digits(s, first - s.shape.segment, s.shape.segment, floor, segment,
-                  kSegmentHeaderBytes);
+    letter_digits(s, first - s.shape.segment, s.shape.segment, floor, segment, kSegmentHeaderBytes);
   std::size_t indices[Frame::kMaxPayload];
   std::size_t text = 0;
   bool fits = true;

@@ -65,6 +65,8 @@ struct Receiver::Impl {
   static constexpr double kEnergyClip = 1.5;
   // A symbol with two or more cells above this share of (signal + noise) is jammed
   // (likelihoods()); jam energies are spread log-uniformly over this many nepers (1e6).
+  // Chosen on bench_phonemes --section jammers --fit (bench seed 1, 10-20 trials) and the
+  // noise section; docs quote the jammers section's scoring range.
   static constexpr double kJamLitShare = 0.5;
   static constexpr double kJamLogRange = 13.8;
   // The share of a tone's calibrated energy that the second decoding round (the reverberant

@@ -221,7 +221,8 @@ double Receiver::Impl::calibrate(const Slot& s, std::size_t count) noexcept {
                      noise_scratch.begin() + static_cast<std::ptrdiff_t>(used / 2),
                      noise_scratch.begin() + static_cast<std::ptrdiff_t>(used));
     const double cap = 2.0 * noise_scratch[used / 2];
-    for (std::size_t k = 0; k < used; ++k) es += std::min(cap, static_cast<double>(noise_scratch[k]));
+    for (std::size_t k = 0; k < used; ++k)
+      es += std::min(cap, static_cast<double>(noise_scratch[k]));
   }
   if (used > 0) {
     es = std::max(es / static_cast<double>(used) - floor, 0.05 * floor);

@@ -40,15 +40,15 @@ namespace {
 
 int g_trials = 20;
 std::uint64_t g_seed = 1;
-long g_wrong = 0;  // wrong messages accepted: must stay 0
+long g_wrong = 0;                // wrong messages accepted: must stay 0
 std::string g_condition_filter;  // --condition: run only conditions whose name contains it
 
 // The room section scores with these seeds unless --fit asks for the fitting range.
 constexpr std::uint64_t kScoringSeedOffset = 1000000;
 constexpr std::uint64_t kMaxFittingSeed = 999;
 bool g_fit = false;
-bool g_counters = false;     // --counters: print the receivers' counters per condition
-ReceiverCounters g_counts;  // summed over the current condition's trials
+bool g_counters = false;           // --counters: print the receivers' counters per condition
+ReceiverCounters g_counts;         // summed over the current condition's trials
 std::uint64_t g_section_seed = 1;  // the seed of the section being run
 
 // FNV-1a, 64 bit: a hash that is the same on every platform and standard library.
@@ -92,11 +92,11 @@ struct Condition {
   std::optional<double> clip_db;
   enum class Interferer { none, babble, sweep, span_sweep, chirps } interferer = Interferer::none;
   double sir_db = 0;
-  int talkers = 4;                  ///< babble
-  double sweep_cycles = 1;          ///< span_sweep: up-down cycles per message span
+  int talkers = 4;          ///< babble
+  double sweep_cycles = 1;  ///< span_sweep: up-down cycles per message span
   double burst_min_s = 0.030, burst_max_s = 0.080, gap_max_s = 0.030;  ///< chirps
   bool sir_over_message_span = false;  ///< interferer power over the message's active span
-  bool one_metre = false;  ///< source 1 m from the microphone (rooms)
+  bool one_metre = false;              ///< source 1 m from the microphone (rooms)
 };
 
 // A pure tone sweeping linearly up and down across the profile's band, one up-down cycle per
@@ -135,7 +135,8 @@ audio::Buffer robot_chirps(const Profile& p, const Condition& c, double seconds,
       const double t = static_cast<double>(k);
       const double edge = std::min(t, static_cast<double>(n) - t);
       const double w = edge < ramp ? 0.5 - 0.5 * std::cos(3.14159265358979 * edge / ramp) : 1.0;
-      x[at + k] = static_cast<float>(0.5 * w * std::sin(phase + 2 * 3.14159265358979 * f * t / rate));
+      x[at + k] =
+          static_cast<float>(0.5 * w * std::sin(phase + 2 * 3.14159265358979 * f * t / rate));
     }
     at += n + static_cast<std::size_t>(c.gap_max_s * unit(rng) * rate);
   }
@@ -148,8 +149,10 @@ int run_condition(const Condition& c) {
   std::mt19937_64 rng(g_section_seed * 7919 + fnv1a(c.name));
   int ok = 0;
   for (int t = 0; t < g_trials; ++t) {
-    Message m{static_cast<std::uint8_t>(rng() % 255), static_cast<std::uint8_t>(rng() % 255),
-              random_text(rng, 16), {}};
+    Message m{static_cast<std::uint8_t>(rng() % 255),
+              static_cast<std::uint8_t>(rng() % 255),
+              random_text(rng, 16),
+              {}};
     audio::Emitter e;
     e.signal = synthesize(p, m, 48000);
     e.clock_drift = c.drift;
@@ -230,12 +233,6 @@ int run_condition(const Condition& c) {
       i.start_s = 0;
       emitters[0].start_s = kMessageStartS;
       emitters.push_back(i);
-    }
-    if (std::getenv("ARGONAUT_DIAG")) {
-      std::fprintf(stderr, "--- trial %d clean\n", t);
-      audio::ChannelConfig clean = cfg;
-      (void)decode_buffer(p, audio::simulate(clean, std::vector<audio::Emitter>{e}));
-      std::fprintf(stderr, "--- trial %d jammed\n", t);
     }
     const audio::Buffer heard = audio::simulate(cfg, emitters);
     bool got = false;
@@ -590,10 +587,10 @@ void section_oneshot() {
 
 void section_memory() {
   header("Memory: the receiver's own state");
-  std::printf("mallinfo2 counts blocks in glibc's per-thread cache as in use, so it may overstate;\n"
-              "ctest -R phonemes_alloc_test prints the exact figure (every malloc counted).\n\n");
   std::printf(
-      "| profile | input rate | measured (mallinfo2 in-use bytes) |\n|---|---|---|\n");
+      "mallinfo2 counts blocks in glibc's per-thread cache as in use, so it may overstate;\n"
+      "ctest -R phonemes_alloc_test prints the exact figure (every malloc counted).\n\n");
+  std::printf("| profile | input rate | measured (mallinfo2 in-use bytes) |\n|---|---|---|\n");
   // FFTW's planner and libsoxr keep process-wide tables after their first use: build one
   // receiver first so that the figures are the receiver's own.
   { Receiver warm_up(profile_by_name("default"), 48000); }
@@ -636,14 +633,16 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: bench_phonemes [--trials N] [--seed S] [--section "
-                   "noise,room,drift,interference,jammers,two,false,speed,oneshot,memory] [--condition TEXT] "
+                   "noise,room,drift,interference,jammers,two,false,speed,oneshot,memory] "
+                   "[--condition TEXT] "
                    "[--fit] [--counters]\n");
       return 2;
     }
   }
   if (g_seed == 0 || g_seed > kMaxFittingSeed) {
-    std::fprintf(stderr, "bench_phonemes: --seed must be 1 to %llu (the room section adds %llu "
-                         "to score on seeds no fit used)\n",
+    std::fprintf(stderr,
+                 "bench_phonemes: --seed must be 1 to %llu (the room section adds %llu "
+                 "to score on seeds no fit used)\n",
                  static_cast<unsigned long long>(kMaxFittingSeed),
                  static_cast<unsigned long long>(kScoringSeedOffset));
     return 2;
