@@ -83,6 +83,14 @@ Receiver::Impl::TimingFit Receiver::Impl::fit_timing(Slot& s, std::size_t first,
         m = std::max(m, stored_amplitude(s, j, o, c));
       peak_curve[j * kOffsets + static_cast<std::size_t>(o)] = m;
     }
+    // Each symbol's curve relative to its own best offset: every symbol has one vote, so that
+    // a burst ten times louder than the signal in a third of the symbols (another robot's
+    // tones on one of the robust profile's three sub-bands) cannot pull the fit toward
+    // itself (bench_phonemes --section jammers --fit, chirps at SIR -10 dB: 15 -> 17 of 20).
+    float* curve = &peak_curve[j * kOffsets];
+    const float top = *std::max_element(curve, curve + kOffsets);
+    if (top > 0)
+      for (int o = 0; o < kOffsets; ++o) curve[o] /= top;
   }
   double best = -1, best_a = 0, best_b = 0;
   const double jmax = static_cast<double>(std::max<std::size_t>(count, 2) - 1);
