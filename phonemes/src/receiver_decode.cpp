@@ -116,9 +116,11 @@ void Receiver::Impl::likelihoods(const Slot& s, std::size_t j, double floor) noe
   // where it is more than twice the median cell's the median serves; and every cell may hold
   // an interferer (jam_share: the share of lit cells beyond one), so that lit cells weigh
   // little either way. Noise near the AWGN threshold lights two cells in a few % of symbols,
-  // where this changes the likelihoods little.
+  // where this changes the likelihoods little. Not in the room round: there a tone's tail and
+  // its leakage light cells next to the signal in most symbols, which its own model covers
+  // (with it, default at RT60 1.0 s without a direct path: 37 -> 28 of 40).
   double jam_share = 0;
-  if (profile.mode == Mode::coded && candidates > 2) {
+  if (profile.mode == Mode::coded && candidates > 2 && !reverberant) {
     double* sorted = noise_of.data();  // scratch until the loop below
     for (std::size_t c = 0; c < candidates; ++c) sorted[c] = s.energy[j * candidates + c];
     std::nth_element(sorted, sorted + candidates / 2, sorted + candidates);
