@@ -17,6 +17,10 @@
 //   section's "RT60 1.0 s, no direct path" rows, 40 trials, bench seed 1. Fitting range: bench
 //   seeds 1 to 999 with --fit. Scoring range: the room section by default adds kScoringSeedOffset
 //   to the bench seed (seeds 1000001 and up), which no fitting run uses.
+// - The jammed-symbol model (receiver_impl.hpp: kJamLitShare 0.5, kJamLogRange 13.8; the gain
+//   estimate's cap at twice the median peak; the timing fit's one vote per symbol) was chosen
+//   on the jammers section with --fit (bench seed 1, 10-20 trials) and the noise section.
+//   Scoring range: the jammers section adds kScoringSeedOffset as the room section does.
 #include <malloc.h>
 
 #include <algorithm>
