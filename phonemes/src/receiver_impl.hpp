@@ -69,6 +69,10 @@ struct Receiver::Impl {
   // noise section; docs quote the jammers section's scoring range.
   static constexpr double kJamLitShare = 0.5;
   static constexpr double kJamLogRange = 13.8;
+  // calibrate(): the data symbols' gain is at most this many times the median preamble
+  // symbol's energy (chosen like kJamLitShare: 1.5 and 1.2 tried, chirps at SIR -10 dB 17 and
+  // 19 of 20 on the fitting seeds, white noise and rooms unchanged).
+  static constexpr double kPreambleGainCap = 1.2;
   // The share of a tone's calibrated energy that the second decoding round (the reverberant
   // one) takes as known. Gains come from two or three symbols per tone, or from a preamble that
   // samples a few tones, and a room without a direct path makes each tone's gain Rayleigh:

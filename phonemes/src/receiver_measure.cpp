@@ -234,6 +234,18 @@ double Receiver::Impl::calibrate(const Slot& s, std::size_t count) noexcept {
   }
   if (used > 0) {
     es = std::max(es / static_cast<double>(used) - floor, 0.05 * floor);
+    // Where bursts sit in more than half the symbols (another robot's tones at SIR -10 dB),
+    // the median peak is itself a burst and the cap above does not hold the gain; the
+    // preamble's tones are known, and a burst rarely lands next to one: the gain is at most
+    // kPreambleGainCap times the median preamble symbol's energy at its tone.
+    if (preamble_count >= 3) {
+      double pre[64];
+      const std::size_t pc = std::min<std::size_t>(preamble_count, 64);
+      for (std::size_t p = 0; p < pc; ++p)
+        pre[p] = std::max(0.0, static_cast<double>(s.energy[p * candidates]) - floor);
+      std::nth_element(pre, pre + pc / 2, pre + pc);
+      if (pre[pc / 2] > 0) es = std::min(es, kPreambleGainCap * pre[pc / 2]);
+    }
     double mean_gain = 0;
     for (std::size_t k = 0; k < profile.tone_count; ++k) mean_gain += tone_gain[k];
     mean_gain /= static_cast<double>(profile.tone_count);
