@@ -147,7 +147,7 @@ int robust_jammed_ok(int trials, std::uint64_t seed, double sir_db,
 
 // Issue 13: a tone sweeping up and down across the band once per message span, 10 dB louder
 // than the message. Before jammed symbols were recognised (receiver_decode.cpp, likelihoods)
-// the robust profile decoded none of these (bench_phonemes --section jammers: 0/20); now
+// the robust profile decoded none of these (bench_phonemes --section jammers: 0/10); now
 // 20/20 there.
 TEST(Channel, RobustUnderSlowInBandSweep) {
   const Profile p = profile_by_name("robust");
@@ -161,7 +161,7 @@ TEST(Channel, RobustUnderSlowInBandSweep) {
 }
 
 // Issue 13: another robot's chirps, 30-80 ms pure-tone bursts at random frequencies in the
-// band with 0-30 ms gaps, 10 dB louder than the message: 0/20 before, 15-18/20 now in the
+// band with 0-30 ms gaps, 10 dB louder than the message: 0/10 before, 20/20 now in the
 // bench; here at least 2 of 4.
 TEST(Channel, RobustUnderAnotherRobotsChirps) {
   const Profile p = profile_by_name("robust");
