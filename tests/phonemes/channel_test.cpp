@@ -162,7 +162,7 @@ TEST(Channel, RobustUnderSlowInBandSweep) {
 
 // Issue 13: another robot's chirps, 30-80 ms pure-tone bursts at random frequencies in the
 // band with 0-30 ms gaps, 10 dB louder than the message: 0/10 before, 20/20 now in the
-// bench; here at least 2 of 4.
+// bench; here at least 3 of 4.
 TEST(Channel, RobustUnderAnotherRobotsChirps) {
   const Profile p = profile_by_name("robust");
   EXPECT_GE(
@@ -183,5 +183,5 @@ TEST(Channel, RobustUnderAnotherRobotsChirps) {
             }
             return out;
           }),
-      2);
+      3);
 }
