@@ -2,6 +2,7 @@
 // The phoneme benchmark: message success through simulated channels (the targets),
 // false messages in long stretches of noise, speech and music, speed and memory.
 //   bench_phonemes [--trials N] [--section NAME[,NAME...]] [--seed S] [--condition TEXT] [--fit]
+//                  [--counters]   (the receivers' counters per condition, summed over its trials)
 // Sections: noise room drift interference jammers two false speed oneshot memory (default: all).
 // --condition runs only the conditions whose name contains TEXT.
 // A message counts only if recovered exactly; a wrong accepted message is reported loudly.
