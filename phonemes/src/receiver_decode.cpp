@@ -98,7 +98,7 @@ void Receiver::Impl::predicted_tails(std::size_t j, double* tail) const noexcept
 // was sent", its neighbours k -/+ 1 carry leak_ratio g_k more (a tone that builds up within
 // the window through a room's reflections is not orthogonal to its neighbours).
 void Receiver::Impl::likelihoods(const Slot& s, std::size_t j, double floor) noexcept {
-  const double local = std::max(floor, static_cast<double>(s.noise[j]));
+  double local = std::max(floor, static_cast<double>(s.noise[j]));
   double* tail = tail_scratch.data();
   predicted_tails(j, tail);
   double tail_mean = 0, gain_mean = 0;
@@ -108,6 +108,34 @@ void Receiver::Impl::likelihoods(const Slot& s, std::size_t j, double floor) noe
   }
   tail_mean /= static_cast<double>(candidates);
   gain_mean /= static_cast<double>(candidates);
+  // Jammed symbols: two or more cells above half of (signal + noise). An in-band interferer
+  // (a sweep crossing a long symbol, another robot's tone bursts, a voice's harmonics) lights
+  // cells as loud as the signal or louder; the clip below then still lets them win the symbol
+  // with confidence (the robust profile's 3 sub-bands put a third of its symbols under a
+  // sweep). The mean of the weaker cells measures the interferer rather than the noise, so
+  // where it is more than twice the median cell's the median serves; and every cell may hold
+  // an interferer (jam_share: the share of lit cells beyond one), so that lit cells weigh
+  // little either way. Noise near the AWGN threshold lights two cells in a few % of symbols,
+  // where this changes the likelihoods little. Not in the room round: there a tone's tail and
+  // its leakage light cells next to the signal in most symbols, which its own model covers
+  // (with it, default at RT60 1.0 s without a direct path: 37 -> 28 of 40).
+  double jam_share = 0;
+  if (profile.mode == Mode::coded && candidates > 2 && !reverberant) {
+    double* sorted = noise_of.data();  // scratch until the loop below
+    for (std::size_t c = 0; c < candidates; ++c) sorted[c] = s.energy[j * candidates + c];
+    std::nth_element(sorted, sorted + candidates / 2, sorted + candidates);
+    const double robust =
+        std::max(floor, std::min(local, sorted[candidates / 2] / std::numbers::ln2));
+    std::size_t lit = 0;
+    for (std::size_t c = 0; c < candidates; ++c)
+      lit += s.energy[j * candidates + c] > kJamLitShare * (gain_mean + robust);
+    if (lit >= 2) {
+      jam_share = std::min(0.5, static_cast<double>(lit - 1) / static_cast<double>(candidates));
+      // Only an interferer moves the mean this far from the median (noise: within ~15 %).
+      if (robust < 0.5 * local) local = robust;
+    }
+  }
+  const double ln_jam_share = jam_share > 0 ? std::log(jam_share / kJamLogRange) : 0.0;
   // The local estimate (the mean of the weaker candidates) already holds the average tail
   // and leakage: take them out once, put each candidate's own back.
   const double leak_mean = reverberant && candidates > 1
@@ -128,9 +156,21 @@ void Receiver::Impl::likelihoods(const Slot& s, std::size_t j, double floor) noe
     // ln [p(E | c sent) / p(E | noise)], E non-central chi-square with 2 degrees of freedom.
     const double specular = known_gain_share * g;
     const double spread = noise[c] + (1 - known_gain_share) * g;
-    lambda[c] = detail::log_bessel_i0(2 * std::sqrt(specular * energy[c]) / spread) -
-                specular / spread - std::log(spread / noise[c]) - energy[c] / spread +
-                energy[c] / noise[c];
+    const double ratio = detail::log_bessel_i0(2 * std::sqrt(specular * energy[c]) / spread) -
+                         specular / spread - std::log(spread / noise[c]) - energy[c] / spread +
+                         energy[c] / noise[c];
+    // In a jammed symbol, a mixture: p(E | c) = p_c(E) + jam(E) under either hypothesis,
+    // jam(E) = jam_share / ((E + N) kJamLogRange), a log-uniform spread of energies over
+    // kJamLogRange nepers. A lit cell well above what the signal and the (median) noise give
+    // then weighs little either way instead of winning the symbol. The clipped energy is
+    // used: unclipped, noise spikes in the symbols noise flags cost 0.3 dB in white noise.
+    if (jam_share > 0) {
+      const double ln_not = -std::log(noise[c]) - energy[c] / noise[c];
+      const double ln_jam = ln_jam_share - std::log(energy[c] + noise[c]);
+      lambda[c] = detail::log_sum_exp(ratio + ln_not, ln_jam) - detail::log_sum_exp(ln_not, ln_jam);
+    } else {
+      lambda[c] = ratio;
+    }
   }
   if (!reverberant || !(leak_ratio > 0) || profile.mode != Mode::coded) return;
   for (std::size_t k = 0; k < candidates; ++k) {
@@ -535,8 +575,7 @@ bool Receiver::Impl::decode_letters(const Slot& s, std::size_t first, double flo
   // The segment header's digits sit between the header and the letters.
   std::uint8_t segment[kSegmentHeaderBytes] = {};
   if (s.shape.segment)
-    letter_digits(s, first - s.shape.segment, s.shape.segment, floor, segment,
-                  kSegmentHeaderBytes);
+    letter_digits(s, first - s.shape.segment, s.shape.segment, floor, segment, kSegmentHeaderBytes);
   std::size_t indices[Frame::kMaxPayload];
   std::size_t text = 0;
   bool fits = true;

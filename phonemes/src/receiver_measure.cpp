@@ -83,6 +83,14 @@ Receiver::Impl::TimingFit Receiver::Impl::fit_timing(Slot& s, std::size_t first,
         m = std::max(m, stored_amplitude(s, j, o, c));
       peak_curve[j * kOffsets + static_cast<std::size_t>(o)] = m;
     }
+    // Each symbol's curve relative to its own best offset: every symbol has one vote, so that
+    // a burst ten times louder than the signal in a third of the symbols (another robot's
+    // tones on one of the robust profile's three sub-bands) cannot pull the fit toward
+    // itself (bench_phonemes --section jammers --fit, chirps at SIR -10 dB: 15 -> 17 of 20).
+    float* curve = &peak_curve[j * kOffsets];
+    const float top = *std::max_element(curve, curve + kOffsets);
+    if (top > 0)
+      for (int o = 0; o < kOffsets; ++o) curve[o] /= top;
   }
   double best = -1, best_a = 0, best_b = 0;
   const double jmax = static_cast<double>(std::max<std::size_t>(count, 2) - 1);
@@ -205,17 +213,39 @@ double Receiver::Impl::calibrate(const Slot& s, std::size_t count) noexcept {
   // average signal energy. Per-tone gain = average energy x the preamble's shape, shrunk
   // toward flat (square root) and bounded, so that noise in a few preamble symbols does not
   // mislead the likelihoods.
+  // Each symbol's peak counts at most twice the median peak: an interferer louder than the
+  // signal in a third of the symbols (a sweep or another robot's tones on one of the robust
+  // profile's three sub-bands) would otherwise double the gain.
   double es = 0;
   std::size_t used = 0;
   for (std::size_t j = preamble_count; j < count; ++j) {
     double peak = 0;
     for (std::size_t c = 0; c < candidates; ++c)
       peak = std::max(peak, static_cast<double>(s.energy[j * candidates + c]));
-    es += peak;
-    ++used;
+    noise_scratch[used++] = static_cast<float>(peak);
+  }
+  if (used > 0) {
+    std::nth_element(noise_scratch.begin(),
+                     noise_scratch.begin() + static_cast<std::ptrdiff_t>(used / 2),
+                     noise_scratch.begin() + static_cast<std::ptrdiff_t>(used));
+    const double cap = 2.0 * noise_scratch[used / 2];
+    for (std::size_t k = 0; k < used; ++k)
+      es += std::min(cap, static_cast<double>(noise_scratch[k]));
   }
   if (used > 0) {
     es = std::max(es / static_cast<double>(used) - floor, 0.05 * floor);
+    // Where bursts sit in more than half the symbols (another robot's tones at SIR -10 dB),
+    // the median peak is itself a burst and the cap above does not hold the gain; the
+    // preamble's tones are known, and a burst rarely lands next to one: the gain is at most
+    // kPreambleGainCap times the median preamble symbol's energy at its tone.
+    if (preamble_count >= 3) {
+      double pre[64];
+      const std::size_t pc = std::min<std::size_t>(preamble_count, 64);
+      for (std::size_t p = 0; p < pc; ++p)
+        pre[p] = std::max(0.0, static_cast<double>(s.energy[p * candidates]) - floor);
+      std::nth_element(pre, pre + pc / 2, pre + pc);
+      if (pre[pc / 2] > 0) es = std::min(es, kPreambleGainCap * pre[pc / 2]);
+    }
     double mean_gain = 0;
     for (std::size_t k = 0; k < profile.tone_count; ++k) mean_gain += tone_gain[k];
     mean_gain /= static_cast<double>(profile.tone_count);
