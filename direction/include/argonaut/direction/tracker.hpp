@@ -8,6 +8,24 @@
 // the estimate (events.hpp). A track that is not heard for max_silence_s ends; the next sound
 // from there starts a new track with a new identity.
 //
+// Detection: a hop's directions are taken only when the hop holds a sound. The tracker keeps
+// the hop level's noise floor (what the array hears when no source sounds: it follows the
+// level down at once and up slowly while nothing is detected) and takes a direction when the
+// level stands detect_margin_db above that floor at confidence >= min_confidence_update, or
+// at any level from sure_confidence up. Until the level has moved by the margin either way (a
+// file that starts with a source, or noise that never changes), the floor is not known and
+// every direction counts as before. A new track emits nothing until hits_to_confirm
+// detections have fed it (a tentative track missed for tentative_silence_s ends), and a track
+// emits only on the hops whose directions it takes: in silence nothing is printed.
+// Why the level and not the map: diffuse noise (pink in most rooms) is coherent at low
+// frequencies, so SRP-PHAT finds peaks in it at confidence 0.3-0.75 with a pair; its level, in
+// a given room, changes by +-2 dB, while a source 10 dB above it stands out in every hop.
+//
+// Time: the estimator's covariance is an exponential average, so each estimate describes the
+// sound some measurement_delay_s before the hop's time stamp; the tracker files it at that
+// time and reports each bearing predicted forward (constant angular rate) to the hop's time,
+// so a moving source's bearing does not trail it.
+//
 // For a linear array (a pair) every detection has a mirror image about the array axis; the
 // tracker associates whichever of the two lies closer to a track, so as the robot turns the
 // true side can win. Events still carry mirrored = true.
@@ -37,6 +55,28 @@ struct TrackerConfig {
   std::size_t hits_to_confirm = 2;      ///< a track emits events from its n-th detection on
   double angle_noise_rad = 2.0 * std::numbers::pi / 180;  ///< measurement sigma at confidence 1
   double accel_noise_rad_s2 = 3.0;  ///< process noise: angular acceleration sigma
+  /// How long before the hop's time stamp its estimate's sound lies on average (the mean age of
+  /// the estimator's exponentially averaged covariance; for_estimator() computes it). The
+  /// default suits the default EstimatorConfig (hop 768 at 48 kHz, integration 60 ms).
+  double measurement_delay_s = 0.052;
+  /// Level gate (see the header comment): a direction counts when the hop's level is this far
+  /// above the noise floor. <= 0 turns the gate off (every direction counts).
+  double detect_margin_db = 4.0;
+  double sure_confidence = 0.95;  ///< counts at any level (a steady, clean source)
+  double floor_time_constant_s = 1.0;  ///< the floor follows silent hops' level this fast
+  double floor_rise_db_s = 0.1;  ///< and creeps up this fast under a detected sound
+  double tentative_silence_s = 0.05;  ///< an unconfirmed track unheard this long ends
+  /// A direction this close to a live track (that took another direction in the same hop) does
+  /// not start a track: a second peak of one source, or its reflection.
+  double birth_exclusion_rad = 20 * std::numbers::pi / 180;
+  /// Two tracks this close (or mirror images of each other, for a linear array) whose rates
+  /// differ by less than merge_rate_rad_s (or their uncertainty) are one source: the younger
+  /// is merged into the older.
+  double merge_rad = 15 * std::numbers::pi / 180;
+  double merge_rate_rad_s = 0.5;
+
+  /// The defaults, with what the tracker needs to know of the estimator that feeds it.
+  [[nodiscard]] static TrackerConfig for_estimator(const EstimatorConfig& estimator);
 };
 
 /// One tracked source, in the odometry frame W.
@@ -71,6 +111,9 @@ class Tracker {
   [[nodiscard]] std::span<const Track> tracks() const noexcept { return {tracks_, count_}; }
   /// Identities handed out so far (identity switches are counted against this in tests).
   [[nodiscard]] std::uint32_t tracks_started() const noexcept { return started_; }
+  /// The hop level's noise floor (dB, as Estimate::level_db) and whether it is known yet.
+  [[nodiscard]] double noise_floor_db() const noexcept { return floor_db_; }
+  [[nodiscard]] bool noise_floor_known() const noexcept { return floor_known_; }
   /// Azimuths of a track in B and A at stream time t_s.
   [[nodiscard]] double robot_azimuth(const Track& track, double t_s) const noexcept;
   [[nodiscard]] double array_azimuth(const Track& track, double t_s) const noexcept;
@@ -79,6 +122,8 @@ class Tracker {
  private:
   void predict(Track& t, double dt) const noexcept;
   void correct(Track& t, double z_w, double sigma) const noexcept;
+  /// Updates the noise floor with this hop's level; true when the level gate passes.
+  bool level_gate(double level_db, double t_s, bool sure) noexcept;
 
   TrackerConfig config_;
   MountPose mount_;
@@ -90,6 +135,8 @@ class Tracker {
   std::uint8_t next_id_ = 1;
   double last_t_ = 0;
   bool have_t_ = false;
+  double floor_db_ = 0, floor_first_db_ = 0, last_level_t_ = 0;
+  bool have_floor_ = false, floor_known_ = false;
   static constexpr std::size_t kYawSamples = 256;
   double yaw_t_[kYawSamples]{};
   double yaw_v_[kYawSamples]{};  // unwrapped
