@@ -6,6 +6,10 @@
 
 namespace argonaut::direction {
 
+namespace {
+constexpr std::uint32_t kYoungHits = 10;  // detections before a track's rate is trusted
+}  // namespace
+
 TrackerConfig TrackerConfig::for_estimator(const EstimatorConfig& estimator) {
   TrackerConfig c;
   // The covariance is cov = a cov + new each hop, a = exp(-hop / integration): hop k back
@@ -140,7 +144,15 @@ std::size_t Tracker::update(const Estimate& e, std::span<BearingEvent> out) noex
   float best_conf = 0;
   for (const Doa& d : e.doas)
     if (std::isfinite(d.azimuth_rad)) best_conf = std::max(best_conf, d.confidence);
+  const bool was_known = floor_known_;
   const bool level_ok = level_gate(e.level_db, t, best_conf >= config_.sure_confidence);
+  if (floor_known_ && !was_known) {
+    // The floor has just become known: tracks born on hops no louder than it were noise.
+    std::size_t k2 = 0;
+    for (std::size_t i = 0; i < count_; ++i)
+      if (tracks_[i].level_db >= floor_db_ + config_.detect_margin_db) tracks_[k2++] = tracks_[i];
+    count_ = k2;
+  }
 
   const double yaw = yaw_at(t);
   // The directions taken, with their candidates in W (two for a linear array's mirror pair).
@@ -228,8 +240,10 @@ std::size_t Tracker::update(const Estimate& e, std::span<BearingEvent> out) noex
     for (std::size_t b = a + 1; b < count_; ++b) {
       Track& ta = tracks_[a];
       Track& tb = tracks_[b];
-      const double rate_tol =
-          std::max(config_.merge_rate_rad_s, 2 * std::sqrt(std::max(0.0, ta.p_rr + tb.p_rr)));
+      // A young track's rate is not known yet (its uncertainty counts); an old one's, coasting
+      // through a crossing, grows uncertain too, but it is not a duplicate for that.
+      const double young_rr = (ta.hits < kYoungHits ? ta.p_rr : 0) + (tb.hits < kYoungHits ? tb.p_rr : 0);
+      const double rate_tol = std::max(config_.merge_rate_rad_s, 2 * std::sqrt(young_rr));
       bool same = angle_distance(ta.azimuth_w_rad, tb.azimuth_w_rad) <= config_.merge_rad &&
                   std::abs(ta.rate_rad_s - tb.rate_rad_s) <= rate_tol;
       if (linear_ && !same) {  // mirror images: the image moves the other way
@@ -267,6 +281,7 @@ std::size_t Tracker::update(const Estimate& e, std::span<BearingEvent> out) noex
     tr.confidence = d.confidence;
     tr.mean_confidence += (d.confidence - tr.mean_confidence) / static_cast<float>(tr.hits);
     tr.mirrored = d.mirrored;
+    tr.level_db += (e.level_db - tr.level_db) / static_cast<float>(tr.hits);
     if (tr.hits >= config_.hits_to_confirm && emitted < out.size()) {
       // Reported at the hop's own time: the state moved on by the measurement delay.
       const double az_w = wrap_pi(tr.azimuth_w_rad + tr.rate_rad_s * delay);

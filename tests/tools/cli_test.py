@@ -443,6 +443,33 @@ def test_locate(d):
     for args in usage:
         argo(d, "locate", "room.wav", "--array", "square.json", *args, code=2, what="(usage)")
     argo(d, "locate", "room.wav", code=2, what="(no --array)")
+    # --odometry: the robot's yaw (t_s,yaw_deg); --frame world turns bearings by it. A still
+    # yaw of 30 deg puts the talker (60 deg in the array) at 90 deg in the world.
+    odo = {"still.csv": "t_s,yaw_deg\n0,30\n100,30\n",
+           "bad_cols.csv": "t_s,yaw_deg\n0,1,2\n", "bad_num.csv": "t_s,yaw_deg\n0,x\n",
+           "bad_order.csv": "0,0\n2,1\n1,2\n", "bad_nan.csv": "0,nan\n",
+           "empty.csv": "t_s,yaw_deg\n", "neg.csv": "-1,0\n"}
+    for name, text in odo.items():
+        with open(os.path.join(d, name), "w") as f:
+            f.write(text)
+    r = argo(d, "locate", "room.wav", "--array", "square.json", "--json", "--frame", "world",
+             "--odometry", "still.csv", code=0)
+    last = json.loads(r.out.splitlines()[-1]) if r.out else {}
+    az = last.get("final_azimuths_deg", [])
+    if not az or abs((az[0] - 90.0 + 180) % 360 - 180) > 10 or last.get("frame") != "world":
+        fail(f"locate --frame world --odometry still.csv: {last}, expected 90 deg (60 + 30)")
+    for name in ["bad_cols.csv", "bad_num.csv", "bad_order.csv", "bad_nan.csv", "empty.csv",
+                 "neg.csv", "missing.csv"]:
+        r = argo(d, "locate", "room.wav", "--array", "square.json", "--odometry", name, code=1,
+                 what="(bad odometry)")
+        if name not in r.err:
+            fail(f"locate --odometry {name}: the error does not name the file: {r.err!r}")
+    # No bearing at all (digital silence): the last line is nan, and stderr says why.
+    write_wav16(os.path.join(d, "silent4.wav"), [[0.0] * 16000 for _ in range(4)], 16000)
+    r = argo(d, "locate", "silent4.wav", "--array", "square.json", code=0)
+    lines = r.out.strip().splitlines()
+    if not lines or lines[-1].strip() != "nan" or "no source" not in r.err:
+        fail(f"locate silent4.wav: last line {lines[-1:]!r}, stderr {r.err!r}: expected nan and why")
     for n in ["1", "8"]:
         argo(d, "locate", "room.wav", "--array", "square.json", "--sources", n, code=0)
 
@@ -605,6 +632,7 @@ def specs():
               "--temperature": lambda r: number(r, -20, 40)}
     locate = {"--array": lambda r: "square.json",
               "--frame": lambda r: r.choice(["array", "robot"]),
+              "--odometry": lambda r: r.choice(["still.csv", "missing.csv"]),
               "--estimator": listen["--estimator"],
               "--sources": lambda r: str(r.randint(1, 8)),
               "--temperature": listen["--temperature"], "--svg": lambda r: "t.svg"}

@@ -1,7 +1,9 @@
 // argonaut locate: bearings of the sound sources in a multichannel recording.
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <fstream>
 #include <map>
@@ -26,6 +28,7 @@ struct Options {
   std::string frame = "robot";
   std::string estimator = "SRP-PHAT";
   std::string svg;
+  std::string odometry;  ///< CSV t_s,yaw_deg
   bool json = false;
   std::size_t sources = 2;
   double temperature_c = 20;
@@ -45,6 +48,59 @@ void write_svg(const std::string& path, const std::map<int, std::vector<Point>>&
     for (const Point& p : pts)
       plotted[id].push_back({p.t_s, p.az_deg, static_cast<double>(p.confidence)});
   plots::write_bearing_tracks(path, plotted, duration_s, frame);
+}
+
+struct YawSample {
+  double t_s;
+  double yaw_rad;
+};
+
+/// Reads `t_s,yaw_deg` rows (seconds from the start of the audio; the array's yaw relative to its
+/// start, counter-clockwise, degrees). A first line that is not two numbers is a header. Blank
+/// lines and lines starting with '#' are skipped. Times must increase. Throws InputError naming
+/// the file and line.
+std::vector<YawSample> read_odometry(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError("cannot open odometry file " + path);
+  constexpr std::size_t kMaxRows = 10'000'000;  // 28 hours at 100 Hz
+  std::vector<YawSample> rows;
+  std::string line;
+  std::size_t n = 0;
+  auto bad = [&](const std::string& why) {
+    return InputError(path + ":" + std::to_string(n) + ": " + why +
+                      " (expected rows t_s,yaw_deg: seconds from the start of the audio, "
+                      "degrees counter-clockwise)");
+  };
+  while (std::getline(in, line)) {
+    ++n;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::size_t first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line[first] == '#') continue;
+    const std::size_t comma = line.find(',');
+    double v[2] = {0, 0};
+    bool ok = comma != std::string::npos && line.find(',', comma + 1) == std::string::npos;
+    for (int k = 0; k < 2 && ok; ++k) {
+      const std::string field = k == 0 ? line.substr(0, comma) : line.substr(comma + 1);
+      const char* b = field.c_str();
+      char* e = nullptr;
+      errno = 0;
+      v[k] = std::strtod(b, &e);
+      while (*e == ' ' || *e == '\t') ++e;
+      ok = e != b && *e == '\0' && errno == 0;
+    }
+    if (!ok) {
+      if (rows.empty() && n == 1) continue;  // a header
+      throw bad("not two numbers separated by a comma: '" + line.substr(0, 60) + "'");
+    }
+    if (!std::isfinite(v[0]) || !std::isfinite(v[1])) throw bad("a value is not finite");
+    if (v[0] < 0) throw bad("negative time");
+    if (!rows.empty() && !(v[0] > rows.back().t_s)) throw bad("times must increase");
+    if (rows.size() >= kMaxRows) throw bad("more than 10 million rows");
+    rows.push_back({v[0], direction::deg_to_rad(v[1])});
+  }
+  if (in.bad()) throw InputError("cannot read odometry file " + path);
+  if (rows.empty()) throw InputError(path + ": no odometry rows (t_s,yaw_deg)");
+  return rows;
 }
 
 int run(const Options& opt) {
@@ -85,8 +141,12 @@ int run(const Options& opt) {
   // The name was checked when parsing; what is left to refuse is the array (wider than
   // max_aperture_m() for the frame length and rate: exit 1, naming the limit).
   auto est = reading_input([&] { return make_estimator(opt.estimator, geo, cfg); });
-  Tracker tracker(geo);
+  Tracker tracker(geo, TrackerConfig::for_estimator(cfg));
+  const std::vector<YawSample> odometry =
+      opt.odometry.empty() ? std::vector<YawSample>{} : read_odometry(opt.odometry);
+  std::size_t next_yaw = 0;  // odometry rows are handed to the tracker as the audio reaches them
   const bool robot = opt.frame == "robot";
+  const bool world = opt.frame == "world";
 
   // Per track: its event count, summed confidence and last second of events (the final
   // azimuths need no more); every point only when an SVG is asked for.
@@ -97,15 +157,19 @@ int run(const Options& opt) {
   };
   struct Sink final : DoaSink {
     Tracker* tracker;
-    bool robot, json, keep_all, flush;
+    bool robot, world, json, keep_all, flush;
     std::map<int, std::vector<Point>> tracks;
     std::map<int, TrackSummary> summary;
     BearingEvent ev[kMaxSources];
     void on_estimate(const Estimate& e) noexcept override {
       const std::size_t n = tracker->update(e, ev);
       for (std::size_t i = 0; i < n; ++i) {
-        const double az = rad_to_deg(robot ? ev[i].azimuth_robot_rad : ev[i].azimuth_array_rad);
         const double t = e.time_s();
+        // World: the robot frame turned by the odometry's yaw at the hop's time, so a still
+        // source keeps its bearing while the robot turns.
+        const double az =
+            world ? rad_to_deg(wrap_pi(ev[i].azimuth_robot_rad + tracker->yaw_at(t)))
+                  : rad_to_deg(robot ? ev[i].azimuth_robot_rad : ev[i].azimuth_array_rad);
         const Point p{t, az, ev[i].confidence};
         if (keep_all) tracks[ev[i].track].push_back(p);
         TrackSummary& s = summary[ev[i].track];
@@ -129,6 +193,7 @@ int run(const Options& opt) {
   } sink;
   sink.tracker = &tracker;
   sink.robot = robot;
+  sink.world = world;
   sink.json = opt.json;
   sink.keep_all = !opt.svg.empty();
   sink.flush = report_counters;
@@ -136,6 +201,15 @@ int run(const Options& opt) {
   std::int64_t frames_read = 0;
   while (const audio::BlockView* v = source.next()) {
     frames_read = v->first_frame + static_cast<std::int64_t>(v->frames);
+    // Odometry up to a little past this block's end (the tracker interpolates between samples
+    // and keeps the last 256),
+    const double horizon_s = static_cast<double>(frames_read) / rate_hz + 0.1;
+    // and the first row after it, so that sparse odometry is interpolated, not held.
+    while (next_yaw < odometry.size()) {
+      const YawSample& y = odometry[next_yaw++];
+      tracker.add_yaw(y.t_s, y.yaw_rad);
+      if (y.t_s > horizon_s) break;
+    }
     if (auto ec = est->process(*v, sink)) {
       std::fprintf(stderr, "argonaut locate: %s\n", ec.message().c_str());
       return kInputError;
@@ -150,8 +224,14 @@ int run(const Options& opt) {
     double score;
   };
   std::vector<Final> finals;
+  // Every track with at least 5 events; when none has, the best track there is (most
+  // confident), so the last line is never empty; with no bearing at all, nan and why.
+  std::size_t min_events = 5;
+  bool any_long = false;
+  for (const auto& [id, s] : sink.summary) any_long = any_long || s.events >= 5;
+  if (!any_long) min_events = 1;
   for (const auto& [id, s] : sink.summary) {
-    if (s.events < 5) continue;
+    if (s.events < min_events) continue;
     double sx = 0, sy = 0;
     for (const Point& p : s.last_second) {
       sx += p.confidence * std::cos(deg_to_rad(p.az_deg));
@@ -161,12 +241,24 @@ int run(const Options& opt) {
   }
   std::sort(finals.begin(), finals.end(),
             [](const Final& a, const Final& b) { return a.score > b.score; });
+  if (!any_long && finals.size() > 1) finals.erase(finals.begin() + 1, finals.end());
+  std::string reason;
+  if (finals.empty())
+    reason = est->counters().hops == 0 ? "the audio is shorter than one analysis frame"
+                                       : "no source was heard above the noise (" +
+                                             std::to_string(est->counters().hops) +
+                                             " hops analysed, no track confirmed)";
+  else if (!any_long)
+    reason = "no track had 5 bearings; the final azimuth is the best track's (" +
+             std::to_string(sink.summary.size()) + " track(s))";
+  if (!reason.empty()) std::fprintf(stderr, "argonaut locate: %s\n", reason.c_str());
   if (opt.json) {
     std::printf("{\"final_azimuths_deg\": [");
     for (std::size_t i = 0; i < finals.size(); ++i)
       std::printf("%s%.2f", i ? ", " : "", finals[i].az_deg);
     std::printf("], \"frame\": \"%s\", \"estimator\": \"%s\"", opt.frame.c_str(),
                 std::string(est->name()).c_str());
+    if (!reason.empty()) std::printf(", \"note\": %s", nlohmann::json(reason).dump().c_str());
     if (report_counters) {  // the source's anomalies, in the same last object
       const nlohmann::json c = report.json();
       for (auto it = c.begin(); it != c.end(); ++it)
@@ -176,7 +268,7 @@ int run(const Options& opt) {
   } else {
     for (std::size_t i = 0; i < finals.size(); ++i)
       std::printf("%s%.1f", i ? " " : "", finals[i].az_deg);
-    std::printf("\n");
+    std::printf("%s\n", finals.empty() ? "nan" : "");
   }
   if (!opt.svg.empty())
     write_svg(opt.svg, sink.tracks, static_cast<double>(frames_read) / rate_hz, opt.frame);
@@ -207,9 +299,15 @@ const Registrar registrar{Command{
       cmd->add_option("FILE", opt->input,
                       "multichannel WAV or FLAC, - for standard input; none with --live");
       cmd->add_option("--array", opt->array, "array geometry JSON file")->required();
-      cmd->add_option("--frame", opt->frame, "azimuth frame: array or robot (mount applied)")
-          ->check(CLI::IsMember({"array", "robot"}))
+      cmd->add_option("--frame", opt->frame,
+                      "azimuth frame: array, robot (mount applied) or world (robot turned by "
+                      "--odometry's yaw: a still source keeps its bearing while the robot turns)")
+          ->check(CLI::IsMember({"array", "robot", "world"}))
           ->capture_default_str();
+      cmd->add_option("--odometry", opt->odometry,
+                      "CSV of the robot's yaw: rows t_s,yaw_deg (seconds from the start of the "
+                      "audio; the array's yaw relative to its start, counter-clockwise); the "
+                      "tracker takes the turning out");
       cmd->add_flag("--json", opt->json, "JSON lines instead of text");
       cmd->add_option("--svg", opt->svg, "write an SVG plot of the bearing tracks");
       cmd->add_option("--estimator", opt->estimator, "SRP-PHAT, GCC-PHAT, MUSIC or NormMUSIC")
@@ -228,6 +326,8 @@ const Registrar registrar{Command{
             throw UsageError("--live reads a device: give no input file with it");
           if (!opt->live.live && opt->input.empty())
             throw UsageError("give an input file (- for standard input), or --live");
+          if (opt->frame == "world" && opt->odometry.empty())
+            throw UsageError("--frame world needs --odometry FILE.csv (the robot's yaw)");
           if (!opt->live.live)
             for (const char* name : {"--device", "--rate", "--channels", "--seconds"})
               if (cmd->count(name) > 0) throw UsageError(std::string(name) + " needs --live");

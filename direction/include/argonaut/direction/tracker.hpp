@@ -48,13 +48,13 @@ inline constexpr std::size_t kMaxTracks = 16;
 
 struct TrackerConfig {
   double gate_rad = 15 * std::numbers::pi / 180;  ///< association gate (plus 3 sigma)
-  double max_silence_s = 0.5;                     ///< a track unheard this long ends
+  double max_silence_s = 1.0;  ///< a track unheard this long ends (it coasts, silent, until then)
   double min_confidence_start = 0.3;    ///< a detection starts a track from this confidence
   double min_confidence_update = 0.05;  ///< weaker detections are ignored
   std::size_t max_tracks = 8;           ///< <= kMaxTracks
   std::size_t hits_to_confirm = 2;      ///< a track emits events from its n-th detection on
   double angle_noise_rad = 2.0 * std::numbers::pi / 180;  ///< measurement sigma at confidence 1
-  double accel_noise_rad_s2 = 3.0;  ///< process noise: angular acceleration sigma
+  double accel_noise_rad_s2 = 1.5;  ///< process noise: angular acceleration sigma
   /// How long before the hop's time stamp its estimate's sound lies on average (the mean age of
   /// the estimator's exponentially averaged covariance; for_estimator() computes it). The
   /// default suits the default EstimatorConfig (hop 768 at 48 kHz, integration 60 ms).
@@ -73,7 +73,7 @@ struct TrackerConfig {
   /// differ by less than merge_rate_rad_s (or their uncertainty) are one source: the younger
   /// is merged into the older.
   double merge_rad = 15 * std::numbers::pi / 180;
-  double merge_rate_rad_s = 0.5;
+  double merge_rate_rad_s = 0.8;
 
   /// The defaults, with what the tracker needs to know of the estimator that feeds it.
   [[nodiscard]] static TrackerConfig for_estimator(const EstimatorConfig& estimator);
@@ -90,6 +90,7 @@ struct Track {
   float confidence = 0;       ///< latest detection's confidence
   float mean_confidence = 0;  ///< average over the track's detections
   bool mirrored = false;
+  float level_db = 0;  ///< mean level (Estimate::level_db) of the hops that fed it
 };
 
 class Tracker {
