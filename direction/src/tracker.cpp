@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 namespace argonaut::direction {
 
 namespace {
 constexpr std::uint32_t kYoungHits = 10;  // detections before a track's rate is trusted
+constexpr double kMovingRadS = 10 * std::numbers::pi / 180;  // a track faster than this coasts
 }  // namespace
 
 TrackerConfig TrackerConfig::for_estimator(const EstimatorConfig& estimator) {
@@ -135,8 +137,10 @@ std::size_t Tracker::update(const Estimate& e, std::span<BearingEvent> out) noex
   std::size_t kept = 0;
   for (std::size_t i = 0; i < count_; ++i) {
     const Track& tr = tracks_[i];
-    const double limit =
-        tr.hits >= config_.hits_to_confirm ? config_.max_silence_s : config_.tentative_silence_s;
+    const bool moving = tr.hits >= kYoungHits && std::abs(tr.rate_rad_s) > kMovingRadS;
+    const double limit = tr.hits < config_.hits_to_confirm ? config_.tentative_silence_s
+                         : moving ? std::max(config_.max_silence_s, config_.max_coast_s)
+                                  : config_.max_silence_s;
     if (t - tr.last_s <= limit + 1e-9) tracks_[kept++] = tr;
   }
   count_ = kept;

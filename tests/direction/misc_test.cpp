@@ -1,7 +1,9 @@
 // Tracker identity and rotation compensation, bad input, the wire codec and the cue locator.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <limits>
 #include <numbers>
 
@@ -80,6 +82,7 @@ TEST(Tracker, CompensatesRobotRotation) {
   geo.set_mount({0.1, 0, deg_to_rad(10)});
   TrackerConfig cfg;
   cfg.accel_noise_rad_s2 = 0.2;  // expects still sources
+  cfg.measurement_delay_s = 0;   // these hops see the array as it is at their time stamp
   Tracker tr(geo, cfg);
   std::vector<Doa> st;
   BearingEvent out[2];
@@ -97,6 +100,62 @@ TEST(Tracker, CompensatesRobotRotation) {
   ASSERT_EQ(tr.tracks().size(), 1u);
   EXPECT_LT(err_deg(tr.tracks()[0].azimuth_w_rad, deg_to_rad(50)), 0.5);
   EXPECT_NEAR(tr.tracks()[0].rate_rad_s, 0.0, 0.05);
+}
+
+// Issue 13: no bearing in silence. Diffuse noise gives SRP-PHAT peaks at confidence 0.3-0.75
+// (a pair) at random azimuths; its level stays within +-1.5 dB of -40 dBFS. A source at
+// -25 dBFS sounds from 1 s to 3 s. Every hop while it sounds must carry its bearing (after the
+// 2 confirming hops), none from 0.3 s after it stops.
+TEST(Tracker, NoBearingsInSilenceAndEveryHopWhileASourceSounds) {
+  Tracker tr(ArrayGeometry::pair(0.2));
+  std::vector<Doa> st;
+  BearingEvent out[4];
+  std::mt19937_64 rng(5);
+  int sounding_hops = 0, sounding_events = 0, silent_events = 0, silent_hops = 0;
+  for (int k = 0; k < 400; ++k) {
+    const double t = k * 0.016;
+    const bool on = t >= 1.0 && t < 3.0;
+    const double level = on ? -25 + test::unit_normal(rng) : -40 + 0.7 * test::unit_normal(rng);
+    const auto noise_az = static_cast<float>(wrap_pi(2 * std::numbers::pi * test::unit_uniform(rng)));
+    const auto noise_conf = static_cast<float>(0.3 + 0.45 * test::unit_uniform(rng));
+    Estimate e = on ? hop(t, {{0.6f, 0.8f, 0.5f, true}}, st)
+                    : hop(t, {{noise_az, noise_conf, 0.2f, true}}, st);
+    e.level_db = static_cast<float>(level);
+    const std::size_t n = tr.update(e, out);
+    if (on && t >= 1.05) {
+      ++sounding_hops;
+      sounding_events += n > 0 && err_deg(out[0].azimuth_array_rad, 0.6) < 2;
+    }
+    if (t >= 3.3) ++silent_hops, silent_events += static_cast<int>(n);
+  }
+  EXPECT_TRUE(tr.noise_floor_known());
+  EXPECT_NEAR(tr.noise_floor_db(), -40, 3);
+  EXPECT_EQ(sounding_events, sounding_hops);
+  EXPECT_GT(silent_hops, 100);
+  EXPECT_EQ(silent_events, 0);
+}
+
+// Lag: the estimator's covariance averages over about measurement_delay_s, so a source moving
+// at 90 deg/s is seen where it was then; the tracker reports where it is at the hop's time.
+TEST(Tracker, ReportsAMovingSourceAtTheHopsTimeNotTheEstimatorsDelay) {
+  TrackerConfig cfg;
+  cfg.measurement_delay_s = 0.05;
+  Tracker tr(ArrayGeometry::square(0.15), cfg);
+  std::vector<Doa> st;
+  BearingEvent out[2];
+  std::vector<double> err;
+  for (int k = 0; k < 300; ++k) {
+    const double t = k * 0.016;
+    const auto seen = static_cast<float>(wrap_pi(deg_to_rad(90 * (t - 0.05))));
+    if (tr.update(hop(t, {{seen, 0.9f}}, st), out) == 1 && t > 1)
+      err.push_back(rad_to_deg(wrap_pi(out[0].azimuth_array_rad - deg_to_rad(90 * t))));
+  }
+  ASSERT_GT(err.size(), 200u);
+  std::sort(err.begin(), err.end());
+  EXPECT_LT(std::abs(err[err.size() / 2]), 0.5);
+  EXPECT_EQ(tr.tracks_started(), 1u);
+  // for_estimator: the default estimator's mean covariance age (hop 16 ms, 60 ms time constant).
+  EXPECT_NEAR(TrackerConfig::for_estimator(EstimatorConfig{}).measurement_delay_s, 0.052, 0.002);
 }
 
 TEST(Tracker, YawInterpolationUnwraps) {

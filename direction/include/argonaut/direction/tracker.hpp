@@ -48,7 +48,10 @@ inline constexpr std::size_t kMaxTracks = 16;
 
 struct TrackerConfig {
   double gate_rad = 15 * std::numbers::pi / 180;  ///< association gate (plus 3 sigma)
-  double max_silence_s = 1.0;  ///< a track unheard this long ends (it coasts, silent, until then)
+  double max_silence_s = 0.5;  ///< a track unheard this long ends (it coasts, silent, until then)
+  /// A moving track (rate above 10 deg/s, known from at least 10 detections) coasts this long:
+  /// two sources crossing hide one another for a few hundred milliseconds.
+  double max_coast_s = 1.0;
   double min_confidence_start = 0.3;    ///< a detection starts a track from this confidence
   double min_confidence_update = 0.05;  ///< weaker detections are ignored
   std::size_t max_tracks = 8;           ///< <= kMaxTracks
