@@ -9,6 +9,7 @@ namespace argonaut::direction {
 
 namespace {
 constexpr std::uint32_t kYoungHits = 10;  // detections before a track's rate is trusted
+constexpr double kSureMarginDb = 2.0;  // sure_confidence counts this far above the floor
 constexpr double kMovingRadS = 10 * std::numbers::pi / 180;  // a track faster than this coasts
 }  // namespace
 
@@ -114,7 +115,10 @@ bool Tracker::level_gate(double level, double t, bool sure) noexcept {
   // Known once the level has moved by the margin: up from a floor heard first (noise, then a
   // sound), or down below the first level (a sound first, then the quiet after it).
   if (loud || floor_db_ <= floor_first_db_ - margin) floor_known_ = true;
-  const bool pass = !floor_known_ || loud || sure;
+  // A confident direction counts a little above the floor (a steady source the floor has crept
+  // towards), not at it: there, confidence comes from the covariance's memory of a sound that
+  // has just stopped.
+  const bool pass = !floor_known_ || loud || (sure && level >= floor_db_ + kSureMarginDb);
   if (level < floor_db_) {
     floor_db_ += 0.5 * (level - floor_db_);  // down at once (a quieter hop is closer to the floor)
   } else if (!loud) {
@@ -173,7 +177,7 @@ std::size_t Tracker::update(const Estimate& e, std::span<BearingEvent> out) noex
   for (const Doa& d : e.doas) {
     if (n_det == kMaxSources) break;
     if (!(d.confidence >= config_.min_confidence_update) || !std::isfinite(d.azimuth_rad)) continue;
-    if (!level_ok && !(d.confidence >= config_.sure_confidence)) continue;
+    if (!level_ok) continue;
     Det& x = det[n_det++];
     x.d = &d;
     const double z_b = array_to_robot(d.azimuth_rad, mount_);

@@ -41,3 +41,10 @@ if(TARGET bench_world)
     set_target_properties(bench_world PROPERTIES EXCLUDE_FROM_ALL TRUE)
   endif()
 endif()
+# The tracking bench's short form (issue 13): a few scenes on the scoring seeds, gated on counts
+# and accuracy (false bearings in silence, missed sounding time, identity switches, lag), never
+# on wall time; about 20 s. Not under ASan (ARGONAUT_BUILD_INTEGRATION_TESTS is off there).
+if(TARGET bench_direction_track AND ARGONAUT_BUILD_INTEGRATION_TESTS)
+  add_test(NAME direction_tracking_ci COMMAND bench_direction_track --ci)
+  set_tests_properties(direction_tracking_ci PROPERTIES LABELS integration TIMEOUT 300)
+endif()

@@ -12,7 +12,7 @@
 // the hop level's noise floor (what the array hears when no source sounds: it follows the
 // level down at once and up slowly while nothing is detected) and takes a direction when the
 // level stands detect_margin_db above that floor at confidence >= min_confidence_update, or
-// at any level from sure_confidence up. Until the level has moved by the margin either way (a
+// 2 dB above it from sure_confidence up. Until the level has moved by the margin either way (a
 // file that starts with a source, or noise that never changes), the floor is not known and
 // every direction counts as before. A new track emits nothing until hits_to_confirm
 // detections have fed it (a tentative track missed for tentative_silence_s ends), and a track
@@ -65,7 +65,7 @@ struct TrackerConfig {
   /// Level gate (see the header comment): a direction counts when the hop's level is this far
   /// above the noise floor. <= 0 turns the gate off (every direction counts).
   double detect_margin_db = 4.0;
-  double sure_confidence = 0.95;  ///< counts at any level (a steady, clean source)
+  double sure_confidence = 0.95;  ///< counts from 2 dB above the floor (a steady, clean source)
   double floor_time_constant_s = 1.0;  ///< the floor follows silent hops' level this fast
   double floor_rise_db_s = 0.1;  ///< and creeps up this fast under a detected sound
   double tentative_silence_s = 0.05;  ///< an unconfirmed track unheard this long ends
