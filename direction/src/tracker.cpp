@@ -9,6 +9,8 @@ namespace argonaut::direction {
 
 namespace {
 constexpr std::uint32_t kYoungHits = 10;  // detections before a track's rate is trusted
+constexpr double kUnresolvedRad = 20 * std::numbers::pi / 180;  // the estimator's separation
+constexpr double kUnresolvedSigmaRad = 10 * std::numbers::pi / 180;  // one peak for two tracks
 constexpr double kSureMarginDb = 2.0;  // sure_confidence counts this far above the floor
 constexpr double kMovingRadS = 10 * std::numbers::pi / 180;  // a track faster than this coasts
 }  // namespace
@@ -219,7 +221,17 @@ std::size_t Tracker::update(const Estimate& e, std::span<BearingEvent> out) noex
   for (std::size_t i = 0; i < n_det; ++i) {
     Det& x = det[i];
     if (x.track != kMaxTracks) {
-      correct(tracks_[x.track], x.z, x.sigma);
+      // Two tracks closer than the estimator resolves (crossing sources): the one peak lies
+      // between them, so it moves the track it fed only a little and their rates carry them
+      // through (a full correction drags both rates to the crossing point, and the tracks
+      // then merge or lose their sources).
+      double sigma = x.sigma;
+      for (std::size_t k = 0; k < count_; ++k)
+        if (k != x.track && tracks_[k].hits >= kYoungHits && tracks_[x.track].hits >= kYoungHits &&
+            angle_distance(tracks_[k].azimuth_w_rad, tracks_[x.track].azimuth_w_rad) <
+                kUnresolvedRad)
+          sigma = std::max(sigma, kUnresolvedSigmaRad);
+      correct(tracks_[x.track], x.z, sigma);
       continue;
     }
     if (!(x.d->confidence >= config_.min_confidence_start) || count_ >= config_.max_tracks) continue;

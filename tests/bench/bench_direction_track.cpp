@@ -620,13 +620,14 @@ int main(int argc, char** argv) {
       ok = ok && pass;
     };
     // The targets where the code meets them; crossing sources at the bound it has now (about
-    // 3 switches per crossing: target 2 per 30 s, not met, see docs/DIRECTION.md "Tracking").
+    // 2 switches per crossing, while the two are closer than the estimator resolves: target 2 per
+    // 30 s, not met on these scenes, see docs/DIRECTION.md "Tracking").
     gate(all.false_per_min() <= 10, "false bearings in silence <= 10 per minute");
     gate(all.missed_pct() <= 2, "missed sounding time <= 2 %");
     gate(all.ended_pct() >= 90, "tracks ended within 0.3 s of their source >= 90 %");
     gate(by_kind["arc45"].switches_per_30s() <= 1 && by_kind["events"].switches_per_30s() <= 1,
          "identity switches <= 1 per 30 s (arc45, events)");
-    gate(by_kind["cross"].switches_per_30s() <= 8, "identity switches <= 8 per 30 s (cross)");
+    gate(by_kind["cross"].switches_per_30s() <= 4, "identity switches <= 4 per 30 s (cross)");
     gate(std::abs(by_kind["arc45"].median_signed()) <= 1, "median signed error at 45 deg/s <= 1 deg");
     gate(by_kind["arc45"].rms() <= 5, "RMS error at 45 deg/s <= 5 deg");
     return ok ? 0 : 1;

@@ -76,7 +76,7 @@ struct TrackerConfig {
   /// differ by less than merge_rate_rad_s (or their uncertainty) are one source: the younger
   /// is merged into the older.
   double merge_rad = 15 * std::numbers::pi / 180;
-  double merge_rate_rad_s = 0.8;
+  double merge_rate_rad_s = 0.35;
 
   /// The defaults, with what the tracker needs to know of the estimator that feeds it.
   [[nodiscard]] static TrackerConfig for_estimator(const EstimatorConfig& estimator);
