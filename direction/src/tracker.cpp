@@ -11,6 +11,7 @@ namespace {
 constexpr std::uint32_t kYoungHits = 10;  // detections before a track's rate is trusted
 constexpr double kUnresolvedRad = 20 * std::numbers::pi / 180;  // the estimator's separation
 constexpr double kUnresolvedSigmaRad = 10 * std::numbers::pi / 180;  // one peak for two tracks
+constexpr std::uint32_t kDominantHits = 4;  // an unresolved peak goes to a track this much older
 constexpr double kSureMarginDb = 2.0;  // sure_confidence counts this far above the floor
 constexpr double kMovingRadS = 10 * std::numbers::pi / 180;  // a track faster than this coasts
 }  // namespace
@@ -225,12 +226,28 @@ std::size_t Tracker::update(const Estimate& e, std::span<BearingEvent> out) noex
       // between them, so it moves the track it fed only a little and their rates carry them
       // through (a full correction drags both rates to the crossing point, and the tracks
       // then merge or lose their sources).
+      // And where one of the two is far older (a source passing a reflection's track), the
+      // peak is the older one's: the younger would take its detections in turn, each turn an
+      // identity switch.
       double sigma = x.sigma;
-      for (std::size_t k = 0; k < count_; ++k)
-        if (k != x.track && tracks_[k].hits >= kYoungHits && tracks_[x.track].hits >= kYoungHits &&
-            angle_distance(tracks_[k].azimuth_w_rad, tracks_[x.track].azimuth_w_rad) <
-                kUnresolvedRad)
-          sigma = std::max(sigma, kUnresolvedSigmaRad);
+      for (std::size_t k = 0; k < count_; ++k) {
+        if (k == x.track || tracks_[k].hits < kYoungHits || tracks_[x.track].hits < kYoungHits ||
+            !(angle_distance(tracks_[k].azimuth_w_rad, tracks_[x.track].azimuth_w_rad) <
+              kUnresolvedRad))
+          continue;
+        sigma = std::max(sigma, kUnresolvedSigmaRad);
+        bool k_free = true;  // the older track did not take a detection of its own this hop
+        for (std::size_t j = 0; j < n_det; ++j) k_free = k_free && det[j].track != k;
+        if (k_free && tracks_[k].hits >= kDominantHits * tracks_[x.track].hits) {
+          x.track = k;
+          double best = 1e9;
+          for (std::size_t c = 0; c < x.n_cand; ++c) {
+            const double dist = angle_distance(x.cand[c], tracks_[k].azimuth_w_rad);
+            if (dist < best) best = dist, x.z = x.cand[c];
+          }
+          break;
+        }
+      }
       correct(tracks_[x.track], x.z, sigma);
       continue;
     }
