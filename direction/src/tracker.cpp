@@ -11,7 +11,7 @@ namespace {
 constexpr std::uint32_t kYoungHits = 10;  // detections before a track's rate is trusted
 constexpr double kUnresolvedRad = 20 * std::numbers::pi / 180;  // the estimator's separation
 constexpr double kUnresolvedSigmaRad = 10 * std::numbers::pi / 180;  // one peak for two tracks
-constexpr std::uint32_t kDominantHits = 4;  // an unresolved peak goes to a track this much older
+constexpr std::uint32_t kDominantHits = 3;  // an unresolved peak goes to a track this much older
 constexpr double kSureMarginDb = 2.0;  // sure_confidence counts this far above the floor
 constexpr double kMovingRadS = 10 * std::numbers::pi / 180;  // a track faster than this coasts
 }  // namespace
