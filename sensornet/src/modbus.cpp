@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <stdexcept>
 
 #include "argonaut/sensornet/crc.hpp"
@@ -133,20 +134,47 @@ void ModbusPort::stop() {
 }
 
 bool ModbusPort::write(std::span<const std::byte> frame) noexcept {
-  return up_ && writer_.write(frame);
+  if (!up_) return false;
+  // With nothing queued the frame goes out at once (one write(2), no completion handler to
+  // run: the Asio path costs a posted handler and an extra epoll_wait per frame). A partial
+  // write, EAGAIN or an error hands the rest to the writer, whose asynchronous write reports
+  // an error later through go_down (never from inside this call, so no caller is re-entered).
+  std::size_t done = 0;
+  if (writer_.queued() == 0) {
+    const ssize_t n = ::write(sd_.native_handle(), frame.data(), frame.size());
+    if (n > 0) done = static_cast<std::size_t>(n);
+    if (done == frame.size()) return true;
+  }
+  return writer_.write(frame.subspan(done));
 }
 
 void ModbusPort::read() {
-  sd_.async_read_some(boost::asio::buffer(rx_),
-                      [this, alive = alive_](const boost::system::error_code& ec, std::size_t n) {
-                        if (!*alive || !running_) return;
-                        if (ec) {
-                          if (ec != boost::asio::error::operation_aborted) go_down(ec);
-                          return;
-                        }
-                        if (on_bytes) on_bytes({rx_.data(), n});
-                        if (up_) read();
-                      });
+  // Wait for readability, then read until a short read: Asio's async_read_some would first try
+  // a speculative read that fails with EAGAIN after every frame (a wasted system call per
+  // frame). Epoll is edge-triggered in Asio; a read shorter than the buffer drained it, and
+  // bytes arriving later raise a new edge, seen once this wait is queued again below.
+  sd_.async_wait(
+      boost::asio::posix::stream_descriptor::wait_read,
+      [this, alive = alive_](const boost::system::error_code& ec) {
+        if (!*alive || !running_) return;
+        if (ec) {
+          if (ec != boost::asio::error::operation_aborted) go_down(ec);
+          return;
+        }
+        for (;;) {
+          const ssize_t n = ::read(sd_.native_handle(), rx_.data(), rx_.size());
+          if (n == 0) return go_down(boost::asio::error::eof);
+          if (n < 0) {
+            if (errno == EINTR) continue;
+            if (errno == EAGAIN || errno == EWOULDBLOCK) break;
+            return go_down(boost::system::error_code(errno, boost::system::system_category()));
+          }
+          if (on_bytes) on_bytes({rx_.data(), static_cast<std::size_t>(n)});
+          if (!*alive || !running_ || !up_) return;  // the handler stopped or lost the port
+          if (static_cast<std::size_t>(n) < rx_.size()) break;
+        }
+        read();
+      });
 }
 
 void ModbusPort::go_down(const boost::system::error_code& ec) {
@@ -413,6 +441,7 @@ void ModbusRtuMaster::start() {
 void ModbusRtuMaster::stop() {
   running_ = false;
   timeout_.cancel();
+  timer_armed_ = false;
   hold_.cancel();
   port_.stop();
 }
@@ -448,9 +477,24 @@ void ModbusRtuMaster::arm_timeout() {
   // The timeout counts from the end of our request on the (paced) line.
   const auto tx_time =
       line_ ? (start_ - clock_->now()) + line_->chars(req_len_) : Clock::duration{0};
-  timeout_.expires_after(config_.response_timeout + tx_time);
+  deadline_ = std::chrono::steady_clock::now() +
+              std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                  config_.response_timeout + tx_time);
+  // The timer is re-armed only when it would fire too late: back to back transactions leave it
+  // running and it re-arms itself when it fires before the current deadline (re-arming it per
+  // request cost a timerfd_settime(2) and a cancelled handler per transaction).
+  if (!timer_armed_ || timer_at_ > deadline_) wait_timeout();
+}
+
+void ModbusRtuMaster::wait_timeout() {
+  timer_armed_ = true;
+  timer_at_ = deadline_;
+  timeout_.expires_at(deadline_);
   timeout_.async_wait([this](const boost::system::error_code& ec) {
-    if (ec || !in_flight_ || answered_) return;
+    if (ec) return;  // cancelled (re-armed, or stop()): whoever cancelled owns the timer
+    timer_armed_ = false;
+    if (!in_flight_ || answered_) return;
+    if (std::chrono::steady_clock::now() < deadline_) return wait_timeout();
     ++counters_.timeouts;
     if (line_) line_->finished(clock_->now());
     finish(errc::timeout, {});
@@ -576,8 +620,7 @@ void ModbusRtuMaster::check_response() {
 }
 
 void ModbusRtuMaster::complete(std::error_code ec, std::size_t reply_bytes) {
-  answered_ = true;
-  timeout_.cancel();
+  answered_ = true;  // the timeout timer finds the request answered (it is not cancelled)
   len_ = 0;
   result_ = ec;
   result_count_ = (!ec && (fc_ == 0x03 || fc_ == 0x04)) ? count_ : 0;
@@ -604,7 +647,6 @@ void ModbusRtuMaster::finish(std::error_code ec, std::span<const std::uint16_t> 
   in_flight_ = false;
   answered_ = false;
   len_ = 0;
-  timeout_.cancel();
   hold_.cancel();
   Callback cb = std::move(cb_);
   cb_ = nullptr;

@@ -2,14 +2,20 @@
 // Figures for issue 5 (docs/SENSORNET.md). Usage:
 //   bench_sensornet [--quick]      (--quick: CI-sized fault runs, 2 seeds x 500 events)
 //   bench_sensornet --modbus       (issue 11: paced Modbus RTU against the line's formula)
+//   bench_sensornet --modbus-vs-libmodbus [rounds]   (issue 13: unpaced Modbus RTU over a socat
+//                                   pty pair, our master and slave against libmodbus's, interleaved)
 //   bench_sensornet --restarts     (issue 11: 1e5 frames, 100 sources, 20 restarts; and the
 //                                   frame v2 payload share on a paced line)
+#include <modbus.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <functional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "../sensornet/fault_run.hpp"
@@ -277,6 +283,138 @@ void modbus_paced(std::uint32_t baud, std::uint16_t registers, std::chrono::micr
       static_cast<unsigned long long>(errors));
 }
 
+// Unpaced Modbus RTU over one socat pty pair (the independent measurement's setup): FC03 x 10
+// registers, master on one end and slave on the other, each in its own thread. The four
+// pairings (our / libmodbus's master x our / libmodbus's slave) run in turn, `window` each, in
+// every round, so that machine load falls on all of them alike; the medians over rounds are
+// printed with their ranges. Each pairing gets a fresh socat (no bytes left from the previous).
+struct MbRun {
+  double rate = 0;
+  double master_cpu_us = 0;  // the master thread's CPU time (user + system) per transaction
+  std::uint64_t errors = 0;
+};
+double thread_cpu_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+}
+MbRun modbus_pairing(bool our_master, bool our_slave, std::chrono::milliseconds window) {
+  sensornet_test::Socat socat("/tmp/bench_modbus_" + std::to_string(::getpid()));
+  if (!socat.start()) return {};
+  constexpr std::uint8_t kUnit = 1;
+  constexpr std::uint16_t kRegs = 10;
+  std::atomic<bool> stop{false}, slave_ready{false};
+  std::thread slave_thread([&] {
+    if (our_slave) {
+      boost::asio::io_context io;
+      RegisterBank bank(kRegs, 0);
+      ModbusConfig cs;
+      cs.path = socat.b();
+      cs.baud = 115200;
+      cs.unit = kUnit;
+      ModbusRtuSlave slave(io, cs, bank);
+      slave.start();
+      slave_ready = true;
+      while (!stop) io.run_for(20ms);
+      slave.stop();
+    } else {
+      modbus_t* ctx = modbus_new_rtu(socat.b().c_str(), 115200, 'N', 8, 1);
+      modbus_mapping_t* map = modbus_mapping_new(0, 0, kRegs, 0);
+      modbus_set_slave(ctx, kUnit);
+      modbus_connect(ctx);
+      modbus_set_indication_timeout(ctx, 0, 20000);
+      slave_ready = true;
+      std::uint8_t q[MODBUS_RTU_MAX_ADU_LENGTH];
+      while (!stop) {
+        const int rc = modbus_receive(ctx, q);
+        if (rc > 0) modbus_reply(ctx, q, rc, map);
+      }
+      modbus_mapping_free(map);
+      modbus_close(ctx);
+      modbus_free(ctx);
+    }
+  });
+  while (!slave_ready) std::this_thread::sleep_for(1ms);
+  std::this_thread::sleep_for(5ms);
+  MbRun out;
+  std::uint64_t done = 0;
+  double s = 0, cpu = 0;
+  if (our_master) {
+    boost::asio::io_context io;
+    ModbusConfig cm;
+    cm.path = socat.a();
+    cm.baud = 115200;
+    cm.response_timeout = 200ms;
+    ModbusRtuMaster master(io, cm);
+    master.start();
+    bool counting = false;
+    std::function<void()> next = [&] {
+      (void)master.read_holding(kUnit, 0, kRegs,
+                                [&](std::error_code ec, std::span<const std::uint16_t>) {
+                                  if (counting) ec ? ++out.errors : ++done;
+                                  next();
+                                });
+    };
+    next();
+    io.run_for(20ms);  // warm-up
+    counting = true;
+    const auto t0 = Clock::now();
+    const double c0 = thread_cpu_us();
+    io.run_for(window);
+    cpu = thread_cpu_us() - c0;
+    s = std::chrono::duration<double>(Clock::now() - t0).count();
+    counting = false;
+    master.stop();
+  } else {
+    modbus_t* ctx = modbus_new_rtu(socat.a().c_str(), 115200, 'N', 8, 1);
+    modbus_set_slave(ctx, kUnit);
+    modbus_connect(ctx);
+    modbus_set_response_timeout(ctx, 0, 200000);
+    std::uint16_t r[kRegs];
+    const auto w0 = Clock::now();
+    while (Clock::now() - w0 < 20ms) (void)modbus_read_registers(ctx, 0, kRegs, r);
+    const auto t0 = Clock::now();
+    const double c0 = thread_cpu_us();
+    while (Clock::now() - t0 < window)
+      modbus_read_registers(ctx, 0, kRegs, r) == kRegs ? ++done : ++out.errors;
+    cpu = thread_cpu_us() - c0;
+    s = std::chrono::duration<double>(Clock::now() - t0).count();
+    modbus_close(ctx);
+    modbus_free(ctx);
+  }
+  stop = true;
+  slave_thread.join();
+  out.rate = static_cast<double>(done) / s;
+  out.master_cpu_us = done ? cpu / static_cast<double>(done) : 0;
+  return out;
+}
+
+void modbus_vs_libmodbus(int rounds) {
+  const char* names[4] = {"our master      / our slave      ", "libmodbus master / our slave      ",
+                          "our master      / libmodbus slave", "libmodbus master / libmodbus slave"};
+  std::vector<double> rates[4], cpu[4];
+  std::uint64_t errors[4] = {};
+  for (int r = 0; r < rounds; ++r)
+    for (int k = 0; k < 4; ++k) {
+      const MbRun m = modbus_pairing(k % 2 == 0, k < 2, 500ms);
+      rates[k].push_back(m.rate);
+      cpu[k].push_back(m.master_cpu_us);
+      errors[k] += m.errors;
+    }
+  std::printf("modbus RTU unpaced over a socat pty pair, FC03 x 10 registers, %d interleaved rounds "
+              "of 0.5 s per pairing (transactions/s, median [min, max]; the master thread's CPU "
+              "per transaction, median):\n",
+              rounds);
+  for (int k = 0; k < 4; ++k) {
+    std::vector<double>& v = rates[k];
+    std::sort(v.begin(), v.end());
+    std::sort(cpu[k].begin(), cpu[k].end());
+    std::printf("  %s  %7.0f [%6.0f, %6.0f]  master CPU %5.1f us  errors %llu\n", names[k],
+                v[v.size() / 2], v.front(), v.back(), cpu[k][cpu[k].size() / 2],
+                static_cast<unsigned long long>(errors[k]));
+  }
+}
+
 void restarts() {
   const auto t0 = Clock::now();
   const auto r = sensornet_test::restart_run(100'000, 100, 20, 11);
@@ -305,6 +443,10 @@ int main(int argc, char** argv) {
     modbus_paced(115200, 125, 0us);
     modbus_paced(19200, 10, 0us);
     modbus_paced(9600, 10, 0us);
+    return 0;
+  }
+  if (argc > 1 && std::string(argv[1]) == "--modbus-vs-libmodbus") {
+    modbus_vs_libmodbus(argc > 2 ? std::max(1, std::atoi(argv[2])) : 7);
     return 0;
   }
   if (argc > 1 && std::string(argv[1]) == "--restarts") {

@@ -246,6 +246,7 @@ class ModbusRtuMaster {
                             std::uint16_t count, Callback cb);
   void transmit();
   void arm_timeout();
+  void wait_timeout();
   void check_response();
   void complete(std::error_code ec, std::size_t reply_bytes);
   void finish(std::error_code ec, std::span<const std::uint16_t> regs);
@@ -267,6 +268,8 @@ class ModbusRtuMaster {
   std::uint8_t unit_ = 0, fc_ = 0;
   std::uint16_t count_ = 0, address_ = 0, value_ = 0;  // echoed fields to check
   Clock::time_point start_{};
+  std::chrono::steady_clock::time_point deadline_{}, timer_at_{};  // the request's, the timer's
+  bool timer_armed_ = false;
   std::error_code result_;  // a paced reply waiting for its time on the line
   std::uint16_t result_count_ = 0;
 };
