@@ -175,45 +175,28 @@ namespace detail {
 namespace {
 // h(x) = e^{-i pi x^2 / 2} ((1 + i) / 2 - F(x)), F(x) = int_0^x e^{i pi t^2 / 2} dt (x >= 0):
 // smooth and slowly varying (~ i / (pi x) for large x), so it interpolates well where the
-// Fresnel integral itself oscillates.
-constexpr int kChebPieces = 12, kChebDegree = 16;
-constexpr double kChebWidth = 0.5, kChebEnd = kChebPieces * kChebWidth;
-struct ChebTable {
-  std::array<std::array<cd, kChebDegree>, kChebPieces> c{};
-  ChebTable() {
-    const cd half(0.5, 0.5);
-    for (int p = 0; p < kChebPieces; ++p) {
-      std::array<cd, kChebDegree> f{};
-      for (int k = 0; k < kChebDegree; ++k) {
-        const double t = std::cos(std::numbers::pi * (k + 0.5) / kChebDegree);
-        const double x = (p + 0.5 * (t + 1)) * kChebWidth;
-        const cd F = x > 0 ? fresnel_moments(std::numbers::pi, 0.0, x).m0 : cd(0, 0);
-        f[static_cast<std::size_t>(k)] = std::polar(1.0, -std::numbers::pi * x * x / 2) * (half - F);
-      }
-      for (int j = 0; j < kChebDegree; ++j) {
-        cd sum(0, 0);
-        for (int k = 0; k < kChebDegree; ++k)
-          sum += f[static_cast<std::size_t>(k)] *
-                 std::cos(std::numbers::pi * j * (k + 0.5) / kChebDegree);
-        c[static_cast<std::size_t>(p)][static_cast<std::size_t>(j)] =
-            sum * (2.0 / kChebDegree) * (j == 0 ? 0.5 : 1.0);
-      }
-    }
-  }
-};
-const ChebTable& cheb() {
-  static const ChebTable table;  // built once (thread-safe static), ~300 Taylor evaluations
-  return table;
+// Fresnel integral itself oscillates. The table was fitted to the Taylor moments at the
+// Chebyshev nodes of each piece (MotionSolverSpiral.FresnelTableMatchesItsFit fits it again and
+// prints it): compiled in, it costs no start-up and no first call builds it.
+constexpr int kChebPieces = kFresnelChebPieces, kChebDegree = kFresnelChebDegree;
+constexpr double kChebWidth = kFresnelChebWidth, kChebEnd = kChebPieces * kChebWidth;
+constexpr std::array<cd, static_cast<std::size_t>(kChebPieces * kChebDegree)> kCheb = {{
+#include "fresnel_table.inc"
+}};
+}  // namespace
+
+std::span<const cd> fresnel_cheb_table() noexcept {
+  return kCheb;
 }
 
 cd fresnel_aux(double x) noexcept {  // h(x), x >= 0
   if (x < kChebEnd) {
     const int p = std::min(kChebPieces - 1, static_cast<int>(x / kChebWidth));
     const double t = 2 * (x / kChebWidth - p) - 1;
-    const auto& c = cheb().c[static_cast<std::size_t>(p)];
+    const cd* c = kCheb.data() + static_cast<std::ptrdiff_t>(p) * kChebDegree;
     cd b1(0, 0), b2(0, 0);  // Clenshaw
     for (int j = kChebDegree - 1; j >= 1; --j) {
-      const cd b0 = c[static_cast<std::size_t>(j)] + 2 * t * b1 - b2;
+      const cd b0 = c[j] + 2 * t * b1 - b2;
       b2 = b1, b1 = b0;
     }
     return c[0] + t * b1 - b2;
@@ -229,7 +212,6 @@ cd fresnel_aux(double x) noexcept {  // h(x), x >= 0
   }
   return cd(0, 1 / (std::numbers::pi * x)) * sum;
 }
-}  // namespace
 
 bool closed_form_moments(double A, double B) noexcept {
   return std::abs(A) >= 1 && std::abs(A) >= 0.5 * std::abs(B);

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <numbers>
+#include <string>
 #include <random>
 #include <vector>
 
@@ -45,6 +46,12 @@ volatile double sink;
 int main(int argc, char** argv) {
   const unsigned seed = argc > 1 ? static_cast<unsigned>(std::strtoul(argv[1], nullptr, 10)) : 20261217u;
   const int n = argc > 2 ? std::atoi(argv[2]) : 1000;
+  // --work: one three-branch solve per target, no timing and no forward integration: the work
+  // counters per |D0| bin (and, under callgrind, the solver's instruction count alone).
+  const bool work_only = argc > 3 && std::string(argv[3]) == "--work";
+  // --dump: every solution (target index, T, end wheel speeds) of the three-branch solve, one a
+  // line, to compare the solution sets of two versions of the solver target by target.
+  const bool dump = argc > 3 && std::string(argv[3]) == "--dump";
   const DriveGeometry g{0.05, 0.15};
   SolverOptions o3;
   SolverOptions o1 = o3;
@@ -52,6 +59,46 @@ int main(int argc, char** argv) {
   const double wmax = o3.limits.max_rad_s;
   std::mt19937 rng(seed);
   const Uniform uw{-wmax, wmax}, uT{0.1, 5.0}, uh{-3.14159, 3.14159};
+  if (work_only || dump) {
+    const double edges[] = {0, 5, 15, 30, 60};
+    SolveStats bin[4]{};
+    int count[4]{}, solved = 0;
+    std::size_t worst = 0;
+    for (int i = 0; i < n; ++i) {
+      const WheelSpeeds w0{uw(rng), uw(rng)}, w1{uw(rng), uw(rng)};
+      const double T = uT(rng);
+      const Pose start{0, 0, uh(rng)};
+      const Pose target = Segment(g, start, w0, w1, T).end_pose();
+      SolveStats st;
+      const Solutions<Segment> sol = solve_spiral(g, start, w0, target, o3, st);
+      solved += sol.ok();
+      if (dump)
+        for (const Segment& s : sol.all())
+          std::printf("%d %.12g %.9g %.9g\n", i, s.duration_s(), s.end_wheels().left_rad_s,
+                      s.end_wheels().right_rad_s);
+      worst = std::max(worst, st.evaluations);
+      const double d0 = std::abs(w0.right_rad_s - w0.left_rad_s);
+      for (int b = 0; b < 4; ++b)
+        if (d0 >= edges[b] && d0 < edges[b + 1]) {
+          ++count[b];
+          bin[b].evaluations += st.evaluations, bin[b].scan_evaluations += st.scan_evaluations;
+          bin[b].moment_pieces += st.moment_pieces, bin[b].roots += st.roots;
+        }
+    }
+    if (dump) return 0;
+    std::printf("work of %d three-branch solves (seed %u): solved %d, most evaluations in one %zu\n",
+                n, seed, solved, worst);
+    for (int b = 0; b < 4; ++b) {
+      const double c = std::max(1, count[b]);
+      std::printf("  |D0| in [%2.0f, %2.0f): %4d targets; per solve %.1f evaluations (%.1f on the "
+                  "grid), %.1f roots, %.1f moment pieces\n",
+                  edges[b], edges[b + 1], count[b], static_cast<double>(bin[b].evaluations) / c,
+                  static_cast<double>(bin[b].scan_evaluations) / c,
+                  static_cast<double>(bin[b].roots) / c,
+                  static_cast<double>(bin[b].moment_pieces) / c);
+    }
+    return 0;
+  }
   std::vector<double> t1, t3, d0s;
   int solved1 = 0, solved3 = 0, truth3 = 0, bad = 0, missed = 0;
   std::size_t sols3 = 0;

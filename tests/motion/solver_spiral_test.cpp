@@ -3,10 +3,13 @@
 // on evaluation counts (machine-independent work, not wall time).
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <cstdlib>
 #include <cstddef>
 #include <cstdio>
 #include <numbers>
 #include <random>
+#include <vector>
 #include <gtest/gtest.h>
 
 #include "argonaut/motion.hpp"
@@ -144,4 +147,51 @@ TEST(MotionSolverSpiral, FastMomentsMatchTaylor) {
     ASSERT_LE(e, 1e-12) << "A=" << A << " B=" << B;
   }
   std::printf("fast moments: worst difference from the Taylor moments %.2e\n", worst);
+}
+
+// The Fresnel auxiliary function h(x) = e^{-i pi x^2 / 2} ((1 + i) / 2 - F(x)) behind the closed
+// form moments comes from a compiled table of Chebyshev pieces (motion/src/fresnel_table.inc:
+// built at compile time, so no call builds anything). This fits the table again from the Taylor
+// moments (the fit the table was made with) and checks that the compiled function agrees with
+// the fit and with h itself. To regenerate the table: ARGONAUT_PRINT_FRESNEL_TABLE=1
+// build/release/tests/motion/motion_solver_spiral_test --gtest_filter='*FresnelTable*'
+TEST(MotionSolverSpiral, FresnelTableMatchesItsFit) {
+  using cd = std::complex<double>;
+  constexpr int kPieces = detail::kFresnelChebPieces, kDegree = detail::kFresnelChebDegree;
+  constexpr double kWidth = detail::kFresnelChebWidth;
+  auto h = [](double x) {
+    const cd F = x > 0 ? detail::fresnel_moments(std::numbers::pi, 0.0, x).m0 : cd(0, 0);
+    return std::polar(1.0, -std::numbers::pi * x * x / 2) * (cd(0.5, 0.5) - F);
+  };
+  std::vector<cd> fit;
+  for (int p = 0; p < kPieces; ++p) {
+    std::vector<cd> f(kDegree);
+    for (int k = 0; k < kDegree; ++k)
+      f[static_cast<std::size_t>(k)] =
+          h((p + 0.5 * (std::cos(std::numbers::pi * (k + 0.5) / kDegree) + 1)) * kWidth);
+    for (int j = 0; j < kDegree; ++j) {
+      cd sum(0, 0);
+      for (int k = 0; k < kDegree; ++k)
+        sum += f[static_cast<std::size_t>(k)] * std::cos(std::numbers::pi * j * (k + 0.5) / kDegree);
+      fit.push_back(sum * (2.0 / kDegree) * (j == 0 ? 0.5 : 1.0));
+    }
+  }
+  if (std::getenv("ARGONAUT_PRINT_FRESNEL_TABLE")) {
+    for (std::size_t i = 0; i < fit.size(); ++i)
+      std::printf("{%a, %a},%s", fit[i].real(), fit[i].imag(), i % 2 ? "\n" : " ");
+  }
+  ASSERT_EQ(fit.size(), detail::fresnel_cheb_table().size());
+  double worst_coef = 0, worst_h = 0;
+  for (std::size_t i = 0; i < fit.size(); ++i)
+    worst_coef = std::max(worst_coef, std::abs(fit[i] - detail::fresnel_cheb_table()[i]));
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> ux(0, kPieces * kWidth + 2);
+  for (int i = 0; i < 2000; ++i) {
+    const double x = ux(rng);
+    worst_h = std::max(worst_h, std::abs(detail::fresnel_aux(x) - h(x)));
+  }
+  std::printf("fresnel table: worst coefficient difference %.2e, worst |h - table| %.2e\n",
+              worst_coef, worst_h);
+  EXPECT_LE(worst_coef, 1e-15);
+  EXPECT_LE(worst_h, 5e-14);  // measured 9.9e-15, the Taylor reference's own rounding included
 }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <complex>
 #include <cstddef>
 #include <optional>
 #include <span>
@@ -78,9 +79,16 @@ namespace detail {
 /// fitted at start-up to the Taylor moments, and its asymptotic series beyond) and m1 from
 /// A m1 + B m0 = -i (e^{i (A/2 + B)} - 1); elsewhere the Taylor moments. Agrees with
 /// fresnel_moments to ~1e-13 (MotionSolverSpiral.FastMomentsMatchTaylor). noexcept; no allocation;
-/// the first call builds the table (~200 Taylor evaluations, a function-local static).
+/// the table is compiled in (fresnel_table.inc), so no call builds anything (RT-safe).
 [[nodiscard]] Moments fresnel_moments_fast(double A, double B) noexcept;
 [[nodiscard]] bool closed_form_moments(double A, double B) noexcept;
+/// h(x) = e^{-i pi x^2 / 2} ((1 + i) / 2 - F(x)), F the Fresnel integral, x >= 0: Chebyshev
+/// pieces of degree kFresnelChebDegree on [0, kFresnelChebPieces x kFresnelChebWidth), the
+/// asymptotic series beyond. The table's coefficients, piece after piece (for its test).
+inline constexpr int kFresnelChebPieces = 12, kFresnelChebDegree = 16;
+inline constexpr double kFresnelChebWidth = 0.5;
+[[nodiscard]] std::complex<double> fresnel_aux(double x) noexcept;
+[[nodiscard]] std::span<const std::complex<double>> fresnel_cheb_table() noexcept;
 }  // namespace detail
 
 /// Work counters of one solve_spiral call (machine-independent cost, for tests and benches).
