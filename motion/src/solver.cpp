@@ -126,29 +126,6 @@ void find_roots(F&& f, double lo, double hi, int n, Out&& out, double rel_tol = 
   }
 }
 
-/// The grid of find_roots without its refinement: out(T) at exact zeros, bracket(t0, t1) for
-/// each sign change.
-template <typename F, typename Out, typename Bracket>
-void scan_brackets(F&& f, double lo, double hi, int n, Out&& out, Bracket&& bracket) {
-  if (!(hi >= lo)) return;
-  const bool geo = hi > 4 * lo && lo > 0;
-  auto at = [&](int i) {
-    const double u = static_cast<double>(i) / (n - 1);
-    return geo ? lo * std::pow(hi / lo, u) : lo + (hi - lo) * u;
-  };
-  double t0 = lo, f0 = f(lo);
-  if (f0 == 0) out(lo);
-  for (int i = 1; i < n; ++i) {
-    const double t1 = i == n - 1 ? hi : at(i);
-    const double f1 = f(t1);
-    if (f1 == 0)
-      out(t1);
-    else if (f0 * f1 < 0)
-      bracket(t0, t1);
-    t0 = t1, f0 = f1;
-  }
-}
-
 template <typename T>
 void push(Solutions<T>& s, const T& item) {
   if (s.count < Solutions<T>::kMax) s.items[s.count++] = item;
@@ -163,6 +140,15 @@ void finish(Solutions<T>& s) {
             [](const T& a, const T& b) { return duration(a) < duration(b); });
   if (s.count) s.reason = Reason::ok;
 }
+
+// The general solve's bracketing grid (solve_spiral): at least kGridMin points, at most kGridMax,
+// steps of at most kGridStepB in B, each halved at most kGridHalvings times where g may dip to
+// zero between two points of one sign.
+// kGridStepB = 6 (1.5 rad of the integrand's phase per step) was chosen on fitting seeds 1-4 of
+// bench_motion_solver (1000 targets each): against the denser geometric grid before, no
+// solution lost and 15 found that it missed; steps of 12 lose some.
+constexpr int kGridMin = 6, kGridMax = 64, kGridHalvings = 3;
+constexpr double kGridStepB = 6.0;
 
 bool lands(const Pose& e, const Pose& t, double scale) noexcept {
   return std::hypot(e.x_m - t.x_m, e.y_m - t.y_m) <= 1e-7 * std::max(1.0, scale) &&
@@ -189,20 +175,11 @@ std::span<const cd> fresnel_cheb_table() noexcept {
   return kCheb;
 }
 
-cd fresnel_aux(double x) noexcept {  // h(x), x >= 0
-  if (x < kChebEnd) {
-    const int p = std::min(kChebPieces - 1, static_cast<int>(x / kChebWidth));
-    const double t = 2 * (x / kChebWidth - p) - 1;
-    const cd* c = kCheb.data() + static_cast<std::ptrdiff_t>(p) * kChebDegree;
-    cd b1(0, 0), b2(0, 0);  // Clenshaw
-    for (int j = kChebDegree - 1; j >= 1; --j) {
-      const cd b0 = c[j] + 2 * t * b1 - b2;
-      b2 = b1, b1 = b0;
-    }
-    return c[0] + t * b1 - b2;
-  }
-  // int_x^inf e^{i pi t^2/2} dt = e^{i pi x^2/2} (i / (pi x)) sum_n (2n-1)!! (1 / (i pi x^2))^n;
-  // at x >= 6 the smallest term is below e^-56, reached long before the series diverges.
+namespace {
+// h(x) beyond the table: int_x^inf e^{i pi t^2/2} dt = e^{i pi x^2/2} (i / (pi x)) sum_n
+// (2n-1)!! (1 / (i pi x^2))^n; at x >= 6 the smallest term is below e^-56, reached long before
+// the series diverges.
+cd fresnel_aux_series(double x) noexcept {
   const double z = std::numbers::pi * x * x;
   cd term(1, 0), sum(1, 0);
   for (int n = 1; n < 40; ++n) {
@@ -212,26 +189,70 @@ cd fresnel_aux(double x) noexcept {  // h(x), x >= 0
   }
   return cd(0, 1 / (std::numbers::pi * x)) * sum;
 }
+const cd* cheb_piece(double x, double& t) noexcept {  // x in [0, kChebEnd)
+  const int p = std::min(kChebPieces - 1, static_cast<int>(x / kChebWidth));
+  t = 2 * (x / kChebWidth - p) - 1;
+  return kCheb.data() + static_cast<std::ptrdiff_t>(p) * kChebDegree;
+}
+/// h(x0) and h(x1) (x0, x1 >= 0) together: within the table the two Clenshaw recurrences run
+/// in one loop (independent chains: twice the work in little more than the time of one).
+void fresnel_aux2(double x0, double x1, cd& h0, cd& h1) noexcept {
+  if (!(x0 < kChebEnd && x1 < kChebEnd)) {
+    h0 = fresnel_aux(x0), h1 = fresnel_aux(x1);
+    return;
+  }
+  double t0 = 0, t1 = 0;
+  const cd* c0 = cheb_piece(x0, t0);
+  const cd* c1 = cheb_piece(x1, t1);
+  cd a1(0, 0), a2(0, 0), b1(0, 0), b2(0, 0);
+  for (int j = kChebDegree - 1; j >= 1; --j) {
+    const cd a0 = c0[j] + 2 * t0 * a1 - a2;
+    const cd b0 = c1[j] + 2 * t1 * b1 - b2;
+    a2 = a1, a1 = a0;
+    b2 = b1, b1 = b0;
+  }
+  h0 = c0[0] + t0 * a1 - a2;
+  h1 = c1[0] + t1 * b1 - b2;
+}
+}  // namespace
 
-bool closed_form_moments(double A, double B) noexcept {
-  return std::abs(A) >= 1 && std::abs(A) >= 0.5 * std::abs(B);
+cd fresnel_aux(double x) noexcept {  // h(x), x >= 0
+  if (!(x < kChebEnd)) return fresnel_aux_series(x);
+  double t = 0;
+  const cd* c = cheb_piece(x, t);
+  cd b1(0, 0), b2(0, 0);  // Clenshaw
+  for (int j = kChebDegree - 1; j >= 1; --j) {
+    const cd b0 = c[j] + 2 * t * b1 - b2;
+    b2 = b1, b1 = b0;
+  }
+  return c[0] + t * b1 - b2;
 }
 
-Moments fresnel_moments_fast(double A, double B) noexcept {
+bool closed_form_moments(double A, double B) noexcept {
+  return std::abs(A) >= 1 && std::abs(A) >= 0.125 * std::abs(B);
+}
+
+namespace {
+/// fresnel_moments_fast, also giving e1 = e^{i (A/2 + B)} (the integrand's phase factor at
+/// tau = 1, which the closed form needs anyway and the solver's derivative uses again).
+Moments moments_fast(double A, double B, cd& e1_out) noexcept {
   const double bmax = std::max(std::abs(B), std::abs(A + B));
   // |A| >= 1 keeps the two Fresnel ends >= 0.56 apart (no cancellation to speak of in their
   // difference: the test finds 5e-15 against the Taylor moments);
-  // |A| >= |B| / 2 bounds the growth of m0's error through m1 = (... - B m0) / A to 2x.
-  if (!(closed_form_moments(A, B)) || !std::isfinite(A) ||
-      !std::isfinite(B) || bmax > kMaxSegmentPhaseRad)
+  // |A| >= |B| / 8 bounds the growth of m0's error through m1 = (... - B m0) / A to 8x.
+  if (!(closed_form_moments(A, B)) || !std::isfinite(A) || !std::isfinite(B) ||
+      bmax > kMaxSegmentPhaseRad) {
+    e1_out = std::polar(1.0, A / 2 + B);
     return fresnel_moments(A, B);
+  }
   // phase a tau^2 + b tau; for a < 0 the conjugate of the problem with (-a, -b).
   const bool neg = A < 0;
   const double a = std::abs(A) / 2, b = neg ? -B : B;
   const double scale = std::sqrt(2 * std::numbers::pi * a);
   const double x0 = b / scale, x1 = (2 * a + b) / scale;  // p(tau) / sqrt(2 pi a)
   const cd e1 = std::polar(1.0, a + b);                      // e^{i phi(1)}, phi(0) = 0
-  const cd h0 = fresnel_aux(std::abs(x0)), h1 = fresnel_aux(std::abs(x1));
+  cd h0, h1;
+  fresnel_aux2(std::abs(x0), std::abs(x1), h0, h1);
   const double s0 = x0 < 0 ? -1 : 1, s1 = x1 < 0 ? -1 : 1;
   cd q;  // int_{x0}^{x1} e^{i pi x^2/2} dx times e^{-i b^2 / (4a)}
   if (s0 == s1) {
@@ -241,8 +262,15 @@ Moments fresnel_moments_fast(double A, double B) noexcept {
   }
   cd m0 = std::sqrt(std::numbers::pi / (2 * a)) * q;
   cd m1 = (cd(0, -1) * (e1 - 1.0) - b * m0) / (2 * a);
-  if (neg) m0 = std::conj(m0), m1 = std::conj(m1);
+  e1_out = e1;
+  if (neg) m0 = std::conj(m0), m1 = std::conj(m1), e1_out = std::conj(e1);
   return {m0, m1};
+}
+}  // namespace
+
+Moments fresnel_moments_fast(double A, double B) noexcept {
+  cd e1;
+  return moments_fast(A, B, e1);
 }
 
 }  // namespace detail
@@ -357,7 +385,7 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       double G = 0, dG = 0;  // cross(m1, e) and dG/dT (NaN where not available)
       bool has_dG = false;   // dG is computed on demand (the grid does not need it)
       double A = 0, B = 0;
-      cd e{};
+      cd e{}, e1{};  // the miss zeta - K; e^{i (A/2 + B)}
       detail::Moments m{};
     };
     // dG/dT for Newton steps: dm_k/dT = beta i (m_{k+1} - m_{k+2}) (B = beta T; A moves with B),
@@ -369,7 +397,7 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       x.dG = std::numeric_limits<double>::quiet_NaN();
       if (!(std::abs(x.A) >= 1)) return x.dG;
       const double beta = r * d0 / (2 * a), T = x.T;
-      const cd E1 = std::polar(1.0, x.A / 2 + x.B), iB(0, x.B), inv_iA(0, -1 / x.A);
+      const cd E1 = x.e1, iB(0, x.B), inv_iA(0, -1 / x.A);
       const cd m2 = (E1 - x.m.m0 - iB * x.m.m1) * inv_iA;
       const cd m3 = (E1 - 2.0 * x.m.m1 - iB * m2) * inv_iA;
       const cd dm0 = cd(0, beta) * (x.m.m1 - m2), dm1 = cd(0, beta) * (m2 - m3);
@@ -378,9 +406,10 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       x.dG = cross(dm1, x.e) - cross(x.m.m1, dK);
       return x.dG;
     };
-    // The latest evaluations: the refinement returns to its bracket's ends and the root it
-    // reports is one of them, so neither costs a further evaluation.
-    std::array<Eval, 4> recent{};
+    // The latest evaluations (a ring): the refinement returns to its bracket's ends and the
+    // root it reports is one of them, so neither costs a further evaluation.
+    std::array<Eval, 8> recent{};
+    std::size_t newest = 0;
     auto eval = [&](double T) -> Eval& {
       for (Eval& x : recent)
         if (x.T == T) return x;
@@ -389,17 +418,22 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       const double bmax = std::max(std::abs(B), std::abs(A + B));
       const bool closed = detail::closed_form_moments(A, B);
       stats.moment_pieces += closed ? 1 : static_cast<std::size_t>(std::ceil(bmax / 4)) + 1;
-      const detail::Moments m = detail::fresnel_moments_fast(A, B);
+      cd e1;
+      const detail::Moments m = detail::moments_fast(A, B, e1);
       const cd K = T * (v0 * (m.m0 - m.m1) + (r * d1 / 2) * m.m1);
       const cd N = T * r * m.m1;
       const cd e = zeta - K;
-      std::rotate(recent.rbegin(), recent.rbegin() + 1, recent.rend());
       const double G = cross(m.m1, e);
+      newest = (newest + 1) % recent.size();
       // g / |m1|: the lateral miss in metres (e's part across m1; w11 moves the end along m1).
-      recent[0] = Eval{T, G / std::abs(m.m1), dot(N, e) / std::norm(N), G, 0, false, A, B, e, m};
-      return recent[0];
+      recent[newest] = Eval{T, G / std::sqrt(std::norm(m.m1)), dot(N, e) / std::norm(N), G, 0,
+                            false, A, B, e, e1, m};
+      return recent[newest];
     };
-    const double lo = std::max(opt.min_time_s, min_time_for_turn(c, d0, wmax));
+    // Nor can the robot cover |zeta| faster than its mean speed allows: |v| is linear in t from
+    // |v0| to at most r w_max, so |zeta| <= T (|v0| + r w_max) / 2 (no root below that T).
+    const double lo = std::max({opt.min_time_s, min_time_for_turn(c, d0, wmax),
+                                2 * scale / (std::abs(v0) + r * wmax)});
     // The segment's phase rate is max(|B|, |2 dtheta - B|) with B = r D0 T / (2a): past the
     // T where that reaches kMaxSegmentPhaseRad no Segment exists, so the search (and its cost,
     // ~phase / 4 Taylor pieces per evaluation) stops there, whatever T_max is.
@@ -466,18 +500,50 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     }
     // g(T) = cross(m1, zeta) - T v0 cross(m1, m0) with m0, m1 functions of B = r D0 T / (2a)
     // only (A = 2 dtheta - 2 B). The integrand's phase depends on B through B (tau - tau^2), at
-    // most B / 4, so m0 and m1 vary on a scale of ~8 pi in B: a grid with |dB| <= 2 per step
-    // (phase <= 0.5 rad) brackets every root pair that is not a near-tangency.
+    // most B / 4, so m0 and m1 turn by at most dB / 4 rad when B moves by dB: g's sign changes
+    // are ~4 pi apart in B. The grid is linear in T (so in B), with |dB| <= kGridStepB per step
+    // (1.5 rad of phase; the geometric grid before had steps of up to ~14 near T_max, and many
+    // wasted ones near T_min, where B hardly moves), and every step without a sign change is checked by the cubic through
+    // g and g' at its ends: where that cubic comes near zero, the step is halved (g' costs a
+    // fraction of an evaluation and also starts the Newton steps of the refinement).
     const double dB = std::abs(r * d0 * (hi - lo) / (2 * a));
-    const int n_grid = std::clamp(6 + static_cast<int>(std::ceil(dB / 2)), 6, 64);
-    stats.scan_evaluations += static_cast<std::size_t>(n_grid);
+    const int n_grid =
+        std::clamp(kGridMin + static_cast<int>(std::ceil(dB / kGridStepB)), kGridMin, kGridMax);
     // Refined until the lateral miss is <= 1e-11 m (relative to max(1, |zeta|)), or the bracket
     // is 1e-12 of T: far inside lands()' 1e-7.
     const double f_tol = 1e-11 * std::max(1.0, scale);
     // Safeguarded Newton inside each bracket the grid finds: a Newton step from the end with
     // the smaller |g| when it stays inside the bracket, else the bracket's secant point.
-    auto refine = [&](double ta, double tb) {
+    struct Node {
+      double T, G, dG;  // dG NaN where not available (|A| < 1)
+    };
+    auto refine = [&](const Node& p, const Node& q) {
+      double ta = p.T, tb = q.T;
       double fa = eval(ta).g, fb = eval(tb).g;
+      // First the root of the cubic through G and G' at the bracket's ends (a few Newton steps
+      // on the cubic, no evaluation): most roots then need two evaluations to reach f_tol.
+      if (std::isfinite(p.dG) && std::isfinite(q.dG)) {
+        const double h = q.T - p.T;
+        double u = p.G / (p.G - q.G);
+        for (int step = 0; step < 4; ++step) {
+          const double u2 = u * u, u3 = u2 * u;
+          const double v = (2 * u3 - 3 * u2 + 1) * p.G + (u3 - 2 * u2 + u) * h * p.dG +
+                           (-2 * u3 + 3 * u2) * q.G + (u3 - u2) * h * q.dG;
+          const double dv = (6 * u2 - 6 * u) * (p.G - q.G) + (3 * u2 - 4 * u + 1) * h * p.dG +
+                            (3 * u2 - 2 * u) * h * q.dG;
+          if (!(dv != 0)) break;
+          u = std::clamp(u - v / dv, 0.0, 1.0);
+        }
+        const double t = p.T + u * h;
+        if (t > std::min(ta, tb) && t < std::max(ta, tb)) {
+          const double ft = eval(t).g;
+          if (ft == 0) return t;
+          if ((ft < 0) == (fa < 0))
+            ta = t, fa = ft;
+          else
+            tb = t, fb = ft;
+        }
+      }
       for (int it = 0; it < 100; ++it) {
         const bool from_a = std::abs(fa) < std::abs(fb);
         Eval& x = eval(from_a ? ta : tb);
@@ -497,8 +563,44 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       }
       return std::abs(fa) < std::abs(fb) ? ta : tb;
     };
-    scan_brackets([&](double T) { return eval(T).g; }, lo, hi, n_grid, accept,
-                  [&](double t0, double t1) { accept(refine(t0, t1)); });
+    auto node = [&](double T) {
+      ++stats.scan_evaluations;
+      Eval& x = eval(T);
+      return Node{T, x.G, derivative(x)};
+    };
+    // Whether the cubic Hermite interpolant of G on [p, q] (same sign at both ends) comes within
+    // a fifth of the smaller end value of zero, or crosses it.
+    auto dips = [](const Node& p, const Node& q) {
+      const double h = q.T - p.T, s = p.G > 0 ? 1.0 : -1.0;
+      if (!std::isfinite(p.dG) || !std::isfinite(q.dG)) return true;
+      const double floor_G = 0.2 * std::min(std::abs(p.G), std::abs(q.G));
+      // The Hermite basis functions of the slopes stay within 4/27 of zero: far from zero at
+      // both ends with gentle slopes, the cubic cannot come near it (most steps end here).
+      if (4.0 * floor_G - 4.0 / 27 * h * (std::abs(p.dG) + std::abs(q.dG)) >= floor_G) return false;
+      for (int i = 1; i < 8; ++i) {
+        const double u = i / 8.0, u2 = u * u, u3 = u2 * u;
+        const double v = (2 * u3 - 3 * u2 + 1) * p.G + (u3 - 2 * u2 + u) * h * p.dG +
+                         (-2 * u3 + 3 * u2) * q.G + (u3 - u2) * h * q.dG;
+        if (s * v < floor_G) return true;
+      }
+      return false;
+    };
+    auto step = [&](auto& self, const Node& p, const Node& q, int depth) -> void {
+      if (q.G == 0) return accept(q.T);
+      if ((p.G < 0) != (q.G < 0)) return accept(refine(p, q));
+      if (depth >= kGridHalvings || !dips(p, q)) return;
+      const Node m = node(0.5 * (p.T + q.T));
+      self(self, p, m, depth + 1);
+      self(self, m, q, depth + 1);
+    };
+    Node prev = node(lo);
+    if (prev.G == 0) accept(lo);
+    for (int i = 1; i < n_grid; ++i) {
+      const double t = i == n_grid - 1 ? hi : lo + (hi - lo) * i / (n_grid - 1);
+      const Node next = node(t);
+      step(step, prev, next, 0);
+      prev = next;
+    }
   }
   finish(out);
   if (!out.ok())

@@ -128,8 +128,8 @@ TEST(MotionSolverSpiral, RandomTargetsCorrectAndBoundedWork) {
   // Work bounds measured on this seed (see docs/PERFORMANCE.md): a regression in the scan or
   // the root refinement shows here as counts, whatever the machine's load.
   std::printf("evaluations: total %zu (scan %zu), most in one solve %zu; roots %zu\n", evals, scan, max_evals, roots);
-  EXPECT_LE(evals, 12000u);  // 11071 measured
-  EXPECT_LE(max_evals, 240u);  // 217 measured
+  EXPECT_LE(evals, 7600u);  // 6932 measured (11071 with the geometric grid before)
+  EXPECT_LE(max_evals, 150u);  // 128 measured (217 before)
 }
 
 // The closed-form moments the solver evaluates agree with the Taylor moments Segment uses.

@@ -85,8 +85,8 @@ namespace detail {
 /// h(x) = e^{-i pi x^2 / 2} ((1 + i) / 2 - F(x)), F the Fresnel integral, x >= 0: Chebyshev
 /// pieces of degree kFresnelChebDegree on [0, kFresnelChebPieces x kFresnelChebWidth), the
 /// asymptotic series beyond. The table's coefficients, piece after piece (for its test).
-inline constexpr int kFresnelChebPieces = 12, kFresnelChebDegree = 16;
-inline constexpr double kFresnelChebWidth = 0.5;
+inline constexpr int kFresnelChebPieces = 16, kFresnelChebDegree = 12;
+inline constexpr double kFresnelChebWidth = 0.375;
 [[nodiscard]] std::complex<double> fresnel_aux(double x) noexcept;
 [[nodiscard]] std::span<const std::complex<double>> fresnel_cheb_table() noexcept;
 }  // namespace detail
@@ -95,7 +95,7 @@ inline constexpr double kFresnelChebWidth = 0.5;
 struct SolveStats {
   std::size_t evaluations = 0;    ///< evaluations of the lateral condition g(T)
   std::size_t moment_pieces = 0;  ///< approximate Taylor pieces those evaluations cost (~phase / 4)
-  std::size_t scan_evaluations = 0;  ///< of those, on the bracketing grid
+  std::size_t scan_evaluations = 0;  ///< of those, on the bracketing grid (with its halvings)
   std::size_t roots = 0;             ///< roots refined (before the wheel-limit check)
 };
 /// Same, also reporting the work done (stats is reset first).
