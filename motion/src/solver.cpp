@@ -248,8 +248,9 @@ Moments moments_fast(double A, double B, cd& e1_out) noexcept {
   // phase a tau^2 + b tau; for a < 0 the conjugate of the problem with (-a, -b).
   const bool neg = A < 0;
   const double a = std::abs(A) / 2, b = neg ? -B : B;
-  const double scale = std::sqrt(2 * std::numbers::pi * a);
-  const double x0 = b / scale, x1 = (2 * a + b) / scale;  // p(tau) / sqrt(2 pi a)
+  const double inv_scale = 1 / std::sqrt(2 * std::numbers::pi * a);  // one sqrt, one division
+  const double inv_2a = std::numbers::pi * inv_scale * inv_scale;      // 1 / (2a)
+  const double x0 = b * inv_scale, x1 = (2 * a + b) * inv_scale;     // p(tau) / sqrt(2 pi a)
   const cd e1 = std::polar(1.0, a + b);                      // e^{i phi(1)}, phi(0) = 0
   cd h0, h1;
   fresnel_aux2(std::abs(x0), std::abs(x1), h0, h1);
@@ -258,10 +259,10 @@ Moments moments_fast(double A, double B, cd& e1_out) noexcept {
   if (s0 == s1) {
     q = -s1 * (e1 * h1 - h0);
   } else {  // the stationary point is inside: F(x1) - F(x0) = (1 + i) - ...
-    q = std::polar(1.0, -b * b / (4 * a)) * cd(1, 1) - e1 * h1 - h0;
+    q = std::polar(1.0, -b * b * inv_2a / 2) * cd(1, 1) - e1 * h1 - h0;
   }
-  cd m0 = std::sqrt(std::numbers::pi / (2 * a)) * q;
-  cd m1 = (cd(0, -1) * (e1 - 1.0) - b * m0) / (2 * a);
+  cd m0 = (std::numbers::pi * inv_scale) * q;  // sqrt(pi / (2a)) q
+  cd m1 = (cd(0, -1) * (e1 - 1.0) - b * m0) * inv_2a;
   e1_out = e1;
   if (neg) m0 = std::conj(m0), m1 = std::conj(m1), e1_out = std::conj(e1);
   return {m0, m1};
@@ -381,7 +382,6 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     // (6): D1 = c / T - D0; A = r F- T/(2a) = 2 dtheta - 2 B, B = r D0 T/(2a).
     struct Eval {
       double T = std::numeric_limits<double>::quiet_NaN();
-      double g = 0, w11 = 0;
       double G = 0, dG = 0;  // cross(m1, e) and dG/dT (NaN where not available)
       bool has_dG = false;   // dG is computed on demand (the grid does not need it)
       double A = 0, B = 0;
@@ -391,12 +391,13 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     // dG/dT for Newton steps: dm_k/dT = beta i (m_{k+1} - m_{k+2}) (B = beta T; A moves with B),
     // m2 and m3 from k m_{k-1} + i (A m_{k+1} + B m_k) = e^{i phi(1)} - [k = 0]. The recurrence
     // divides by A: only where |A| >= 1 (elsewhere the secant step is used).
+    const double beta_B = r * d0 / (2 * a);  // dB/dT
     auto derivative = [&](Eval& x) {
       if (x.has_dG) return x.dG;
       x.has_dG = true;
       x.dG = std::numeric_limits<double>::quiet_NaN();
       if (!(std::abs(x.A) >= 1)) return x.dG;
-      const double beta = r * d0 / (2 * a), T = x.T;
+      const double beta = beta_B, T = x.T;
       const cd E1 = x.e1, iB(0, x.B), inv_iA(0, -1 / x.A);
       const cd m2 = (E1 - x.m.m0 - iB * x.m.m1) * inv_iA;
       const cd m3 = (E1 - 2.0 * x.m.m1 - iB * m2) * inv_iA;
@@ -408,12 +409,14 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     };
     // The latest evaluations (a ring): the refinement returns to its bracket's ends and the
     // root it reports is one of them, so neither costs a further evaluation.
-    std::array<Eval, 8> recent{};
+    std::array<Eval, 4> recent{};
     std::size_t newest = 0;
     auto eval = [&](double T) -> Eval& {
-      for (Eval& x : recent)
+      for (std::size_t i = 0; i < recent.size(); ++i) {  // newest first
+        Eval& x = recent[(newest + recent.size() - i) % recent.size()];
         if (x.T == T) return x;
-      const double d1 = c / T - d0, B = r * d0 * T / (2 * a), A = 2 * dth - 2 * B;
+      }
+      const double d1 = c / T - d0, B = beta_B * T, A = 2 * dth - 2 * B;
       ++stats.evaluations;
       const double bmax = std::max(std::abs(B), std::abs(A + B));
       const bool closed = detail::closed_form_moments(A, B);
@@ -421,14 +424,17 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       cd e1;
       const detail::Moments m = detail::moments_fast(A, B, e1);
       const cd K = T * (v0 * (m.m0 - m.m1) + (r * d1 / 2) * m.m1);
-      const cd N = T * r * m.m1;
       const cd e = zeta - K;
-      const double G = cross(m.m1, e);
       newest = (newest + 1) % recent.size();
-      // g / |m1|: the lateral miss in metres (e's part across m1; w11 moves the end along m1).
-      recent[newest] = Eval{T, G / std::sqrt(std::norm(m.m1)), dot(N, e) / std::norm(N), G, 0,
-                            false, A, B, e, e1, m};
+      recent[newest] = Eval{T, cross(m.m1, e), 0, false, A, B, e, e1, m};
       return recent[newest];
+    };
+    // G / |m1|: the lateral miss in metres (e's part across m1; w11 moves the end along m1).
+    auto lateral = [](const Eval& x) { return x.G / std::sqrt(std::norm(x.m.m1)); };
+    // w11 moves the end point along N = T r m1: the part of the miss along N.
+    auto w11_of = [&](const Eval& x) {
+      const cd N = x.T * r * x.m.m1;
+      return dot(N, x.e) / std::norm(N);
     };
     // Nor can the robot cover |zeta| faster than its mean speed allows: |v| is linear in t from
     // |v0| to at most r w_max, so |zeta| <= T (|v0| + r w_max) / 2 (no root below that T).
@@ -446,7 +452,7 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       any_root = true;
       ++stats.roots;
       const Eval& ev = eval(T);
-      const double w11 = ev.w11;
+      const double w11 = w11_of(ev);
       const WheelSpeeds w1{w11, w11 + c / T - d0};
       if (over(w1, wmax) || !std::isfinite(w11)) return;
       if (!(Segment::phase_bound_rad(g, w_start, w1, T) <= kMaxSegmentPhaseRad)) return;
@@ -479,7 +485,7 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       }
       // Identically zero: the admissible T form one interval in s = 1 / T; its ends are the
       // fastest and the slowest solution (both listed, fastest first after sorting).
-      const double wa = eval(1.0).w11, wb = eval(2.0).w11;
+      const double wa = w11_of(eval(1.0)), wb = w11_of(eval(2.0));
       const double alpha1 = 2 * (wa - wb), beta1 = 2 * wb - wa;
       double s_lo = 1 / hi, s_hi = 1 / lo;
       for (const auto& [al, be] : {std::pair{alpha1, beta1}, std::pair{alpha1 + c, beta1 - d0}}) {
@@ -519,7 +525,7 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     };
     auto refine = [&](const Node& p, const Node& q) {
       double ta = p.T, tb = q.T;
-      double fa = eval(ta).g, fb = eval(tb).g;
+      double fa = lateral(eval(ta)), fb = lateral(eval(tb));
       // First the root of the cubic through G and G' at the bracket's ends (a few Newton steps
       // on the cubic, no evaluation): most roots then need two evaluations to reach f_tol.
       if (std::isfinite(p.dG) && std::isfinite(q.dG)) {
@@ -536,7 +542,7 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
         }
         const double t = p.T + u * h;
         if (t > std::min(ta, tb) && t < std::max(ta, tb)) {
-          const double ft = eval(t).g;
+          const double ft = lateral(eval(t));
           if (ft == 0) return t;
           if ((ft < 0) == (fa < 0))
             ta = t, fa = ft;
@@ -547,14 +553,14 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       for (int it = 0; it < 100; ++it) {
         const bool from_a = std::abs(fa) < std::abs(fb);
         Eval& x = eval(from_a ? ta : tb);
-        if (std::abs(x.g) <= f_tol || std::abs(tb - ta) <= 1e-12 * std::abs(tb)) return x.T;
+        if (std::abs(lateral(x)) <= f_tol || std::abs(tb - ta) <= 1e-12 * std::abs(tb)) return x.T;
         double t = x.T - x.G / derivative(x);
         const double lo_t = std::min(ta, tb), hi_t = std::max(ta, tb);
         if (!(t > lo_t && t < hi_t)) {
           t = (fb * ta - fa * tb) / (fb - fa);
           if (!(t > lo_t && t < hi_t)) t = 0.5 * (ta + tb);
         }
-        const double ft = eval(t).g;
+        const double ft = lateral(eval(t));
         if (ft == 0) return t;
         if ((ft < 0) == (fa < 0))
           ta = t, fa = ft;
