@@ -229,7 +229,7 @@ cd fresnel_aux(double x) noexcept {  // h(x), x >= 0
 }
 
 bool closed_form_moments(double A, double B) noexcept {
-  return std::abs(A) >= 1 && std::abs(A) >= 0.125 * std::abs(B);
+  return std::abs(A) >= 0.5 && std::abs(A) >= 0.125 * std::abs(B);
 }
 
 namespace {
@@ -237,9 +237,10 @@ namespace {
 /// tau = 1, which the closed form needs anyway and the solver's derivative uses again).
 Moments moments_fast(double A, double B, cd& e1_out) noexcept {
   const double bmax = std::max(std::abs(B), std::abs(A + B));
-  // |A| >= 1 keeps the two Fresnel ends >= 0.56 apart (no cancellation to speak of in their
-  // difference: the test finds 5e-15 against the Taylor moments);
-  // |A| >= |B| / 8 bounds the growth of m0's error through m1 = (... - B m0) / A to 8x.
+  // |A| >= 1/2 keeps the two Fresnel ends >= 0.4 apart (little cancellation in their
+  // difference); |A| >= |B| / 8 bounds the growth of m0's error through m1 = (... - B m0) / A
+  // to 8x: MotionSolverSpiral.FastMomentsMatchTaylor finds 3.7e-14 against the Taylor moments
+  // (5e-15 with the former |A| >= 1, |A| >= |B| / 2, which left more evaluations to Taylor).
   if (!(closed_form_moments(A, B)) || !std::isfinite(A) || !std::isfinite(B) ||
       bmax > kMaxSegmentPhaseRad) {
     e1_out = std::polar(1.0, A / 2 + B);

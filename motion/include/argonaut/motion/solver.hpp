@@ -74,9 +74,9 @@ struct TwoSpiral {
 
 namespace detail {
 /// The moments of fresnel_moments(A, B) (u = 1) at a cost that does not grow with the phase:
-/// where |A| >= max(1, |B| / 2) (closed_form_moments), m0 in closed form through the Fresnel
+/// where |A| >= max(1/2, |B| / 8) (closed_form_moments), m0 in closed form through the Fresnel
 /// integral (completed square; the Fresnel auxiliary function by Chebyshev pieces on [0, 6),
-/// fitted at start-up to the Taylor moments, and its asymptotic series beyond) and m1 from
+/// fitted to the Taylor moments, and its asymptotic series beyond) and m1 from
 /// A m1 + B m0 = -i (e^{i (A/2 + B)} - 1); elsewhere the Taylor moments. Agrees with
 /// fresnel_moments to ~1e-13 (MotionSolverSpiral.FastMomentsMatchTaylor). noexcept; no allocation;
 /// the table is compiled in (fresnel_table.inc), so no call builds anything (RT-safe).
