@@ -233,26 +233,25 @@ bool closed_form_moments(double A, double B) noexcept {
 }
 
 namespace {
-/// fresnel_moments_fast, also giving e1 = e^{i (A/2 + B)} (the integrand's phase factor at
-/// tau = 1, which the closed form needs anyway and the solver's derivative uses again).
-Moments moments_fast(double A, double B, cd& e1_out) noexcept {
+/// fresnel_moments_fast given e1 = e^{i (A/2 + B)}, the integrand's phase factor at tau = 1 (in
+/// the general solve A/2 + B is the heading change of the branch: one sincos per branch
+/// instead of one per evaluation).
+Moments moments_fast(double A, double B, cd e1_in) noexcept {
   const double bmax = std::max(std::abs(B), std::abs(A + B));
   // |A| >= 1/2 keeps the two Fresnel ends >= 0.4 apart (little cancellation in their
   // difference); |A| >= |B| / 8 bounds the growth of m0's error through m1 = (... - B m0) / A
   // to 8x: MotionSolverSpiral.FastMomentsMatchTaylor finds 3.7e-14 against the Taylor moments
   // (5e-15 with the former |A| >= 1, |A| >= |B| / 2, which left more evaluations to Taylor).
   if (!(closed_form_moments(A, B)) || !std::isfinite(A) || !std::isfinite(B) ||
-      bmax > kMaxSegmentPhaseRad) {
-    e1_out = std::polar(1.0, A / 2 + B);
+      bmax > kMaxSegmentPhaseRad)
     return fresnel_moments(A, B);
-  }
   // phase a tau^2 + b tau; for a < 0 the conjugate of the problem with (-a, -b).
   const bool neg = A < 0;
   const double a = std::abs(A) / 2, b = neg ? -B : B;
   const double inv_scale = 1 / std::sqrt(2 * std::numbers::pi * a);  // one sqrt, one division
   const double inv_2a = std::numbers::pi * inv_scale * inv_scale;      // 1 / (2a)
   const double x0 = b * inv_scale, x1 = (2 * a + b) * inv_scale;     // p(tau) / sqrt(2 pi a)
-  const cd e1 = std::polar(1.0, a + b);                      // e^{i phi(1)}, phi(0) = 0
+  const cd e1 = neg ? std::conj(e1_in) : e1_in;  // e^{i phi(1)} = e^{i (a + b)}, phi(0) = 0
   cd h0, h1;
   fresnel_aux2(std::abs(x0), std::abs(x1), h0, h1);
   const double s0 = x0 < 0 ? -1 : 1, s1 = x1 < 0 ? -1 : 1;
@@ -264,15 +263,13 @@ Moments moments_fast(double A, double B, cd& e1_out) noexcept {
   }
   cd m0 = (std::numbers::pi * inv_scale) * q;  // sqrt(pi / (2a)) q
   cd m1 = (cd(0, -1) * (e1 - 1.0) - b * m0) * inv_2a;
-  e1_out = e1;
-  if (neg) m0 = std::conj(m0), m1 = std::conj(m1), e1_out = std::conj(e1);
+  if (neg) m0 = std::conj(m0), m1 = std::conj(m1);
   return {m0, m1};
 }
 }  // namespace
 
 Moments fresnel_moments_fast(double A, double B) noexcept {
-  cd e1;
-  return moments_fast(A, B, e1);
+  return moments_fast(A, B, std::polar(1.0, A / 2 + B));
 }
 
 }  // namespace detail
@@ -386,20 +383,21 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       double G = 0, dG = 0;  // cross(m1, e) and dG/dT (NaN where not available)
       bool has_dG = false;   // dG is computed on demand (the grid does not need it)
       double A = 0, B = 0;
-      cd e{}, e1{};  // the miss zeta - K; e^{i (A/2 + B)}
+      cd e{};  // the miss zeta - K
       detail::Moments m{};
     };
     // dG/dT for Newton steps: dm_k/dT = beta i (m_{k+1} - m_{k+2}) (B = beta T; A moves with B),
     // m2 and m3 from k m_{k-1} + i (A m_{k+1} + B m_k) = e^{i phi(1)} - [k = 0]. The recurrence
     // divides by A: only where |A| >= 1 (elsewhere the secant step is used).
     const double beta_B = r * d0 / (2 * a);  // dB/dT
+    const cd e_dth = std::polar(1.0, dth);    // e^{i (A/2 + B)}: A/2 + B = dtheta for every T
     auto derivative = [&](Eval& x) {
       if (x.has_dG) return x.dG;
       x.has_dG = true;
       x.dG = std::numeric_limits<double>::quiet_NaN();
       if (!(std::abs(x.A) >= 1)) return x.dG;
       const double beta = beta_B, T = x.T;
-      const cd E1 = x.e1, iB(0, x.B), inv_iA(0, -1 / x.A);
+      const cd E1 = e_dth, iB(0, x.B), inv_iA(0, -1 / x.A);
       const cd m2 = (E1 - x.m.m0 - iB * x.m.m1) * inv_iA;
       const cd m3 = (E1 - 2.0 * x.m.m1 - iB * m2) * inv_iA;
       const cd dm0 = cd(0, beta) * (x.m.m1 - m2), dm1 = cd(0, beta) * (m2 - m3);
@@ -422,12 +420,11 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
       const double bmax = std::max(std::abs(B), std::abs(A + B));
       const bool closed = detail::closed_form_moments(A, B);
       stats.moment_pieces += closed ? 1 : static_cast<std::size_t>(std::ceil(bmax / 4)) + 1;
-      cd e1;
-      const detail::Moments m = detail::moments_fast(A, B, e1);
+      const detail::Moments m = detail::moments_fast(A, B, e_dth);
       const cd K = T * (v0 * (m.m0 - m.m1) + (r * d1 / 2) * m.m1);
       const cd e = zeta - K;
       newest = (newest + 1) % recent.size();
-      recent[newest] = Eval{T, cross(m.m1, e), 0, false, A, B, e, e1, m};
+      recent[newest] = Eval{T, cross(m.m1, e), 0, false, A, B, e, m};
       return recent[newest];
     };
     // G / |m1|: the lateral miss in metres (e's part across m1; w11 moves the end along m1).
