@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <complex>
 #include <cstddef>
 #include <optional>
 #include <span>
@@ -73,21 +74,28 @@ struct TwoSpiral {
 
 namespace detail {
 /// The moments of fresnel_moments(A, B) (u = 1) at a cost that does not grow with the phase:
-/// where |A| >= max(1, |B| / 2) (closed_form_moments), m0 in closed form through the Fresnel
+/// where |A| >= max(1/2, |B| / 8) (closed_form_moments), m0 in closed form through the Fresnel
 /// integral (completed square; the Fresnel auxiliary function by Chebyshev pieces on [0, 6),
-/// fitted at start-up to the Taylor moments, and its asymptotic series beyond) and m1 from
+/// fitted to the Taylor moments, and its asymptotic series beyond) and m1 from
 /// A m1 + B m0 = -i (e^{i (A/2 + B)} - 1); elsewhere the Taylor moments. Agrees with
 /// fresnel_moments to ~1e-13 (MotionSolverSpiral.FastMomentsMatchTaylor). noexcept; no allocation;
-/// the first call builds the table (~200 Taylor evaluations, a function-local static).
+/// the table is compiled in (fresnel_table.inc), so no call builds anything (RT-safe).
 [[nodiscard]] Moments fresnel_moments_fast(double A, double B) noexcept;
 [[nodiscard]] bool closed_form_moments(double A, double B) noexcept;
+/// h(x) = e^{-i pi x^2 / 2} ((1 + i) / 2 - F(x)), F the Fresnel integral, x >= 0: Chebyshev
+/// pieces of degree kFresnelChebDegree on [0, kFresnelChebPieces x kFresnelChebWidth), the
+/// asymptotic series beyond. The table's coefficients, piece after piece (for its test).
+inline constexpr int kFresnelChebPieces = 16, kFresnelChebDegree = 12;
+inline constexpr double kFresnelChebWidth = 0.375;
+[[nodiscard]] std::complex<double> fresnel_aux(double x) noexcept;
+[[nodiscard]] std::span<const std::complex<double>> fresnel_cheb_table() noexcept;
 }  // namespace detail
 
 /// Work counters of one solve_spiral call (machine-independent cost, for tests and benches).
 struct SolveStats {
   std::size_t evaluations = 0;    ///< evaluations of the lateral condition g(T)
   std::size_t moment_pieces = 0;  ///< approximate Taylor pieces those evaluations cost (~phase / 4)
-  std::size_t scan_evaluations = 0;  ///< of those, on the bracketing grid
+  std::size_t scan_evaluations = 0;  ///< of those, on the bracketing grid (with its halvings)
   std::size_t roots = 0;             ///< roots refined (before the wheel-limit check)
 };
 /// Same, also reporting the work done (stats is reset first).
