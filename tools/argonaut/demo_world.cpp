@@ -23,6 +23,10 @@ constexpr double kBodyRadiusM = 0.18;
 // Stage 5: B's odometry must put it this close to its start (its controller's own accuracy;
 // the true miss adds the odometry's drift, judged by home_tolerance_m).
 constexpr double kOdometryHomeM = 0.15;
+// Stage 5 begins with B backing straight away from A by this much (by its odometry): stage 3
+// may leave it as near as 0.1 m (stop 0.5 m - the judge's 0.4 m), two bodies need 0.36 m, and
+// the way out passes A at about sin(60 deg) of the gap, with the error of B's estimate of A.
+constexpr double kBackOffM = 0.4;
 
 std::string format(const char* fmt, auto... args) {
   char buf[600];
@@ -147,7 +151,14 @@ DemoResult run_demo_world(
       return;
     }
     const direction::BearingEvent& be = *ev.where.bearing;
-    const motion::Pose tr = w.truth_at(kB, be.time_s());
+    // The bearing is measured over the whole frame: it belongs to B's pose at the frame's
+    // middle (B turns and drives while it listens), not at its first sample.
+    const double mid_s =
+        ev.cue.sample_rate_hz > 0
+            ? 0.5 * static_cast<double>(ev.cue.first_frame + ev.cue.end_frame) /
+                  ev.cue.sample_rate_hz
+            : be.time_s();
+    const motion::Pose tr = w.truth_at(kB, mid_s);
     const double true_az =
         motion::wrap_angle_rad(std::atan2(cfg.a.y_m - tr.y_m, cfg.a.x_m - tr.x_m) - tr.theta_rad);
     res.bearings.push_back({w.now_s(), be.time_s(), deg(be.azimuth_robot_rad), deg(true_az),
@@ -159,7 +170,7 @@ DemoResult run_demo_world(
     last_az_a = be.azimuth_robot_rad;
     if (stage != Stage::homing || !seeker) return;
     if (stopped && be.time_s() > stopped_at) level_after_stop = be.level_db;
-    (void)seeker->update(be, w.odometry_at(kB, be.time_s()), w.now_s());
+    (void)seeker->update(be, w.odometry_at(kB, mid_s), w.now_s());
   };
 
   auto finish_stage = [&](const char* name, bool ok, const std::string& what) {
@@ -218,7 +229,8 @@ DemoResult run_demo_world(
   motion::PathPlan home_plan;
   std::unique_ptr<motion::TrackingController> tracker;
   double home_t0 = 0, path_t0 = 0, turn_to = 0, turn_sign = 1;
-  bool turning = false;
+  bool turning = false, backing = false;
+  motion::Pose back_from{};
   std::vector<motion::Point> lead_path;
 
   const double first_call_s = 0.5;
@@ -235,6 +247,16 @@ DemoResult run_demo_world(
       throw std::runtime_error(std::string("the world failed: ") + e.what());
     }
     const double now = w.now_s();
+    if (auto bump = w.bumped_at_s(kB)) {
+      // B must never drive into a wall: the world's bumper stopped it; the stage fails.
+      w.command(kB, {});
+      const char* names_of[] = {"call", "answer", "homing", "arrival", "home"};
+      const motion::Pose p = w.pose(kB);
+      finish_stage(names_of[static_cast<int>(stage)], false,
+                   format("B's bumper met a wall at t=%.1f s at (%.2f, %.2f) m: it stopped there",
+                          *bump, p.x_m, p.y_m));
+      break;
+    }
     switch (stage) {
       case Stage::call:
         if (now < first_call_s) break;
@@ -322,7 +344,28 @@ DemoResult run_demo_world(
           stage = exchange_ok() ? Stage::home : Stage::done;
           reset();
           if (stage == Stage::home) {
-            // B faces A: it first turns on the spot to face across A's direction, on the side
+            // B faces A, as near as stage 3's judge lets it stop (0.1 m for the default stop of
+            // 0.5 m) and its estimate of A cannot tell how near (the estimate is what it
+            // stopped by): it backs straight away first, kBackOffM along its own approach,
+            // the way it came (free of walls), so that the turn and the train have room.
+            backing = true;
+            back_from = w.odometry(kB);
+            home_t0 = now;
+            if (verbose) log(format("t=%.2f s B backs away from A by %.2f m", now, kBackOffM));
+          }
+        }
+        break;
+      case Stage::home: {
+        if (backing) {
+          const motion::Pose o = w.odometry(kB);
+          if (std::hypot(o.x_m - back_from.x_m, o.y_m - back_from.y_m) < kBackOffM) {
+            w.command(kB, motion::inverse_kinematics(wc.geometry, {-0.15, 0.0}));
+            break;
+          }
+          backing = false;
+          w.command(kB, {});
+          {
+            // Then it turns on the spot to face across A's direction, on the side
             // of its start (driving forward from facing A would run into it), then follows a
             // planned path home.
             // Where A is: B's estimate of it (triangulated from the bearings of the approach,
@@ -339,15 +382,45 @@ DemoResult run_demo_world(
                                                   : from.theta_rad + last_az_a;
             const double side = motion::wrap_angle_rad(to_start - a_dir) >= 0 ? 1 : -1;
             turn_to = motion::wrap_angle_rad(a_dir + side * kPi / 3);
+            // The carts are hitched straight behind B, a train of carts x 0.4 m: near a wall
+            // (A may stand 1.5 m from two), the heading above can put them into it. Of the
+            // headings that keep A at least 60 degrees off the nose, the one nearest it whose
+            // train line keeps a body and 0.15 m from every wall and two bodies from A (as B
+            // knows them: the room's size and its estimate of A, in its odometry frame).
+            const motion::TrainGeometry hitch{wc.geometry, cfg.carts + 1};
+            const double train_m =
+                static_cast<double>(cfg.carts) * (hitch.hinge_behind_m + hitch.axle_behind_hinge_m);
+            const double ax = res.estimate_x_m ? *res.estimate_x_m
+                                               : from.x_m + std::cos(a_dir) * (cfg.stop_distance_m + kBackOffM);
+            const double ay = res.estimate_y_m ? *res.estimate_y_m
+                                               : from.y_m + std::sin(a_dir) * (cfg.stop_distance_m + kBackOffM);
+            auto clear = [&](double th) {
+              if (std::abs(motion::wrap_angle_rad(a_dir - th)) < kPi / 3 - 1e-9) return false;
+              for (double d = 0; d <= train_m + 1e-9; d += 0.1) {
+                const double x = from.x_m - d * std::cos(th), y = from.y_m - d * std::sin(th);
+                const double wall = std::min({x, y, cfg.room_x_m - x, cfg.room_y_m - y});
+                if (wall < kBodyRadiusM + 0.15) return false;
+                if (d > 0 && std::hypot(x - ax, y - ay) < 2 * kBodyRadiusM + 0.05) return false;
+              }
+              return true;
+            };
+            for (int k = 0; k <= 36; ++k) {
+              const double d1 = turn_to + k * kPi / 36, d2 = turn_to - k * kPi / 36;
+              if (clear(d1)) {
+                turn_to = motion::wrap_angle_rad(d1);
+                break;
+              }
+              if (clear(d2)) {
+                turn_to = motion::wrap_angle_rad(d2);
+                break;
+              }
+            }
             turn_sign = motion::wrap_angle_rad(turn_to - from.theta_rad) >= 0 ? 1 : -1;
             turning = true;
-            home_t0 = now;
             if (verbose)
               log(format("t=%.2f s B turns on the spot to leave A 60 degrees off its nose", now));
           }
         }
-        break;
-      case Stage::home: {
         if (turning) {
           const double err = motion::wrap_angle_rad(turn_to - w.odometry(kB).theta_rad);
           if (std::abs(err) > 0.02) {

@@ -3,6 +3,7 @@
 #include "seek_world.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -58,6 +59,7 @@ void MultiWorldConfig::validate() const {
   in_range(speaker_height_m, 0.1, room_z_m - 0.1, "the speaker's height (m)");
   in_range(control_period_s, 0.001, 0.1, "the control period (s)");
   in_range(radius_error, -0.5, 0.5, "the wheel radius error");
+  in_range(robot_radius_m, 0, 0.3, "the robot's radius (m)");
   geometry.validate();
   if (robots.empty() || robots.size() > 8)
     throw std::invalid_argument(format("a world holds 1 to 8 robots, got %zu", robots.size()));
@@ -137,6 +139,7 @@ struct MultiWorld::Robot {
   std::optional<motion::RobotTrain> train;
   std::vector<std::vector<motion::Pose>> train_track;
   bool heard_now = false;  // a frame came out of the receiver in this period
+  std::optional<double> bumped_at_s;  // when its bumper first met a wall
 };
 
 MultiWorld::MultiWorld(const MultiWorldConfig& config) : config_(config) {
@@ -232,6 +235,10 @@ void MultiWorld::attach_train(std::size_t i, const motion::TrainGeometry& g) {
   Robot& r = *robots_[i];
   r.train.emplace(g, r.truth);
   r.train_track.push_back(r.train->poses());
+}
+std::optional<double> MultiWorld::bumped_at_s(std::size_t i) const {
+  check_index(i, robots_.size());
+  return robots_[i]->bumped_at_s;
 }
 const std::vector<TrackPoint>& MultiWorld::track(std::size_t i) const {
   check_index(i, robots_.size());
@@ -434,8 +441,24 @@ void MultiWorld::move(std::size_t i) {
                r_r = config_.geometry.wheel_radius_m * (1 + config_.radius_error);
   const motion::WheelSpeeds w = r.wheels;
   const motion::Pose before = r.truth;
-  r.truth =
+  const motion::Pose moved =
       motion::integrate_constant({1.0, a}, before, {r_l * w.left_rad_s, r_r * w.right_rad_s}, dt);
+  // The bumper: a move that takes the footprint (robot_radius_m, or the array's half diagonal
+  // if larger) nearer a wall it already touches is not made (the wheels slip; the odometry
+  // still counts them), and the robot is marked bumped. Moving away is allowed.
+  const double rr =
+      std::max(config_.robot_radius_m, config_.array_side_m * 0.7072 + 0.01);
+  auto gaps = [&](const motion::Pose& p) {
+    return std::array<double, 4>{p.x_m, p.y_m, config_.room_x_m - p.x_m, config_.room_y_m - p.y_m};
+  };
+  const auto g0 = gaps(before), g1 = gaps(moved);
+  bool blocked = false;
+  for (std::size_t k = 0; k < 4; ++k) blocked = blocked || (g1[k] < rr && g1[k] < g0[k]);
+  if (blocked) {
+    if (!r.bumped_at_s) r.bumped_at_s = now_s_;
+  } else {
+    r.truth = moved;
+  }
   r.phi_l += w.left_rad_s * dt;
   r.phi_r += w.right_rad_s * dt;
   r.odo->update(r.phi_l, r.phi_r);

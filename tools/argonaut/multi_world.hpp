@@ -15,8 +15,8 @@
 //
 // Limits of the model (docs/SIMULATOR.md): an utterance is rendered when it starts, with each
 // robot's motion over it predicted from the wheel speeds commanded then (constant over the
-// utterance); a listener's rotation during an utterance is not rendered (its array keeps the
-// heading it had at the start), its translation is (as relative motion of the source).
+// utterance); a listener's rotation and translation during an utterance are rendered as the
+// source's motion in the listener's frame (its array stays where it was at the start).
 #pragma once
 
 #include <cstddef>
@@ -58,6 +58,9 @@ struct MultiWorldConfig {
   double control_period_s = 0.02;
   motion::DriveGeometry geometry{0.05, 0.15};
   double radius_error = 0.01;  ///< plant: the right wheel this much larger than nominal
+  /// Every robot's footprint for its bumper (MultiWorld::bumped_at_s), in [0, 0.3] m: a robot
+  /// never drives into a wall, the world stops it there and says when.
+  double robot_radius_m = 0.2;
   /// Every robot's link; address and seed are set per robot (address from RobotSpec, seed
   /// from `seed` and the robot's index).
   phonemes::LinkConfig link{};
@@ -109,6 +112,10 @@ class MultiWorld {
   /// Odometry at a past time (the pose a bearing heard then was measured from).
   [[nodiscard]] motion::Pose odometry_at(std::size_t robot, double t_s) const;
   [[nodiscard]] motion::Pose truth_at(std::size_t robot, double t_s) const;
+  /// When the robot's bumper first met a wall (it does not move nearer a wall than
+  /// robot_radius_m, or its array's half diagonal if larger; moves away are made); nothing if
+  /// it never did.
+  [[nodiscard]] std::optional<double> bumped_at_s(std::size_t robot) const;
   /// Wheel speeds held from now until changed.
   void command(std::size_t robot, const motion::WheelSpeeds& wheels);
   /// Hitches a train of carts behind the robot (straight behind it, the robot the lead cart):

@@ -241,7 +241,9 @@ class World {
   }
 
   void bearing_to_motion(const direction::BearingEvent& ev) {
-    const motion::Pose at = pose_at(odo_hist_, ev.time_s());
+    // The bearing is measured over the whole call: it belongs to B's pose at the call's middle
+    // (B may have turned and driven since its first sample), not at the event's first frame.
+    const motion::Pose at = pose_at(odo_hist_, ev.time_s() + 0.5 * airtime_);
     if (seeker_->phase() == motion::SeekPhase::arrived) {
       // B stopped, yet A still calls: if A sounds farther than the stand-off (range from the
       // received level, calibrated 1 m from A in this room), seek again from here.
@@ -259,7 +261,7 @@ class World {
       }
     }
     (void)seeker_->update(ev, at, now_);
-    const motion::Pose tr = pose_at(truth_hist_, ev.time_s());
+    const motion::Pose tr = pose_at(truth_hist_, ev.time_s() + 0.5 * airtime_);
     const double true_az = motion::wrap_angle_rad(
         std::atan2(cfg_.caller_y_m - tr.y_m, cfg_.caller_x_m - tr.x_m) - tr.theta_rad);
     res_.bearing_log.push_back(
@@ -338,9 +340,32 @@ class World {
     log(format("t=%.2f s robot A says '%s' (from %d to %d, %.2f s of tones); B is %.2f m away",
                now_, cfg_.text.c_str(), cfg_.from, cfg_.to, airtime_, dist_to_a(truth_)));
     if (!cfg_.fast) {
-      // Rendered from B's pose as A starts the call, mixed into the microphones' timeline.
-      const audio::Buffer heard =
-          room_.render(call_, speaker_, mic_positions(geo_, truth_, cfg_.mic_height_m));
+      // Rendered from B's pose as A starts the call, with B's motion over the call (the wheel
+      // command in force now, held: A is placed where it is in B's own frame at each instant,
+      // around B's pose at the start, as multi_world does): a robot that turns or drives while
+      // it listens hears the caller swing round, so a bearing belongs to the middle of the call.
+      const std::vector<audio::Vec3> mics = mic_positions(geo_, truth_, cfg_.mic_height_m);
+      audio::Buffer heard;
+      if (wheels_.left_rad_s == 0 && wheels_.right_rad_s == 0) {
+        heard = room_.render(call_, speaker_, mics);
+      } else {
+        std::vector<audio::Waypoint> path;
+        for (double t = 0;; t += 0.05) {  // 50 ms: 15 mm at cruise (render_moving interpolates)
+          const double tt = std::min(t, airtime_);
+          const motion::Pose pl = motion::integrate_constant(
+              {1.0, half_track_}, truth_,
+              {r_left_ * wheels_.left_rad_s, r_right_ * wheels_.right_rad_s}, tt);
+          const double turned = pl.theta_rad - truth_.theta_rad;
+          const double c = std::cos(turned), sn = std::sin(turned);
+          const double dx = speaker_.x - pl.x_m, dy = speaker_.y - pl.y_m;
+          audio::Vec3 q = speaker_;
+          q.x = std::clamp(truth_.x_m + c * dx + sn * dy, 0.05, cfg_.room_x_m - 0.05);
+          q.y = std::clamp(truth_.y_m - sn * dx + c * dy, 0.05, cfg_.room_y_m - 0.05);
+          path.push_back({tt, q});
+          if (tt >= airtime_) break;
+        }
+        heard = room_.render_moving(call_, path, mics);
+      }
       audio::mix_into(res_.heard, heard, static_cast<std::size_t>(std::llround(now_ * fs_)));
     } else {
       fast_due_.push_back(now_);
@@ -371,7 +396,7 @@ class World {
     while (!fast_due_.empty() && now_ >= fast_due_.front() + airtime_) {
       const double t_ev = fast_due_.front();
       fast_due_.erase(fast_due_.begin());
-      const motion::Pose tr = pose_at(truth_hist_, t_ev);
+      const motion::Pose tr = pose_at(truth_hist_, t_ev + 0.5 * airtime_);  // mid-call
       direction::BearingEvent ev;
       ev.sample_rate_hz = fs_;
       ev.first_frame = static_cast<std::int64_t>(std::llround(t_ev * fs_));
@@ -420,6 +445,7 @@ class World {
 
   void step_plant(const motion::WheelCommand& cmd) {
     const double wl = cmd.wheels.left_rad_s, wr = cmd.wheels.right_rad_s;
+    wheels_ = cmd.wheels;
     const motion::Pose next =
         motion::integrate_constant({1.0, half_track_}, truth_, {r_left_ * wl, r_right_ * wr}, dt_);
     // B's bumper: its footprint does not enter a wall (the wheels slip; odometry still counts)
@@ -507,6 +533,7 @@ class World {
   std::vector<double> fast_due_;  // --fast: calls whose bearing is due at the call's end
   double next_call_ = 0, next_progress_ = 0;
   double r_left_ = 0, r_right_ = 0, half_track_ = 0;
+  motion::WheelSpeeds wheels_{};  // the command in force (a call is rendered with it held)
   bool stopped_ = false;
   double stopped_at_ = 0;
   bool timed_out_ = false;
