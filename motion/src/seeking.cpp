@@ -346,12 +346,6 @@ WheelCommand SoundSeeking::steer(const Pose& pose, double now_s) noexcept {
   if (estimate_) {
     toward = std::atan2(estimate_->y_m - pose.y_m, estimate_->x_m - pose.x_m);
     dist = std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m);
-    if (!fixed_ && ray_count_ > 0 && ray_count_ < 3 && dist < c_.stop_distance_m + 1.0) {
-      // A loose estimate this near is as likely a false crossing of two rays heard from nearly
-      // one place: steering at it would circle a point that is not there. Along the latest
-      // ray instead (what the robot heard) until the next call fixes or moves it.
-      toward = rays_[(ray_next_ + kRays - 1) % kRays].angle;
-    }
   }
   // fixed (a refused plan): straight at the stand-off; the check in step() stops the robot
   const double offset = fixed_ ? 0.0 : side_ * c_.approach_offset_rad;
@@ -388,12 +382,9 @@ WheelCommand SoundSeeking::step(const Pose& pose, double now_s) noexcept {
       return c;
     }
     case SeekPhase::bearing_only: {
-      // close enough already (after a refused plan; a loose estimate is not trusted so near,
-      // and not at all on two rays: two rays from nearly one place cross anywhere, near the
-      // robot too; the third is the first that can contradict them)
-      if (estimate_ && (fixed_ || ray_count_ >= 3) &&
-          std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m) <=
-              c_.stop_distance_m + (fixed_ ? 0.02 : -0.1)) {
+      // close enough already (after a refused plan; a loose estimate is not trusted so near)
+      if (estimate_ && std::hypot(estimate_->x_m - pose.x_m, estimate_->y_m - pose.y_m) <=
+                           c_.stop_distance_m + (fixed_ ? 0.02 : -0.1)) {
         phase_ = SeekPhase::arrived;
         return step(pose, now_s);
       }

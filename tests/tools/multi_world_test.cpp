@@ -152,6 +152,28 @@ TEST(MultiWorld, CartsFollowTheLeadOnAStraightLine) {
                 0.02);
 }
 
+TEST(MultiWorld, BumperStopsARobotAtTheWallAndLetsItMoveAway) {
+  // A (at x = 2 m, facing +x) reverses toward the west wall at 0.3 m/s: the bumper stops it
+  // 0.2 m from the wall (the room model would throw for a microphone outside the room), and
+  // it may drive away again.
+  MultiWorld w(two_robots());
+  EXPECT_FALSE(w.bumped_at_s(0));
+  w.command(0, motion::inverse_kinematics(w.config().geometry, {-0.3, 0}));
+  while (w.now_s() < 8) {
+    w.step();
+    ASSERT_GE(w.pose(0).x_m, w.config().robot_radius_m - 1e-9);
+  }
+  ASSERT_TRUE(w.bumped_at_s(0));
+  // 2.0 - 0.2 = 1.8 m at 0.3 m/s (the right wheel 1 % larger: the same within 1 %)
+  EXPECT_NEAR(*w.bumped_at_s(0), 1.8 / 0.3, 0.2);
+  EXPECT_NEAR(w.pose(0).x_m, w.config().robot_radius_m, 0.01);
+  EXPECT_FALSE(w.bumped_at_s(1));
+  w.command(0, motion::inverse_kinematics(w.config().geometry, {0.3, 0}));
+  const double x0 = w.pose(0).x_m;
+  while (w.now_s() < 10) w.step();
+  EXPECT_GT(w.pose(0).x_m, x0 + 0.5);
+}
+
 // The short forms of the benchmarks (fixed seeds): two robots at SNR 0 dB, RT60 0.5 s.
 TEST(LinkInTheRoom, TwoRobotsAcknowledgedMessagesAtSnr0) {
   PairConfig c;
