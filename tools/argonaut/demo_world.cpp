@@ -153,11 +153,10 @@ DemoResult run_demo_world(
     const direction::BearingEvent& be = *ev.where.bearing;
     // The bearing is measured over the whole frame: it belongs to B's pose at the frame's
     // middle (B turns and drives while it listens), not at its first sample.
-    const double mid_s =
-        ev.cue.sample_rate_hz > 0
-            ? 0.5 * static_cast<double>(ev.cue.first_frame + ev.cue.end_frame) /
-                  ev.cue.sample_rate_hz
-            : be.time_s();
+    const double mid_s = ev.cue.sample_rate_hz > 0
+                             ? 0.5 * static_cast<double>(ev.cue.first_frame + ev.cue.end_frame) /
+                                   ev.cue.sample_rate_hz
+                             : be.time_s();
     const motion::Pose tr = w.truth_at(kB, mid_s);
     const double true_az =
         motion::wrap_angle_rad(std::atan2(cfg.a.y_m - tr.y_m, cfg.a.x_m - tr.x_m) - tr.theta_rad);
@@ -390,10 +389,12 @@ DemoResult run_demo_world(
             const motion::TrainGeometry hitch{wc.geometry, cfg.carts + 1};
             const double train_m =
                 static_cast<double>(cfg.carts) * (hitch.hinge_behind_m + hitch.axle_behind_hinge_m);
-            const double ax = res.estimate_x_m ? *res.estimate_x_m
-                                               : from.x_m + std::cos(a_dir) * (cfg.stop_distance_m + kBackOffM);
-            const double ay = res.estimate_y_m ? *res.estimate_y_m
-                                               : from.y_m + std::sin(a_dir) * (cfg.stop_distance_m + kBackOffM);
+            const double ax = res.estimate_x_m
+                                  ? *res.estimate_x_m
+                                  : from.x_m + std::cos(a_dir) * (cfg.stop_distance_m + kBackOffM);
+            const double ay = res.estimate_y_m
+                                  ? *res.estimate_y_m
+                                  : from.y_m + std::sin(a_dir) * (cfg.stop_distance_m + kBackOffM);
             auto clear = [&](double th) {
               if (std::abs(motion::wrap_angle_rad(a_dir - th)) < kPi / 3 - 1e-9) return false;
               for (double d = 0; d <= train_m + 1e-9; d += 0.1) {

@@ -138,7 +138,7 @@ struct MultiWorld::Robot {
   std::vector<TrackPoint> track;
   std::optional<motion::RobotTrain> train;
   std::vector<std::vector<motion::Pose>> train_track;
-  bool heard_now = false;  // a frame came out of the receiver in this period
+  bool heard_now = false;             // a frame came out of the receiver in this period
   std::optional<double> bumped_at_s;  // when its bumper first met a wall
 };
 
@@ -446,8 +446,7 @@ void MultiWorld::move(std::size_t i) {
   // The bumper: a move that takes the footprint (robot_radius_m, or the array's half diagonal
   // if larger) nearer a wall it already touches is not made (the wheels slip; the odometry
   // still counts them), and the robot is marked bumped. Moving away is allowed.
-  const double rr =
-      std::max(config_.robot_radius_m, config_.array_side_m * 0.7072 + 0.01);
+  const double rr = std::max(config_.robot_radius_m, config_.array_side_m * 0.7072 + 0.01);
   auto gaps = [&](const motion::Pose& p) {
     return std::array<double, 4>{p.x_m, p.y_m, config_.room_x_m - p.x_m, config_.room_y_m - p.y_m};
   };
