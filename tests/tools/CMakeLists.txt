@@ -116,11 +116,11 @@ if(TARGET argonaut)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:argonaut>
                    ${CMAKE_CURRENT_BINARY_DIR}/demo-out)
   set_tests_properties(demo_end_to_end PROPERTIES LABELS integration TIMEOUT 300)
-  # the demo's robustness over seeds that failed before (stage 5's clearances, a wall): each
-  # exits 0 with every stage ok (~15 s)
+  # the demo's robustness over seeds that failed before (stage 5's clearances, a wall, a stop
+  # on two bearings): each exits 0 with every stage ok (~15 s of CPU)
   add_test(NAME demo_seeds
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_seeds_test.sh $<TARGET_FILE:argonaut>
-                   ${CMAKE_CURRENT_BINARY_DIR}/demo-seeds-out 3 5)
+                   ${CMAKE_CURRENT_BINARY_DIR}/demo-seeds-out 3 5 15)
   set_tests_properties(demo_seeds PROPERTIES LABELS integration TIMEOUT 300)
   add_test(NAME seek_fast COMMAND $<TARGET_FILE:argonaut> seek --fast --quiet
            --csv ${CMAKE_CURRENT_BINARY_DIR}/seek.csv --svg ${CMAKE_CURRENT_BINARY_DIR}/seek.svg)

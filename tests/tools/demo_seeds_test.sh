@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # argonaut demo over a few seeds (issue 14, the demo's robustness): each exits 0 with the five
-# stages printed in order and ok. Seeds 3 and 5 are the regressions: 3 stopped 0.25 m from A
+# stages printed in order and ok. Seeds 3, 5 and 15 are regressions: 3 stopped 0.25 m from A
 # and its way home ran the train into A and a wall (stage 5 backs away and hitches clear now),
 # 5 drove B into a wall (the world threw): its bearings were taken as if heard at the call's
 # first sample while B turned and drove (they belong to the call's middle now; and a bumper
-# stops a robot at a wall).
+# stops a robot at a wall), 15 stopped B 4 m short on two bearings (the demo seeks again after
+# a stop on fewer than three).
 #   demo_seeds_test.sh ARGONAUT OUT_DIR SEED...
 set -euo pipefail
 argonaut=$1

@@ -293,7 +293,11 @@ DemoResult run_demo_world(
         if (stopped && level_after_stop && level_1m_db) {
           const double range_m = std::pow(10.0, (*level_1m_db - *level_after_stop) / 20.0);
           level_after_stop.reset();
-          if (range_m > cfg.stop_distance_m + 0.4 && restarts < kMaxRestarts) {
+          // A stop on fewer than three bearings is no fix (two rays always cross, near B
+          // too): seek again whatever the level says (demo seed 15 stopped 4 m short on two,
+          // and one level reading said near).
+          const bool on_two = seeker->counters().accepted < 3;
+          if ((range_m > cfg.stop_distance_m + 0.4 || on_two) && restarts < kMaxRestarts) {
             ++restarts;
             if (verbose)
               log(
@@ -307,6 +311,18 @@ DemoResult run_demo_world(
           stopped_at = -1e9;  // heard out: judge now
         }
         const double wait_s = cfg.call_period_s + sc.max_age_s + 1.0;
+        if (stopped && now > stopped_at + wait_s && seeker->counters().accepted < 3 &&
+            restarts < kMaxRestarts) {
+          // heard out with no call since, and the stop was on fewer than three bearings: no
+          // fix, seek again (as above)
+          ++restarts;
+          if (verbose)
+            log(format("t=%.2f s B: stopped on %u bearing(s): seeking again", now,
+                       seeker->counters().accepted));
+          seeker = std::make_unique<motion::SoundSeeking>(sc);
+          stopped = seek_moved = false;
+          break;
+        }
         if (stopped && now > stopped_at + wait_s) {
           w.command(kB, {});
           const motion::Pose p = w.pose(kB);
@@ -322,7 +338,7 @@ DemoResult run_demo_world(
                   "B drove to A on %zu bearing(s) of A's calls and stopped %.2f m "
                   "from A (stop distance %.2f m) after %.1f s%s",
                   n_bearings, res.final_distance_m, cfg.stop_distance_m, now - stage_t0,
-                  restarts > 0 ? format(" (%d restart(s) by A's level)", restarts).c_str() : ""));
+                  restarts > 0 ? format(" (%d restart(s))", restarts).c_str() : ""));
           if (auto e = seeker->source_estimate()) {
             res.estimate_x_m = e->x_m;
             res.estimate_y_m = e->y_m;
