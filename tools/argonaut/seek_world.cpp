@@ -243,7 +243,9 @@ class World {
   void bearing_to_motion(const direction::BearingEvent& ev) {
     // The bearing is measured over the whole call: it belongs to B's pose at the call's middle
     // (B may have turned and driven since its first sample), not at the event's first frame.
-    const motion::Pose at = pose_at(odo_hist_, ev.time_s() + 0.5 * airtime_);
+    // (--fast's bearing model is instantaneous, at the call's start: its pose is the start's)
+    const double mid_s = ev.time_s() + (cfg_.fast ? 0.0 : 0.5 * airtime_);
+    const motion::Pose at = pose_at(odo_hist_, mid_s);
     if (seeker_->phase() == motion::SeekPhase::arrived) {
       // B stopped, yet A still calls: if A sounds farther than the stand-off (range from the
       // received level, calibrated 1 m from A in this room), seek again from here.
@@ -261,7 +263,7 @@ class World {
       }
     }
     (void)seeker_->update(ev, at, now_);
-    const motion::Pose tr = pose_at(truth_hist_, ev.time_s() + 0.5 * airtime_);
+    const motion::Pose tr = pose_at(truth_hist_, mid_s);
     const double true_az = motion::wrap_angle_rad(
         std::atan2(cfg_.caller_y_m - tr.y_m, cfg_.caller_x_m - tr.x_m) - tr.theta_rad);
     res_.bearing_log.push_back(
@@ -396,7 +398,7 @@ class World {
     while (!fast_due_.empty() && now_ >= fast_due_.front() + airtime_) {
       const double t_ev = fast_due_.front();
       fast_due_.erase(fast_due_.begin());
-      const motion::Pose tr = pose_at(truth_hist_, t_ev + 0.5 * airtime_);  // mid-call
+      const motion::Pose tr = pose_at(truth_hist_, t_ev);
       direction::BearingEvent ev;
       ev.sample_rate_hz = fs_;
       ev.first_frame = static_cast<std::int64_t>(std::llround(t_ev * fs_));
