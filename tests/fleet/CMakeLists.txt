@@ -8,6 +8,27 @@ if(TARGET argonaut_fleet_common)
 endif()
 
 # --- DDS (helper dds) ---
+if(TARGET argonaut_dds_types)
+  # Golden CDR bytes of Twist, Odometry and argonaut_msgs/Bearing, and the sample conversions.
+  argonaut_test(fleet_dds_cdr_test SOURCES fleet_dds_cdr_test.cpp LIBS argonaut_dds_types)
+  # Processes on a loopback-only domain: two `argonaut fleet` bridges and a Cyclone peer on the
+  # same IDL (fields, commands, own samples ignored, cmd_vel modes, sockets on 127.0.0.1 only,
+  # a malformed cyclone_config).
+  if(ARGONAUT_BUILD_INTEGRATION_TESTS AND TARGET argonaut)
+    add_executable(fleet_dds_peer fleet_dds_peer.cpp)
+    target_link_libraries(fleet_dds_peer PRIVATE argonaut_dds_types)
+    argonaut_warnings(fleet_dds_peer)
+    # Cyclone binds its unicast receive sockets to the wildcard address: loopback_bind.c (an
+    # LD_PRELOAD) keeps the test's sockets on 127.0.0.1, which the test asserts.
+    add_library(fleet_loopback_bind MODULE loopback_bind.c)
+    target_link_libraries(fleet_loopback_bind PRIVATE ${CMAKE_DL_LIBS})
+    add_test(NAME fleet_dds_processes
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fleet_dds_test.sh $<TARGET_FILE:argonaut>
+                     $<TARGET_FILE:fleet_dds_peer> ${CMAKE_CURRENT_BINARY_DIR}/dds-out
+                     $<TARGET_FILE:fleet_loopback_bind>)
+    set_tests_properties(fleet_dds_processes PROPERTIES LABELS integration TIMEOUT 120)
+  endif()
+endif()
 
 # --- MQTT (helper mqtt) ---
 

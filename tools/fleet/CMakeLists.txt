@@ -23,4 +23,28 @@ set_target_properties(argonaut_fleet PROPERTIES CXX_VISIBILITY_PRESET hidden
                       VISIBILITY_INLINES_HIDDEN ON
                       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools/argonaut)
 argonaut_warnings(argonaut_fleet)
+
+# --- DDS (helper dds): the ROS 2 types and argonaut_msgs, generated from msgs/dds/*.idl by
+# Cyclone's idlc at build time, compiled once (position-independent, for the plugin and tests).
+find_package(CycloneDDS CONFIG REQUIRED)
+idlc_generate(TARGET argonaut_dds_idl INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/msgs/dds
+              FILES ${CMAKE_CURRENT_SOURCE_DIR}/msgs/dds/ros2_std.idl
+                    ${CMAKE_CURRENT_SOURCE_DIR}/msgs/dds/argonaut_msgs.idl)
+get_target_property(argonaut_dds_idl_sources argonaut_dds_idl INTERFACE_SOURCES)
+get_target_property(argonaut_dds_idl_include argonaut_dds_idl INTERFACE_INCLUDE_DIRECTORIES)
+# idlc's generated C (not held to our C++ warning flags) in a library of its own.
+add_library(argonaut_dds_idl_c STATIC ${argonaut_dds_idl_sources})
+add_dependencies(argonaut_dds_idl_c argonaut_dds_idl_generate)
+set_target_properties(argonaut_dds_idl_c PROPERTIES POSITION_INDEPENDENT_CODE ON
+                      C_VISIBILITY_PRESET hidden)
+target_include_directories(argonaut_dds_idl_c PUBLIC ${argonaut_dds_idl_include})
+target_link_libraries(argonaut_dds_idl_c PUBLIC CycloneDDS::ddsc)
+add_library(argonaut_dds_types STATIC dds_convert.cpp)
+set_target_properties(argonaut_dds_types PROPERTIES POSITION_INDEPENDENT_CODE ON
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_compile_features(argonaut_dds_types PUBLIC cxx_std_20)
+target_link_libraries(argonaut_dds_types PUBLIC argonaut_dds_idl_c argonaut_fleet_common)
+argonaut_warnings(argonaut_dds_types)
+target_link_libraries(argonaut_fleet PRIVATE argonaut_dds_types)
+# --- end DDS
 install(TARGETS argonaut_fleet LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/argonaut)

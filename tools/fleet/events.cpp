@@ -108,11 +108,17 @@ std::optional<Event> event_from_json(const json& line) {
     a.peak_dbfs = number_or(line, "peak_dbfs", *rms);
     return a;
   }
+  if (kind == "twist") {
+    const auto v = number(line, "v_m_s"), w = number(line, "omega_rad_s");
+    if (!v || !w) return std::nullopt;
+    return WheelTwist{t, *v, *w};
+  }
   return std::nullopt;
 }
 
 const char* event_kind(const Event& e) noexcept {
-  static constexpr const char* kNames[] = {"heard", "bearing", "odom", "path", "status", "level"};
+  static constexpr const char* kNames[] = {"heard", "bearing", "odom", "path", "status", "level",
+                                               "twist"};
   return kNames[e.index()];
 }
 
@@ -150,9 +156,12 @@ json event_to_json(const Event& e) {
           j["reason"] = v.reason;
           j["stopped"] = v.stopped;
           j["estop"] = v.estop;
-        } else {
+        } else if constexpr (std::is_same_v<T, AudioLevel>) {
           j["rms_dbfs"] = v.rms_dbfs;
           j["peak_dbfs"] = v.peak_dbfs;
+        } else {
+          j["v_m_s"] = v.v_m_s;
+          j["omega_rad_s"] = v.omega_rad_s;
         }
       },
       e);

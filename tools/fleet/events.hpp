@@ -67,7 +67,15 @@ struct AudioLevel {
   double peak_dbfs = -120;
 };
 
-using Event = std::variant<HeardMessage, Bearing, Odometry, Path, Status, AudioLevel>;
+/// The wheel command the robot's own motion gives ({"event":"twist", ...}): what the DDS
+/// bridge's cmd_vel "publish" mode sends to a ROS 2 base.
+struct WheelTwist {
+  double t_s = 0;
+  double v_m_s = 0, omega_rad_s = 0;
+};
+
+using Event =
+    std::variant<HeardMessage, Bearing, Odometry, Path, Status, AudioLevel, WheelTwist>;
 
 /// Wheel command as a body twist (ROS 2's geometry_msgs/Twist: linear.x, angular.z).
 struct Twist {
@@ -97,7 +105,8 @@ using Command = std::variant<Twist, Goal, EStop, Say>;
 /// nullopt for anything but a command_to_json object (with or without "via").
 [[nodiscard]] std::optional<Command> command_from_json(const nlohmann::json& j);
 
-/// The kind's name as in the JSON: "heard", "bearing", "odom", "path", "status", "level".
+/// The kind's name as in the JSON: "heard", "bearing", "odom", "path", "status", "level",
+/// "twist".
 [[nodiscard]] const char* event_kind(const Event& e) noexcept;
 
 }  // namespace argonaut::fleet

@@ -1,0 +1,2 @@
+# Engage (true) or reset (false) the robot's e-stop.
+bool engage
