@@ -13,6 +13,9 @@ cd "$(dirname "$0")/.."
 argonaut=$(realpath "${1:-build/release/tools/argonaut/argonaut}")
 n=${2:-20} seconds=${3:-30} rate=${4:-50}
 domain=213  # the bench's own domain (tests: 211, 212)
+# Cyclone binds its receive sockets to the wildcard address: the tests' LD_PRELOAD keeps them on
+# 127.0.0.1 (tests/fleet/loopback_bind.c; built with the integration tests).
+shim=$(realpath "${SHIM:-$(dirname "$argonaut")/../../tests/fleet/libfleet_loopback_bind.so}")
 out=$(mktemp -d /tmp/bench-fleet-dds.XXXXXX)
 bash tests/fleet/dds_loopback_config.sh "$n" > "$out/cyclone.xml"
 warmup=5 tail_s=3  # discovery before the first sample; listening after the last
@@ -45,7 +48,8 @@ EOF
 echo "load before: $(cat /proc/loadavg)"
 pids=()
 for k in $(seq 0 $((n - 1))); do
-  "$argonaut" fleet -c "$out/r$k.json" --replay "$out/log.jsonl" > "$out/r$k.out" 2> "$out/r$k.err" &
+  LD_PRELOAD=$shim "$argonaut" fleet -c "$out/r$k.json" --replay "$out/log.jsonl" \
+    > "$out/r$k.out" 2> "$out/r$k.err" &
   pids+=($!)
 done
 
@@ -55,7 +59,10 @@ import json, os, sys, time
 out, warmup, seconds, pids = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), sys.argv[4:]
 hz = os.sysconf("SC_CLK_TCK")
 def ticks(p):
-    f = open(f"/proc/{p}/stat").read().rsplit(")", 1)[1].split()
+    try:
+        f = open(f"/proc/{p}/stat").read().rsplit(")", 1)[1].split()
+    except FileNotFoundError:
+        sys.exit(f"process {p} exited before the end of the publishing window (see its .err)")
     return int(f[11]) + int(f[12])
 def hwm_kb(p):
     for l in open(f"/proc/{p}/status"):
@@ -69,7 +76,24 @@ ta = time.monotonic()
 time.sleep(seconds - 1.0)
 b = {p: ticks(p) for p in pids}
 tb = time.monotonic()
+print(f"monitor: window {ta - t0:.2f}..{tb - t0:.2f} s after the start", flush=True)
 rss = {p: hwm_kb(p) for p in pids}
+# The network rule: every inet socket of every process on 127.0.0.1.
+inodes = {}
+for proto in ("udp", "udp6", "tcp", "tcp6"):
+    for l in open("/proc/net/" + proto).read().splitlines()[1:]:
+        f = l.split()
+        inodes[f[9]] = f[1].split(":")[0]
+not_lo = 0
+for p in pids:
+    for fd in os.listdir(f"/proc/{p}/fd"):
+        try:
+            t = os.readlink(f"/proc/{p}/fd/{fd}")
+        except OSError:
+            continue
+        if t.startswith("socket:[") and t[8:-1] in inodes:
+            not_lo += inodes[t[8:-1]] not in ("0100007F", "00000000000000000000000001000000")
+print(f"sockets not on 127.0.0.1: {not_lo}")
 res = {p: {"cpu_pct": 100.0 * (b[p] - a[p]) / hz / (tb - ta), "rss_peak_mb": rss[p] / 1024}
        for p in pids}
 json.dump(res, open(f"{out}/proc.json", "w"))

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The Cyclone DDS config of every DDS test and bench (docs/FLEET.md, "The network rule"):
 # loopback only, no multicast, 127.0.0.1 as the one peer, participant indices for N processes
-# (Cyclone's default allows 10: unicast discovery probes one port per index).
+# (Cyclone's default: indices 0..9; unicast discovery probes one port per index).
 #   dds_loopback_config.sh N > cyclone.xml     (then "cyclone_config": "file:///.../cyclone.xml")
 set -euo pipefail
 n=${1:?usage: dds_loopback_config.sh PROCESSES}
