@@ -19,6 +19,8 @@
 
 #include "dds_config.hpp"
 #include "dds_convert.hpp"
+#include "fleet_config.hpp"
+#include "json_strict.hpp"
 
 namespace {
 
@@ -124,8 +126,8 @@ TEST_F(CdrTest, TwistIsSixDoublesLinearThenAngular) {
 TEST_F(CdrTest, OdometryHasHeaderFramesPoseCovarianceAndTwist) {
   Cdr c;
   stamp(c);
-  c.str("odom");       // header.frame_id
-  c.str("base_link");  // child_frame_id
+  c.str("odom");                           // header.frame_id
+  c.str("base_link");                      // child_frame_id
   for (std::uint64_t v : {k1_5, km2, k0})  // pose.pose.position (padded to 8 first)
     c.f64(v);
   for (std::uint64_t v : {k0, k0, k0, k1})  // orientation x, y, z, w (yaw 0)
@@ -213,6 +215,62 @@ TEST(DdsConvert, TopicNamesAndAnglesFollowRos2) {
   EXPECT_FALSE(why.empty());
   (void)argonaut::fleet::normalise_ros_namespace("/a//b", why);
   EXPECT_FALSE(why.empty());
+}
+
+}  // namespace
+
+namespace {
+
+std::string dds_config_error(const std::string& dds_json) {
+  try {
+    (void)argonaut::fleet::parse_fleet_config(nlohmann::json::parse(R"({"dds": )" + dds_json + "}"),
+                                              "r1", "robot.json");
+  } catch (const argonaut::tools::ConfigError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+TEST(DdsConfig, EveryKeyIsCheckedAndNamed) {
+  EXPECT_EQ(dds_config_error(R"({"namespace": "r1/", "peers": ["/r2", "r3"], "cmd_vel":
+      "publish", "history_depth": 100, "odom_frame": "odom", "base_frame": "base"})"),
+            "");
+  const auto c = argonaut::fleet::parse_fleet_config(
+      nlohmann::json::parse(R"({"dds": {"namespace": "r1/", "peers": ["r3"]}})"), "r1");
+  ASSERT_TRUE(c.dds);
+  EXPECT_EQ(c.dds->topic_namespace, "/r1");
+  EXPECT_EQ(c.dds->peers, std::vector<std::string>{"/r3"});
+  EXPECT_NE(dds_config_error(R"({"namespace": "/r 1"})").find("fleet.dds.namespace"),
+            std::string::npos);
+  EXPECT_NE(dds_config_error(R"({"peers": ["/r2", 3]})").find("fleet.dds.peers[1]"),
+            std::string::npos);
+  EXPECT_NE(dds_config_error(R"({"peers": "/r2"})").find("fleet.dds.peers"), std::string::npos);
+  EXPECT_NE(dds_config_error(R"({"history_depth": 0})").find("fleet.dds.history_depth"),
+            std::string::npos);
+  EXPECT_NE(dds_config_error(R"({"cmd_vel": "both"})").find("fleet.dds.cmd_vel"),
+            std::string::npos);
+  EXPECT_NE(dds_config_error(R"({"odom_frame": "1odom"})").find("fleet.dds.odom_frame"),
+            std::string::npos);
+  EXPECT_NE(dds_config_error(R"({"domain_id": 233})").find("fleet.dds.domain_id"),
+            std::string::npos);
+  EXPECT_NE(dds_config_error(R"({"qos": "best_effort"})").find("fleet.dds.qos: unknown key"),
+            std::string::npos);
+}
+
+TEST(DdsEvents, TheTwistEventRoundTrips) {
+  const auto e = argonaut::fleet::event_from_json(
+      nlohmann::json::parse(R"({"event":"twist","t_s":1.5,"v_m_s":0.3,"omega_rad_s":-0.1})"));
+  ASSERT_TRUE(e);
+  const auto& t = std::get<argonaut::fleet::WheelTwist>(*e);
+  EXPECT_DOUBLE_EQ(t.v_m_s, 0.3);
+  EXPECT_DOUBLE_EQ(t.omega_rad_s, -0.1);
+  EXPECT_STREQ(argonaut::fleet::event_kind(*e), "twist");
+  const auto j = argonaut::fleet::event_to_json(*e);
+  EXPECT_EQ(j["event"], "twist");
+  EXPECT_DOUBLE_EQ(j["t_s"].get<double>(), 1.5);
+  EXPECT_DOUBLE_EQ(j["omega_rad_s"].get<double>(), -0.1);
+  EXPECT_FALSE(argonaut::fleet::event_from_json(
+      nlohmann::json::parse(R"({"event":"twist","t_s":1,"v_m_s":0.3})")));
 }
 
 }  // namespace

@@ -60,21 +60,29 @@ json to_json(const std::string& name, const void* s) {
   }
   if (name == "bearing") {
     const auto* b = static_cast<const argonaut_msgs_msg_dds__Bearing_*>(s);
-    return {{"header", header(b->header)}, {"robot", b->robot},
-            {"azimuth_rad", b->azimuth_rad}, {"confidence", b->confidence},
+    return {{"header", header(b->header)},
+            {"robot", b->robot},
+            {"azimuth_rad", b->azimuth_rad},
+            {"confidence", b->confidence},
             {"track", b->track}};
   }
   if (name == "heard") {
     const auto* m = static_cast<const argonaut_msgs_msg_dds__HeardMessage_*>(s);
-    return {{"header", header(m->header)}, {"robot", m->robot},
-            {"from_address", m->from_address}, {"to_address", m->to_address},
-            {"text", m->text}, {"ok", m->ok}, {"for_us", m->for_us}, {"snr_db", m->snr_db},
-            {"start_s", m->start_s}, {"end_s", m->end_s}};
+    return {{"header", header(m->header)},
+            {"robot", m->robot},
+            {"from_address", m->from_address},
+            {"to_address", m->to_address},
+            {"text", m->text},
+            {"ok", m->ok},
+            {"for_us", m->for_us},
+            {"snr_db", m->snr_db},
+            {"start_s", m->start_s},
+            {"end_s", m->end_s}};
   }
   if (name == "status") {
     const auto* m = static_cast<const argonaut_msgs_msg_dds__Status_*>(s);
-    return {{"header", header(m->header)}, {"robot", m->robot}, {"phase", m->phase},
-            {"reason", m->reason}, {"stopped", m->stopped}, {"estop", m->estop}};
+    return {{"header", header(m->header)}, {"robot", m->robot},     {"phase", m->phase},
+            {"reason", m->reason},         {"stopped", m->stopped}, {"estop", m->estop}};
   }
   const auto* t = static_cast<const geometry_msgs_msg_dds__Twist_*>(s);  // cmd_vel
   return {{"linear_x", t->linear.x}, {"angular_z", t->angular.z}};
@@ -103,18 +111,24 @@ int main(int argc, char** argv) {
   std::vector<std::string> listen, commands;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--config") config = v;
-    else if (k == "--domain") domain = std::atoi(v.c_str());
-    else if (k == "--seconds") seconds = std::atof(v.c_str());
-    else if (k == "--listen") listen.push_back(v == "-" ? "" : v);
-    else if (k == "--commands") commands.push_back(v == "-" ? "" : v);
-    else die("unknown option " + k);
+    if (k == "--config")
+      config = v;
+    else if (k == "--domain")
+      domain = std::atoi(v.c_str());
+    else if (k == "--seconds")
+      seconds = std::atof(v.c_str());
+    else if (k == "--listen")
+      listen.push_back(v == "-" ? "" : v);
+    else if (k == "--commands")
+      commands.push_back(v == "-" ? "" : v);
+    else
+      die("unknown option " + k);
   }
   if (config.empty() || domain < 0) die("--config and --domain are required");
-  const dds_entity_t d = check(dds_create_domain(static_cast<dds_domainid_t>(domain),
-                                                 config.c_str()), "domain");
-  const dds_entity_t p = check(dds_create_participant(static_cast<dds_domainid_t>(domain),
-                                                      nullptr, nullptr), "participant");
+  const dds_entity_t d =
+      check(dds_create_domain(static_cast<dds_domainid_t>(domain), config.c_str()), "domain");
+  const dds_entity_t p = check(
+      dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr), "participant");
   dds_qos_t* q = dds_create_qos();
   dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
   dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
@@ -136,8 +150,8 @@ int main(int argc, char** argv) {
   for (const std::string& ns : listen)
     for (const auto& [name, desc] : kinds) {
       const std::string t = dds::topic_name(ns, name);
-      readers.push_back({check(dds_create_reader(p, topic(desc, t), q, nullptr), "reader " + t),
-                         t, name});
+      readers.push_back(
+          {check(dds_create_reader(p, topic(desc, t), q, nullptr), "reader " + t), t, name});
     }
   struct Writers {
     dds_entity_t twist, goal, estop, say;

@@ -23,8 +23,7 @@ int bind(int fd, const struct sockaddr* addr, socklen_t len) {
       in.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
       return real(fd, (const struct sockaddr*)&in, sizeof in);
     }
-  } else if (addr && addr->sa_family == AF_INET6 &&
-             len >= (socklen_t)sizeof(struct sockaddr_in6)) {
+  } else if (addr && addr->sa_family == AF_INET6 && len >= (socklen_t)sizeof(struct sockaddr_in6)) {
     struct sockaddr_in6 in6;
     memcpy(&in6, addr, sizeof in6);
     if (memcmp(&in6.sin6_addr, &in6addr_any, sizeof in6addr_any) == 0) {

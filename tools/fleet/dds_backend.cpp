@@ -23,7 +23,9 @@ namespace {
 
 using json = nlohmann::json;
 
-std::string retcode(dds_return_t rc) { return dds_strretcode(rc < 0 ? -rc : rc); }
+std::string retcode(dds_return_t rc) {
+  return dds_strretcode(rc < 0 ? -rc : rc);
+}
 
 /// Deletes a Cyclone entity (and its children) when it goes.
 class Entity {
@@ -197,8 +199,8 @@ class DdsBackend final : public Backend {
                                  "; Cyclone's own message is above)");
       domain_.reset(d);
     }
-    const dds_entity_t p = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr,
-                                                  nullptr);
+    const dds_entity_t p =
+        dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
     if (p < 0)
       throw std::runtime_error("fleet.dds: cannot join DDS domain " + std::to_string(domain) +
                                " (" + retcode(p) + ")");
@@ -239,19 +241,18 @@ class DdsBackend final : public Backend {
   }
 
   dds_entity_t topic(const dds_topic_descriptor_t* desc, const std::string& name) {
-    const dds_entity_t t = dds_create_topic(participant_.get(), desc, name.c_str(), qos_.get(),
-                                            nullptr);
+    const dds_entity_t t =
+        dds_create_topic(participant_.get(), desc, name.c_str(), qos_.get(), nullptr);
     if (t < 0)
-      throw std::runtime_error("fleet.dds: cannot create topic " + name + " (" + retcode(t) +
-                               ")");
+      throw std::runtime_error("fleet.dds: cannot create topic " + name + " (" + retcode(t) + ")");
     return t;
   }
   dds_entity_t writer(const dds_topic_descriptor_t* desc, const std::string& name) {
-    const dds_entity_t w = dds_create_writer(participant_.get(), topic(desc, name), qos_.get(),
-                                             nullptr);
+    const dds_entity_t w =
+        dds_create_writer(participant_.get(), topic(desc, name), qos_.get(), nullptr);
     if (w < 0)
-      throw std::runtime_error("fleet.dds: cannot create a writer on " + name + " (" +
-                               retcode(w) + ")");
+      throw std::runtime_error("fleet.dds: cannot create a writer on " + name + " (" + retcode(w) +
+                               ")");
     return w;
   }
   dds_entity_t reader(const dds_topic_descriptor_t* desc, const std::string& name, Kind kind,
@@ -260,11 +261,11 @@ class DdsBackend final : public Backend {
     const std::unique_ptr<dds_listener_t, ListenerDeleter> l(
         dds_create_listener(args_.back().get()));
     dds_lset_data_available(l.get(), &DdsBackend::on_data);
-    const dds_entity_t r = dds_create_reader(participant_.get(), topic(desc, name), qos_.get(),
-                                             l.get());
+    const dds_entity_t r =
+        dds_create_reader(participant_.get(), topic(desc, name), qos_.get(), l.get());
     if (r < 0)
-      throw std::runtime_error("fleet.dds: cannot create a reader on " + name + " (" +
-                               retcode(r) + ")");
+      throw std::runtime_error("fleet.dds: cannot create a reader on " + name + " (" + retcode(r) +
+                               ")");
     return r;
   }
 

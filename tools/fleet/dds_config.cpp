@@ -20,8 +20,9 @@ std::string frame_id(tools::StrictObject& o, const char* key, const std::string&
   }
   const std::string s = o.string(key, false, 64);
   if (!ros_token(s))
-    o.fail_at(o.at(key), "must be a ROS 2 frame id (letters, digits and '_', not starting "
-                         "with a digit)");
+    o.fail_at(o.at(key),
+              "must be a ROS 2 frame id (letters, digits and '_', not starting "
+              "with a digit)");
   return s;
 }
 
@@ -43,8 +44,9 @@ std::string normalise_ros_namespace(const std::string& ns, std::string& why) {
     const std::size_t j = ns.find('/', i);
     const std::string part = ns.substr(i, j == std::string::npos ? std::string::npos : j - i);
     if (!ros_token(part)) {
-      why = "must be a ROS 2 namespace (\"/robot1\": parts of letters, digits and '_', not "
-            "starting with a digit)";
+      why =
+          "must be a ROS 2 namespace (\"/robot1\": parts of letters, digits and '_', not "
+          "starting with a digit)";
       return {};
     }
     out += "/" + part;

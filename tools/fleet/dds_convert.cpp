@@ -19,7 +19,9 @@ std_msgs_msg_dds__Header_ header(const std::string& frame, std::int64_t stamp_ns
   return h;
 }
 
-bool finite(double x) noexcept { return std::isfinite(x); }
+bool finite(double x) noexcept {
+  return std::isfinite(x);
+}
 
 }  // namespace
 

@@ -48,8 +48,7 @@ inline constexpr double kTwistCovarianceDiagonal[6] = {1e-3, 1e6, 1e6, 1e6, 1e6,
 [[nodiscard]] geometry_msgs_msg_dds__Twist_ to_twist(double v_m_s, double omega_rad_s) noexcept;
 [[nodiscard]] argonaut_msgs_msg_dds__Bearing_ to_bearing(const Bearing& e, const Frames& f,
                                                          std::int64_t stamp_ns) noexcept;
-[[nodiscard]] argonaut_msgs_msg_dds__HeardMessage_ to_heard(const HeardMessage& e,
-                                                            const Frames& f,
+[[nodiscard]] argonaut_msgs_msg_dds__HeardMessage_ to_heard(const HeardMessage& e, const Frames& f,
                                                             std::int64_t stamp_ns) noexcept;
 [[nodiscard]] argonaut_msgs_msg_dds__Status_ to_status(const Status& e, const Frames& f,
                                                        std::int64_t stamp_ns) noexcept;

@@ -117,8 +117,8 @@ std::optional<Event> event_from_json(const json& line) {
 }
 
 const char* event_kind(const Event& e) noexcept {
-  static constexpr const char* kNames[] = {"heard", "bearing", "odom", "path", "status", "level",
-                                               "twist"};
+  static constexpr const char* kNames[] = {"heard",  "bearing", "odom", "path",
+                                           "status", "level",   "twist"};
   return kNames[e.index()];
 }
 

@@ -74,8 +74,7 @@ struct WheelTwist {
   double v_m_s = 0, omega_rad_s = 0;
 };
 
-using Event =
-    std::variant<HeardMessage, Bearing, Odometry, Path, Status, AudioLevel, WheelTwist>;
+using Event = std::variant<HeardMessage, Bearing, Odometry, Path, Status, AudioLevel, WheelTwist>;
 
 /// Wheel command as a body twist (ROS 2's geometry_msgs/Twist: linear.x, angular.z).
 struct Twist {
