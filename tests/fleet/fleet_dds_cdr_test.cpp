@@ -1,14 +1,15 @@
 // The DDS bridge's samples on the wire, byte for byte, against CDR written by hand from ROS 2's
-// message definitions (geometry_msgs/Twist, nav_msgs/Odometry, argonaut_msgs/Bearing): the
-// 4-byte encapsulation header of classic little-endian CDR (XCDR1: 00 01 00 00), then the fields
-// in .msg order, each aligned to its own size (8-byte doubles on 8, which XCDR2 would put on 4),
-// strings as a uint32 length that counts the NUL, then the bytes and the NUL.
+// message definitions (geometry_msgs/Twist, nav_msgs/Odometry, argonaut_msgs/Bearing): classic
+// little-endian CDR (XCDR1) of the fields in .msg order, each aligned to its own size (8-byte
+// doubles on 8, which XCDR2 would put on 4), strings as a uint32 length that counts the NUL, then
+// the bytes and the NUL.
 //
-// The bytes are the ones Cyclone puts in its DATA messages: a writer and a reader on one
-// participant (loopback-only config, its own domain) and dds_takecdr hand back the serialized
-// sample. Only the bridge's own conversions (dds_convert.hpp) fill the samples.
+// The bytes come from Cyclone's own serializer (dds_stream_writeLE over the type's idlc-made
+// ops, what its writers use), with no domain and no socket; the 4-byte encapsulation header
+// (00 01 00 00: CDR_LE) that precedes them on the wire is checked between processes
+// (fleet_dds_test.sh). Only the bridge's own conversions (dds_convert.hpp) fill the samples.
 #include <dds/dds.h>
-#include <dds/ddsi/ddsi_serdata.h>
+#include <dds/ddsi/ddsi_cdrstream.h>
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -27,20 +28,10 @@ namespace {
 namespace dds = argonaut::fleet::dds;
 using Bytes = std::vector<std::uint8_t>;
 
-constexpr int kDomain = 211;  // this test's own domain (docs/FLEET.md lists the test domains)
-
-// One process, loopback only, no multicast (the network rule of docs/FLEET.md).
-const char* kLoopback =
-    "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface "
-    "address=\"127.0.0.1\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>"
-    "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>1"
-    "</MaxAutoParticipantIndex><Peers><Peer Address=\"127.0.0.1\"/></Peers></Discovery>"
-    "</Domain></CycloneDDS>";
-
 /// Little-endian pieces, written out so the expected bytes below read as the definitions do.
 struct Cdr {
-  Bytes b{0x00, 0x01, 0x00, 0x00};  // encapsulation: CDR_LE (XCDR1), options 0
-  std::size_t body() const { return b.size() - 4; }
+  Bytes b;
+  std::size_t body() const { return b.size(); }
   void align(std::size_t n) {
     while (body() % n) b.push_back(0);
   }
@@ -70,60 +61,28 @@ void stamp(Cdr& c) {
   c.u32(500'000'000);    // nanosec
 }
 
-class CdrTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    domain_ = dds_create_domain(kDomain, kLoopback);
-    ASSERT_GT(domain_, 0) << dds_strretcode(-domain_);
-    participant_ = dds_create_participant(kDomain, nullptr, nullptr);
-    ASSERT_GT(participant_, 0) << dds_strretcode(-participant_);
-  }
-  static void TearDownTestSuite() { (void)dds_delete(domain_); }
+/// The XCDR1 serialization of `sample` by Cyclone's serializer for its type.
+Bytes wire(const dds_topic_descriptor_t* desc, const void* sample) {
+  dds_ostreamLE_t os;
+  dds_ostreamLE_init(&os, 0, 1);  // XCDR version 1
+  (void)dds_stream_writeLE(&os, static_cast<const char*>(sample), desc->m_ops);
+  Bytes out(os.x.m_buffer, os.x.m_buffer + os.x.m_index);
+  dds_ostreamLE_fini(&os);
+  return out;
+}
 
-  /// The serialized form of `sample` as Cyclone sends it.
-  static Bytes wire(const dds_topic_descriptor_t* desc, const char* topic, const void* sample) {
-    dds_qos_t* q = dds_create_qos();
-    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
-    const dds_data_representation_id_t xcdr1[] = {DDS_DATA_REPRESENTATION_XCDR1};
-    dds_qset_data_representation(q, 1, xcdr1);
-    const dds_entity_t t = dds_create_topic(participant_, desc, topic, q, nullptr);
-    const dds_entity_t r = dds_create_reader(participant_, t, q, nullptr);
-    const dds_entity_t w = dds_create_writer(participant_, t, q, nullptr);
-    dds_delete_qos(q);
-    EXPECT_GT(t, 0);
-    EXPECT_GT(r, 0);
-    EXPECT_GT(w, 0);
-    EXPECT_EQ(dds_write(w, sample), DDS_RETCODE_OK);
-    ddsi_serdata* sd = nullptr;
-    dds_sample_info_t info;
-    Bytes out;
-    if (dds_takecdr(r, &sd, 1, &info, DDS_ANY_STATE) == 1) {  // local delivery is synchronous
-      out.resize(ddsi_serdata_size(sd));
-      ddsi_serdata_to_ser(sd, 0, out.size(), out.data());
-      ddsi_serdata_unref(sd);
-    }
-    (void)dds_delete(w);
-    (void)dds_delete(r);
-    return out;
-  }
-
-  static dds_entity_t domain_, participant_;
-};
-dds_entity_t CdrTest::domain_ = 0;
-dds_entity_t CdrTest::participant_ = 0;
-
-TEST_F(CdrTest, TwistIsSixDoublesLinearThenAngular) {
+TEST(Cdr, TwistIsSixDoublesLinearThenAngular) {
   Cdr c;
   for (std::uint64_t v : {k0_25, k0, k0})  // linear x, y, z
     c.f64(v);
   for (std::uint64_t v : {k0, k0, km0_5})  // angular x, y, z
     c.f64(v);
   const auto s = dds::to_twist(0.25, -0.5);
-  EXPECT_EQ(wire(&geometry_msgs_msg_dds__Twist__desc, "rt/cdr/cmd_vel", &s), c.b);
-  EXPECT_EQ(c.b.size(), 4u + 48u);
+  EXPECT_EQ(wire(&geometry_msgs_msg_dds__Twist__desc, &s), c.b);
+  EXPECT_EQ(c.b.size(), 48u);
 }
 
-TEST_F(CdrTest, OdometryHasHeaderFramesPoseCovarianceAndTwist) {
+TEST(Cdr, OdometryHasHeaderFramesPoseCovarianceAndTwist) {
   Cdr c;
   stamp(c);
   c.str("odom");                           // header.frame_id
@@ -148,10 +107,10 @@ TEST_F(CdrTest, OdometryHasHeaderFramesPoseCovarianceAndTwist) {
   e.omega_rad_s = -0.5;
   const dds::Frames f;
   const auto s = dds::to_odometry(e, f, kStampNs);
-  EXPECT_EQ(wire(&nav_msgs_msg_dds__Odometry__desc, "rt/cdr/odom", &s), c.b);
+  EXPECT_EQ(wire(&nav_msgs_msg_dds__Odometry__desc, &s), c.b);
 }
 
-TEST_F(CdrTest, BearingIsArgonautMsgsInMsgOrder) {
+TEST(Cdr, BearingIsArgonautMsgsInMsgOrder) {
   Cdr c;
   stamp(c);
   c.str("base_link");  // header.frame_id
@@ -168,7 +127,7 @@ TEST_F(CdrTest, BearingIsArgonautMsgsInMsgOrder) {
   dds::Frames f;
   f.robot = "r1";
   const auto s = dds::to_bearing(e, f, kStampNs);
-  EXPECT_EQ(wire(&argonaut_msgs_msg_dds__Bearing__desc, "rt/cdr/bearing", &s), c.b);
+  EXPECT_EQ(wire(&argonaut_msgs_msg_dds__Bearing__desc, &s), c.b);
 }
 
 TEST(DdsConvert, CommandsFromSamplesAreCheckedAndGoalsStayInTheOdomFrame) {

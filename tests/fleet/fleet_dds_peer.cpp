@@ -5,6 +5,7 @@
 // refuse, an e-stop, a text to say) once the bridge's goal reader has matched.
 //   fleet_dds_peer --config FILE --domain N --seconds S [--listen NS]... [--commands NS]...
 #include <dds/dds.h>
+#include <dds/ddsi/ddsi_serdata.h>
 
 #include <chrono>
 #include <cstdio>
@@ -153,9 +154,18 @@ int main(int argc, char** argv) {
       readers.push_back(
           {check(dds_create_reader(p, topic(desc, t), q, nullptr), "reader " + t), t, name});
     }
+  std::vector<std::pair<dds_entity_t, std::string>> raw;
+  for (const std::string& ns : listen) {
+    const std::string t = dds::topic_name(ns, "bearing");
+    raw.emplace_back(
+        check(dds_create_reader(p, topic(&argonaut_msgs_msg_dds__Bearing__desc, t), q, nullptr),
+              "raw reader " + t),
+        t);
+  }
   struct Writers {
     dds_entity_t twist, goal, estop, say;
     bool sent = false;
+    Clock::time_point matched{};  ///< when goal, estop and say had matched
   };
   std::vector<Writers> writers;
   for (const std::string& ns : commands) {
@@ -172,12 +182,15 @@ int main(int argc, char** argv) {
                                       std::chrono::duration<double>(seconds));
   while (Clock::now() < end) {
     for (Writers& w : writers) {
-      dds_publication_matched_status_t st{};
-      if (w.sent || dds_get_publication_matched_status(w.goal, &st) != DDS_RETCODE_OK ||
-          st.current_count == 0)
-        continue;
-      // The bridge's readers on one participant match together; give the rest a moment.
-      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      auto matched = [](dds_entity_t wr) {
+        dds_publication_matched_status_t st{};
+        return dds_get_publication_matched_status(wr, &st) == DDS_RETCODE_OK &&
+               st.current_count > 0;
+      };
+      if (w.sent || !matched(w.goal) || !matched(w.estop) || !matched(w.say)) continue;
+      // cmd_vel has a reader only in "subscribe" mode: wait for it at most 1 s more.
+      if (w.matched == Clock::time_point{}) w.matched = Clock::now();
+      if (!matched(w.twist) && Clock::now() - w.matched < std::chrono::seconds(1)) continue;
       const auto twist = dds::to_twist(0.25, -0.5);
       (void)dds_write(w.twist, &twist);
       std::string odom = "odom", map = "map";
@@ -195,6 +208,27 @@ int main(int argc, char** argv) {
       (void)dds_write(w.say, &s);
       w.sent = true;
       std::printf("%s\n", json{{"sent", "commands"}}.dump().c_str());
+    }
+    for (const auto& [reader, name] : raw) {
+      ddsi_serdata* sd[8] = {};
+      dds_sample_info_t infos[8];
+      const dds_return_t n = dds_takecdr(reader, sd, 8, infos, DDS_ANY_STATE);
+      for (int i = 0; i < n; ++i) {
+        if (!infos[i].valid_data) {  // a writer that went away: no sample
+          ddsi_serdata_unref(sd[i]);
+          continue;
+        }
+        std::vector<unsigned char> bytes(ddsi_serdata_size(sd[i]));
+        ddsi_serdata_to_ser(sd[i], 0, bytes.size(), bytes.data());
+        ddsi_serdata_unref(sd[i]);
+        std::string hex;
+        for (const unsigned char b : bytes) {
+          static const char* kDigits = "0123456789abcdef";
+          hex += kDigits[b >> 4];
+          hex += kDigits[b & 15];
+        }
+        std::printf("%s\n", json{{"topic", name}, {"type", "cdr"}, {"hex", hex}}.dump().c_str());
+      }
     }
     for (const Reader& r : readers) {
       void* samples[8] = {};

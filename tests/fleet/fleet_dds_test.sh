@@ -26,32 +26,32 @@ EOF
 fleet_json r1 /r1 subscribe '["/r1", "/r2"]' > r1.json
 fleet_json r2 r2 publish '[]' > r2.json
 
-# r1's events from t = 2.5 s (after discovery), alive until t = 6 s.
+# r1's events from t = 3 s (after discovery), alive until t = 6.5 s.
 cat > r1.jsonl <<'EOF'
 {"event":"note","t_s":0}
-{"event":"bearing","t_s":2.5,"azimuth_deg":90,"confidence":0.75,"track":7}
-{"event":"odom","t_s":2.5,"x_m":1.5,"y_m":-2.0,"yaw_rad":0.5,"v_m_s":0.25,"omega_rad_s":-0.5}
-{"event":"heard","t_s":2.6,"from":2,"to":1,"text":"hi r1","ok":true,"for_us":true,"snr_db":12.5,"start_s":1.25,"end_s":2.0}
-{"event":"path","t_s":2.6,"poses":[[0,0,0],[1.0,1.0,1.5]]}
-{"event":"status","t_s":2.7,"phase":"seek","reason":"goal","stopped":false,"estop":false}
-{"event":"twist","t_s":2.7,"v_m_s":0.3,"omega_rad_s":0.1}
-{"event":"bearing","t_s":2.8,"azimuth_deg":-170,"confidence":0.5,"track":8}
-{"event":"bearing","t_s":2.9,"azimuth_deg":270,"confidence":0.25,"track":9}
-{"event":"note","t_s":6}
+{"event":"bearing","t_s":3.0,"azimuth_deg":90,"confidence":0.75,"track":7}
+{"event":"odom","t_s":3.0,"x_m":1.5,"y_m":-2.0,"yaw_rad":0.5,"v_m_s":0.25,"omega_rad_s":-0.5}
+{"event":"heard","t_s":3.1,"from":2,"to":1,"text":"hi r1","ok":true,"for_us":true,"snr_db":12.5,"start_s":1.25,"end_s":2.0}
+{"event":"path","t_s":3.1,"poses":[[0,0,0],[1.0,1.0,1.5]]}
+{"event":"status","t_s":3.2,"phase":"seek","reason":"goal","stopped":false,"estop":false}
+{"event":"twist","t_s":3.2,"v_m_s":0.3,"omega_rad_s":0.1}
+{"event":"bearing","t_s":3.3,"azimuth_deg":-170,"confidence":0.5,"track":8}
+{"event":"bearing","t_s":3.4,"azimuth_deg":270,"confidence":0.25,"track":9}
+{"event":"note","t_s":6.5}
 EOF
 {
   echo '{"event":"note","t_s":0}'
   for i in 0 1 2 3 4; do
-    echo "{\"event\":\"bearing\",\"t_s\":2.$((5 + i)),\"azimuth_deg\":$((10 * i)),\"confidence\":0.5,\"track\":$i}"
+    echo "{\"event\":\"bearing\",\"t_s\":3.$((i)),\"azimuth_deg\":$((10 * i)),\"confidence\":0.5,\"track\":$i}"
   done
-  echo '{"event":"twist","t_s":2.6,"v_m_s":0.4,"omega_rad_s":-0.2}'
-  echo '{"event":"twist","t_s":2.7,"v_m_s":0.4,"omega_rad_s":-0.2}'
-  echo '{"event":"note","t_s":6}'
+  echo '{"event":"twist","t_s":3.1,"v_m_s":0.4,"omega_rad_s":-0.2}'
+  echo '{"event":"twist","t_s":3.2,"v_m_s":0.4,"omega_rad_s":-0.2}'
+  echo '{"event":"note","t_s":6.5}'
 } > r2.jsonl
 
 # Every process of the test binds loopback only (loopback_bind.c says why).
 export LD_PRELOAD=$shim
-"$peer" --config "$uri" --domain $domain --seconds 6.5 --listen /r1 --listen /r2 \
+"$peer" --config "$uri" --domain $domain --seconds 7 --listen /r1 --listen /r2 \
   --commands /r1 --commands /r2 > peer.out 2> peer.err &
 peer_pid=$!
 "$argonaut" fleet -c r1.json --replay r1.jsonl > r1.out 2> r1.err &
@@ -61,6 +61,7 @@ r2_pid=$!
 
 # The network rule: every inet socket of the three processes is bound to 127.0.0.1.
 sleep 2
+echo "pids: peer $peer_pid r1 $r1_pid r2 $r2_pid" > pids.txt
 python3 - "$peer_pid" "$r1_pid" "$r2_pid" <<'EOF' > sockets.txt || { cat sockets.txt; fail "a socket binds another address"; }
 import os, sys
 tables = {}
@@ -75,6 +76,10 @@ for proto in ("udp", "udp6", "tcp", "tcp6", "raw", "raw6"):
 bad = 0
 for pid in sys.argv[1:]:
     inet = 0
+    if not os.path.isdir(f"/proc/{pid}/fd"):
+        print(pid, "is not running")
+        bad += 1
+        continue
     for fd in os.listdir(f"/proc/{pid}/fd"):
         try:
             target = os.readlink(f"/proc/{pid}/fd/{fd}")
@@ -111,7 +116,7 @@ def check(cond, what):
     if not cond:
         errors.append(what)
 def on(topic):
-    return [m for m in peer if m.get("topic") == topic]
+    return [m for m in peer if m.get("topic") == topic and m["type"] != "cdr"]
 def near(a, b, tol=1e-12):
     return abs(a - b) <= tol
 
@@ -147,6 +152,15 @@ check(len(path) == 1 and len(path[0]["poses"]) == 2 and near(path[0]["poses"][1]
 status = on("rt/r1/status")
 check(len(status) == 1 and status[0]["phase"] == "seek" and status[0]["reason"] == "goal"
       and status[0]["stopped"] is False, f"rt/r1/status {status}")
+# The bytes on the wire: CDR_LE encapsulation (XCDR1), then the Bearing in .msg order.
+raw = [bytes.fromhex(m["hex"]) for m in peer if m.get("type") == "cdr" and m["topic"] == "rt/r1/bearing"]
+check(len(raw) == 3, f"rt/r1/bearing serialized: {len(raw)} samples")
+if raw:
+    import struct
+    want = (struct.pack("<I", 10) + b"base_link\0" + b"\0\0" + struct.pack("<I", 3) + b"r1\0"
+            + b"\0" + struct.pack("<ddi", math.pi / 2, 0.75, 7))
+    check(raw[0][:4] == b"\x00\x01\x00\x00", f"encapsulation {raw[0][:4].hex()}, want 00010000")
+    check(raw[0][12:] == want, f"bearing bytes {raw[0][12:].hex()}, want {want.hex()}")
 # cmd_vel one way: r1 (subscribe) never publishes it, r2 (publish) does.
 check(on("rt/r1/cmd_vel") == [], "r1 is in cmd_vel subscribe mode but published cmd_vel")
 tw = on("rt/r2/cmd_vel")
