@@ -14,6 +14,21 @@ if(TARGET argonaut_dds_types)
   # Processes on a loopback-only domain: two `argonaut fleet` bridges and a Cyclone peer on the
   # same IDL (fields, commands, own samples ignored, cmd_vel modes, sockets on 127.0.0.1 only,
   # a malformed cyclone_config).
+  if(TARGET argonaut)
+    # Bad DDS configs from the CLI, also under ASan: a config Cyclone refuses is exit 1 naming
+    # fleet.dds.cyclone_config (no domain starts, no socket opens); an unknown key is exit 2.
+    add_test(NAME fleet_dds_bad_config COMMAND sh -c
+      "$<TARGET_FILE:argonaut> fleet -c ${CMAKE_CURRENT_SOURCE_DIR}/dds_bad_cyclone_config.json \
+         --seconds 1 2>&1 >/dev/null | grep -q 'fleet.dds.cyclone_config: Cyclone DDS refused'; a=$?; \
+       $<TARGET_FILE:argonaut> fleet -c ${CMAKE_CURRENT_SOURCE_DIR}/dds_bad_cyclone_config.json \
+         --seconds 1 >/dev/null 2>&1; b=$?; \
+       $<TARGET_FILE:argonaut> fleet -c ${CMAKE_CURRENT_SOURCE_DIR}/dds_bad_key.json \
+         --seconds 1 2>&1 >/dev/null | grep -q 'fleet.dds.qos: unknown key'; c=$?; \
+       $<TARGET_FILE:argonaut> fleet -c ${CMAKE_CURRENT_SOURCE_DIR}/dds_bad_key.json \
+         --seconds 1 >/dev/null 2>&1; d=$?; \
+       echo $a $b $c $d; test $a -eq 0 && test $b -eq 1 && test $c -eq 0 && test $d -eq 2")
+    set_tests_properties(fleet_dds_bad_config PROPERTIES LABELS cli TIMEOUT 60)
+  endif()
   if(ARGONAUT_BUILD_INTEGRATION_TESTS AND TARGET argonaut)
     add_executable(fleet_dds_peer fleet_dds_peer.cpp)
     target_link_libraries(fleet_dds_peer PRIVATE argonaut_dds_types)
