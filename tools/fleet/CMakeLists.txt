@@ -40,6 +40,7 @@ set_target_properties(argonaut_dds_idl_c PROPERTIES POSITION_INDEPENDENT_CODE ON
 target_include_directories(argonaut_dds_idl_c PUBLIC ${argonaut_dds_idl_include})
 target_link_libraries(argonaut_dds_idl_c PUBLIC CycloneDDS::ddsc)
 add_library(argonaut_dds_types STATIC dds_convert.cpp)
+add_dependencies(argonaut_dds_types argonaut_dds_idl_generate)  # dds_convert.hpp includes them
 set_target_properties(argonaut_dds_types PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_compile_features(argonaut_dds_types PUBLIC cxx_std_20)
