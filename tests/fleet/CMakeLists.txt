@@ -8,6 +8,42 @@ if(TARGET argonaut_fleet_common)
 endif()
 
 # --- DDS (helper dds) ---
+if(TARGET argonaut_dds_types)
+  # Golden CDR bytes of Twist, Odometry and argonaut_msgs/Bearing, and the sample conversions.
+  argonaut_test(fleet_dds_cdr_test SOURCES fleet_dds_cdr_test.cpp LIBS argonaut_dds_types)
+  # Processes on a loopback-only domain: two `argonaut fleet` bridges and a Cyclone peer on the
+  # same IDL (fields, commands, own samples ignored, cmd_vel modes, sockets on 127.0.0.1 only,
+  # a malformed cyclone_config).
+  if(TARGET argonaut)
+    # Bad DDS configs from the CLI, also under ASan: a config Cyclone refuses is exit 1 naming
+    # fleet.dds.cyclone_config (no domain starts, no socket opens); an unknown key is exit 2.
+    add_test(NAME fleet_dds_bad_config COMMAND sh -c
+      "$<TARGET_FILE:argonaut> fleet -c ${CMAKE_CURRENT_SOURCE_DIR}/dds_bad_cyclone_config.json \
+         --seconds 1 2>&1 >/dev/null | grep -q 'fleet.dds.cyclone_config: Cyclone DDS refused'; a=$?; \
+       $<TARGET_FILE:argonaut> fleet -c ${CMAKE_CURRENT_SOURCE_DIR}/dds_bad_cyclone_config.json \
+         --seconds 1 >/dev/null 2>&1; b=$?; \
+       $<TARGET_FILE:argonaut> fleet -c ${CMAKE_CURRENT_SOURCE_DIR}/dds_bad_key.json \
+         --seconds 1 2>&1 >/dev/null | grep -q 'fleet.dds.qos: unknown key'; c=$?; \
+       $<TARGET_FILE:argonaut> fleet -c ${CMAKE_CURRENT_SOURCE_DIR}/dds_bad_key.json \
+         --seconds 1 >/dev/null 2>&1; d=$?; \
+       echo $a $b $c $d; test $a -eq 0 && test $b -eq 1 && test $c -eq 0 && test $d -eq 2")
+    set_tests_properties(fleet_dds_bad_config PROPERTIES LABELS cli TIMEOUT 60)
+  endif()
+  if(ARGONAUT_BUILD_INTEGRATION_TESTS AND TARGET argonaut)
+    add_executable(fleet_dds_peer fleet_dds_peer.cpp)
+    target_link_libraries(fleet_dds_peer PRIVATE argonaut_dds_types)
+    argonaut_warnings(fleet_dds_peer)
+    # Cyclone binds its unicast receive sockets to the wildcard address: loopback_bind.c (an
+    # LD_PRELOAD) keeps the test's sockets on 127.0.0.1, which the test asserts.
+    add_library(fleet_loopback_bind MODULE loopback_bind.c)
+    target_link_libraries(fleet_loopback_bind PRIVATE ${CMAKE_DL_LIBS})
+    add_test(NAME fleet_dds_processes
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fleet_dds_test.sh $<TARGET_FILE:argonaut>
+                     $<TARGET_FILE:fleet_dds_peer> ${CMAKE_CURRENT_BINARY_DIR}/dds-out
+                     $<TARGET_FILE:fleet_loopback_bind>)
+    set_tests_properties(fleet_dds_processes PROPERTIES LABELS integration TIMEOUT 120)
+  endif()
+endif()
 
 # --- MQTT (helper mqtt) ---
 # The bridge against a real mosquitto (its own, on 127.0.0.1 and a free port, persistence in a
