@@ -21,6 +21,7 @@ struct FleetClient::Api {
   int (*publish)(argonaut_fleet*, const char*);
   size_t (*counters)(const argonaut_fleet*, char*, size_t);
   void (*close)(argonaut_fleet*, double);
+  void (*stop)(argonaut_fleet*, double);
   std::string path;
 };
 
@@ -77,6 +78,7 @@ const FleetClient::Api& load_api() {
     a->publish = symbol<decltype(a->publish)>(h, "argonaut_fleet_publish", path);
     a->counters = symbol<decltype(a->counters)>(h, "argonaut_fleet_counters", path);
     a->close = symbol<decltype(a->close)>(h, "argonaut_fleet_close", path);
+    a->stop = symbol<decltype(a->stop)>(h, "argonaut_fleet_stop", path);
     a->path = path;
     api = std::move(a);
     return *api;
@@ -121,7 +123,7 @@ bool FleetClient::publish(const nlohmann::json& event) {
 }
 
 nlohmann::json FleetClient::counters() const {
-  if (!fleet_) return nlohmann::json::object();
+  if (!fleet_) return final_;
   std::string buf(4096, '\0');
   std::size_t n = api_->counters(fleet_, buf.data(), buf.size());
   if (n >= buf.size()) {
@@ -135,7 +137,10 @@ nlohmann::json FleetClient::counters() const {
 
 void FleetClient::close(double linger_s) {
   if (!fleet_) return;
-  api_->close(fleet_, linger_s);
+  // Stopped first, so that counters() after close() still says what the flush delivered.
+  api_->stop(fleet_, linger_s);
+  final_ = counters();
+  api_->close(fleet_, 0);
   fleet_ = nullptr;
 }
 

@@ -31,7 +31,8 @@ class FleetClient {
   /// Queues a log line for every bridge; never blocks. false when a bridge's queue was full
   /// (dropped there and counted in its counters). Lines that are no fleet event are ignored.
   bool publish(const nlohmann::json& event);
-  /// {"dds": {...}, "mqtt": {...}, "foxglove": {...}}: each bridge's counters and endpoint.
+  /// {"dds": {...}, "mqtt": {...}, "foxglove": {...}}: each bridge's counters and endpoint
+  /// (after close(): the final ones).
   [[nodiscard]] nlohmann::json counters() const;
   /// Delivers what is queued (at most linger_s) and stops the bridges; idempotent.
   void close(double linger_s = 1.0);
@@ -47,6 +48,7 @@ class FleetClient {
   const Api* api_ = nullptr;
   argonaut_fleet* fleet_ = nullptr;
   OnCommand on_command_;
+  nlohmann::json final_ = nlohmann::json::object();  ///< the counters at close()
   std::string path_;
 };
 

@@ -15,9 +15,23 @@ target_include_directories(argonaut_fleet_common PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(argonaut_fleet_common PUBLIC nlohmann_json::nlohmann_json)
 argonaut_warnings(argonaut_fleet_common)
 
+# Foxglove: what events become on the WebSocket protocol (no networking: unit-tested alone).
+add_library(argonaut_fleet_foxglove STATIC foxglove_channels.cpp)
+set_target_properties(argonaut_fleet_foxglove PROPERTIES POSITION_INDEPENDENT_CODE ON
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_link_libraries(argonaut_fleet_foxglove PUBLIC argonaut_fleet_common)
+target_compile_features(argonaut_fleet_foxglove PUBLIC cxx_std_20)
+argonaut_warnings(argonaut_fleet_foxglove)
+find_package(Boost 1.81 REQUIRED)  # Beast and Asio, header-only
+
 add_library(argonaut_fleet MODULE fleet_plugin.cpp dds_backend.cpp mqtt_backend.cpp
                                   foxglove_backend.cpp)
 target_link_libraries(argonaut_fleet PRIVATE argonaut_fleet_common Threads::Threads)
+target_link_libraries(argonaut_fleet PRIVATE argonaut_fleet_foxglove Boost::headers)
+# GCC 12 at -O3 reports -Wnull-dereference inside Asio's scheduler: the false positive of Boost
+# 1.81 that sensornet/CMakeLists.txt describes.
+set_source_files_properties(foxglove_backend.cpp PROPERTIES
+                            COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-null-dereference>)
 # Only the C interface is exported; the plugin sits next to the program that loads it.
 set_target_properties(argonaut_fleet PROPERTIES CXX_VISIBILITY_PRESET hidden
                       VISIBILITY_INLINES_HIDDEN ON

@@ -57,6 +57,11 @@ ARGONAUT_FLEET_EXPORT size_t argonaut_fleet_counters(const argonaut_fleet* fleet
  * the fleet. */
 ARGONAUT_FLEET_EXPORT void argonaut_fleet_close(argonaut_fleet* fleet, double linger_s);
 
+/** Flushes and stops the bridges as argonaut_fleet_close does, but keeps the fleet, so that
+ * argonaut_fleet_counters reads the final counters (what the flush delivered); then call
+ * argonaut_fleet_close to free it. Idempotent. */
+ARGONAUT_FLEET_EXPORT void argonaut_fleet_stop(argonaut_fleet* fleet, double linger_s);
+
 #ifdef __cplusplus
 }
 #endif

@@ -197,6 +197,11 @@ size_t argonaut_fleet_counters(const argonaut_fleet* fleet, char* out, size_t ou
   }
 }
 
+void argonaut_fleet_stop(argonaut_fleet* fleet, double linger_s) {
+  if (!fleet) return;
+  for (auto& w : fleet->workers) w->stop(linger_s);
+}
+
 void argonaut_fleet_close(argonaut_fleet* fleet, double linger_s) {
   if (!fleet) return;
   for (auto& w : fleet->workers) w->stop(linger_s);
