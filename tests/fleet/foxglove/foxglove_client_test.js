@@ -3,6 +3,7 @@
 // standard input (--replay - --speed 0), so the test decides when each event exists and waits
 // for what it sent instead of sleeping.
 //   node foxglove_client_test.js ARGONAUT WORK_DIR
+//   node foxglove_client_test.js ARGONAUT WORK_DIR --bench N   # docs/PERFORMANCE.md's figure
 // Exit 0 when every check holds, 1 with the failed check on stderr.
 "use strict";
 
@@ -16,7 +17,7 @@ const readline = require("node:readline");
 const { FoxgloveClient } = require("@foxglove/ws-protocol");
 const WebSocket = require("ws");
 
-const [argonaut, workDir] = process.argv.slice(2);
+const [argonaut, workDir, benchFlag, benchN] = process.argv.slice(2);
 if (!argonaut || !workDir) {
   console.error("usage: node foxglove_client_test.js ARGONAUT WORK_DIR");
   process.exit(2);
@@ -90,7 +91,7 @@ function startFleet(name, foxglove) {
     const m = /serving (ws:\/\/\S+)/.exec(f.stderr);
     if (m) f.url = m[1];
   });
-  proc.on("exit", (code, signal) => { f.exit = { code, signal }; });
+  proc.on("close", (code, signal) => { f.exit = { code, signal }; });  // after its output
   f.send = (events) => new Promise((resolve) => {
     const text = events.map((e) => JSON.stringify(e)).join("\n") + "\n";
     if (proc.stdin.write(text)) resolve(); else proc.stdin.once("drain", resolve);
@@ -293,6 +294,19 @@ async function protocolRun() {
   assert.ok(b.msgs.every((m) => m.topic === "/pose"), "B gets only what it subscribed to");
   log("batch 1: 10 channels x 40 messages checked on A, 40 poses on B");
 
+  // A second server on the same port fails to start (exit 1, naming the address); a bind
+  // address that is not one is a config error (exit 2, naming the key).
+  const port = Number(new URL(fleet.url).port);
+  const taken = startFleet("taken", { port });
+  await until("the second server to exit", () => taken.exit);
+  assert.equal(taken.exit.code, 1);
+  assert.match(taken.stderr, new RegExp(`fleet\\.foxglove: cannot listen on 127\\.0\\.0\\.1:${port}: Address already in use`));
+  const badBind = startFleet("bad-bind", { bind: "robot.local" });
+  await until("the misconfigured server to exit", () => badBind.exit);
+  assert.equal(badBind.exit.code, 2);
+  assert.match(badBind.stderr, /fleet\.foxglove\.bind: must be an IPv4 or IPv6 address/);
+  log("port taken: exit 1; bind \"robot.local\": exit 2");
+
   // Garbage from other clients while A and B listen.
   const tcp = await new Promise((resolve) => {
     const s = net.connect(Number(new URL(fleet.url).port), "127.0.0.1", () => {
@@ -446,10 +460,11 @@ async function slowClientRun() {
   assert.equal(third.httpStatus, 503, "max_clients 2");
 
   const events = [];
-  const N = 20000;
+  // About 11 MB in paths: more than the paused client's socket buffers hold, so its queue fills.
+  const N = 5000;
   for (let i = 0; i < N; ++i) {
     events.push(odom(i * 0.001));
-    if (i % 40 === 0) events.push(pathEv(i * 0.001, 200));  // about 20 kB each
+    if (i % 20 === 0) events.push(pathEv(i * 0.001, 400));  // about 44 kB each
   }
   const t0 = process.hrtime.bigint();
   for (let k = 0; k < events.length; k += 1000) await fleet.send(events.slice(k, k + 1000));
@@ -475,7 +490,41 @@ async function slowClientRun() {
   slow.ws.terminate();
 }
 
+/** One client on every odometry channel, N odometry events as fast as argonaut takes them:
+ * messages/s delivered and argonaut's CPU time (user + system) per message. */
+async function bench(n) {
+  const fleet = startFleet("bench", { port: 0, client_queue_messages: 65536 });
+  await until("argonaut fleet to print its endpoint", () => f_url(fleet));
+  const c = client(fleet.url, "bench");
+  await c.ready();
+  for (const topic of ["/tf", "/pose", "/odom"]) c.subscribe(topic);
+  for (let t = -1; !c.on("/odom").length; t += 0.001) {
+    await fleet.send([odom(t)]);
+    await new Promise((r) => setTimeout(r, 5));
+  }
+  const cpu = () => {
+    const f = fs.readFileSync(`/proc/${fleet.proc.pid}/stat`, "utf8").split(") ")[1].split(" ");
+    return (Number(f[11]) + Number(f[12])) / 100;  // utime + stime, in clock ticks of 10 ms
+  };
+  const before = c.msgs.length, cpu0 = cpu(), t0 = process.hrtime.bigint();
+  const events = Array.from({ length: n }, (_, i) => odom(i * 0.001));
+  for (let k = 0; k < n; k += 1000) await fleet.send(events.slice(k, k + 1000));
+  await until("every bench message", () => c.msgs.length >= before + 3 * n, 120000);
+  const s = Number(process.hrtime.bigint() - t0) / 1e9, cpuS = cpu() - cpu0;
+  const got = c.msgs.length - before;
+  c.fc.close();
+  const sum = await fleet.finish();
+  log(`bench: ${got} messages (${n} odometry events x 3 channels) in ${s.toFixed(2)} s: ` +
+      `${(got / s).toFixed(0)} messages/s to one client, argonaut ${cpuS.toFixed(2)} s CPU ` +
+      `(${(cpuS / got * 1e6).toFixed(1)} us per message, replay parsing included), ` +
+      `dropped ${sum.fleet.foxglove.messages_dropped}`);
+}
+
 (async () => {
+  if (benchFlag === "--bench") {
+    await bench(Number(benchN) || 20000);
+    process.exit(0);
+  }
   await protocolRun();
   await slowClientRun();
   log("ok");
