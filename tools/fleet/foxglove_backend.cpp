@@ -74,6 +74,8 @@ class Session : public std::enable_shared_from_this<Session> {
   void deliver(std::uint32_t channel, std::uint64_t stamp_ns,
                const std::shared_ptr<const std::string>& payload);
   void shutdown();
+  /// Drops the connection without a close handshake (the io thread is stopped).
+  void abandon() { end(); }
 
  private:
   struct Out {
@@ -181,6 +183,10 @@ class Server {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     ioc_.stop();
     if (thread_.joinable()) thread_.join();
+    // Clients that did not finish their close in time (one that stopped reading): their
+    // connections are dropped here, with the io thread gone, so the counters end at 0 clients.
+    for (const auto& s : std::vector<std::shared_ptr<Session>>(all_.begin(), all_.end()))
+      s->abandon();
     sessions_.clear();
     all_.clear();
   }

@@ -478,6 +478,7 @@ async function slowClientRun() {
   log(`fast client: ${got} messages (${(got / seconds).toFixed(0)}/s, ${(fx.bytes_sent / seconds / 1e6).toFixed(1)} MB/s sent in all) in ${seconds.toFixed(2)} s`);
   assert.ok(fx.messages_dropped > 0, "the paused client's messages are dropped and counted");
   assert.equal(fx.clients_refused, 1);
+  assert.equal(fx.clients, 0, "the paused client is dropped at stop");
   // The fast client's stream is in order and free of duplicates, whatever was dropped.
   for (const topic of ["/odom", "/pose"]) {
     const ts = fast.on(topic).map((m) => m.ts);
