@@ -213,12 +213,13 @@ function checkBatch(c, t0, n, offset) {
   }
 }
 
-/** Sends `events` and waits until client c has the /odom message of the last odometry. */
-async function sendAndWait(fleet, c, events, topic = "/odom") {
-  const last = events.filter((e) => e.event === "odom").pop();
+/** Sends `events` and waits until client c has the message of the last one (a client's messages
+ * arrive in the order the events were published, so everything before it is in too). */
+async function sendAndWait(fleet, c, events) {
+  const last = events[events.length - 1];
+  const topic = { odom: "/odom", level: "/audio_level", status: "/status" }[last.event];
   await fleet.send(events);
-  await until(`${c.name}: ${topic} at t ${last.t_s}`, () => c.on(topic).some((m) =>
-    topic === "/odom" ? m.json.t_s === last.t_s : Math.abs(m.json.pose.position.x - last.x_m) < 1e-12));
+  await until(`${c.name}: ${topic} at t ${last.t_s}`, () => c.on(topic).some((m) => m.json.t_s === last.t_s));
 }
 
 /** A raw WebSocket; resolves with what the server answered. */
