@@ -185,6 +185,27 @@ if(TARGET argonaut)
   add_test(NAME cli_robot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_test.sh
            $<TARGET_FILE:argonaut> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli_robot PROPERTIES LABELS integration TIMEOUT 180)
+  # `argonaut robot` with a fleet (issue 11), hermetic: a fake fleet plugin (a MODULE library
+  # implementing tools/fleet/fleet_abi.h) records the events and injects estop/twist/say/goal
+  # commands; seeking and teleop runs (about 12 s, the audio in real time).
+  find_package(Threads REQUIRED)
+  find_package(nlohmann_json CONFIG REQUIRED)
+  add_library(fake_fleet_plugin MODULE fake_fleet_plugin.cpp)
+  target_include_directories(fake_fleet_plugin PRIVATE ${PROJECT_SOURCE_DIR}/tools/fleet)
+  target_link_libraries(fake_fleet_plugin PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
+  set_target_properties(fake_fleet_plugin PROPERTIES CXX_VISIBILITY_PRESET hidden
+                        VISIBILITY_INLINES_HIDDEN ON)
+  argonaut_warnings(fake_fleet_plugin)
+  add_test(NAME cli_robot_fleet COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_fleet_test.sh
+           $<TARGET_FILE:argonaut> $<TARGET_FILE:fake_fleet_plugin> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_robot_fleet PROPERTIES LABELS cli TIMEOUT 120)
+  # Issue 14's live pair: two `argonaut robot` processes with phonemes.link on one private
+  # PulseAudio null sink exchange acknowledged messages both ways (each hears both speakers);
+  # delivered once each, none taken from its own speaker (77 only without PulseAudio).
+  add_test(NAME cli_robot_link COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_link_test.sh
+           $<TARGET_FILE:argonaut>)
+  set_tests_properties(cli_robot_link PROPERTIES LABELS cli TIMEOUT 240 SKIP_RETURN_CODE 77
+                       RUN_SERIAL TRUE ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   # `argonaut bus send / echo / nodes / --monitor --json` over loopback TCP links (connect,
   # listen, reconnect), config errors, and `bus send --estop` into a running robot (about 20 s).
   add_test(NAME cli_bus COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bus_cli_test.sh

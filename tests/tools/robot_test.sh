@@ -55,6 +55,10 @@ bad 'c["buses"][0]["baud"] = 9600' 'buses[0].baud: unknown key'
 bad 'c["safety"]["heartbeat_stale_s"] = -1' 'safety.heartbeat_stale_s: must be >= 0.01'
 bad 'c["nodes"]["motion"]["buses"] = ["nope"]' "nodes.motion.buses[0]: no bus named 'nope'"
 bad 'c["motor"]["driver"] = "steam"' "motor.driver: 'steam' is not one of modbus, sim"
+bad 'c["phonemes"]["link"] = {}' 'phonemes.link: needs "audio": {"source": "live"}'
+bad 'c["phonemes"]["link"] = {"max_attempts": 0}' 'phonemes.link.max_attempts: must be >= 1'
+bad 'c["behaviour"]["teleop"] = {}' 'behaviour.teleop: is only for "kind": "teleop"'
+bad 'c["behaviour"] = {"kind": "teleop", "teleop": {"twist_valid_s": 0}}' 'behaviour.teleop.twist_valid_s: must be'
 set +e
 "$bin" robot -c "$tmp/missing.json" --check 2>/dev/null
 rc=$?

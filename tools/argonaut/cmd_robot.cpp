@@ -32,7 +32,8 @@ const char* kHelp =
     "  argonaut robot -c robot.json --json --seconds 3\n"
     "With a bus that leaves the process (robot-hearing.json's pty), --estop sends an e-stop and\n"
     "--reset releases it. While it runs, the lines \"estop\", \"reset\" and \"quit\" on\n"
-    "standard input act at once. docs/ROBOT.md documents robot.json field by field.\n"
+    "standard input act at once, and \"say N text\" sends an acknowledged message to phoneme\n"
+    "address N (255: everyone) with phonemes.link. docs/ROBOT.md documents robot.json.\n"
     "With --extsim - the stack is stepped by another simulator (docs/EXTSIM.md; example client:\n"
     "tools/examples/extsim_client.py); its audio, buses and motor settings are then unused.\n"
     "Exit: 0 ok (also after Ctrl-C/SIGTERM, wheels commanded to zero), 1 a config that names\n"
@@ -41,6 +42,7 @@ const char* kHelp =
 struct Options {
   std::string config;
   bool check = false, json = false, estop = false, reset = false, no_stdin = false;
+  bool log_telemetry = false;
   std::string example;
   std::string extsim;
   double seconds = 0;
@@ -81,6 +83,7 @@ int run(const Options& o) {
     ro.seconds = o.seconds;
     ro.json = o.json;
     ro.stdin_commands = !o.no_stdin;
+    ro.log_telemetry = o.log_telemetry;
     return run_robot(cfg, ro, robot_hooks(), stdout);
   });
 }
@@ -103,7 +106,10 @@ const Registrar reg{Command{
           cmd->add_flag("--estop", o->estop, "send an e-stop over the config's buses and exit");
       cmd->add_flag("--reset", o->reset, "send an e-stop reset over the config's buses and exit")
           ->excludes(estop);
-      cmd->add_flag("--no-stdin", o->no_stdin, "do not read estop/reset/quit from standard input");
+      cmd->add_flag("--no-stdin", o->no_stdin,
+                    "do not read estop/reset/quit/say from standard input");
+      cmd->add_flag("--log-telemetry", o->log_telemetry,
+                    "also print the odom, level and status events sent to the fleet");
       cmd->add_option("--extsim", o->extsim,
                       "be stepped by an external simulator in lockstep over - (standard "
                       "input/output) or tcp:PORT (docs/EXTSIM.md); the simulator sends the "

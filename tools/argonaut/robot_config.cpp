@@ -335,6 +335,13 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
       p->fail_at(p->at("profile"), e.what());
     }
     c.phoneme_address = static_cast<int>(p->integer("address", c.phoneme_address, 0, 254));
+    if (auto l = p->opt_obj("link")) {
+      LinkSettings ls;
+      ls.max_attempts = static_cast<int>(l->integer("max_attempts", ls.max_attempts, 1, 16));
+      ls.ack_timeout_s = l->num("ack_timeout_s", ls.ack_timeout_s, 0.1, 60);
+      l->done();
+      c.link = ls;
+    }
     p->done();
   }
   if (auto w = top.opt_obj("wheels")) {
@@ -396,11 +403,19 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
   }
   if (auto b = top.opt_obj("behaviour")) {
     c.behaviour = b->choice<BehaviourKind>(
-        "kind", BehaviourKind::idle, {{"seek", BehaviourKind::seek}, {"idle", BehaviourKind::idle}},
+        "kind", BehaviourKind::idle,
+        {{"seek", BehaviourKind::seek},
+         {"idle", BehaviourKind::idle},
+         {"teleop", BehaviourKind::teleop}},
         true);
     if (auto s = b->opt_obj("seek")) {
       if (c.behaviour != BehaviourKind::seek) s->fail("is only for \"kind\": \"seek\"");
       parse_seek(*s, c.seek);
+    }
+    if (auto t = b->opt_obj("teleop")) {
+      if (c.behaviour != BehaviourKind::teleop) t->fail("is only for \"kind\": \"teleop\"");
+      c.teleop.twist_valid_s = t->num("twist_valid_s", c.teleop.twist_valid_s, 0.02, 10);
+      t->done();
     }
     b->done();
   }
@@ -475,6 +490,11 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
       top.fail_at("safety.heartbeat_stale_s",
                   "must be at least twice nodes.hearing.heartbeat_period_s");
   }
+  if (c.link && !c.hearing)
+    top.fail_at("phonemes.link", "needs a hearing node here (nodes.hearing): it hears the acks");
+  if (c.link && c.audio.source != AudioSource::live)
+    top.fail_at("phonemes.link",
+                "needs \"audio\": {\"source\": \"live\"}: it speaks on audio.speaker.device");
   c.seek.geometry = c.wheels;
   c.seek.limits = c.limits;
   c.seek.max_wheel_accel_rad_s2 = c.max_wheel_accel_rad_s2;

@@ -110,7 +110,20 @@ struct CentralNodeConfig {
   std::vector<std::string> buses;
 };
 
-enum class BehaviourKind { seek, idle };
+/// "teleop": the wheels follow twist commands from the fleet (each held for twist_valid_s, then
+/// the wheels stop); "seek" drives to the caller; "idle" keeps them stopped.
+enum class BehaviourKind { seek, idle, teleop };
+
+struct TeleopConfig {
+  double twist_valid_s = 0.5;  ///< a twist moves the wheels this long unless renewed
+};
+
+/// phonemes.link: the acoustic link layer (phonemes::Link) on the robot's speaker and hearing
+/// node: acknowledged messages ("say N text" on stdin, the fleet's say). Needs live audio.
+struct LinkSettings {
+  int max_attempts = 4;        ///< transmissions of one message (first and retries)
+  double ack_timeout_s = 2.0;  ///< after a transmission ends, before a retry
+};
 
 struct SafetyConfig {
   double bearing_stale_s = 6.0;    ///< moving without a fresh bearing for this long stops
@@ -138,6 +151,8 @@ struct RobotConfig {
   std::optional<CentralNodeConfig> central;
   BehaviourKind behaviour = BehaviourKind::idle;
   motion::SeekingConfig seek;  ///< geometry, limits and control period filled from above
+  TeleopConfig teleop;
+  std::optional<LinkSettings> link;  ///< phonemes.link (absent: no speaker, no link)
   SafetyConfig safety;
   /// "fleet": the DDS, MQTT and Foxglove bridges (docs/FLEET.md), started from the fleet
   /// plugin (fleet_client.hpp). fleet_json is the section's text, as the plugin takes it.

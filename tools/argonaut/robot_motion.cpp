@@ -1,5 +1,6 @@
 #include "robot_motion.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -175,6 +176,8 @@ void MotionControl::tick(double now_s) {
   motion::WheelCommand cmd;
   if (seeker_) {
     cmd = seeker_->step(odometry_.pose(), now_s);
+  } else if (o_.teleop && now_s < teleop_until_s_) {
+    cmd.wheels = teleop_wheels_;
   } else {
     cmd.stop = true;
     cmd.status = motion::CommandStatus::finished;
@@ -209,7 +212,8 @@ void MotionControl::apply(motion::WheelCommand cmd, double now_s) {
   if (r == StopReason::none && reason_ == StopReason::bearing_stale &&
       phase() == motion::MotionPhase::waiting)
     r = StopReason::bearing_stale;
-  if (r == StopReason::none && !seeker_) r = StopReason::idle;
+  if (r == StopReason::none && !seeker_ && !(o_.teleop && now_s < teleop_until_s_))
+    r = StopReason::idle;
   if (r == StopReason::none && cmd.stop) r = StopReason::finished;
   if (r != StopReason::none) {
     driver_.stop();
@@ -237,6 +241,40 @@ void MotionControl::apply(motion::WheelCommand cmd, double now_s) {
     changed = true;
   }
   if (changed) publish_status(now_s);
+}
+
+bool MotionControl::twist(double v_m_s, double omega_rad_s, double now_s) {
+  if (!o_.teleop || shut_down_) return false;
+  const motion::DriveGeometry& g = o_.seeking.geometry;
+  double left = (v_m_s - omega_rad_s * g.half_track_m) / g.wheel_radius_m;
+  double right = (v_m_s + omega_rad_s * g.half_track_m) / g.wheel_radius_m;
+  const double top = std::max(std::abs(left), std::abs(right));
+  const double limit = o_.seeking.limits.max_rad_s;
+  if (std::isfinite(top) && top > limit) {  // keep the curvature, lower the speed
+    left *= limit / top;
+    right *= limit / top;
+  }
+  teleop_wheels_ = {left, right};
+  teleop_until_s_ = now_s + o_.twist_valid_s;
+  motion::WheelCommand cmd;
+  cmd.wheels = teleop_wheels_;
+  apply(cmd, now_s);  // a NaN latches non_finite_command there
+  if (!std::isfinite(left) || !std::isfinite(right)) {
+    teleop_wheels_ = {};
+    teleop_until_s_ = -1;
+  }
+  return true;
+}
+
+double MotionControl::body_speed_m_s() const noexcept {
+  return o_.seeking.geometry.wheel_radius_m * (wheel_speeds_.left_rad_s + wheel_speeds_.right_rad_s) /
+         2;
+}
+
+double MotionControl::body_turn_rad_s() const noexcept {
+  const motion::DriveGeometry& g = o_.seeking.geometry;
+  return g.wheel_radius_m * (wheel_speeds_.right_rad_s - wheel_speeds_.left_rad_s) /
+         (2 * g.half_track_m);
 }
 
 void MotionControl::shutdown(double now_s) {

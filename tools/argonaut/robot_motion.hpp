@@ -34,6 +34,11 @@ inline constexpr std::uint16_t kSubjectOdometry = 0x0303;      ///< motion::enco
 
 struct MotionControlOptions {
   bool seek = false;              ///< false: idle (the wheels stay stopped, reason `idle`)
+  /// Teleop (seek false): the wheels follow twist() commands, each for twist_valid_s; without
+  /// a fresh one they stop (reason `idle`). The safety stops apply as to the seeker's commands,
+  /// except bearing staleness (set safety.watch_bearing false).
+  bool teleop = false;
+  double twist_valid_s = 0.5;
   motion::SeekingConfig seeking;  ///< its geometry is the robot's wheels
   SafetyTimeouts safety;
   double control_period_s = 0.02;
@@ -69,6 +74,14 @@ class MotionControl {
   /// A command from outside the seeking behaviour (an external simulator's or a teleop's), put
   /// through the same safety checks as the behaviour's own: a NaN in it stops the robot.
   void command(const motion::WheelCommand& cmd, double now_s) { apply(cmd, now_s); }
+  /// Teleop: drive at body speed v_m_s and turn rate omega_rad_s until now_s + twist_valid_s
+  /// (scaled down together so that no wheel exceeds its limit). Returns false, changing
+  /// nothing, when the node is not in teleop (the caller reports the refusal). A NaN stops the
+  /// robot (latched, as any non-finite command).
+  bool twist(double v_m_s, double omega_rad_s, double now_s);
+  /// The wheels' measured speeds (from the encoders) as body velocities.
+  [[nodiscard]] double body_speed_m_s() const noexcept;
+  [[nodiscard]] double body_turn_rad_s() const noexcept;
 
   /// Outputs (setup-time): bus publishing and the event log (one JSON object per event, with
   /// "event" and its fields; the caller adds time and node).
@@ -114,6 +127,8 @@ class MotionControl {
   double next_odometry_s_ = 0, next_status_s_ = 0;
   std::uint32_t status_seq_ = 0;
   MotionCounters counters_;
+  motion::WheelSpeeds teleop_wheels_{};
+  double teleop_until_s_ = -1;
   bool started_ = false, shut_down_ = false;
 };
 

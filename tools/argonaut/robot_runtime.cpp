@@ -11,16 +11,22 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
 #include <set>
 #include <string>
+#include <thread>
+#include <variant>
 #include <vector>
 
 #include <argonaut/audio/channel_sim.hpp>
+#include <argonaut/audio/live.hpp>
 #include <argonaut/direction.hpp>
 #include <argonaut/motion/wire.hpp>
 #include <argonaut/phonemes.hpp>
@@ -37,7 +43,9 @@
 
 #include "command.hpp"
 #include "buffer_source.hpp"
+#include "events.hpp"
 #include "file_source.hpp"
+#include "fleet_client.hpp"
 #include "hearing_node.hpp"
 #include "interrupt.hpp"
 #include "robot_bus.hpp"
@@ -97,6 +105,98 @@ class EventLog {
   std::FILE* out_;
   bool json_;
 };
+
+/// The robot's speaker on a thread of its own: LiveOutput::play blocks while the device plays
+/// (a frame lasts seconds), and the io_context must keep running the buses, the motion node's
+/// ticks and the hearing meanwhile (the robot hears itself speak: self-hearing needs it). One
+/// frame at a time: the link hands out the next only after transmitted(). `done` runs on the
+/// speaker's thread (post it to the loop) with when the sound started and ended, or an error.
+class Speaker {
+ public:
+  using Done = std::function<void(SteadyClock::time_point start, SteadyClock::time_point end,
+                                  const std::string& error)>;
+  Speaker(std::unique_ptr<audio::LiveOutput> out, const phonemes::Profile& profile, Done done)
+      : out_(std::move(out)), profile_(profile), done_(std::move(done)) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ~Speaker() {
+    {
+      const std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_one();
+    thread_.join();  // a frame being played is played to its end first
+  }
+  Speaker(const Speaker&) = delete;
+  Speaker& operator=(const Speaker&) = delete;
+  /// Loop thread only. Precondition: !busy().
+  void say(const phonemes::Message& m) {
+    busy_ = true;
+    {
+      const std::lock_guard lock(mutex_);
+      pending_ = m;
+    }
+    cv_.notify_one();
+  }
+  /// Loop thread only: a frame handed over and its `done` not yet handled (done() clears it).
+  [[nodiscard]] bool busy() const noexcept { return busy_; }
+  void done() noexcept { busy_ = false; }
+  [[nodiscard]] audio::LiveCounters counters() const noexcept { return out_->counters(); }
+  [[nodiscard]] std::string device() const { return out_->device().name; }
+
+ private:
+  void run() {
+    for (;;) {
+      phonemes::Message m;
+      {
+        std::unique_lock lock(mutex_);
+        cv_.wait(lock, [this] { return stop_ || pending_.has_value(); });
+        if (stop_) return;
+        m = std::move(*pending_);
+        pending_.reset();
+      }
+      std::string error;
+      SteadyClock::time_point start{}, end{};
+      try {
+        const audio::Buffer sound = phonemes::synthesize(profile_, m, out_->sample_rate_hz());
+        out_->play(sound);  // returns once the device has played it
+        end = SteadyClock::now();
+        start = end - std::chrono::duration_cast<SteadyClock::duration>(
+                          std::chrono::duration<double>(sound.duration_s()));
+      } catch (const std::exception& e) {
+        error = e.what();
+        start = end = SteadyClock::now();
+      }
+      done_(start, end, error);
+    }
+  }
+
+  std::unique_ptr<audio::LiveOutput> out_;
+  phonemes::Profile profile_;
+  Done done_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::optional<phonemes::Message> pending_;
+  bool stop_ = false;
+  bool busy_ = false;  // loop thread only
+  std::thread thread_;
+};
+
+/// The speaker's buffer (PortAudio's suggested latency), as `say --play` has it (cmd_say.cpp:
+/// a deep buffer rides out a busy machine with fewer output underflows).
+constexpr double kSpeakerLatencyS = 0.5;
+/// The audio level for the fleet: one event per this much audio.
+constexpr double kLevelPeriodS = 0.25;
+
+double to_dbfs(double power) {
+  return power > 1e-12 ? round_to(10 * std::log10(power), 1) : -120.0;
+}
+
+/// A string field of a command, or `def` (fleet commands come from outside: never trust a type).
+std::string str_field(const json& j, const char* key, const char* def) {
+  const auto it = j.find(key);
+  return it != j.end() && it->is_string() ? it->get<std::string>() : std::string(def);
+}
 
 /// The simulated caller's calls, rendered through the room to the array at the robot's start
 /// pose, with white noise; deterministic for a seed.
@@ -252,6 +352,7 @@ class Runtime {
         links_(io_, c),
         audio_timer_(io_),
         tick_timer_(io_),
+        odom_timer_(io_),
         stdin_(io_) {}
 
   int run() {
@@ -275,6 +376,7 @@ class Runtime {
       audio_t0_ = now();
       asio::post(io_, [this] { audio_step(); });
     }
+    if (fleet_ && motion_) schedule_odom();
     if (o_.stdin_commands) start_stdin();
     auto guard = asio::make_work_guard(io_);
     while (!stop_requested()) {
@@ -290,10 +392,17 @@ class Runtime {
     if (hearing_ && !input_ended_) hearing_->flush();
     tick_timer_.cancel();
     audio_timer_.cancel();
+    odom_timer_.cancel();
     boost::system::error_code ignored;
     stdin_.close(ignored);
     io_.run_for(std::chrono::milliseconds(200));
+    if (speaker_) {
+      speaker_.reset();  // joins its thread (a frame playing ends first)
+      io_.run_for(std::chrono::milliseconds(10));
+    }
+    if (link_) drain_link();
     summary(now());
+    if (fleet_) fleet_->close(1.0);  // delivers the summary and the last events
     if (hearing_bus_) hearing_bus_->stop();
     if (motion_bus_) motion_bus_->stop();
     if (central_bus_) central_bus_->stop();
@@ -306,7 +415,18 @@ class Runtime {
   [[nodiscard]] double now() const {
     return std::chrono::duration<double>(SteadyClock::now() - t0_).count();
   }
-  void emit(const char* node, json e) { log_.emit(node, std::move(e), now()); }
+  /// One event: to the log, and to the fleet's bridges when there is a fleet. `telemetry`
+  /// events (odometry, level, status) go to the log only with --log-telemetry.
+  void emit(const char* node, json e, bool telemetry = false) {
+    const double t = now();
+    if (fleet_) {
+      json f = e;
+      f["t_s"] = round_to(t, 3);
+      f["node"] = node;
+      if (!fleet_->publish(f)) ++fleet_dropped_;
+    }
+    if (!telemetry || o_.log_telemetry) log_.emit(node, std::move(e), t);
+  }
 
   void build() {
     if (c_.hearing) build_hearing();
@@ -329,6 +449,14 @@ class Runtime {
       log_remote_status(*central_bus_);
     else if (c_.central && hearing_bus_ && !motion_bus_)
       log_remote_status(*hearing_bus_);
+    if (c_.fleet) {
+      // Last, so that its commands do not wait for the rest of the set-up (the simulated
+      // audio's rendering). They arrive on the bridges' threads: posted to the loop
+      // (asio::post is thread-safe), acted on there like the stdin commands.
+      fleet_ = FleetClient::open(c_.fleet_json, c_.name, [this](const json& cmd) {
+        asio::post(io_, [this, cmd] { fleet_command(cmd); });
+      });
+    }
   }
 
   void build_central() {
@@ -416,17 +544,35 @@ class Runtime {
         std::make_unique<HearingNode>(phonemes::profile_by_name(c_.profile), rate_hz_, *c_.array,
                                       static_cast<std::uint8_t>(c_.phoneme_address));
     hearing_->attach_bus(*hearing_bus_, publish_to_);
+    if (c_.link) build_link();
     hearing_->on_heard = [this](const HeardReport& r) {
       const phonemes::Frame& f = r.frame;
-      emit("hearing", {{"event", "heard"},
-                       {"from", f.from},
-                       {"to", f.to},
-                       {"ok", f.ok},
-                       {"for_us", r.for_us},
-                       {"text", std::string(f.text())},
-                       {"start_s", round_to(f.start_s(), 3)},  // on the audio's sample clock
-                       {"end_s", round_to(f.end_s(), 3)},
-                       {"snr_db", round_to(f.snr_db, 1)}});
+      json heard{{"event", "heard"},
+                 {"from", f.from},
+                 {"to", f.to},
+                 {"ok", f.ok},
+                 {"for_us", r.for_us},
+                 {"text", std::string(f.text())},
+                 {"start_s", round_to(f.start_s(), 3)},  // on the audio's sample clock
+                 {"end_s", round_to(f.end_s(), 3)},
+                 {"snr_db", round_to(f.snr_db, 1)}};
+      if (link_) {
+        // A link frame from or to us (or a broadcast) goes to the link, on its clock: the
+        // sample clock mapped with the blocks' capture times. The line shows the message's text
+        // (the link header is binary), its kind and id; "own": our speaker's (self-hearing).
+        const std::uint8_t self = link_->config().address;
+        const bool ours = f.from == self || f.to == self || f.to == phonemes::kBroadcast;
+        const auto header = f.ok && !f.segment.segmented() ? phonemes::parse_link_header(f.text())
+                                                           : std::nullopt;
+        if (ours && header) {
+          heard["text"] = std::string(header->text);
+          heard["link"] = header->kind == phonemes::LinkKind::ack ? "ack" : "data";
+          heard["id"] = header->message_id;
+          if (f.from == self) heard["own"] = true;
+          link_->on_frame(f, input_origin_s_ + f.end_s());
+        }
+      }
+      emit("hearing", std::move(heard));
       if (r.bearing)
         emit("hearing", {{"event", "bearing"},
                          {"azimuth_deg", round_to(r.bearing->azimuth_robot_rad * kRadToDeg, 1)},
@@ -461,11 +607,21 @@ class Runtime {
     }
     const double end_s =
         static_cast<double>(b->first_frame + static_cast<std::int64_t>(b->frames)) / rate_hz_;
+    if (b->has_t0) {  // the block's capture time: the sample clock on the runtime's clock
+      input_origin_s_ = std::chrono::duration<double>(b->t0 - t0_).count() -
+                        static_cast<double>(b->first_frame) / rate_hz_;
+      have_input_origin_ = true;
+    } else if (!have_input_origin_) {  // no capture time: the first block arrived just now
+      input_origin_s_ = now() - end_s;
+      have_input_origin_ = true;
+    }
     std::array<std::byte, kHearingClockWireSize> clk{};
     const std::size_t n = encode(HearingClock{end_s}, clk);
     (void)hearing_bus_->publish(kSubjectHearingClock, std::span<const std::byte>(clk.data(), n),
                                 sn::PublishOptions{.dst = publish_to_});
     hearing_->process(*b);
+    if (link_) link_turn();
+    if (fleet_ || o_.log_telemetry) measure_level(*b);
     if (c_.audio.realtime && c_.audio.source != AudioSource::live) {
       // the next block is due when its last sample would have arrived from a device
       const double due = audio_t0_ + end_s + static_cast<double>(b->frames) / rate_hz_;
@@ -476,6 +632,198 @@ class Runtime {
       });
     } else {
       asio::post(io_, [this] { audio_step(); });
+    }
+  }
+
+  void build_link() {
+    const phonemes::Profile profile = phonemes::profile_by_name(c_.profile);
+    phonemes::LinkConfig lc;
+    lc.address = static_cast<std::uint8_t>(c_.phoneme_address);
+    lc.max_attempts = c_.link->max_attempts;
+    lc.ack_timeout_s = c_.link->ack_timeout_s;
+    lc.seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
+    try {
+      link_ = std::make_unique<phonemes::Link>(profile, lc);
+    } catch (const std::invalid_argument& e) {
+      throw InputError("phonemes.link: " + std::string(e.what()));
+    }
+    // One channel, or two when the device takes no mono stream (as say --play opens it).
+    audio::LiveConfig oc;
+    oc.device = c_.audio.speaker_device == "default" ? std::string() : c_.audio.speaker_device;
+    oc.channels = 1;
+    oc.sample_rate_hz = rate_hz_;
+    oc.latency_s = kSpeakerLatencyS;
+    std::unique_ptr<audio::LiveOutput> out;
+    try {
+      try {
+        out = std::make_unique<audio::LiveOutput>(oc);
+      } catch (const audio::DeviceError&) {
+        const auto d = audio::find_device(oc.device, false);
+        if (!d || d->max_output_channels < 2) throw;
+        oc.channels = 2;
+        out = std::make_unique<audio::LiveOutput>(oc);
+      }
+    } catch (const std::exception& e) {
+      throw InputError("audio.speaker: " + std::string(e.what()));
+    }
+    speaker_ = std::make_unique<Speaker>(
+        std::move(out), profile,
+        [this](SteadyClock::time_point start, SteadyClock::time_point end,
+               const std::string& error) {
+          asio::post(io_, [this, start, end, error] { spoken(start, end, error); });
+        });
+  }
+
+  /// One turn of the link, after each block of audio: carrier sense from the hearing node's
+  /// receiver, the timers, the next frame to say (if the speaker is free), the events.
+  void link_turn() {
+    const double t = now();
+    link_->set_channel_busy(hearing_->receiver().in_reception(), t);
+    if (!speaker_->busy() && !stop_requested()) {
+      if (auto m = link_->poll(t)) {
+        const auto h = phonemes::parse_link_header(m->text);
+        speaking_ = {{"event", "speak"},
+                     {"to", m->to},
+                     {"link", h && h->kind == phonemes::LinkKind::ack ? "ack" : "data"},
+                     {"id", h ? h->message_id : 0}};
+        speaker_->say(*m);
+      }
+    }
+    drain_link();
+  }
+  void spoken(SteadyClock::time_point start, SteadyClock::time_point end,
+              const std::string& error) {
+    const double a = std::chrono::duration<double>(start - t0_).count();
+    const double b = std::chrono::duration<double>(end - t0_).count();
+    link_->transmitted(a, b);
+    if (!speaker_) return;  // handled while stopping, after the speaker's thread was joined
+    speaker_->done();
+    if (!error.empty()) {
+      emit("link", {{"event", "error"}, {"what", "speaker: " + error}});
+      failed_ = true;
+      return;
+    }
+    speaking_["airtime_s"] = round_to(b - a, 3);
+    const audio::LiveCounters sc = speaker_->counters();
+    if (const std::uint64_t u = sc.output_underflows + sc.output_overflows; u > speaker_xruns_) {
+      speaking_["underflows"] = u - speaker_xruns_;  // gaps in the sound: it may be damaged
+      speaker_xruns_ = u;
+    }
+    emit("link", speaking_);
+    drain_link();
+  }
+  void drain_link() {
+    while (const auto e = link_->next_event()) {
+      json j{{"id", e->message_id}, {"text", e->text}};
+      switch (e->kind) {
+        case phonemes::LinkEventKind::received:
+          j["event"] = "received";
+          j["from"] = e->peer;
+          break;
+        case phonemes::LinkEventKind::delivered:
+          j["event"] = "delivered";
+          j["to"] = e->peer;
+          j["attempts"] = e->attempts;
+          break;
+        case phonemes::LinkEventKind::failed:
+          j["event"] = "failed";
+          j["to"] = e->peer;
+          j["attempts"] = e->attempts;
+          break;
+        case phonemes::LinkEventKind::sent:
+          j["event"] = "sent";
+          j["to"] = e->peer;
+          break;
+      }
+      emit("link", std::move(j));
+    }
+  }
+  /// Queues a message on the link ("say N text" on stdin, the fleet's say); a refusal is an
+  /// event saying why (no link, too long, our own address, the queue full).
+  bool link_send(int to, const std::string& text, const std::string& via) {
+    if (!link_) {
+      emit("link", {{"event", "refused"},
+                    {"command", "say"},
+                    {"via", via},
+                    {"why", "no link: robot.json has no phonemes.link (docs/ROBOT.md)"}});
+      return false;
+    }
+    try {
+      const std::uint16_t id = link_->send(static_cast<std::uint8_t>(to), text, now());
+      emit("link", {{"event", "say"}, {"to", to}, {"id", id}, {"text", text}, {"via", via}});
+      return true;
+    } catch (const std::exception& e) {
+      emit("link",
+           {{"event", "refused"}, {"command", "say"}, {"via", via}, {"why", std::string(e.what())}});
+      return false;
+    }
+  }
+
+  /// The level of the hearing node's first microphone, for the fleet, every kLevelPeriodS.
+  void measure_level(const audio::BlockView& b) {
+    if (b.channel.empty()) return;
+    const float* x = b.channel[0];
+    for (std::size_t i = 0; i < b.frames; ++i) {
+      const double v = x[i];
+      level_sum_sq_ += v * v;
+      level_peak_ = std::max(level_peak_, std::abs(v));
+    }
+    level_frames_ += b.frames;
+    if (static_cast<double>(level_frames_) < kLevelPeriodS * rate_hz_) return;
+    emit("hearing",
+         {{"event", "level"},
+          {"rms_dbfs", to_dbfs(level_sum_sq_ / static_cast<double>(level_frames_))},
+          {"peak_dbfs", to_dbfs(level_peak_ * level_peak_)}},
+         true);
+    level_sum_sq_ = level_peak_ = 0;
+    level_frames_ = 0;
+  }
+
+  void schedule_odom() {
+    odom_timer_.expires_after(std::chrono::duration_cast<SteadyClock::duration>(
+        std::chrono::duration<double>(1.0 / c_.fleet->odom_rate_hz)));
+    odom_timer_.async_wait([this](const boost::system::error_code& ec) {
+      if (ec) return;
+      const motion::Pose& p = motion_->pose();
+      if (std::isfinite(p.x_m) && std::isfinite(p.y_m) && std::isfinite(p.theta_rad))
+        emit("motion",
+             {{"event", "odom"},
+              {"x_m", round_to(p.x_m, 4)},
+              {"y_m", round_to(p.y_m, 4)},
+              {"yaw_rad", round_to(p.theta_rad, 4)},
+              {"v_m_s", round_to(motion_->body_speed_m_s(), 4)},
+              {"omega_rad_s", round_to(motion_->body_turn_rad_s(), 4)}},
+             true);
+      schedule_odom();
+    });
+  }
+
+  /// A command from the fleet (on the loop): estop/reset as on stdin, say to the link, twist to
+  /// teleop; goal is refused (this runtime plans no path to a pose yet: docs/ROBOT.md).
+  void fleet_command(const json& j) {
+    ++fleet_commands_;
+    const std::string via = str_field(j, "via", "fleet");
+    const auto cmd = fleet::command_from_json(j);
+    auto refuse = [&](const std::string& what, const std::string& why) {
+      ++fleet_refused_;
+      emit("runtime", {{"event", "refused"}, {"command", what}, {"via", via}, {"why", why}});
+    };
+    if (!cmd) return refuse(str_field(j, "command", "?"), "not a fleet command");
+    if (const auto* e = std::get_if<fleet::EStop>(&*cmd)) {
+      operator_estop(e->engage, via);
+    } else if (const auto* s = std::get_if<fleet::Say>(&*cmd)) {
+      if (s->to < 0 || s->to > 254) return refuse("say", "to must be 0..254 (0: everyone)");
+      if (!link_send(s->to == 0 ? phonemes::kBroadcast : s->to, s->text, via)) ++fleet_refused_;
+    } else if (const auto* t = std::get_if<fleet::Twist>(&*cmd)) {
+      if (!motion_) return refuse("twist", "no motion node in this process");
+      if (c_.behaviour != BehaviourKind::teleop)
+        return refuse("twist", std::string("behaviour is \"") +
+                                   (c_.behaviour == BehaviourKind::seek ? "seek" : "idle") +
+                                   "\": twist commands need \"teleop\"");
+      (void)motion_->twist(t->v_m_s, t->omega_rad_s, now());
+      ++fleet_twists_;
+    } else {
+      refuse("goal", "driving to a goal pose is not in this runtime yet (docs/ROBOT.md)");
     }
   }
 
@@ -511,6 +859,9 @@ class Runtime {
     driver_ = h_.make_motor(c_, io_);
     MotionControlOptions mo;
     mo.seek = c_.behaviour == BehaviourKind::seek;
+    mo.teleop = c_.behaviour == BehaviourKind::teleop;
+    mo.twist_valid_s = c_.teleop.twist_valid_s;
+    mo.safety.watch_bearing = !mo.teleop;
     mo.seeking = c_.seek;
     mo.safety.bearing_stale_s = c_.safety.bearing_stale_s;
     mo.safety.heartbeat_stale_s = c_.safety.heartbeat_stale_s;
@@ -529,6 +880,15 @@ class Runtime {
     };
     motion_->publish = [this](std::uint16_t subject, std::span<const std::byte> payload) {
       if (motion_bus_->publish(subject, payload)) ++publish_errors_;
+      if (subject == kSubjectMotionStatus && (fleet_ || o_.log_telemetry))
+        if (const auto m = motion::decode_status(payload))
+          emit("motion",
+               {{"event", "status"},
+                {"phase", motion::to_string(m->phase)},
+                {"reason", motion::to_string(m->reason)},
+                {"stopped", m->stopped},
+                {"estop", m->estop_latched}},
+               true);
     };
     motion_bus_->subscribe(
         kSubjectHearingClock, [this](const sn::Delivery& d, std::span<const std::byte> p) {
@@ -550,10 +910,14 @@ class Runtime {
         kSubjectHeard, [this](const sn::Delivery&, std::span<const std::byte> p) {
           const auto m = phonemes::decode(p);
           if (!m) return bad_payload("heard");
-          emit("motion", {{"event", "heard"},
-                          {"from", m->from},
-                          {"to", m->to},
-                          {"text", std::string(m->text_bytes.data(), m->length)}});
+          const std::string_view text(m->text_bytes.data(), m->length);
+          json e{{"event", "heard"}, {"from", m->from}, {"to", m->to}, {"text", std::string(text)}};
+          if (const auto h = phonemes::parse_link_header(text)) {  // shown as the hearing's are
+            e["text"] = std::string(h->text);
+            e["link"] = h->kind == phonemes::LinkKind::ack ? "ack" : "data";
+            e["id"] = h->message_id;
+          }
+          emit("motion", std::move(e));
         });
     motion_bus_->subscribe(kSubjectEStop,
                            [this](const sn::Delivery&, std::span<const std::byte> p) {
@@ -608,12 +972,37 @@ class Runtime {
   }
   void command(const std::string& line) {
     if (line == "estop" || line == "reset") {
+      operator_estop(line == "estop", "stdin");
+    } else if (line == "quit") {
+      request_stop();
+    } else if (line.rfind("say ", 0) == 0) {
+      // "say N text": N a phoneme address (255: everyone), the text the rest of the line
+      const std::size_t sp = line.find(' ', 4);
+      int to = -1;
+      if (sp != std::string::npos && sp > 4 && sp - 4 <= 3 &&
+          line.find_first_not_of("0123456789", 4) == sp)
+        to = std::stoi(line.substr(4, sp - 4));
+      if (to < 0 || to > 255 || sp + 1 >= line.size())
+        emit("runtime", {{"event", "unknown_command"},
+                         {"command", line},
+                         {"why", "say takes an address 0..255 and a text: say 3 hello"}});
+      else
+        (void)link_send(to, line.substr(sp + 1), "stdin");
+    } else if (!line.empty()) {
+      emit("runtime", {{"event", "unknown_command"}, {"command", line}});
+    }
+  }
+  void operator_estop(bool engage, const std::string& via) {
+    {
+      const std::string line = engage ? "estop" : "reset";
       motion::EStopMsg m;
-      m.action = line == "estop" ? motion::EStopAction::engage : motion::EStopAction::reset;
+      m.action = engage ? motion::EStopAction::engage : motion::EStopAction::reset;
       m.reason = motion::EStopReason::operator_request;
       m.source = address_of(c_.address).value;
       m.sequence = estop_seq_++;
-      emit("runtime", {{"event", "command"}, {"command", line}});
+      json cmd{{"event", "command"}, {"command", line}};
+      if (via != "stdin") cmd["via"] = via;
+      emit("runtime", cmd);
       if (motion_) {
         motion_->on_estop(m, now());
       } else if (hearing_bus_) {
@@ -621,10 +1010,6 @@ class Runtime {
         const std::size_t n = motion::encode(m, b);
         (void)hearing_bus_->publish(kSubjectEStop, std::span<const std::byte>(b.data(), n));
       }
-    } else if (line == "quit") {
-      request_stop();
-    } else if (!line.empty()) {
-      emit("runtime", {{"event", "unknown_command"}, {"command", line}});
     }
   }
 
@@ -661,7 +1046,33 @@ class Runtime {
     }
     e["links"] = links;
     e["publish_errors"] = publish_errors_;
-    log_.emit("runtime", e, t);
+    if (source_) {
+      const SourceCounters sc = source_->counters();
+      e["input"] = {{"overflows", sc.overflows},
+                    {"underflows", sc.underflows},
+                    {"frames_lost", sc.frames_lost}};
+    }
+    if (link_) {
+      const phonemes::LinkCounters& k = link_->counters();
+      e["link"] = {{"queued", k.messages_queued},     {"transmissions", k.transmissions},
+                   {"retries", k.retries},            {"acks_sent", k.acks_sent},
+                   {"acks_received", k.acks_received}, {"delivered", k.delivered},
+                   {"failed", k.failed},              {"received", k.received},
+                   {"duplicates", k.duplicates},      {"self_heard", k.self_heard},
+                   {"deferred_busy", k.deferred_busy}, {"not_for_us", k.not_for_us},
+                   {"refused", k.refused},            {"address_conflicts", k.address_conflicts},
+                   {"broadcasts", k.broadcasts},      {"pending", link_->pending()},
+                   {"speaker_underflows", speaker_xruns_}};
+    }
+    if (fleet_) {
+      e["fleet"] = {{"commands", fleet_commands_},
+                    {"refused", fleet_refused_},
+                    {"twists", fleet_twists_},
+                    {"publish_dropped", fleet_dropped_},
+                    {"bridges", fleet_->counters()}};
+    }
+    (void)t;
+    emit("runtime", e);
   }
 
   const RobotConfig& c_;
@@ -678,7 +1089,7 @@ class Runtime {
   std::unique_ptr<HearingNode> hearing_;
   std::unique_ptr<MotorDriver> driver_;
   std::unique_ptr<MotionControl> motion_;
-  asio::steady_timer audio_timer_, tick_timer_;
+  asio::steady_timer audio_timer_, tick_timer_, odom_timer_;
   asio::posix::stream_descriptor stdin_;
   asio::streambuf stdin_buf_;
   sn::Address publish_to_{}, hearing_address_{};
@@ -689,6 +1100,18 @@ class Runtime {
   std::set<sn::Link*> down_;
   std::uint32_t estop_seq_ = 0;
   std::uint64_t publish_errors_ = 0;
+  // the link layer (phonemes.link) and its speaker
+  std::unique_ptr<phonemes::Link> link_;
+  std::unique_ptr<Speaker> speaker_;
+  json speaking_;                  // the frame the speaker is saying, for its "speak" event
+  std::uint64_t speaker_xruns_ = 0;
+  double input_origin_s_ = 0;      // runtime time of the input's sample 0
+  bool have_input_origin_ = false;
+  // the fleet (robot.json "fleet"); destroyed before the loop it posts to
+  std::unique_ptr<FleetClient> fleet_;
+  std::uint64_t fleet_commands_ = 0, fleet_refused_ = 0, fleet_twists_ = 0, fleet_dropped_ = 0;
+  double level_sum_sq_ = 0, level_peak_ = 0;
+  std::size_t level_frames_ = 0;
 };
 
 }  // namespace

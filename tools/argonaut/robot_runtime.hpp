@@ -18,7 +18,10 @@ namespace argonaut::tools {
 struct RuntimeOptions {
   double seconds = 0;  ///< stop after this long (0: until the input ends, Ctrl-C or SIGTERM)
   bool json = false;   ///< events as JSON lines (else one human line each)
-  bool stdin_commands = true;  ///< read "estop", "reset", "quit" lines from standard input
+  bool stdin_commands = true;  ///< read "estop", "reset", "quit", "say N text" from stdin
+  /// Also log the telemetry sent to the fleet (odom, level, status), which is otherwise not
+  /// printed (a --json log stays readable).
+  bool log_telemetry = false;
 };
 
 /// What the composition root plugs in (cmd_robot.cpp passes robot_drivers.hpp's robot_hooks()).

@@ -21,6 +21,8 @@ struct SafetyTimeouts {
   double bearing_stale_s = 6.0;
   double heartbeat_stale_s = 0.5;
   bool watch_heartbeat = true;  ///< false when no hearing node feeds this motion node
+  /// false in teleop: the wheels follow twist commands, not bearings (their own timeout holds)
+  bool watch_bearing = true;
 };
 
 class Safety {
