@@ -201,10 +201,11 @@ if(TARGET argonaut)
   set_tests_properties(cli_robot_fleet PROPERTIES LABELS cli TIMEOUT 120)
   # Issue 14's live pair: two `argonaut robot` processes with phonemes.link on one private
   # PulseAudio null sink exchange acknowledged messages both ways (each hears both speakers);
-  # delivered once each, none taken from its own speaker (77 only without PulseAudio).
+  # delivered once each, none taken from its own speaker (77 only without PulseAudio; about
+  # 40 s of real-time audio, so release only: label integration).
   add_test(NAME cli_robot_link COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_link_test.sh
            $<TARGET_FILE:argonaut>)
-  set_tests_properties(cli_robot_link PROPERTIES LABELS cli TIMEOUT 240 SKIP_RETURN_CODE 77
+  set_tests_properties(cli_robot_link PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77
                        RUN_SERIAL TRUE ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   # `argonaut bus send / echo / nodes / --monitor --json` over loopback TCP links (connect,
   # listen, reconnect), config errors, and `bus send --estop` into a running robot (about 20 s).

@@ -136,6 +136,44 @@ TEST(RobotConfig, BadValuesNameTheirPath) {
   expect(j, "robot.json: safety.command_valid_s: must be >= control_period_s (0.02 s)");
 }
 
+// phonemes.link (issue 14) and the teleop behaviour (issue 11): parsed strictly, cross-checked.
+TEST(RobotConfig, LinkAndTeleop) {
+  auto expect = [](json j, const std::string& message) { EXPECT_EQ(error_of(j), message); };
+  json j = sim();
+  j["audio"]["source"] = "live";
+  j["phonemes"]["link"] = {{"max_attempts", 3}, {"ack_timeout_s", 1.5},
+                           {"backoff_min_s", 0.5}, {"backoff_max_s", 2}};
+  RobotConfig c = parse_robot_config(j.dump());
+  ASSERT_TRUE(c.link);
+  EXPECT_EQ(c.link->max_attempts, 3);
+  EXPECT_EQ(c.link->ack_timeout_s, 1.5);
+  EXPECT_EQ(c.link->backoff_min_s, 0.5);
+  EXPECT_EQ(c.link->backoff_max_s, 2);
+  j["phonemes"]["link"] = json::object();
+  c = parse_robot_config(j.dump());
+  ASSERT_TRUE(c.link);
+  EXPECT_EQ(c.link->max_attempts, LinkSettings{}.max_attempts);
+  EXPECT_FALSE(parse_robot_config(sim().dump()).link);
+  j["phonemes"]["link"] = {{"backoff_min_s", 2}, {"backoff_max_s", 1}};
+  expect(j, "robot.json: phonemes.link.backoff_max_s: must be >= backoff_min_s");
+  j["phonemes"]["link"] = {{"retries", 2}};
+  expect(j, "robot.json: phonemes.link.retries: unknown key");
+  j = sim();
+  j["phonemes"]["link"] = json::object();
+  expect(j, "robot.json: phonemes.link: needs \"audio\": {\"source\": \"live\"}: it speaks on "
+            "audio.speaker.device");
+  j = sim();
+  j["behaviour"] = {{"kind", "teleop"}, {"teleop", {{"twist_valid_s", 0.25}}}};
+  c = parse_robot_config(j.dump());
+  EXPECT_EQ(c.behaviour, BehaviourKind::teleop);
+  EXPECT_EQ(c.teleop.twist_valid_s, 0.25);
+  j["behaviour"]["teleop"]["twist_valid_s"] = 0;
+  expect(j, "robot.json: behaviour.teleop.twist_valid_s: must be >= 0.02");
+  j = sim();
+  j["behaviour"]["teleop"] = json::object();  // kind seek
+  expect(j, "robot.json: behaviour.teleop: is only for \"kind\": \"teleop\"");
+}
+
 TEST(RobotConfig, BusesMustBeWiredAsTheirMediumAllows) {
   json j = sim();
   j["nodes"]["motion"]["buses"] = json::array();

@@ -12,15 +12,20 @@
 # kAttempts, the test mode only); a failure with no xrun reported fails at once.
 #   robot_link_test.sh ARGONAUT [N [--bench]]   N messages each way (default 3); --bench prints
 #   the figures of one run and never repeats it (tools/bench-robot-link.sh)
-# Exit 77 (skipped) only when PulseAudio, pactl or the ALSA pulse plugin is not installed.
+# Exit 77 (skipped) only when PulseAudio, pactl or the ALSA pulse plugin is not installed, and
+# never with CI=true (exit 1 then).
 set -u
 argonaut=${1:?usage: robot_link_test.sh ARGONAUT [N [--bench]]}
+case $argonaut in /*) ;; *) argonaut=$PWD/$argonaut ;; esac  # the test runs in its own dir
 n=${2:-3}
 bench=${3:-}
 kAttempts=3
 [ "$bench" = "--bench" ] && kAttempts=1
 
-skip() { echo "SKIP: $*"; exit 77; }
+skip() {
+  [ "${CI:-}" = true ] && { echo "FAIL: $* (CI=true: no skips)"; exit 1; }
+  echo "SKIP: $*"; exit 77
+}
 command -v pulseaudio >/dev/null 2>&1 || skip "pulseaudio is not installed"
 command -v pactl >/dev/null 2>&1 || skip "pactl is not installed"
 plugin=$(ls /usr/lib/*/alsa-lib/libasound_module_pcm_pulse.so /usr/lib/alsa-lib/libasound_module_pcm_pulse.so 2>/dev/null | head -n1)
@@ -50,8 +55,7 @@ for k in 1 2; do
   "robot": {"name": "R$k", "address": "$k"},
   "array": {"mics": [[0.075, 0, 0], [-0.075, 0, 0]]},
   "audio": {"source": "live", "capture": {"rate_hz": 48000, "channels": 2}},
-  "phonemes": {"profile": "default", "address": $k,
-               "link": {"max_attempts": 4, "ack_timeout_s": 2.0}},
+  "phonemes": {"profile": "default", "address": $k, "link": {}},
   "buses": [{"name": "onboard", "kind": "loopback"}],
   "motor": {"driver": "sim"},
   "nodes": {
@@ -97,8 +101,8 @@ pair() {  # one exchange; prints ok / xrun / fail with the figures
     echo "say 1 message $i from two" >&8
   done
   # Each message takes about 3.5 s of airtime with its ack; all retries of the last one end
-  # within 4 x (1.6 + 2 + 2.4) s of its first attempt.
-  local limit=$((t0 + 30 + n * 12))
+  # within 6 x (1.6 + 2.5 + 4) s of its first attempt.
+  local limit=$((t0 + 50 + n * 12))
   while [ $SECONDS -lt $limit ]; do
     [ "$(ended o1)" -ge "$n" ] && [ "$(ended o2)" -ge "$n" ] && break
     kill -0 $p1 2>/dev/null && kill -0 $p2 2>/dev/null || break
@@ -111,6 +115,8 @@ pair() {  # one exchange; prints ok / xrun / fail with the figures
   wait $p1; local rc1=$?
   wait $p2; local rc2=$?
   pids=()
+  # ROBOT_LINK_KEEP=DIR keeps the two robots' logs (o1, o2: JSON lines) for a look
+  [ -n "${ROBOT_LINK_KEEP:-}" ] && mkdir -p "$ROBOT_LINK_KEEP" && cp o1 o2 e1 e2 "$ROBOT_LINK_KEEP"/
   python3 - o1 o2 "$n" "$rc1" "$rc2" "$elapsed" <<'PY'
 import json, sys
 n, rc1, rc2, elapsed = int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5]), int(sys.argv[6])

@@ -362,6 +362,81 @@ TEST(MotionControl, PublishesOdometryFromTheEncoders) {
   EXPECT_EQ(odo.back().left_rad, r.driver.left);
 }
 
+/// A motion node in teleop (the runtime's "teleop" behaviour: no seeker, no bearing watch).
+std::unique_ptr<Rig> teleop_rig(double twist_valid_s = 0.5) {
+  auto r = std::make_unique<Rig>(/*seek=*/false);
+  r->options.teleop = true;
+  r->options.twist_valid_s = twist_valid_s;
+  r->options.safety.watch_bearing = false;
+  r->node = std::make_unique<MotionControl>(r->options, r->driver);
+  r->node->on_event = [p = r.get()](const nlohmann::json& e) { p->events.push_back(e); };
+  r->node->publish = [p = r.get()](std::uint16_t subject, std::span<const std::byte> b) {
+    if (subject == kSubjectMotionStatus) p->statuses.push_back(*motion::decode_status(b));
+  };
+  r->node->start(0);
+  return r;
+}
+
+TEST(MotionTeleop, TwistDrivesForItsValidForThenStops) {
+  auto r = teleop_rig(0.5);
+  r->run_until(0.25);
+  r->expect_stopped(StopReason::idle);
+  const motion::DriveGeometry g = r->options.seeking.geometry;
+  ASSERT_TRUE(r->node->twist(0.2, 0.5, r->now));
+  // v = r (wl + wr) / 2, omega = r (wr - wl) / (2 a): the wheel speeds of that twist, at once
+  EXPECT_NEAR(r->driver.wheels.left_rad_s, (0.2 - 0.5 * g.half_track_m) / g.wheel_radius_m, 1e-12);
+  EXPECT_NEAR(r->driver.wheels.right_rad_s, (0.2 + 0.5 * g.half_track_m) / g.wheel_radius_m, 1e-12);
+  EXPECT_EQ(r->node->stop_reason(), StopReason::none);
+  const double t_twist = r->now;
+  // No bearing ever came, yet no bearing_stale stop: teleop does not watch bearings.
+  r->run_until(t_twist + 0.5 - kPeriod);
+  EXPECT_TRUE(r->moving());
+  EXPECT_GT(r->node->body_speed_m_s(), 0.19);
+  EXPECT_NEAR(r->node->body_turn_rad_s(), 0.5, 1e-9);
+  r->run_until(t_twist + 0.5);  // the valid-for ran out: stopped, reason idle
+  r->expect_stopped(StopReason::idle);
+}
+
+TEST(MotionTeleop, ScaledToTheWheelLimitKeepingTheCurvature) {
+  auto r = teleop_rig();
+  const double limit = r->options.seeking.limits.max_rad_s;
+  ASSERT_TRUE(r->node->twist(10.0, 5.0, 0));  // far beyond the wheels
+  const motion::WheelSpeeds w = r->driver.wheels;
+  EXPECT_NEAR(std::max(std::abs(w.left_rad_s), std::abs(w.right_rad_s)), limit, 1e-9);
+  const motion::DriveGeometry g = r->options.seeking.geometry;
+  const double v = g.wheel_radius_m * (w.left_rad_s + w.right_rad_s) / 2;
+  const double omega = g.wheel_radius_m * (w.right_rad_s - w.left_rad_s) / (2 * g.half_track_m);
+  EXPECT_NEAR(omega / v, 5.0 / 10.0, 1e-9);
+}
+
+TEST(MotionTeleop, EStopAndNaNStopAndStayStopped) {
+  auto r = teleop_rig();
+  r->run_until(0.1);
+  motion::EStopMsg m;
+  m.action = motion::EStopAction::engage;
+  r->node->on_estop(m, r->now);
+  EXPECT_TRUE(r->node->twist(0.2, 0, r->now));
+  r->run_until(0.3);
+  r->expect_stopped(StopReason::estop);
+  m.action = motion::EStopAction::reset;
+  r->node->on_estop(m, r->now);
+  EXPECT_TRUE(r->node->twist(kNaN, 0, r->now));
+  r->run_until(0.4);
+  r->expect_stopped(StopReason::non_finite_command);
+  EXPECT_TRUE(r->node->twist(0.2, 0, r->now));  // latched until a reset
+  r->run_until(0.5);
+  EXPECT_FALSE(r->moving());
+}
+
+TEST(MotionTeleop, RefusedOutsideTeleop) {
+  Rig seek;
+  EXPECT_FALSE(seek.node->twist(0.2, 0, 0));
+  Rig idle(/*seek=*/false);
+  EXPECT_FALSE(idle.node->twist(0.2, 0, 0));
+  idle.run_until(0.2);
+  EXPECT_FALSE(idle.moving());
+}
+
 TEST(RobotBus, HearingClockRoundTripAndRefusals) {
   std::array<std::byte, kHearingClockWireSize> b{};
   ASSERT_EQ(encode(HearingClock{12.5}, b), kHearingClockWireSize);

@@ -339,6 +339,10 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
       LinkSettings ls;
       ls.max_attempts = static_cast<int>(l->integer("max_attempts", ls.max_attempts, 1, 16));
       ls.ack_timeout_s = l->num("ack_timeout_s", ls.ack_timeout_s, 0.1, 60);
+      ls.backoff_min_s = l->num("backoff_min_s", ls.backoff_min_s, 0.01, 60);
+      ls.backoff_max_s = l->num("backoff_max_s", ls.backoff_max_s, 0.01, 60);
+      if (ls.backoff_max_s < ls.backoff_min_s)
+        l->fail_at(l->at("backoff_max_s"), "must be >= backoff_min_s");
       l->done();
       c.link = ls;
     }

@@ -120,9 +120,15 @@ struct TeleopConfig {
 
 /// phonemes.link: the acoustic link layer (phonemes::Link) on the robot's speaker and hearing
 /// node: acknowledged messages ("say N text" on stdin, the fleet's say). Needs live audio.
+/// The defaults suit live audio (docs/ROBOT.md, "Messages between robots"): a robot senses
+/// another's frame only about 0.7 s after that one decided to speak (the speaker's 0.5 s buffer,
+/// the capture's latency, the preamble), so back-off windows shorter than that (phonemes'
+/// defaults, 0.3 to 2.4 s) let two robots that start together collide again on their retries.
 struct LinkSettings {
-  int max_attempts = 4;        ///< transmissions of one message (first and retries)
-  double ack_timeout_s = 2.0;  ///< after a transmission ends, before a retry
+  int max_attempts = 6;        ///< transmissions of one message (first and retries)
+  double ack_timeout_s = 2.5;  ///< after a transmission ends, before a retry
+  double backoff_min_s = 1.0;  ///< the first retry's back-off window (then doubling)
+  double backoff_max_s = 4.0;  ///< the largest window
 };
 
 struct SafetyConfig {

@@ -641,6 +641,12 @@ class Runtime {
     lc.address = static_cast<std::uint8_t>(c_.phoneme_address);
     lc.max_attempts = c_.link->max_attempts;
     lc.ack_timeout_s = c_.link->ack_timeout_s;
+    lc.backoff_min_s = c_.link->backoff_min_s;
+    lc.backoff_max_s = c_.link->backoff_max_s;
+    // Retries of a message must be remembered as duplicates for as long as they may come.
+    lc.duplicate_memory_s =
+        std::max(lc.duplicate_memory_s,
+                 2 * lc.max_attempts * (3.0 + lc.ack_timeout_s + lc.backoff_max_s));
     lc.seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
     try {
       link_ = std::make_unique<phonemes::Link>(profile, lc);
