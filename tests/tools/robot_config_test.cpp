@@ -174,6 +174,32 @@ TEST(RobotConfig, LinkAndTeleop) {
   expect(j, "robot.json: behaviour.teleop: is only for \"kind\": \"teleop\"");
 }
 
+// The central node's telemetry server binds as `argonaut bus` does (issue 11).
+TEST(RobotConfig, TelemetryBindAndToken) {
+  auto expect = [](json j, const std::string& message) { EXPECT_EQ(error_of(j), message); };
+  json j = sim();
+  j["nodes"]["central"] = {{"telemetry_port", 0}};
+  RobotConfig c = parse_robot_config(j.dump());
+  EXPECT_EQ(c.central->telemetry_bind, "127.0.0.1");
+  EXPECT_EQ(c.central->telemetry_token, "");
+  j["nodes"]["central"]["telemetry_bind"] = "0.0.0.0";
+  expect(j, "robot.json: nodes.central.telemetry_token: is required when telemetry_bind is not a "
+            "loopback address (0.0.0.0)");
+  j["nodes"]["central"]["telemetry_token"] = "short";
+  expect(j, "robot.json: nodes.central.telemetry_token: must be at least 16 characters (a "
+            "guessable token is no protection)");
+  j["nodes"]["central"]["telemetry_token"] = "0123456789abcdef";
+  c = parse_robot_config(j.dump());
+  EXPECT_EQ(c.central->telemetry_bind, "0.0.0.0");
+  EXPECT_EQ(c.central->telemetry_token, "0123456789abcdef");
+  j["nodes"]["central"]["telemetry_bind"] = "localhost";
+  expect(j, "robot.json: nodes.central.telemetry_bind: 'localhost' is not a numeric IPv4 or IPv6 "
+            "address");
+  j["nodes"]["central"] = {{"telemetry_token", "0123456789abcdef"}};
+  expect(j, "robot.json: nodes.central.telemetry_port: is required with telemetry_bind or "
+            "telemetry_token");
+}
+
 TEST(RobotConfig, BusesMustBeWiredAsTheirMediumAllows) {
   json j = sim();
   j["nodes"]["motion"]["buses"] = json::array();

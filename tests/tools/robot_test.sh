@@ -7,8 +7,9 @@
 #     same events in the same order (and so do three: hearing, motion and a central node that
 #     logs the motion node's status, over two pty pairs): the hearing node's heard/bearing events, and the motion node's heard/bearing
 #     events (each bearing with whether seeking accepted it and the phase it left it in).
-#  3. An e-stop from the shell over the bus (`argonaut robot --estop`, then --reset) stops the
-#     motion node with reason estop, latched until the reset.
+#  3. An e-stop from the shell over the bus (`argonaut robot --estop`, then --reset; reliable to
+#     the motion node, which acknowledges it) stops the motion node with reason estop, latched
+#     until the reset.
 #  4. "estop"/"reset"/"quit" on standard input; SIGTERM stops cleanly (exit 0, wheels to zero).
 # Usage: robot_test.sh ARGONAUT SOURCE_DIR
 set -euo pipefail
@@ -202,7 +203,8 @@ grep -q '"event":"telemetry"' "$tmp/central3.jsonl" || fail "no telemetry server
 mpid=$!
 pids+=($mpid)
 wait_for "$tmp/estop.jsonl" '"event":"link".*"up":true'
-"$bin" robot -c "$tmp/robot-hearing.json" --estop > /dev/null || fail "--estop"
+"$bin" robot -c "$tmp/robot-hearing.json" --estop > "$tmp/estop.said" || fail "--estop"
+grep -q "e-stop acknowledged by 2.2" "$tmp/estop.said" || fail "--estop: $(cat "$tmp/estop.said")"
 sleep 0.5
 "$bin" robot -c "$tmp/robot-hearing.json" --reset > /dev/null || fail "--reset"
 wait "$mpid" || fail "motion process (e-stop) exit $?"

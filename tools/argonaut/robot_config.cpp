@@ -10,6 +10,7 @@
 
 #include <argonaut/phonemes/profile.hpp>
 #include <argonaut/sensornet/frame.hpp>
+#include <boost/asio/ip/address.hpp>
 
 #include "fleet_config.hpp"
 
@@ -396,6 +397,27 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
     if (auto ce = n.opt_obj("central")) {
       CentralNodeConfig cc;
       cc.telemetry_port = static_cast<int>(ce->integer("telemetry_port", -1, -1, 65535));
+      // As `argonaut bus` reads them (cmd_bus.cpp): loopback unless told, a token elsewhere.
+      const std::string bind = ce->str("telemetry_bind", "", false, 64);
+      bool loopback = true;
+      if (!bind.empty()) {
+        boost::system::error_code ec;
+        const auto a = boost::asio::ip::make_address(bind, ec);
+        if (ec)
+          ce->fail_at(ce->at("telemetry_bind"),
+                      "'" + bind + "' is not a numeric IPv4 or IPv6 address");
+        cc.telemetry_bind = bind;
+        loopback = a.is_loopback();
+      }
+      cc.telemetry_token = ce->str("telemetry_token", "", false, 256);
+      if (!cc.telemetry_token.empty() && cc.telemetry_token.size() < 16)
+        ce->fail_at(ce->at("telemetry_token"),
+                    "must be at least 16 characters (a guessable token is no protection)");
+      if (!loopback && cc.telemetry_token.empty())
+        ce->fail_at(ce->at("telemetry_token"),
+                    "is required when telemetry_bind is not a loopback address (" + bind + ")");
+      if ((!bind.empty() || !cc.telemetry_token.empty()) && cc.telemetry_port < 0)
+        ce->fail_at(ce->at("telemetry_port"), "is required with telemetry_bind or telemetry_token");
       cc.buses = ce->names("buses");
       cc.address = ce->address("address", !cc.buses.empty());
       ce->done();

@@ -104,6 +104,11 @@ struct MotionNodeConfig {
 
 struct CentralNodeConfig {
   int telemetry_port = -1;  ///< -1: no telemetry server; 0: an ephemeral port
+  /// The telemetry server's address (numeric); any other than loopback needs telemetry_token.
+  std::string telemetry_bind = "127.0.0.1";
+  /// Non-empty (16..256 characters): every client sends it first (sensornet's
+  /// TelemetryOptions::token), as `argonaut bus` has it.
+  std::string telemetry_token;
   /// With buses, the central node is a sensornet node of its own (at `address`) that logs what
   /// the others broadcast (the motion node's status); without, it is the log of this process.
   std::string address;

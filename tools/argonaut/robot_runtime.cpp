@@ -360,7 +360,11 @@ class Runtime {
     build();
     t0_ = SteadyClock::now();
     emit("runtime", {{"event", "start"}, {"robot", c_.name}, {"address", c_.address}});
-    if (telemetry_) emit("central", {{"event", "telemetry"}, {"port", telemetry_->port()}});
+    if (telemetry_)
+      emit("central", {{"event", "telemetry"},
+                       {"bind", c_.central->telemetry_bind},
+                       {"port", telemetry_->port()},
+                       {"token", !c_.central->telemetry_token.empty()}});
     links_.start();
     if (hearing_bus_) hearing_bus_->start();
     if (motion_bus_) motion_bus_->start();
@@ -434,8 +438,11 @@ class Runtime {
     if (c_.central && !c_.central->buses.empty()) build_central();
     if (c_.central && c_.central->telemetry_port >= 0) {
       try {
+        sn::TelemetryOptions to;
+        to.token = c_.central->telemetry_token;
         telemetry_ = std::make_unique<sn::TelemetryServer>(
-            io_, "127.0.0.1", static_cast<std::uint16_t>(c_.central->telemetry_port));
+            io_, c_.central->telemetry_bind,
+            static_cast<std::uint16_t>(c_.central->telemetry_port), to);
       } catch (const std::exception& e) {
         throw InputError(std::string("central: telemetry server: ") + e.what());
       }
@@ -1136,12 +1143,23 @@ int send_estop(const RobotConfig& c, bool engage, std::FILE* out) {
   if (c.hearing) buses.insert(c.hearing->buses.begin(), c.hearing->buses.end());
   if (c.motion) buses.insert(c.motion->buses.begin(), c.motion->buses.end());
   if (c.central) buses.insert(c.central->buses.begin(), c.central->buses.end());
+  // A sensornet Node of its own at the robot's address: its random boot id tells every
+  // receiver that this is a new sender (sensornet's restart detection), so its sequence
+  // numbers, from 0 as in every run, are never taken for the previous --estop's duplicates.
+  sn::NodeConfig nc;
+  nc.address = self;
+  nc.heartbeat_period = std::chrono::milliseconds(0);  // a one-shot sender: no liveness
+  sn::Node node(io, nc);
   std::vector<sn::Link*> out_links;
   for (const std::string& b : buses)
-    if (c.bus(b)->kind != BusKind::loopback) out_links.push_back(&links.attach(b, self));
+    if (c.bus(b)->kind != BusKind::loopback) {
+      out_links.push_back(&links.attach(b, self));
+      node.add_link(*out_links.back());
+    }
   if (out_links.empty())
     throw InputError("--estop: the config's nodes attach no bus that leaves the process");
   links.start();
+  node.start();
   auto any_up = [&] {
     for (sn::Link* l : out_links)
       if (l->state() == sn::LinkState::up) return true;
@@ -1149,45 +1167,65 @@ int send_estop(const RobotConfig& c, bool engage, std::FILE* out) {
   };
   const auto deadline = SteadyClock::now() + std::chrono::seconds(3);
   while (!any_up() && SteadyClock::now() < deadline) io.run_for(std::chrono::milliseconds(10));
-  if (!any_up()) {
+  auto finish = [&] {
+    node.stop();
     links.stop();
+    io.run_for(std::chrono::milliseconds(10));
+  };
+  if (!any_up()) {
+    finish();
     throw InputError("--estop: no bus link came up within 3 s");
   }
   motion::EStopMsg m;
   m.action = engage ? motion::EStopAction::engage : motion::EStopAction::reset;
   m.reason = motion::EStopReason::operator_request;
   m.source = self.value;
-  // Frames are built here rather than by a sensornet Node: a Node numbers its frames from 0 at
-  // every start, and a receiver that heard this address within its 1024-frame duplicate window
-  // (the previous --estop) would drop them as duplicates. Three copies with sequence numbers a
-  // third of the space apart: whatever the receiver saw before, at least two are new to it.
-  std::random_device rd;
-  const auto base = static_cast<std::uint16_t>(rd());
+  std::array<std::byte, motion::kEStopWireSize> payload{};
+  const std::size_t n = motion::encode(m, payload);
+  const std::span<const std::byte> bytes(payload.data(), n);
+  const char* what = engage ? "e-stop" : "reset";
+  // The motion node's address, when the config names it (its own motion node, or the one its
+  // hearing node publishes to): reliable, acknowledged by it or retried (sensornet's ack and
+  // retries). Otherwise broadcast, three times.
+  std::optional<sn::Address> motion_address;
+  if (c.motion)
+    motion_address = address_of(c.motion->address);
+  else if (c.hearing)
+    motion_address = address_of(c.hearing->publish_to);
+  if (motion_address) {
+    bool failed = false;
+    node.on_delivery_failed([&](const sn::DeliveryFailure&) { failed = true; });
+    sn::PublishOptions po;
+    po.dst = *motion_address;
+    po.reliable = true;
+    po.max_retries = 10;
+    po.ack_timeout = std::chrono::milliseconds(100);
+    if (const std::error_code ec = node.publish(kSubjectEStop, bytes, po)) {
+      finish();
+      throw InputError(std::string("--estop: the message could not be sent: ") + ec.message());
+    }
+    const auto until = SteadyClock::now() + std::chrono::seconds(3);
+    while (node.pending() > 0 && !failed && SteadyClock::now() < until)
+      io.run_for(std::chrono::milliseconds(5));
+    const bool acked = node.pending() == 0 && !failed;
+    finish();
+    if (!acked)
+      throw InputError(std::string("--estop: no acknowledgement from the motion node ") +
+                       motion_address->to_string() + " (" + std::to_string(po.max_retries) +
+                       " retries)");
+    std::fprintf(out, "%s acknowledged by %s (sent from %s)\n", what,
+                 motion_address->to_string().c_str(), self.to_string().c_str());
+    return kOk;
+  }
   int sent = 0;
-  for (std::uint16_t i = 0; i < 3; ++i) {
-    m.sequence = i;
-    std::array<std::byte, motion::kEStopWireSize> payload{};
-    const std::size_t n = motion::encode(m, payload);
-    sn::FrameHeader h;
-    h.kind = sn::Kind::data;
-    h.src = self;
-    h.dst = sn::kBroadcast;
-    h.subject = kSubjectEStop;
-    h.seq = static_cast<std::uint16_t>(base + i * 21845u);
-    std::array<std::byte, sn::kMaxFrameBytes> frame{};
-    const std::size_t len =
-        sn::encode_frame(h, std::span<const std::byte>(payload.data(), n), frame);
-    for (sn::Link* l : out_links)
-      if (l->push(std::span<const std::byte>(frame.data(), len)) == sn::PushResult::accepted)
-        ++sent;
+  for (int i = 0; i < 3; ++i) {
+    if (!node.publish(kSubjectEStop, bytes)) ++sent;
     io.run_for(std::chrono::milliseconds(30));
   }
   io.run_for(std::chrono::milliseconds(100));
-  links.stop();
-  io.run_for(std::chrono::milliseconds(10));
+  finish();
   if (sent == 0) throw InputError("--estop: the message could not be sent");
-  std::fprintf(out, "%s sent (%d frames) from %s\n", engage ? "e-stop" : "reset", sent,
-               self.to_string().c_str());
+  std::fprintf(out, "%s broadcast (%d frames) from %s\n", what, sent, self.to_string().c_str());
   return kOk;
 }
 

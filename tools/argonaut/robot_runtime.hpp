@@ -42,8 +42,10 @@ int run_robot(const RobotConfig& config, const RuntimeOptions& options, const Ru
               std::FILE* out);
 
 /// `argonaut robot --estop` / `--reset`: sends an e-stop engage (or reset) message from the
-/// robot's address over the buses of the config's nodes and returns. Exit 0 once sent on at
-/// least one link that was up; @throws InputError when no link came up.
+/// robot's address over the buses of the config's nodes (a sensornet Node's publish) and
+/// returns. To the motion node the config names (its own, or its hearing node's publish_to):
+/// reliable, exit 0 once it acknowledged; else broadcast three times, exit 0 once sent.
+/// @throws InputError when no link came up, or no acknowledgement came.
 int send_estop(const RobotConfig& config, bool engage, std::FILE* out);
 
 }  // namespace argonaut::tools
