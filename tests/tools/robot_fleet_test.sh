@@ -108,9 +108,11 @@ go = [e["t_s"] for e in log if e["event"] == "go"]
 stop = [e["t_s"] for e in log if e["event"] == "stop" and e["reason"] == "idle" and go and e["t_s"] > go[0]]
 check(len(go) == 1 and stop, f"one go (the first twist) and an idle stop after it: {go} {stop}")
 span = stop[0] - go[0]
-# The twists span 1.2 s and the last holds 0.5 s: 1.7 s of driving (later on a loaded machine,
-# where a twist may arrive late: then longer, never shorter than the twists' valid-for allow).
-check(1.65 <= span <= 2.3, f"the wheels stopped (idle) 1.7 s after the first twist ({span:.2f} s)")
+# The twists span 1.2 s and the last holds 0.5 s: 1.7 s of driving from the first one's arrival
+# (the "go"). A twist that reaches the loop late moves that by its lateness: the last one's
+# makes it longer, the first one's shorter. The bounds hold while the first is held up at most
+# 0.3 s and the last at most 0.6 s; a lone twist, never renewed, would stop after 0.5 s.
+check(1.4 <= span <= 2.3, f"the wheels stopped (idle) 1.7 s after the first twist ({span:.2f} s)")
 # 0.2 m/s for that span, less the motor's acceleration ramp at the start (a few mm).
 check(abs(x_max - 0.2 * span) <= 0.03, f"teleop drove 0.2 m/s x {span:.2f} s forward (x {x_max:.3f})")
 check(all(abs(e["y_m"]) < 0.01 and abs(e["yaw_rad"]) < 0.02 for e in odom), "straight ahead")

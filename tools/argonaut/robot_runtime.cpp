@@ -391,6 +391,7 @@ class Runtime {
       if (failed_) break;
     }
     // Stop: wheels to zero first, then let the last frames go out.
+    stopping_ = true;  // no new audio blocks, no new frames to say
     const double t_end = now();
     if (motion_) motion_->shutdown(t_end);
     if (hearing_ && !input_ended_) hearing_->flush();
@@ -576,7 +577,15 @@ class Runtime {
           heard["link"] = header->kind == phonemes::LinkKind::ack ? "ack" : "data";
           heard["id"] = header->message_id;
           if (f.from == self) heard["own"] = true;
-          link_->on_frame(f, input_origin_s_ + f.end_s());
+          if (f.from == self && speaker_ && speaker_->busy()) {
+            // Our own frame, heard before the speaker reported its airtime: on a loaded
+            // machine the hearing can lag the sound by more than the link's self-hearing
+            // window, so the link could not match it to the frame still "in the air". Held
+            // until transmitted() has told the link when that frame went out.
+            own_heard_.push_back({f, input_origin_s_ + f.end_s()});
+          } else {
+            link_->on_frame(f, input_origin_s_ + f.end_s());
+          }
         }
       }
       emit("hearing", std::move(heard));
@@ -590,7 +599,7 @@ class Runtime {
   }
 
   void audio_step() {
-    if (stop_requested() || input_ended_) return;
+    if (stop_requested() || input_ended_ || stopping_) return;
     if (!source_->ready()) {
       // A live device paces itself: poll its ring rather than block the bus and the ticks
       // while a hop fills (2 ms, a tenth of a 1024-frame hop at 48 kHz).
@@ -692,7 +701,7 @@ class Runtime {
   void link_turn() {
     const double t = now();
     link_->set_channel_busy(hearing_->receiver().in_reception(), t);
-    if (!speaker_->busy() && !stop_requested()) {
+    if (speaker_ && !speaker_->busy() && !stop_requested() && !stopping_) {
       if (auto m = link_->poll(t)) {
         const auto h = phonemes::parse_link_header(m->text);
         speaking_ = {{"event", "speak"},
@@ -709,6 +718,8 @@ class Runtime {
     const double a = std::chrono::duration<double>(start - t0_).count();
     const double b = std::chrono::duration<double>(end - t0_).count();
     link_->transmitted(a, b);
+    for (const auto& [frame, heard_s] : own_heard_) link_->on_frame(frame, heard_s);
+    own_heard_.clear();
     if (!speaker_) return;  // handled while stopping, after the speaker's thread was joined
     speaker_->done();
     if (!error.empty()) {
@@ -1117,9 +1128,11 @@ class Runtime {
   std::unique_ptr<phonemes::Link> link_;
   std::unique_ptr<Speaker> speaker_;
   json speaking_;                  // the frame the speaker is saying, for its "speak" event
+  std::vector<std::pair<phonemes::Frame, double>> own_heard_;  // heard while saying (above)
   std::uint64_t speaker_xruns_ = 0;
   double input_origin_s_ = 0;      // runtime time of the input's sample 0
   bool have_input_origin_ = false;
+  bool stopping_ = false;  // the main loop ended
   // the fleet (robot.json "fleet"); destroyed before the loop it posts to
   std::unique_ptr<FleetClient> fleet_;
   std::uint64_t fleet_commands_ = 0, fleet_refused_ = 0, fleet_twists_ = 0, fleet_dropped_ = 0;
