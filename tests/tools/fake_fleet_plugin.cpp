@@ -57,7 +57,9 @@ void run_commands(argonaut_fleet* f) {
 
 extern "C" {
 
-ARGONAUT_FLEET_EXPORT int argonaut_fleet_abi_version(void) { return ARGONAUT_FLEET_ABI_VERSION; }
+ARGONAUT_FLEET_EXPORT int argonaut_fleet_abi_version(void) {
+  return ARGONAUT_FLEET_ABI_VERSION;
+}
 
 ARGONAUT_FLEET_EXPORT argonaut_fleet* argonaut_fleet_open(const char* /*fleet_json*/,
                                                           const char* /*robot*/,
@@ -90,7 +92,8 @@ ARGONAUT_FLEET_EXPORT argonaut_fleet* argonaut_fleet_open(const char* /*fleet_js
       if (line.empty() || line[0] == '#') continue;
       nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
       if (!j.is_object() || !j.contains("after_s") || !j["after_s"].is_number()) {
-        fail(err, err_len, std::string(path) + ":" + std::to_string(n) + ": not {\"after_s\": ...}");
+        fail(err, err_len,
+             std::string(path) + ":" + std::to_string(n) + ": not {\"after_s\": ...}");
         if (f->events) std::fclose(f->events);
         delete f;
         return nullptr;

@@ -141,8 +141,8 @@ TEST(RobotConfig, LinkAndTeleop) {
   auto expect = [](json j, const std::string& message) { EXPECT_EQ(error_of(j), message); };
   json j = sim();
   j["audio"]["source"] = "live";
-  j["phonemes"]["link"] = {{"max_attempts", 3}, {"ack_timeout_s", 1.5},
-                           {"backoff_min_s", 0.5}, {"backoff_max_s", 2}};
+  j["phonemes"]["link"] = {
+      {"max_attempts", 3}, {"ack_timeout_s", 1.5}, {"backoff_min_s", 0.5}, {"backoff_max_s", 2}};
   RobotConfig c = parse_robot_config(j.dump());
   ASSERT_TRUE(c.link);
   EXPECT_EQ(c.link->max_attempts, 3);
@@ -160,8 +160,9 @@ TEST(RobotConfig, LinkAndTeleop) {
   expect(j, "robot.json: phonemes.link.retries: unknown key");
   j = sim();
   j["phonemes"]["link"] = json::object();
-  expect(j, "robot.json: phonemes.link: needs \"audio\": {\"source\": \"live\"}: it speaks on "
-            "audio.speaker.device");
+  expect(j,
+         "robot.json: phonemes.link: needs \"audio\": {\"source\": \"live\"}: it speaks on "
+         "audio.speaker.device");
   j = sim();
   j["behaviour"] = {{"kind", "teleop"}, {"teleop", {{"twist_valid_s", 0.25}}}};
   c = parse_robot_config(j.dump());
@@ -183,21 +184,25 @@ TEST(RobotConfig, TelemetryBindAndToken) {
   EXPECT_EQ(c.central->telemetry_bind, "127.0.0.1");
   EXPECT_EQ(c.central->telemetry_token, "");
   j["nodes"]["central"]["telemetry_bind"] = "0.0.0.0";
-  expect(j, "robot.json: nodes.central.telemetry_token: is required when telemetry_bind is not a "
-            "loopback address (0.0.0.0)");
+  expect(j,
+         "robot.json: nodes.central.telemetry_token: is required when telemetry_bind is not a "
+         "loopback address (0.0.0.0)");
   j["nodes"]["central"]["telemetry_token"] = "short";
-  expect(j, "robot.json: nodes.central.telemetry_token: must be at least 16 characters (a "
-            "guessable token is no protection)");
+  expect(j,
+         "robot.json: nodes.central.telemetry_token: must be at least 16 characters (a "
+         "guessable token is no protection)");
   j["nodes"]["central"]["telemetry_token"] = "0123456789abcdef";
   c = parse_robot_config(j.dump());
   EXPECT_EQ(c.central->telemetry_bind, "0.0.0.0");
   EXPECT_EQ(c.central->telemetry_token, "0123456789abcdef");
   j["nodes"]["central"]["telemetry_bind"] = "localhost";
-  expect(j, "robot.json: nodes.central.telemetry_bind: 'localhost' is not a numeric IPv4 or IPv6 "
-            "address");
+  expect(j,
+         "robot.json: nodes.central.telemetry_bind: 'localhost' is not a numeric IPv4 or IPv6 "
+         "address");
   j["nodes"]["central"] = {{"telemetry_token", "0123456789abcdef"}};
-  expect(j, "robot.json: nodes.central.telemetry_port: is required with telemetry_bind or "
-            "telemetry_token");
+  expect(j,
+         "robot.json: nodes.central.telemetry_port: is required with telemetry_bind or "
+         "telemetry_token");
 }
 
 TEST(RobotConfig, BusesMustBeWiredAsTheirMediumAllows) {

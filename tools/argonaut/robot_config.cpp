@@ -428,12 +428,11 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
     n.done();
   }
   if (auto b = top.opt_obj("behaviour")) {
-    c.behaviour = b->choice<BehaviourKind>(
-        "kind", BehaviourKind::idle,
-        {{"seek", BehaviourKind::seek},
-         {"idle", BehaviourKind::idle},
-         {"teleop", BehaviourKind::teleop}},
-        true);
+    c.behaviour = b->choice<BehaviourKind>("kind", BehaviourKind::idle,
+                                           {{"seek", BehaviourKind::seek},
+                                            {"idle", BehaviourKind::idle},
+                                            {"teleop", BehaviourKind::teleop}},
+                                           true);
     if (auto s = b->opt_obj("seek")) {
       if (c.behaviour != BehaviourKind::seek) s->fail("is only for \"kind\": \"seek\"");
       parse_seek(*s, c.seek);

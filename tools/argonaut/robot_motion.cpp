@@ -267,8 +267,8 @@ bool MotionControl::twist(double v_m_s, double omega_rad_s, double now_s) {
 }
 
 double MotionControl::body_speed_m_s() const noexcept {
-  return o_.seeking.geometry.wheel_radius_m * (wheel_speeds_.left_rad_s + wheel_speeds_.right_rad_s) /
-         2;
+  return o_.seeking.geometry.wheel_radius_m *
+         (wheel_speeds_.left_rad_s + wheel_speeds_.right_rad_s) / 2;
 }
 
 double MotionControl::body_turn_rad_s() const noexcept {

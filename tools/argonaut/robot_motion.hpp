@@ -33,7 +33,7 @@ inline constexpr std::uint16_t kSubjectMotionStatus = 0x0302;  ///< motion::enco
 inline constexpr std::uint16_t kSubjectOdometry = 0x0303;      ///< motion::encode(OdometryMsg)
 
 struct MotionControlOptions {
-  bool seek = false;              ///< false: idle (the wheels stay stopped, reason `idle`)
+  bool seek = false;  ///< false: idle (the wheels stay stopped, reason `idle`)
   /// Teleop (seek false): the wheels follow twist() commands, each for twist_valid_s; without
   /// a fresh one they stop (reason `idle`). The safety stops apply as to the seeker's commands,
   /// except bearing staleness (set safety.watch_bearing false).

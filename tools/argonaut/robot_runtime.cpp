@@ -41,8 +41,8 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/streambuf.hpp>
 
-#include "command.hpp"
 #include "buffer_source.hpp"
+#include "command.hpp"
 #include "events.hpp"
 #include "file_source.hpp"
 #include "fleet_client.hpp"
@@ -303,8 +303,7 @@ class Links {
     for (sn::StreamLink* s : streams_) s->start();
     for (const auto& [l, b] : tcp_) {
       const auto deadline = SteadyClock::now() + std::chrono::seconds(b->listen ? 60 : 10);
-      while (l->state() != sn::LinkState::up && SteadyClock::now() < deadline &&
-             !stop_requested())
+      while (l->state() != sn::LinkState::up && SteadyClock::now() < deadline && !stop_requested())
         io_.run_for(std::chrono::milliseconds(10));
       if (l->state() != sn::LinkState::up && !stop_requested())
         throw InputError("bus '" + b->name + "': " +
@@ -442,8 +441,8 @@ class Runtime {
         sn::TelemetryOptions to;
         to.token = c_.central->telemetry_token;
         telemetry_ = std::make_unique<sn::TelemetryServer>(
-            io_, c_.central->telemetry_bind,
-            static_cast<std::uint16_t>(c_.central->telemetry_port), to);
+            io_, c_.central->telemetry_bind, static_cast<std::uint16_t>(c_.central->telemetry_port),
+            to);
       } catch (const std::exception& e) {
         throw InputError(std::string("central: telemetry server: ") + e.what());
       }
@@ -570,8 +569,8 @@ class Runtime {
         // (the link header is binary), its kind and id; "own": our speaker's (self-hearing).
         const std::uint8_t self = link_->config().address;
         const bool ours = f.from == self || f.to == self || f.to == phonemes::kBroadcast;
-        const auto header = f.ok && !f.segment.segmented() ? phonemes::parse_link_header(f.text())
-                                                           : std::nullopt;
+        const auto header =
+            f.ok && !f.segment.segmented() ? phonemes::parse_link_header(f.text()) : std::nullopt;
         if (ours && header) {
           heard["text"] = std::string(header->text);
           heard["link"] = header->kind == phonemes::LinkKind::ack ? "ack" : "data";
@@ -660,9 +659,8 @@ class Runtime {
     lc.backoff_min_s = c_.link->backoff_min_s;
     lc.backoff_max_s = c_.link->backoff_max_s;
     // Retries of a message must be remembered as duplicates for as long as they may come.
-    lc.duplicate_memory_s =
-        std::max(lc.duplicate_memory_s,
-                 2 * lc.max_attempts * (3.0 + lc.ack_timeout_s + lc.backoff_max_s));
+    lc.duplicate_memory_s = std::max(
+        lc.duplicate_memory_s, 2 * lc.max_attempts * (3.0 + lc.ack_timeout_s + lc.backoff_max_s));
     lc.seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
     try {
       link_ = std::make_unique<phonemes::Link>(profile, lc);
@@ -777,8 +775,9 @@ class Runtime {
       emit("link", {{"event", "say"}, {"to", to}, {"id", id}, {"text", text}, {"via", via}});
       return true;
     } catch (const std::exception& e) {
-      emit("link",
-           {{"event", "refused"}, {"command", "say"}, {"via", via}, {"why", std::string(e.what())}});
+      emit(
+          "link",
+          {{"event", "refused"}, {"command", "say"}, {"via", via}, {"why", std::string(e.what())}});
       return false;
     }
   }
@@ -1051,12 +1050,9 @@ class Runtime {
                      {"x_m", round_to(motion_->pose().x_m, 3)},
                      {"y_m", round_to(motion_->pose().y_m, 3)}};
       const MotorDriverCounters d = driver_->counters();
-      e["driver"] = {{"commands_sent", d.commands_sent},
-                     {"stops", d.stops},
-                     {"commands_failed", d.commands_failed},
-                     {"readings", d.readings},
-                     {"reads_failed", d.reads_failed},
-                     {"fault", driver_->fault()}};
+      e["driver"] = {{"commands_sent", d.commands_sent},     {"stops", d.stops},
+                     {"commands_failed", d.commands_failed}, {"readings", d.readings},
+                     {"reads_failed", d.reads_failed},       {"fault", driver_->fault()}};
     }
     json links = json::array();
     for (sn::Link* l : links_.all()) {
@@ -1078,14 +1074,22 @@ class Runtime {
     }
     if (link_) {
       const phonemes::LinkCounters& k = link_->counters();
-      e["link"] = {{"queued", k.messages_queued},     {"transmissions", k.transmissions},
-                   {"retries", k.retries},            {"acks_sent", k.acks_sent},
-                   {"acks_received", k.acks_received}, {"delivered", k.delivered},
-                   {"failed", k.failed},              {"received", k.received},
-                   {"duplicates", k.duplicates},      {"self_heard", k.self_heard},
-                   {"deferred_busy", k.deferred_busy}, {"not_for_us", k.not_for_us},
-                   {"refused", k.refused},            {"address_conflicts", k.address_conflicts},
-                   {"broadcasts", k.broadcasts},      {"pending", link_->pending()},
+      e["link"] = {{"queued", k.messages_queued},
+                   {"transmissions", k.transmissions},
+                   {"retries", k.retries},
+                   {"acks_sent", k.acks_sent},
+                   {"acks_received", k.acks_received},
+                   {"delivered", k.delivered},
+                   {"failed", k.failed},
+                   {"received", k.received},
+                   {"duplicates", k.duplicates},
+                   {"self_heard", k.self_heard},
+                   {"deferred_busy", k.deferred_busy},
+                   {"not_for_us", k.not_for_us},
+                   {"refused", k.refused},
+                   {"address_conflicts", k.address_conflicts},
+                   {"broadcasts", k.broadcasts},
+                   {"pending", link_->pending()},
                    {"speaker_underflows", speaker_xruns_}};
     }
     if (fleet_) {
@@ -1127,10 +1131,10 @@ class Runtime {
   // the link layer (phonemes.link) and its speaker
   std::unique_ptr<phonemes::Link> link_;
   std::unique_ptr<Speaker> speaker_;
-  json speaking_;                  // the frame the speaker is saying, for its "speak" event
+  json speaking_;  // the frame the speaker is saying, for its "speak" event
   std::vector<std::pair<phonemes::Frame, double>> own_heard_;  // heard while saying (above)
   std::uint64_t speaker_xruns_ = 0;
-  double input_origin_s_ = 0;      // runtime time of the input's sample 0
+  double input_origin_s_ = 0;  // runtime time of the input's sample 0
   bool have_input_origin_ = false;
   bool stopping_ = false;  // the main loop ended
   // the fleet (robot.json "fleet"); destroyed before the loop it posts to

@@ -15,7 +15,8 @@ motion::StopReason Safety::check(double now_s, bool moving) const noexcept {
     return StopReason::heartbeat_stale;
   // Moving on an old bearing: the source may have moved or gone quiet. A robot that has never
   // heard a bearing is not moving towards anything, so this only guards motion.
-  if (t_.watch_bearing && moving && (!have_bearing_ || now_s - last_bearing_s_ > t_.bearing_stale_s))
+  if (t_.watch_bearing && moving &&
+      (!have_bearing_ || now_s - last_bearing_s_ > t_.bearing_stale_s))
     return StopReason::bearing_stale;
   return StopReason::none;
 }
