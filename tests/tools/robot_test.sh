@@ -7,8 +7,9 @@
 #     same events in the same order (and so do three: hearing, motion and a central node that
 #     logs the motion node's status, over two pty pairs): the hearing node's heard/bearing events, and the motion node's heard/bearing
 #     events (each bearing with whether seeking accepted it and the phase it left it in).
-#  3. An e-stop from the shell over the bus (`argonaut robot --estop`, then --reset) stops the
-#     motion node with reason estop, latched until the reset.
+#  3. An e-stop from the shell over the bus (`argonaut robot --estop`, then --reset; reliable to
+#     the motion node, which acknowledges it) stops the motion node with reason estop, latched
+#     until the reset.
 #  4. "estop"/"reset"/"quit" on standard input; SIGTERM stops cleanly (exit 0, wheels to zero).
 # Usage: robot_test.sh ARGONAUT SOURCE_DIR
 set -euo pipefail
@@ -55,6 +56,10 @@ bad 'c["buses"][0]["baud"] = 9600' 'buses[0].baud: unknown key'
 bad 'c["safety"]["heartbeat_stale_s"] = -1' 'safety.heartbeat_stale_s: must be >= 0.01'
 bad 'c["nodes"]["motion"]["buses"] = ["nope"]' "nodes.motion.buses[0]: no bus named 'nope'"
 bad 'c["motor"]["driver"] = "steam"' "motor.driver: 'steam' is not one of modbus, sim"
+bad 'c["phonemes"]["link"] = {}' 'phonemes.link: needs "audio": {"source": "live"}'
+bad 'c["phonemes"]["link"] = {"max_attempts": 0}' 'phonemes.link.max_attempts: must be >= 1'
+bad 'c["behaviour"]["teleop"] = {}' 'behaviour.teleop: is only for "kind": "teleop"'
+bad 'c["behaviour"] = {"kind": "teleop", "teleop": {"twist_valid_s": 0}}' 'behaviour.teleop.twist_valid_s: must be'
 set +e
 "$bin" robot -c "$tmp/missing.json" --check 2>/dev/null
 rc=$?
@@ -198,7 +203,8 @@ grep -q '"event":"telemetry"' "$tmp/central3.jsonl" || fail "no telemetry server
 mpid=$!
 pids+=($mpid)
 wait_for "$tmp/estop.jsonl" '"event":"link".*"up":true'
-"$bin" robot -c "$tmp/robot-hearing.json" --estop > /dev/null || fail "--estop"
+"$bin" robot -c "$tmp/robot-hearing.json" --estop > "$tmp/estop.said" || fail "--estop"
+grep -q "e-stop acknowledged by 2.2" "$tmp/estop.said" || fail "--estop: $(cat "$tmp/estop.said")"
 sleep 0.5
 "$bin" robot -c "$tmp/robot-hearing.json" --reset > /dev/null || fail "--reset"
 wait "$mpid" || fail "motion process (e-stop) exit $?"

@@ -10,6 +10,7 @@
 
 #include <argonaut/phonemes/profile.hpp>
 #include <argonaut/sensornet/frame.hpp>
+#include <boost/asio/ip/address.hpp>
 
 #include "fleet_config.hpp"
 
@@ -335,6 +336,17 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
       p->fail_at(p->at("profile"), e.what());
     }
     c.phoneme_address = static_cast<int>(p->integer("address", c.phoneme_address, 0, 254));
+    if (auto l = p->opt_obj("link")) {
+      LinkSettings ls;
+      ls.max_attempts = static_cast<int>(l->integer("max_attempts", ls.max_attempts, 1, 16));
+      ls.ack_timeout_s = l->num("ack_timeout_s", ls.ack_timeout_s, 0.1, 60);
+      ls.backoff_min_s = l->num("backoff_min_s", ls.backoff_min_s, 0.01, 60);
+      ls.backoff_max_s = l->num("backoff_max_s", ls.backoff_max_s, 0.01, 60);
+      if (ls.backoff_max_s < ls.backoff_min_s)
+        l->fail_at(l->at("backoff_max_s"), "must be >= backoff_min_s");
+      l->done();
+      c.link = ls;
+    }
     p->done();
   }
   if (auto w = top.opt_obj("wheels")) {
@@ -385,6 +397,27 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
     if (auto ce = n.opt_obj("central")) {
       CentralNodeConfig cc;
       cc.telemetry_port = static_cast<int>(ce->integer("telemetry_port", -1, -1, 65535));
+      // As `argonaut bus` reads them (cmd_bus.cpp): loopback unless told, a token elsewhere.
+      const std::string bind = ce->str("telemetry_bind", "", false, 64);
+      bool loopback = true;
+      if (!bind.empty()) {
+        boost::system::error_code ec;
+        const auto a = boost::asio::ip::make_address(bind, ec);
+        if (ec)
+          ce->fail_at(ce->at("telemetry_bind"),
+                      "'" + bind + "' is not a numeric IPv4 or IPv6 address");
+        cc.telemetry_bind = bind;
+        loopback = a.is_loopback();
+      }
+      cc.telemetry_token = ce->str("telemetry_token", "", false, 256);
+      if (!cc.telemetry_token.empty() && cc.telemetry_token.size() < 16)
+        ce->fail_at(ce->at("telemetry_token"),
+                    "must be at least 16 characters (a guessable token is no protection)");
+      if (!loopback && cc.telemetry_token.empty())
+        ce->fail_at(ce->at("telemetry_token"),
+                    "is required when telemetry_bind is not a loopback address (" + bind + ")");
+      if ((!bind.empty() || !cc.telemetry_token.empty()) && cc.telemetry_port < 0)
+        ce->fail_at(ce->at("telemetry_port"), "is required with telemetry_bind or telemetry_token");
       cc.buses = ce->names("buses");
       cc.address = ce->address("address", !cc.buses.empty());
       ce->done();
@@ -395,12 +428,19 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
     n.done();
   }
   if (auto b = top.opt_obj("behaviour")) {
-    c.behaviour = b->choice<BehaviourKind>(
-        "kind", BehaviourKind::idle, {{"seek", BehaviourKind::seek}, {"idle", BehaviourKind::idle}},
-        true);
+    c.behaviour = b->choice<BehaviourKind>("kind", BehaviourKind::idle,
+                                           {{"seek", BehaviourKind::seek},
+                                            {"idle", BehaviourKind::idle},
+                                            {"teleop", BehaviourKind::teleop}},
+                                           true);
     if (auto s = b->opt_obj("seek")) {
       if (c.behaviour != BehaviourKind::seek) s->fail("is only for \"kind\": \"seek\"");
       parse_seek(*s, c.seek);
+    }
+    if (auto t = b->opt_obj("teleop")) {
+      if (c.behaviour != BehaviourKind::teleop) t->fail("is only for \"kind\": \"teleop\"");
+      c.teleop.twist_valid_s = t->num("twist_valid_s", c.teleop.twist_valid_s, 0.02, 10);
+      t->done();
     }
     b->done();
   }
@@ -475,6 +515,11 @@ RobotConfig parse_robot_config(std::string_view text, const std::string& file) {
       top.fail_at("safety.heartbeat_stale_s",
                   "must be at least twice nodes.hearing.heartbeat_period_s");
   }
+  if (c.link && !c.hearing)
+    top.fail_at("phonemes.link", "needs a hearing node here (nodes.hearing): it hears the acks");
+  if (c.link && c.audio.source != AudioSource::live)
+    top.fail_at("phonemes.link",
+                "needs \"audio\": {\"source\": \"live\"}: it speaks on audio.speaker.device");
   c.seek.geometry = c.wheels;
   c.seek.limits = c.limits;
   c.seek.max_wheel_accel_rad_s2 = c.max_wheel_accel_rad_s2;

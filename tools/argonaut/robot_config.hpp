@@ -104,13 +104,37 @@ struct MotionNodeConfig {
 
 struct CentralNodeConfig {
   int telemetry_port = -1;  ///< -1: no telemetry server; 0: an ephemeral port
+  /// The telemetry server's address (numeric); any other than loopback needs telemetry_token.
+  std::string telemetry_bind = "127.0.0.1";
+  /// Non-empty (16..256 characters): every client sends it first (sensornet's
+  /// TelemetryOptions::token), as `argonaut bus` has it.
+  std::string telemetry_token;
   /// With buses, the central node is a sensornet node of its own (at `address`) that logs what
   /// the others broadcast (the motion node's status); without, it is the log of this process.
   std::string address;
   std::vector<std::string> buses;
 };
 
-enum class BehaviourKind { seek, idle };
+/// "teleop": the wheels follow twist commands from the fleet (each held for twist_valid_s, then
+/// the wheels stop); "seek" drives to the caller; "idle" keeps them stopped.
+enum class BehaviourKind { seek, idle, teleop };
+
+struct TeleopConfig {
+  double twist_valid_s = 0.5;  ///< a twist moves the wheels this long unless renewed
+};
+
+/// phonemes.link: the acoustic link layer (phonemes::Link) on the robot's speaker and hearing
+/// node: acknowledged messages ("say N text" on stdin, the fleet's say). Needs live audio.
+/// The defaults suit live audio (docs/ROBOT.md, "Messages between robots"): a robot senses
+/// another's frame only about 0.7 s after that one decided to speak (the speaker's 0.5 s buffer,
+/// the capture's latency, the preamble), so back-off windows shorter than that (phonemes'
+/// defaults, 0.3 to 2.4 s) let two robots that start together collide again on their retries.
+struct LinkSettings {
+  int max_attempts = 6;        ///< transmissions of one message (first and retries)
+  double ack_timeout_s = 2.5;  ///< after a transmission ends, before a retry
+  double backoff_min_s = 1.0;  ///< the first retry's back-off window (then doubling)
+  double backoff_max_s = 4.0;  ///< the largest window
+};
 
 struct SafetyConfig {
   double bearing_stale_s = 6.0;    ///< moving without a fresh bearing for this long stops
@@ -138,6 +162,8 @@ struct RobotConfig {
   std::optional<CentralNodeConfig> central;
   BehaviourKind behaviour = BehaviourKind::idle;
   motion::SeekingConfig seek;  ///< geometry, limits and control period filled from above
+  TeleopConfig teleop;
+  std::optional<LinkSettings> link;  ///< phonemes.link (absent: no speaker, no link)
   SafetyConfig safety;
   /// "fleet": the DDS, MQTT and Foxglove bridges (docs/FLEET.md), started from the fleet
   /// plugin (fleet_client.hpp). fleet_json is the section's text, as the plugin takes it.

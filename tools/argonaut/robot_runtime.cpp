@@ -11,16 +11,22 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
 #include <set>
 #include <string>
+#include <thread>
+#include <variant>
 #include <vector>
 
 #include <argonaut/audio/channel_sim.hpp>
+#include <argonaut/audio/live.hpp>
 #include <argonaut/direction.hpp>
 #include <argonaut/motion/wire.hpp>
 #include <argonaut/phonemes.hpp>
@@ -35,9 +41,11 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/streambuf.hpp>
 
-#include "command.hpp"
 #include "buffer_source.hpp"
+#include "command.hpp"
+#include "events.hpp"
 #include "file_source.hpp"
+#include "fleet_client.hpp"
 #include "hearing_node.hpp"
 #include "interrupt.hpp"
 #include "robot_bus.hpp"
@@ -97,6 +105,98 @@ class EventLog {
   std::FILE* out_;
   bool json_;
 };
+
+/// The robot's speaker on a thread of its own: LiveOutput::play blocks while the device plays
+/// (a frame lasts seconds), and the io_context must keep running the buses, the motion node's
+/// ticks and the hearing meanwhile (the robot hears itself speak: self-hearing needs it). One
+/// frame at a time: the link hands out the next only after transmitted(). `done` runs on the
+/// speaker's thread (post it to the loop) with when the sound started and ended, or an error.
+class Speaker {
+ public:
+  using Done = std::function<void(SteadyClock::time_point start, SteadyClock::time_point end,
+                                  const std::string& error)>;
+  Speaker(std::unique_ptr<audio::LiveOutput> out, const phonemes::Profile& profile, Done done)
+      : out_(std::move(out)), profile_(profile), done_(std::move(done)) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ~Speaker() {
+    {
+      const std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_one();
+    thread_.join();  // a frame being played is played to its end first
+  }
+  Speaker(const Speaker&) = delete;
+  Speaker& operator=(const Speaker&) = delete;
+  /// Loop thread only. Precondition: !busy().
+  void say(const phonemes::Message& m) {
+    busy_ = true;
+    {
+      const std::lock_guard lock(mutex_);
+      pending_ = m;
+    }
+    cv_.notify_one();
+  }
+  /// Loop thread only: a frame handed over and its `done` not yet handled (done() clears it).
+  [[nodiscard]] bool busy() const noexcept { return busy_; }
+  void done() noexcept { busy_ = false; }
+  [[nodiscard]] audio::LiveCounters counters() const noexcept { return out_->counters(); }
+  [[nodiscard]] std::string device() const { return out_->device().name; }
+
+ private:
+  void run() {
+    for (;;) {
+      phonemes::Message m;
+      {
+        std::unique_lock lock(mutex_);
+        cv_.wait(lock, [this] { return stop_ || pending_.has_value(); });
+        if (stop_) return;
+        m = std::move(*pending_);
+        pending_.reset();
+      }
+      std::string error;
+      SteadyClock::time_point start{}, end{};
+      try {
+        const audio::Buffer sound = phonemes::synthesize(profile_, m, out_->sample_rate_hz());
+        out_->play(sound);  // returns once the device has played it
+        end = SteadyClock::now();
+        start = end - std::chrono::duration_cast<SteadyClock::duration>(
+                          std::chrono::duration<double>(sound.duration_s()));
+      } catch (const std::exception& e) {
+        error = e.what();
+        start = end = SteadyClock::now();
+      }
+      done_(start, end, error);
+    }
+  }
+
+  std::unique_ptr<audio::LiveOutput> out_;
+  phonemes::Profile profile_;
+  Done done_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::optional<phonemes::Message> pending_;
+  bool stop_ = false;
+  bool busy_ = false;  // loop thread only
+  std::thread thread_;
+};
+
+/// The speaker's buffer (PortAudio's suggested latency), as `say --play` has it (cmd_say.cpp:
+/// a deep buffer rides out a busy machine with fewer output underflows).
+constexpr double kSpeakerLatencyS = 0.5;
+/// The audio level for the fleet: one event per this much audio.
+constexpr double kLevelPeriodS = 0.25;
+
+double to_dbfs(double power) {
+  return power > 1e-12 ? round_to(10 * std::log10(power), 1) : -120.0;
+}
+
+/// A string field of a command, or `def` (fleet commands come from outside: never trust a type).
+std::string str_field(const json& j, const char* key, const char* def) {
+  const auto it = j.find(key);
+  return it != j.end() && it->is_string() ? it->get<std::string>() : std::string(def);
+}
 
 /// The simulated caller's calls, rendered through the room to the array at the robot's start
 /// pose, with white noise; deterministic for a seed.
@@ -203,8 +303,7 @@ class Links {
     for (sn::StreamLink* s : streams_) s->start();
     for (const auto& [l, b] : tcp_) {
       const auto deadline = SteadyClock::now() + std::chrono::seconds(b->listen ? 60 : 10);
-      while (l->state() != sn::LinkState::up && SteadyClock::now() < deadline &&
-             !stop_requested())
+      while (l->state() != sn::LinkState::up && SteadyClock::now() < deadline && !stop_requested())
         io_.run_for(std::chrono::milliseconds(10));
       if (l->state() != sn::LinkState::up && !stop_requested())
         throw InputError("bus '" + b->name + "': " +
@@ -252,6 +351,7 @@ class Runtime {
         links_(io_, c),
         audio_timer_(io_),
         tick_timer_(io_),
+        odom_timer_(io_),
         stdin_(io_) {}
 
   int run() {
@@ -259,7 +359,11 @@ class Runtime {
     build();
     t0_ = SteadyClock::now();
     emit("runtime", {{"event", "start"}, {"robot", c_.name}, {"address", c_.address}});
-    if (telemetry_) emit("central", {{"event", "telemetry"}, {"port", telemetry_->port()}});
+    if (telemetry_)
+      emit("central", {{"event", "telemetry"},
+                       {"bind", c_.central->telemetry_bind},
+                       {"port", telemetry_->port()},
+                       {"token", !c_.central->telemetry_token.empty()}});
     links_.start();
     if (hearing_bus_) hearing_bus_->start();
     if (motion_bus_) motion_bus_->start();
@@ -275,6 +379,7 @@ class Runtime {
       audio_t0_ = now();
       asio::post(io_, [this] { audio_step(); });
     }
+    if (fleet_ && motion_) schedule_odom();
     if (o_.stdin_commands) start_stdin();
     auto guard = asio::make_work_guard(io_);
     while (!stop_requested()) {
@@ -285,15 +390,23 @@ class Runtime {
       if (failed_) break;
     }
     // Stop: wheels to zero first, then let the last frames go out.
+    stopping_ = true;  // no new audio blocks, no new frames to say
     const double t_end = now();
     if (motion_) motion_->shutdown(t_end);
     if (hearing_ && !input_ended_) hearing_->flush();
     tick_timer_.cancel();
     audio_timer_.cancel();
+    odom_timer_.cancel();
     boost::system::error_code ignored;
     stdin_.close(ignored);
     io_.run_for(std::chrono::milliseconds(200));
+    if (speaker_) {
+      speaker_.reset();  // joins its thread (a frame playing ends first)
+      io_.run_for(std::chrono::milliseconds(10));
+    }
+    if (link_) drain_link();
     summary(now());
+    if (fleet_) fleet_->close(1.0);  // delivers the summary and the last events
     if (hearing_bus_) hearing_bus_->stop();
     if (motion_bus_) motion_bus_->stop();
     if (central_bus_) central_bus_->stop();
@@ -306,7 +419,18 @@ class Runtime {
   [[nodiscard]] double now() const {
     return std::chrono::duration<double>(SteadyClock::now() - t0_).count();
   }
-  void emit(const char* node, json e) { log_.emit(node, std::move(e), now()); }
+  /// One event: to the log, and to the fleet's bridges when there is a fleet. `telemetry`
+  /// events (odometry, level, status) go to the log only with --log-telemetry.
+  void emit(const char* node, json e, bool telemetry = false) {
+    const double t = now();
+    if (fleet_) {
+      json f = e;
+      f["t_s"] = round_to(t, 3);
+      f["node"] = node;
+      if (!fleet_->publish(f)) ++fleet_dropped_;
+    }
+    if (!telemetry || o_.log_telemetry) log_.emit(node, std::move(e), t);
+  }
 
   void build() {
     if (c_.hearing) build_hearing();
@@ -314,8 +438,11 @@ class Runtime {
     if (c_.central && !c_.central->buses.empty()) build_central();
     if (c_.central && c_.central->telemetry_port >= 0) {
       try {
+        sn::TelemetryOptions to;
+        to.token = c_.central->telemetry_token;
         telemetry_ = std::make_unique<sn::TelemetryServer>(
-            io_, "127.0.0.1", static_cast<std::uint16_t>(c_.central->telemetry_port));
+            io_, c_.central->telemetry_bind, static_cast<std::uint16_t>(c_.central->telemetry_port),
+            to);
       } catch (const std::exception& e) {
         throw InputError(std::string("central: telemetry server: ") + e.what());
       }
@@ -329,6 +456,14 @@ class Runtime {
       log_remote_status(*central_bus_);
     else if (c_.central && hearing_bus_ && !motion_bus_)
       log_remote_status(*hearing_bus_);
+    if (c_.fleet) {
+      // Last, so that its commands do not wait for the rest of the set-up (the simulated
+      // audio's rendering). They arrive on the bridges' threads: posted to the loop
+      // (asio::post is thread-safe), acted on there like the stdin commands.
+      fleet_ = FleetClient::open(c_.fleet_json, c_.name, [this](const json& cmd) {
+        asio::post(io_, [this, cmd] { fleet_command(cmd); });
+      });
+    }
   }
 
   void build_central() {
@@ -416,17 +551,43 @@ class Runtime {
         std::make_unique<HearingNode>(phonemes::profile_by_name(c_.profile), rate_hz_, *c_.array,
                                       static_cast<std::uint8_t>(c_.phoneme_address));
     hearing_->attach_bus(*hearing_bus_, publish_to_);
+    if (c_.link) build_link();
     hearing_->on_heard = [this](const HeardReport& r) {
       const phonemes::Frame& f = r.frame;
-      emit("hearing", {{"event", "heard"},
-                       {"from", f.from},
-                       {"to", f.to},
-                       {"ok", f.ok},
-                       {"for_us", r.for_us},
-                       {"text", std::string(f.text())},
-                       {"start_s", round_to(f.start_s(), 3)},  // on the audio's sample clock
-                       {"end_s", round_to(f.end_s(), 3)},
-                       {"snr_db", round_to(f.snr_db, 1)}});
+      json heard{{"event", "heard"},
+                 {"from", f.from},
+                 {"to", f.to},
+                 {"ok", f.ok},
+                 {"for_us", r.for_us},
+                 {"text", std::string(f.text())},
+                 {"start_s", round_to(f.start_s(), 3)},  // on the audio's sample clock
+                 {"end_s", round_to(f.end_s(), 3)},
+                 {"snr_db", round_to(f.snr_db, 1)}};
+      if (link_) {
+        // A link frame from or to us (or a broadcast) goes to the link, on its clock: the
+        // sample clock mapped with the blocks' capture times. The line shows the message's text
+        // (the link header is binary), its kind and id; "own": our speaker's (self-hearing).
+        const std::uint8_t self = link_->config().address;
+        const bool ours = f.from == self || f.to == self || f.to == phonemes::kBroadcast;
+        const auto header =
+            f.ok && !f.segment.segmented() ? phonemes::parse_link_header(f.text()) : std::nullopt;
+        if (ours && header) {
+          heard["text"] = std::string(header->text);
+          heard["link"] = header->kind == phonemes::LinkKind::ack ? "ack" : "data";
+          heard["id"] = header->message_id;
+          if (f.from == self) heard["own"] = true;
+          if (f.from == self && speaker_ && speaker_->busy()) {
+            // Our own frame, heard before the speaker reported its airtime: on a loaded
+            // machine the hearing can lag the sound by more than the link's self-hearing
+            // window, so the link could not match it to the frame still "in the air". Held
+            // until transmitted() has told the link when that frame went out.
+            own_heard_.push_back({f, input_origin_s_ + f.end_s()});
+          } else {
+            link_->on_frame(f, input_origin_s_ + f.end_s());
+          }
+        }
+      }
+      emit("hearing", std::move(heard));
       if (r.bearing)
         emit("hearing", {{"event", "bearing"},
                          {"azimuth_deg", round_to(r.bearing->azimuth_robot_rad * kRadToDeg, 1)},
@@ -437,7 +598,7 @@ class Runtime {
   }
 
   void audio_step() {
-    if (stop_requested() || input_ended_) return;
+    if (stop_requested() || input_ended_ || stopping_) return;
     if (!source_->ready()) {
       // A live device paces itself: poll its ring rather than block the bus and the ticks
       // while a hop fills (2 ms, a tenth of a 1024-frame hop at 48 kHz).
@@ -461,11 +622,21 @@ class Runtime {
     }
     const double end_s =
         static_cast<double>(b->first_frame + static_cast<std::int64_t>(b->frames)) / rate_hz_;
+    if (b->has_t0) {  // the block's capture time: the sample clock on the runtime's clock
+      input_origin_s_ = std::chrono::duration<double>(b->t0 - t0_).count() -
+                        static_cast<double>(b->first_frame) / rate_hz_;
+      have_input_origin_ = true;
+    } else if (!have_input_origin_) {  // no capture time: the first block arrived just now
+      input_origin_s_ = now() - end_s;
+      have_input_origin_ = true;
+    }
     std::array<std::byte, kHearingClockWireSize> clk{};
     const std::size_t n = encode(HearingClock{end_s}, clk);
     (void)hearing_bus_->publish(kSubjectHearingClock, std::span<const std::byte>(clk.data(), n),
                                 sn::PublishOptions{.dst = publish_to_});
     hearing_->process(*b);
+    if (link_) link_turn();
+    if (fleet_ || o_.log_telemetry) measure_level(*b);
     if (c_.audio.realtime && c_.audio.source != AudioSource::live) {
       // the next block is due when its last sample would have arrived from a device
       const double due = audio_t0_ + end_s + static_cast<double>(b->frames) / rate_hz_;
@@ -476,6 +647,206 @@ class Runtime {
       });
     } else {
       asio::post(io_, [this] { audio_step(); });
+    }
+  }
+
+  void build_link() {
+    const phonemes::Profile profile = phonemes::profile_by_name(c_.profile);
+    phonemes::LinkConfig lc;
+    lc.address = static_cast<std::uint8_t>(c_.phoneme_address);
+    lc.max_attempts = c_.link->max_attempts;
+    lc.ack_timeout_s = c_.link->ack_timeout_s;
+    lc.backoff_min_s = c_.link->backoff_min_s;
+    lc.backoff_max_s = c_.link->backoff_max_s;
+    // Retries of a message must be remembered as duplicates for as long as they may come.
+    lc.duplicate_memory_s = std::max(
+        lc.duplicate_memory_s, 2 * lc.max_attempts * (3.0 + lc.ack_timeout_s + lc.backoff_max_s));
+    lc.seed = (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
+    try {
+      link_ = std::make_unique<phonemes::Link>(profile, lc);
+    } catch (const std::invalid_argument& e) {
+      throw InputError("phonemes.link: " + std::string(e.what()));
+    }
+    // One channel, or two when the device takes no mono stream (as say --play opens it).
+    audio::LiveConfig oc;
+    oc.device = c_.audio.speaker_device == "default" ? std::string() : c_.audio.speaker_device;
+    oc.channels = 1;
+    oc.sample_rate_hz = rate_hz_;
+    oc.latency_s = kSpeakerLatencyS;
+    std::unique_ptr<audio::LiveOutput> out;
+    try {
+      try {
+        out = std::make_unique<audio::LiveOutput>(oc);
+      } catch (const audio::DeviceError&) {
+        const auto d = audio::find_device(oc.device, false);
+        if (!d || d->max_output_channels < 2) throw;
+        oc.channels = 2;
+        out = std::make_unique<audio::LiveOutput>(oc);
+      }
+    } catch (const std::exception& e) {
+      throw InputError("audio.speaker: " + std::string(e.what()));
+    }
+    speaker_ = std::make_unique<Speaker>(
+        std::move(out), profile,
+        [this](SteadyClock::time_point start, SteadyClock::time_point end,
+               const std::string& error) {
+          asio::post(io_, [this, start, end, error] { spoken(start, end, error); });
+        });
+  }
+
+  /// One turn of the link, after each block of audio: carrier sense from the hearing node's
+  /// receiver, the timers, the next frame to say (if the speaker is free), the events.
+  void link_turn() {
+    const double t = now();
+    link_->set_channel_busy(hearing_->receiver().in_reception(), t);
+    if (speaker_ && !speaker_->busy() && !stop_requested() && !stopping_) {
+      if (auto m = link_->poll(t)) {
+        const auto h = phonemes::parse_link_header(m->text);
+        speaking_ = {{"event", "speak"},
+                     {"to", m->to},
+                     {"link", h && h->kind == phonemes::LinkKind::ack ? "ack" : "data"},
+                     {"id", h ? h->message_id : 0}};
+        speaker_->say(*m);
+      }
+    }
+    drain_link();
+  }
+  void spoken(SteadyClock::time_point start, SteadyClock::time_point end,
+              const std::string& error) {
+    const double a = std::chrono::duration<double>(start - t0_).count();
+    const double b = std::chrono::duration<double>(end - t0_).count();
+    link_->transmitted(a, b);
+    for (const auto& [frame, heard_s] : own_heard_) link_->on_frame(frame, heard_s);
+    own_heard_.clear();
+    if (!speaker_) return;  // handled while stopping, after the speaker's thread was joined
+    speaker_->done();
+    if (!error.empty()) {
+      emit("link", {{"event", "error"}, {"what", "speaker: " + error}});
+      failed_ = true;
+      return;
+    }
+    speaking_["airtime_s"] = round_to(b - a, 3);
+    const audio::LiveCounters sc = speaker_->counters();
+    if (const std::uint64_t u = sc.output_underflows + sc.output_overflows; u > speaker_xruns_) {
+      speaking_["underflows"] = u - speaker_xruns_;  // gaps in the sound: it may be damaged
+      speaker_xruns_ = u;
+    }
+    emit("link", speaking_);
+    drain_link();
+  }
+  void drain_link() {
+    while (const auto e = link_->next_event()) {
+      json j{{"id", e->message_id}, {"text", e->text}};
+      switch (e->kind) {
+        case phonemes::LinkEventKind::received:
+          j["event"] = "received";
+          j["from"] = e->peer;
+          break;
+        case phonemes::LinkEventKind::delivered:
+          j["event"] = "delivered";
+          j["to"] = e->peer;
+          j["attempts"] = e->attempts;
+          break;
+        case phonemes::LinkEventKind::failed:
+          j["event"] = "failed";
+          j["to"] = e->peer;
+          j["attempts"] = e->attempts;
+          break;
+        case phonemes::LinkEventKind::sent:
+          j["event"] = "sent";
+          j["to"] = e->peer;
+          break;
+      }
+      emit("link", std::move(j));
+    }
+  }
+  /// Queues a message on the link ("say N text" on stdin, the fleet's say); a refusal is an
+  /// event saying why (no link, too long, our own address, the queue full).
+  bool link_send(int to, const std::string& text, const std::string& via) {
+    if (!link_) {
+      emit("link", {{"event", "refused"},
+                    {"command", "say"},
+                    {"via", via},
+                    {"why", "no link: robot.json has no phonemes.link (docs/ROBOT.md)"}});
+      return false;
+    }
+    try {
+      const std::uint16_t id = link_->send(static_cast<std::uint8_t>(to), text, now());
+      emit("link", {{"event", "say"}, {"to", to}, {"id", id}, {"text", text}, {"via", via}});
+      return true;
+    } catch (const std::exception& e) {
+      emit(
+          "link",
+          {{"event", "refused"}, {"command", "say"}, {"via", via}, {"why", std::string(e.what())}});
+      return false;
+    }
+  }
+
+  /// The level of the hearing node's first microphone, for the fleet, every kLevelPeriodS.
+  void measure_level(const audio::BlockView& b) {
+    if (b.channel.empty()) return;
+    const float* x = b.channel[0];
+    for (std::size_t i = 0; i < b.frames; ++i) {
+      const double v = x[i];
+      level_sum_sq_ += v * v;
+      level_peak_ = std::max(level_peak_, std::abs(v));
+    }
+    level_frames_ += b.frames;
+    if (static_cast<double>(level_frames_) < kLevelPeriodS * rate_hz_) return;
+    emit("hearing",
+         {{"event", "level"},
+          {"rms_dbfs", to_dbfs(level_sum_sq_ / static_cast<double>(level_frames_))},
+          {"peak_dbfs", to_dbfs(level_peak_ * level_peak_)}},
+         true);
+    level_sum_sq_ = level_peak_ = 0;
+    level_frames_ = 0;
+  }
+
+  void schedule_odom() {
+    odom_timer_.expires_after(std::chrono::duration_cast<SteadyClock::duration>(
+        std::chrono::duration<double>(1.0 / c_.fleet->odom_rate_hz)));
+    odom_timer_.async_wait([this](const boost::system::error_code& ec) {
+      if (ec) return;
+      const motion::Pose& p = motion_->pose();
+      if (std::isfinite(p.x_m) && std::isfinite(p.y_m) && std::isfinite(p.theta_rad))
+        emit("motion",
+             {{"event", "odom"},
+              {"x_m", round_to(p.x_m, 4)},
+              {"y_m", round_to(p.y_m, 4)},
+              {"yaw_rad", round_to(p.theta_rad, 4)},
+              {"v_m_s", round_to(motion_->body_speed_m_s(), 4)},
+              {"omega_rad_s", round_to(motion_->body_turn_rad_s(), 4)}},
+             true);
+      schedule_odom();
+    });
+  }
+
+  /// A command from the fleet (on the loop): estop/reset as on stdin, say to the link, twist to
+  /// teleop; goal is refused (this runtime plans no path to a pose yet: docs/ROBOT.md).
+  void fleet_command(const json& j) {
+    ++fleet_commands_;
+    const std::string via = str_field(j, "via", "fleet");
+    const auto cmd = fleet::command_from_json(j);
+    auto refuse = [&](const std::string& what, const std::string& why) {
+      ++fleet_refused_;
+      emit("runtime", {{"event", "refused"}, {"command", what}, {"via", via}, {"why", why}});
+    };
+    if (!cmd) return refuse(str_field(j, "command", "?"), "not a fleet command");
+    if (const auto* e = std::get_if<fleet::EStop>(&*cmd)) {
+      operator_estop(e->engage, via);
+    } else if (const auto* s = std::get_if<fleet::Say>(&*cmd)) {
+      if (s->to < 0 || s->to > 254) return refuse("say", "to must be 0..254 (0: everyone)");
+      if (!link_send(s->to == 0 ? phonemes::kBroadcast : s->to, s->text, via)) ++fleet_refused_;
+    } else if (const auto* t = std::get_if<fleet::Twist>(&*cmd)) {
+      if (!motion_) return refuse("twist", "no motion node in this process");
+      if (c_.behaviour != BehaviourKind::teleop)
+        return refuse("twist", std::string("behaviour is \"") +
+                                   (c_.behaviour == BehaviourKind::seek ? "seek" : "idle") +
+                                   "\": twist commands need \"teleop\"");
+      (void)motion_->twist(t->v_m_s, t->omega_rad_s, now());
+      ++fleet_twists_;
+    } else {
+      refuse("goal", "driving to a goal pose is not in this runtime yet (docs/ROBOT.md)");
     }
   }
 
@@ -511,6 +882,9 @@ class Runtime {
     driver_ = h_.make_motor(c_, io_);
     MotionControlOptions mo;
     mo.seek = c_.behaviour == BehaviourKind::seek;
+    mo.teleop = c_.behaviour == BehaviourKind::teleop;
+    mo.twist_valid_s = c_.teleop.twist_valid_s;
+    mo.safety.watch_bearing = !mo.teleop;
     mo.seeking = c_.seek;
     mo.safety.bearing_stale_s = c_.safety.bearing_stale_s;
     mo.safety.heartbeat_stale_s = c_.safety.heartbeat_stale_s;
@@ -529,6 +903,15 @@ class Runtime {
     };
     motion_->publish = [this](std::uint16_t subject, std::span<const std::byte> payload) {
       if (motion_bus_->publish(subject, payload)) ++publish_errors_;
+      if (subject == kSubjectMotionStatus && (fleet_ || o_.log_telemetry))
+        if (const auto m = motion::decode_status(payload))
+          emit("motion",
+               {{"event", "status"},
+                {"phase", motion::to_string(m->phase)},
+                {"reason", motion::to_string(m->reason)},
+                {"stopped", m->stopped},
+                {"estop", m->estop_latched}},
+               true);
     };
     motion_bus_->subscribe(
         kSubjectHearingClock, [this](const sn::Delivery& d, std::span<const std::byte> p) {
@@ -550,10 +933,14 @@ class Runtime {
         kSubjectHeard, [this](const sn::Delivery&, std::span<const std::byte> p) {
           const auto m = phonemes::decode(p);
           if (!m) return bad_payload("heard");
-          emit("motion", {{"event", "heard"},
-                          {"from", m->from},
-                          {"to", m->to},
-                          {"text", std::string(m->text_bytes.data(), m->length)}});
+          const std::string_view text(m->text_bytes.data(), m->length);
+          json e{{"event", "heard"}, {"from", m->from}, {"to", m->to}, {"text", std::string(text)}};
+          if (const auto h = phonemes::parse_link_header(text)) {  // shown as the hearing's are
+            e["text"] = std::string(h->text);
+            e["link"] = h->kind == phonemes::LinkKind::ack ? "ack" : "data";
+            e["id"] = h->message_id;
+          }
+          emit("motion", std::move(e));
         });
     motion_bus_->subscribe(kSubjectEStop,
                            [this](const sn::Delivery&, std::span<const std::byte> p) {
@@ -608,12 +995,37 @@ class Runtime {
   }
   void command(const std::string& line) {
     if (line == "estop" || line == "reset") {
+      operator_estop(line == "estop", "stdin");
+    } else if (line == "quit") {
+      request_stop();
+    } else if (line.rfind("say ", 0) == 0) {
+      // "say N text": N a phoneme address (255: everyone), the text the rest of the line
+      const std::size_t sp = line.find(' ', 4);
+      int to = -1;
+      if (sp != std::string::npos && sp > 4 && sp - 4 <= 3 &&
+          line.find_first_not_of("0123456789", 4) == sp)
+        to = std::stoi(line.substr(4, sp - 4));
+      if (to < 0 || to > 255 || sp + 1 >= line.size())
+        emit("runtime", {{"event", "unknown_command"},
+                         {"command", line},
+                         {"why", "say takes an address 0..255 and a text: say 3 hello"}});
+      else
+        (void)link_send(to, line.substr(sp + 1), "stdin");
+    } else if (!line.empty()) {
+      emit("runtime", {{"event", "unknown_command"}, {"command", line}});
+    }
+  }
+  void operator_estop(bool engage, const std::string& via) {
+    {
+      const std::string line = engage ? "estop" : "reset";
       motion::EStopMsg m;
-      m.action = line == "estop" ? motion::EStopAction::engage : motion::EStopAction::reset;
+      m.action = engage ? motion::EStopAction::engage : motion::EStopAction::reset;
       m.reason = motion::EStopReason::operator_request;
       m.source = address_of(c_.address).value;
       m.sequence = estop_seq_++;
-      emit("runtime", {{"event", "command"}, {"command", line}});
+      json cmd{{"event", "command"}, {"command", line}};
+      if (via != "stdin") cmd["via"] = via;
+      emit("runtime", cmd);
       if (motion_) {
         motion_->on_estop(m, now());
       } else if (hearing_bus_) {
@@ -621,10 +1033,6 @@ class Runtime {
         const std::size_t n = motion::encode(m, b);
         (void)hearing_bus_->publish(kSubjectEStop, std::span<const std::byte>(b.data(), n));
       }
-    } else if (line == "quit") {
-      request_stop();
-    } else if (!line.empty()) {
-      emit("runtime", {{"event", "unknown_command"}, {"command", line}});
     }
   }
 
@@ -642,12 +1050,9 @@ class Runtime {
                      {"x_m", round_to(motion_->pose().x_m, 3)},
                      {"y_m", round_to(motion_->pose().y_m, 3)}};
       const MotorDriverCounters d = driver_->counters();
-      e["driver"] = {{"commands_sent", d.commands_sent},
-                     {"stops", d.stops},
-                     {"commands_failed", d.commands_failed},
-                     {"readings", d.readings},
-                     {"reads_failed", d.reads_failed},
-                     {"fault", driver_->fault()}};
+      e["driver"] = {{"commands_sent", d.commands_sent},     {"stops", d.stops},
+                     {"commands_failed", d.commands_failed}, {"readings", d.readings},
+                     {"reads_failed", d.reads_failed},       {"fault", driver_->fault()}};
     }
     json links = json::array();
     for (sn::Link* l : links_.all()) {
@@ -661,7 +1066,41 @@ class Runtime {
     }
     e["links"] = links;
     e["publish_errors"] = publish_errors_;
-    log_.emit("runtime", e, t);
+    if (source_) {
+      const SourceCounters sc = source_->counters();
+      e["input"] = {{"overflows", sc.overflows},
+                    {"underflows", sc.underflows},
+                    {"frames_lost", sc.frames_lost}};
+    }
+    if (link_) {
+      const phonemes::LinkCounters& k = link_->counters();
+      e["link"] = {{"queued", k.messages_queued},
+                   {"transmissions", k.transmissions},
+                   {"retries", k.retries},
+                   {"acks_sent", k.acks_sent},
+                   {"acks_received", k.acks_received},
+                   {"delivered", k.delivered},
+                   {"failed", k.failed},
+                   {"received", k.received},
+                   {"duplicates", k.duplicates},
+                   {"self_heard", k.self_heard},
+                   {"deferred_busy", k.deferred_busy},
+                   {"not_for_us", k.not_for_us},
+                   {"refused", k.refused},
+                   {"address_conflicts", k.address_conflicts},
+                   {"broadcasts", k.broadcasts},
+                   {"pending", link_->pending()},
+                   {"speaker_underflows", speaker_xruns_}};
+    }
+    if (fleet_) {
+      e["fleet"] = {{"commands", fleet_commands_},
+                    {"refused", fleet_refused_},
+                    {"twists", fleet_twists_},
+                    {"publish_dropped", fleet_dropped_},
+                    {"bridges", fleet_->counters()}};
+    }
+    (void)t;
+    emit("runtime", e);
   }
 
   const RobotConfig& c_;
@@ -678,7 +1117,7 @@ class Runtime {
   std::unique_ptr<HearingNode> hearing_;
   std::unique_ptr<MotorDriver> driver_;
   std::unique_ptr<MotionControl> motion_;
-  asio::steady_timer audio_timer_, tick_timer_;
+  asio::steady_timer audio_timer_, tick_timer_, odom_timer_;
   asio::posix::stream_descriptor stdin_;
   asio::streambuf stdin_buf_;
   sn::Address publish_to_{}, hearing_address_{};
@@ -689,6 +1128,20 @@ class Runtime {
   std::set<sn::Link*> down_;
   std::uint32_t estop_seq_ = 0;
   std::uint64_t publish_errors_ = 0;
+  // the link layer (phonemes.link) and its speaker
+  std::unique_ptr<phonemes::Link> link_;
+  std::unique_ptr<Speaker> speaker_;
+  json speaking_;  // the frame the speaker is saying, for its "speak" event
+  std::vector<std::pair<phonemes::Frame, double>> own_heard_;  // heard while saying (above)
+  std::uint64_t speaker_xruns_ = 0;
+  double input_origin_s_ = 0;  // runtime time of the input's sample 0
+  bool have_input_origin_ = false;
+  bool stopping_ = false;  // the main loop ended
+  // the fleet (robot.json "fleet"); destroyed before the loop it posts to
+  std::unique_ptr<FleetClient> fleet_;
+  std::uint64_t fleet_commands_ = 0, fleet_refused_ = 0, fleet_twists_ = 0, fleet_dropped_ = 0;
+  double level_sum_sq_ = 0, level_peak_ = 0;
+  std::size_t level_frames_ = 0;
 };
 
 }  // namespace
@@ -707,12 +1160,23 @@ int send_estop(const RobotConfig& c, bool engage, std::FILE* out) {
   if (c.hearing) buses.insert(c.hearing->buses.begin(), c.hearing->buses.end());
   if (c.motion) buses.insert(c.motion->buses.begin(), c.motion->buses.end());
   if (c.central) buses.insert(c.central->buses.begin(), c.central->buses.end());
+  // A sensornet Node of its own at the robot's address: its random boot id tells every
+  // receiver that this is a new sender (sensornet's restart detection), so its sequence
+  // numbers, from 0 as in every run, are never taken for the previous --estop's duplicates.
+  sn::NodeConfig nc;
+  nc.address = self;
+  nc.heartbeat_period = std::chrono::milliseconds(0);  // a one-shot sender: no liveness
+  sn::Node node(io, nc);
   std::vector<sn::Link*> out_links;
   for (const std::string& b : buses)
-    if (c.bus(b)->kind != BusKind::loopback) out_links.push_back(&links.attach(b, self));
+    if (c.bus(b)->kind != BusKind::loopback) {
+      out_links.push_back(&links.attach(b, self));
+      node.add_link(*out_links.back());
+    }
   if (out_links.empty())
     throw InputError("--estop: the config's nodes attach no bus that leaves the process");
   links.start();
+  node.start();
   auto any_up = [&] {
     for (sn::Link* l : out_links)
       if (l->state() == sn::LinkState::up) return true;
@@ -720,45 +1184,65 @@ int send_estop(const RobotConfig& c, bool engage, std::FILE* out) {
   };
   const auto deadline = SteadyClock::now() + std::chrono::seconds(3);
   while (!any_up() && SteadyClock::now() < deadline) io.run_for(std::chrono::milliseconds(10));
-  if (!any_up()) {
+  auto finish = [&] {
+    node.stop();
     links.stop();
+    io.run_for(std::chrono::milliseconds(10));
+  };
+  if (!any_up()) {
+    finish();
     throw InputError("--estop: no bus link came up within 3 s");
   }
   motion::EStopMsg m;
   m.action = engage ? motion::EStopAction::engage : motion::EStopAction::reset;
   m.reason = motion::EStopReason::operator_request;
   m.source = self.value;
-  // Frames are built here rather than by a sensornet Node: a Node numbers its frames from 0 at
-  // every start, and a receiver that heard this address within its 1024-frame duplicate window
-  // (the previous --estop) would drop them as duplicates. Three copies with sequence numbers a
-  // third of the space apart: whatever the receiver saw before, at least two are new to it.
-  std::random_device rd;
-  const auto base = static_cast<std::uint16_t>(rd());
+  std::array<std::byte, motion::kEStopWireSize> payload{};
+  const std::size_t n = motion::encode(m, payload);
+  const std::span<const std::byte> bytes(payload.data(), n);
+  const char* what = engage ? "e-stop" : "reset";
+  // The motion node's address, when the config names it (its own motion node, or the one its
+  // hearing node publishes to): reliable, acknowledged by it or retried (sensornet's ack and
+  // retries). Otherwise broadcast, three times.
+  std::optional<sn::Address> motion_address;
+  if (c.motion)
+    motion_address = address_of(c.motion->address);
+  else if (c.hearing)
+    motion_address = address_of(c.hearing->publish_to);
+  if (motion_address) {
+    bool failed = false;
+    node.on_delivery_failed([&](const sn::DeliveryFailure&) { failed = true; });
+    sn::PublishOptions po;
+    po.dst = *motion_address;
+    po.reliable = true;
+    po.max_retries = 10;
+    po.ack_timeout = std::chrono::milliseconds(100);
+    if (const std::error_code ec = node.publish(kSubjectEStop, bytes, po)) {
+      finish();
+      throw InputError(std::string("--estop: the message could not be sent: ") + ec.message());
+    }
+    const auto until = SteadyClock::now() + std::chrono::seconds(3);
+    while (node.pending() > 0 && !failed && SteadyClock::now() < until)
+      io.run_for(std::chrono::milliseconds(5));
+    const bool acked = node.pending() == 0 && !failed;
+    finish();
+    if (!acked)
+      throw InputError(std::string("--estop: no acknowledgement from the motion node ") +
+                       motion_address->to_string() + " (" + std::to_string(po.max_retries) +
+                       " retries)");
+    std::fprintf(out, "%s acknowledged by %s (sent from %s)\n", what,
+                 motion_address->to_string().c_str(), self.to_string().c_str());
+    return kOk;
+  }
   int sent = 0;
-  for (std::uint16_t i = 0; i < 3; ++i) {
-    m.sequence = i;
-    std::array<std::byte, motion::kEStopWireSize> payload{};
-    const std::size_t n = motion::encode(m, payload);
-    sn::FrameHeader h;
-    h.kind = sn::Kind::data;
-    h.src = self;
-    h.dst = sn::kBroadcast;
-    h.subject = kSubjectEStop;
-    h.seq = static_cast<std::uint16_t>(base + i * 21845u);
-    std::array<std::byte, sn::kMaxFrameBytes> frame{};
-    const std::size_t len =
-        sn::encode_frame(h, std::span<const std::byte>(payload.data(), n), frame);
-    for (sn::Link* l : out_links)
-      if (l->push(std::span<const std::byte>(frame.data(), len)) == sn::PushResult::accepted)
-        ++sent;
+  for (int i = 0; i < 3; ++i) {
+    if (!node.publish(kSubjectEStop, bytes)) ++sent;
     io.run_for(std::chrono::milliseconds(30));
   }
   io.run_for(std::chrono::milliseconds(100));
-  links.stop();
-  io.run_for(std::chrono::milliseconds(10));
+  finish();
   if (sent == 0) throw InputError("--estop: the message could not be sent");
-  std::fprintf(out, "%s sent (%d frames) from %s\n", engage ? "e-stop" : "reset", sent,
-               self.to_string().c_str());
+  std::fprintf(out, "%s broadcast (%d frames) from %s\n", what, sent, self.to_string().c_str());
   return kOk;
 }
 
