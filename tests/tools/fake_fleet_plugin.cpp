@@ -134,7 +134,7 @@ ARGONAUT_FLEET_EXPORT size_t argonaut_fleet_counters(const argonaut_fleet* f, ch
   return s.size();
 }
 
-ARGONAUT_FLEET_EXPORT void argonaut_fleet_close(argonaut_fleet* f, double /*linger_s*/) {
+ARGONAUT_FLEET_EXPORT void argonaut_fleet_stop(argonaut_fleet* f, double /*linger_s*/) {
   if (!f) return;
   {
     const std::lock_guard lock(f->mutex);
@@ -143,6 +143,11 @@ ARGONAUT_FLEET_EXPORT void argonaut_fleet_close(argonaut_fleet* f, double /*ling
   f->cv.notify_all();
   if (f->thread.joinable()) f->thread.join();
   if (f->events) std::fclose(f->events);
+  f->events = nullptr;
+}
+
+ARGONAUT_FLEET_EXPORT void argonaut_fleet_close(argonaut_fleet* f, double linger_s) {
+  argonaut_fleet_stop(f, linger_s);
   delete f;
 }
 

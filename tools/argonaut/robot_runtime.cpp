@@ -817,6 +817,16 @@ class Runtime {
               {"v_m_s", round_to(motion_->body_speed_m_s(), 4)},
               {"omega_rad_s", round_to(motion_->body_turn_rad_s(), 4)}},
              true);
+      // The wheel command as a body twist: what the DDS bridge's cmd_vel "publish" mode hands a
+      // ROS 2 base (docs/FLEET.md); the wheels' last command, not their measured speed.
+      const motion::WheelSpeeds& w = motion_->last_command();
+      const double r = c_.wheels.wheel_radius_m, b = c_.wheels.half_track_m;
+      if (std::isfinite(w.left_rad_s) && std::isfinite(w.right_rad_s))
+        emit("motion",
+             {{"event", "twist"},
+              {"v_m_s", round_to(r * (w.left_rad_s + w.right_rad_s) / 2, 4)},
+              {"omega_rad_s", round_to(r * (w.right_rad_s - w.left_rad_s) / (2 * b), 4)}},
+             true);
       schedule_odom();
     });
   }

@@ -20,7 +20,7 @@ extern "C" {
 #endif
 
 /** Bumped when a signature or the meaning of the JSON below changes. */
-#define ARGONAUT_FLEET_ABI_VERSION 1
+#define ARGONAUT_FLEET_ABI_VERSION 2
 
 #if defined(__GNUC__)
 #define ARGONAUT_FLEET_EXPORT __attribute__((visibility("default")))
