@@ -9,10 +9,10 @@ namespace argonaut::direction {
 
 namespace {
 constexpr std::uint32_t kYoungHits = 10;  // detections before a track's rate is trusted
-constexpr double kUnresolvedRad = 20 * std::numbers::pi / 180;  // the estimator's separation
+constexpr double kUnresolvedRad = 20 * std::numbers::pi / 180;       // the estimator's separation
 constexpr double kUnresolvedSigmaRad = 10 * std::numbers::pi / 180;  // one peak for two tracks
 constexpr std::uint32_t kDominantHits = 3;  // an unresolved peak goes to a track this much older
-constexpr double kSureMarginDb = 2.0;  // sure_confidence counts this far above the floor
+constexpr double kSureMarginDb = 2.0;       // sure_confidence counts this far above the floor
 constexpr double kMovingRadS = 10 * std::numbers::pi / 180;  // a track faster than this coasts
 }  // namespace
 
@@ -251,12 +251,13 @@ std::size_t Tracker::update(const Estimate& e, std::span<BearingEvent> out) noex
       correct(tracks_[x.track], x.z, sigma);
       continue;
     }
-    if (!(x.d->confidence >= config_.min_confidence_start) || count_ >= config_.max_tracks) continue;
+    if (!(x.d->confidence >= config_.min_confidence_start) || count_ >= config_.max_tracks)
+      continue;
     bool near = false;  // a second peak of a source a live track already took
     for (std::size_t k = 0; k < old_count && !near; ++k)
       for (std::size_t c = 0; c < x.n_cand; ++c)
-        near = near || angle_distance(x.cand[c], tracks_[k].azimuth_w_rad) <
-                           config_.birth_exclusion_rad;
+        near = near ||
+               angle_distance(x.cand[c], tracks_[k].azimuth_w_rad) < config_.birth_exclusion_rad;
     if (near) continue;
     Track nt;
     nt.id = next_id_;
@@ -279,7 +280,8 @@ std::size_t Tracker::update(const Estimate& e, std::span<BearingEvent> out) noex
       Track& tb = tracks_[b];
       // A young track's rate is not known yet (its uncertainty counts); an old one's, coasting
       // through a crossing, grows uncertain too, but it is not a duplicate for that.
-      const double young_rr = (ta.hits < kYoungHits ? ta.p_rr : 0) + (tb.hits < kYoungHits ? tb.p_rr : 0);
+      const double young_rr =
+          (ta.hits < kYoungHits ? ta.p_rr : 0) + (tb.hits < kYoungHits ? tb.p_rr : 0);
       const double rate_tol = std::max(config_.merge_rate_rad_s, 2 * std::sqrt(young_rr));
       bool same = angle_distance(ta.azimuth_w_rad, tb.azimuth_w_rad) <= config_.merge_rad &&
                   std::abs(ta.rate_rad_s - tb.rate_rad_s) <= rate_tol;
@@ -295,7 +297,8 @@ std::size_t Tracker::update(const Estimate& e, std::span<BearingEvent> out) noex
       // The detections that fed the track going now feed the one kept.
       for (std::size_t i = 0; i < n_det; ++i)
         if (det[i].track == gone) det[i].track = kept_i;
-      if (tracks_[gone].last_s > tracks_[kept_i].last_s) tracks_[kept_i].last_s = tracks_[gone].last_s;
+      if (tracks_[gone].last_s > tracks_[kept_i].last_s)
+        tracks_[kept_i].last_s = tracks_[gone].last_s;
       tracks_[kept_i].hits += tracks_[gone].hits;
       for (std::size_t k = gone + 1; k < count_; ++k) tracks_[k - 1] = tracks_[k];
       --count_;

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <complex>
 #include <limits>
-#include <optional>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -166,7 +166,7 @@ namespace {
 // prints it): compiled in, it costs no start-up and no first call builds it.
 constexpr int kChebPieces = kFresnelChebPieces, kChebDegree = kFresnelChebDegree;
 constexpr double kChebWidth = kFresnelChebWidth, kChebEnd = kChebPieces * kChebWidth;
-constexpr std::array<cd, static_cast<std::size_t>(kChebPieces * kChebDegree)> kCheb = {{
+constexpr std::array<cd, static_cast<std::size_t>(kChebPieces* kChebDegree)> kCheb = {{
 #include "fresnel_table.inc"
 }};
 }  // namespace
@@ -249,7 +249,7 @@ Moments moments_fast(double A, double B, cd e1_in) noexcept {
   const bool neg = A < 0;
   const double a = std::abs(A) / 2, b = neg ? -B : B;
   const double inv_scale = 1 / std::sqrt(2 * std::numbers::pi * a);  // one sqrt, one division
-  const double inv_2a = std::numbers::pi * inv_scale * inv_scale;      // 1 / (2a)
+  const double inv_2a = std::numbers::pi * inv_scale * inv_scale;    // 1 / (2a)
   const double x0 = b * inv_scale, x1 = (2 * a + b) * inv_scale;     // p(tau) / sqrt(2 pi a)
   const cd e1 = neg ? std::conj(e1_in) : e1_in;  // e^{i phi(1)} = e^{i (a + b)}, phi(0) = 0
   cd h0, h1;
@@ -308,8 +308,8 @@ Solutions<Segment> solve_equal_start(const DriveGeometry& g, const Pose& start,
       // End point (4) from the moments above: z = T [v0 m0 + (v1 - v0) m1] in the start frame
       // (the same evaluation Segment's constructor would repeat); this checks the linear solve.
       const double v1 = r * (w1.left_rad_s + w1.right_rad_s) / 2;
-      const cd z = cd(start.x_m, start.y_m) +
-                   std::conj(rot) * (T * (r * w0 * m.m0 + (v1 - r * w0) * m.m1));
+      const cd z =
+          cd(start.x_m, start.y_m) + std::conj(rot) * (T * (r * w0 * m.m0 + (v1 - r * w0) * m.m1));
       const Pose end{z.real(), z.imag(), start.theta_rad + dth};
       if (!std::isfinite(end.x_m) || !std::isfinite(end.y_m)) return;
       const Segment s(Segment::KnownEnd{}, g, start, {w0, w0}, w1, T, end);
@@ -390,7 +390,7 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     // m2 and m3 from k m_{k-1} + i (A m_{k+1} + B m_k) = e^{i phi(1)} - [k = 0]. The recurrence
     // divides by A: only where |A| >= 1 (elsewhere the secant step is used).
     const double beta_B = r * d0 / (2 * a);  // dB/dT
-    const cd e_dth = std::polar(1.0, dth);    // e^{i (A/2 + B)}: A/2 + B = dtheta for every T
+    const cd e_dth = std::polar(1.0, dth);   // e^{i (A/2 + B)}: A/2 + B = dtheta for every T
     auto derivative = [&](Eval& x) {
       if (x.has_dG) return x.dG;
       x.has_dG = true;
@@ -436,8 +436,8 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     };
     // Nor can the robot cover |zeta| faster than its mean speed allows: |v| is linear in t from
     // |v0| to at most r w_max, so |zeta| <= T (|v0| + r w_max) / 2 (no root below that T).
-    const double lo = std::max({opt.min_time_s, min_time_for_turn(c, d0, wmax),
-                                2 * scale / (std::abs(v0) + r * wmax)});
+    const double lo = std::max(
+        {opt.min_time_s, min_time_for_turn(c, d0, wmax), 2 * scale / (std::abs(v0) + r * wmax)});
     // The segment's phase rate is max(|B|, |2 dtheta - B|) with B = r D0 T / (2a): past the
     // T where that reaches kMaxSegmentPhaseRad no Segment exists, so the search (and its cost,
     // ~phase / 4 Taylor pieces per evaluation) stops there, whatever T_max is.
@@ -507,9 +507,10 @@ Solutions<Segment> solve_spiral(const DriveGeometry& g, const Pose& start,
     // most B / 4, so m0 and m1 turn by at most dB / 4 rad when B moves by dB: g's sign changes
     // are ~4 pi apart in B. The grid is linear in T (so in B), with |dB| <= kGridStepB per step
     // (1.5 rad of phase; the geometric grid before had steps of up to ~14 near T_max, and many
-    // wasted ones near T_min, where B hardly moves), and every step without a sign change is checked by the cubic through
-    // g and g' at its ends: where that cubic comes near zero, the step is halved (g' costs a
-    // fraction of an evaluation and also starts the Newton steps of the refinement).
+    // wasted ones near T_min, where B hardly moves), and every step without a sign change is
+    // checked by the cubic through g and g' at its ends: where that cubic comes near zero, the step
+    // is halved (g' costs a fraction of an evaluation and also starts the Newton steps of the
+    // refinement).
     const double dB = std::abs(r * d0 * (hi - lo) / (2 * a));
     const int n_grid =
         std::clamp(kGridMin + static_cast<int>(std::ceil(dB / kGridStepB)), kGridMin, kGridMax);
@@ -1001,15 +1002,15 @@ std::optional<TwoSpiral> direct_leg(const LegContext& c, const Pose& p, const Wh
       std::abs(wrap_angle_rad(p.theta_rad - ang)) + std::abs(wrap_angle_rad(q.theta_rad - ang));
   // Nominal duration: the chord lengthened by the heading deviations from it, over the mean
   // of the end speeds (at least a quarter of the top speed).
-  const double vmean =
-      std::max(0.25 * g.wheel_radius_m * c.opt.limits.max_rad_s,
-               g.wheel_radius_m *
-                   (std::abs(w.left_rad_s + w.right_rad_s) + std::abs(wq.left_rad_s + wq.right_rad_s)) /
-                   4);
+  const double vmean = std::max(
+      0.25 * g.wheel_radius_m * c.opt.limits.max_rad_s,
+      g.wheel_radius_m *
+          (std::abs(w.left_rad_s + w.right_rad_s) + std::abs(wq.left_rad_s + wq.right_rad_s)) / 4);
   const double t_nom = std::max(c.opt.min_time_s, chord * (1 + 0.25 * dev) / vmean);
   static constexpr double kQuick[] = {1.0, 1.25, 0.85};
   static constexpr double kThorough[] = {1.6, 2.2, 3.0};
-  auto attempt = [&](std::span<const double> stretch, const SolverOptions& o) -> std::optional<TwoSpiral> {
+  auto attempt = [&](std::span<const double> stretch,
+                     const SolverOptions& o) -> std::optional<TwoSpiral> {
     for (double k : stretch) {
       const double T = t_nom * k;
       if (T > o.max_time_s) break;
@@ -1067,8 +1068,8 @@ Reason plan_leg(const LegContext& c, const Pose& p, const WheelSpeeds& w, const 
     const double max_straight = 0.8 * c.opt.max_time_s * c.cruise;
     std::vector<Pose> raw;
     if (rest0) raw.push_back(p1);
-    for (const Pose& v : dubins_waypoints(p1, q1, dubins_csc(p1, q1, R), std::numbers::pi / 2,
-                                          max_straight))
+    for (const Pose& v :
+         dubins_waypoints(p1, q1, dubins_csc(p1, q1, R), std::numbers::pi / 2, max_straight))
       raw.push_back(v);
     if (rest1) raw.push_back(q);
     // Merge poses closer than 0.3 R: the later one replaces the earlier, except that the
@@ -1147,9 +1148,9 @@ PathPlan plan_states(const DriveGeometry& g, const Pose& start, const WheelSpeed
     check_speeds(points[i].wheels, "waypoint");
     const WheelSpeeds& wq = points[i].wheels;
     const double vmax = g.wheel_radius_m * opt.limits.max_rad_s;
-    const double vends = g.wheel_radius_m *
-                         (std::abs(w.left_rad_s + w.right_rad_s) +
-                          std::abs(wq.left_rad_s + wq.right_rad_s)) / 4;
+    const double vends =
+        g.wheel_radius_m *
+        (std::abs(w.left_rad_s + w.right_rad_s) + std::abs(wq.left_rad_s + wq.right_rad_s)) / 4;
     const double cruise = cruise_m_s > 0 ? cruise_m_s : std::clamp(vends, 0.25 * vmax, 0.5 * vmax);
     SolverOptions o0 = opt;
     o0.extra_turns = 0;

@@ -59,12 +59,12 @@ constexpr std::uint64_t kFitSeed0 = 10000, kScoreSeed0 = 20000;
 const Vec3 kRoom{8, 6, 3};
 const Vec3 kCentre{4, 3, 1.2};
 FILE* g_hops = nullptr;  // --hops FILE: one line per hop (time, level, doas, q, confidence)
-int g_state(double t);    // for --hops: 1 a source sounds, 0 silence, 2 in between
+int g_state(double t);   // for --hops: 1 a source sounds, 0 silence, 2 in between
 void print_truth(double t);
 
 /// One source: its azimuth (array frame, radians) and distance over time, and when it sounds.
 struct Source {
-  std::vector<audio::Waypoint> path;  // room coordinates, t from the scene's start
+  std::vector<audio::Waypoint> path;          // room coordinates, t from the scene's start
   std::vector<std::pair<double, double>> on;  // sounding intervals (emission time), seconds
   double (*az_of)(const Source&, double) = nullptr;
 };
@@ -235,7 +235,8 @@ Rendered render(const Scene& sc, const ArrayGeometry& geo, double rt60, std::uin
   rc.seed = seed;
   const audio::ShoeboxRoom room(rc);
   std::vector<Vec3> mics;
-  for (const Vec3& p : geo.mics()) mics.push_back({kCentre.x + p.x, kCentre.y + p.y, kCentre.z + p.z});
+  for (const Vec3& p : geo.mics())
+    mics.push_back({kCentre.x + p.x, kCentre.y + p.y, kCentre.z + p.z});
   const auto n = static_cast<std::size_t>(sc.duration_s * kRate);
   audio::Buffer out(geo.size(), n, kRate);
   double power = 0;
@@ -244,11 +245,12 @@ Rendered render(const Scene& sc, const ArrayGeometry& geo, double rt60, std::uin
     audio::Buffer sig(1, n, kRate);
     const auto w = test::white(n, seed * 31 + static_cast<std::uint64_t>(k++), 0.1f);
     for (auto [a, b] : s.on)
-      for (auto i = static_cast<std::size_t>(a * kRate); i < std::min(n, static_cast<std::size_t>(b * kRate)); ++i)
+      for (auto i = static_cast<std::size_t>(a * kRate);
+           i < std::min(n, static_cast<std::size_t>(b * kRate)); ++i)
         sig.channel[0][i] = w[i];
-    const bool still = s.path.size() == 1 ||
-                       (s.path.front().position_m.x == s.path.back().position_m.x &&
-                        s.path.front().position_m.y == s.path.back().position_m.y);
+    const bool still =
+        s.path.size() == 1 || (s.path.front().position_m.x == s.path.back().position_m.x &&
+                               s.path.front().position_m.y == s.path.back().position_m.y);
     const audio::Buffer b = still ? room.render(sig, s.path.front().position_m, mics)
                                   : room.render_moving(sig, s.path, mics);
     // Active power of this source alone at mic 0, over its sounding samples.
@@ -261,7 +263,8 @@ Rendered render(const Scene& sc, const ArrayGeometry& geo, double rt60, std::uin
     }
     power += m ? e / static_cast<double>(m) : 0;
     for (std::size_t c = 0; c < out.channels(); ++c)
-      for (std::size_t i = 0; i < std::min(n, b.frames()); ++i) out.channel[c][i] += b.channel[c][i];
+      for (std::size_t i = 0; i < std::min(n, b.frames()); ++i)
+        out.channel[c][i] += b.channel[c][i];
   }
   power /= static_cast<double>(sc.sources.size());
   Rendered r;
@@ -273,8 +276,8 @@ Rendered render(const Scene& sc, const ArrayGeometry& geo, double rt60, std::uin
   std::mt19937_64 sensor(seed + 11);
   for (std::size_t c = 0; c < out.channels(); ++c)
     for (std::size_t i = 0; i < n; ++i)
-      out.channel[c][i] += static_cast<float>(g * (noise.channel[c][i] +
-                                                   std::sqrt(0.1) * test::unit_normal(sensor)));
+      out.channel[c][i] += static_cast<float>(
+          g * (noise.channel[c][i] + std::sqrt(0.1) * test::unit_normal(sensor)));
   r.audio = std::move(out);
   return r;
 }
@@ -302,9 +305,9 @@ std::vector<Event> run_locate(const audio::Buffer& buf, const ArrayGeometry& geo
     std::vector<Event>* out = nullptr;
     void on_estimate(const Estimate& e) noexcept override {
       if (g_hops)
-        std::fprintf(g_hops, "%d %zu %.4f %.2f %zu %.4f %.4f %.1f %.1f floor %.1f%s\n", g_state(e.time_s()),
-                     geo_n, e.time_s(), static_cast<double>(e.level_db), e.doas.size(),
-                     e.doas.empty() ? 0.0 : static_cast<double>(e.doas[0].quality),
+        std::fprintf(g_hops, "%d %zu %.4f %.2f %zu %.4f %.4f %.1f %.1f floor %.1f%s\n",
+                     g_state(e.time_s()), geo_n, e.time_s(), static_cast<double>(e.level_db),
+                     e.doas.size(), e.doas.empty() ? 0.0 : static_cast<double>(e.doas[0].quality),
                      e.doas.empty() ? 0.0 : static_cast<double>(e.doas[0].confidence),
                      e.doas.empty() ? 0.0 : rad_to_deg(e.doas[0].azimuth_rad),
                      e.doas.size() < 2 ? 0.0 : rad_to_deg(e.doas[1].azimuth_rad),
@@ -336,9 +339,11 @@ std::vector<Event> run_locate(const audio::Buffer& buf, const ArrayGeometry& geo
   audio::BlockCutter cut(buf);
   double yaw_t = 0;
   while (auto* v = cut.next(480)) {
-    const double t_end = static_cast<double>(v->first_frame + static_cast<std::int64_t>(v->frames)) / kRate;
+    const double t_end =
+        static_cast<double>(v->first_frame + static_cast<std::int64_t>(v->frames)) / kRate;
     if (yaw_rate != 0)  // odometry at 100 Hz, as a robot would give it
-      for (; yaw_t <= t_end + 1e-9; yaw_t += 0.01) tracker.add_yaw(yaw_t, wrap_pi(yaw_rate * yaw_t));
+      for (; yaw_t <= t_end + 1e-9; yaw_t += 0.01)
+        tracker.add_yaw(yaw_t, wrap_pi(yaw_rate * yaw_t));
     (void)est->process(*v, sink);
   }
   return events;
@@ -368,10 +373,16 @@ struct Stats {
     signed_err.insert(signed_err.end(), o.signed_err.begin(), o.signed_err.end());
     sq_err.insert(sq_err.end(), o.sq_err.begin(), o.sq_err.end());
   }
-  [[nodiscard]] double false_per_min() const { return silent_s > 0 ? 60 * false_bins / silent_s : 0; }
+  [[nodiscard]] double false_per_min() const {
+    return silent_s > 0 ? 60 * false_bins / silent_s : 0;
+  }
   [[nodiscard]] double lead_per_min() const { return lead_s > 0 ? 60 * lead_bins / lead_s : 0; }
-  [[nodiscard]] double switches_per_30s() const { return sounding_s > 0 ? 30 * switches / sounding_s : 0; }
-  [[nodiscard]] double missed_pct() const { return sound_bins ? 100.0 * missed_bins / sound_bins : 0; }
+  [[nodiscard]] double switches_per_30s() const {
+    return sounding_s > 0 ? 30 * switches / sounding_s : 0;
+  }
+  [[nodiscard]] double missed_pct() const {
+    return sound_bins ? 100.0 * missed_bins / sound_bins : 0;
+  }
   [[nodiscard]] double ended_pct() const { return stops ? 100.0 * ended / stops : 100; }
   [[nodiscard]] double p90_end() const {
     if (end_delays.empty()) return 0;
@@ -474,8 +485,7 @@ Stats score(const Scene& sc, const ArrayGeometry& geo, const std::vector<Event>&
       st.sounding_s += bin;
       bool hit = false;
       for (const Event& e : ev)
-        if (e.t_s >= t0 && e.t_s < t1 && err_of(e, s, e.t_s) <= deg_to_rad(10))
-          hit = true;
+        if (e.t_s >= t0 && e.t_s < t1 && err_of(e, s, e.t_s) <= deg_to_rad(10)) hit = true;
       st.missed_bins += !hit;
     }
     for (const Event& e : ev) {
@@ -489,8 +499,7 @@ Stats score(const Scene& sc, const ArrayGeometry& geo, const std::vector<Event>&
       // The nearest sounding source only: near a crossing both are within 10 deg.
       bool nearest = true;
       for (const Source& o : sc.sources)
-        if (&o != &s && sounding(o, e.t_s) && err_of(e, o, e.t_s) < err)
-          nearest = false;
+        if (&o != &s && sounding(o, e.t_s) && err_of(e, o, e.t_s) < err) nearest = false;
       if (!nearest) continue;
       if (err <= deg_to_rad(10)) {
         if (last_id >= 0 && e.track != last_id) {
@@ -504,7 +513,8 @@ Stats score(const Scene& sc, const ArrayGeometry& geo, const std::vector<Event>&
         const double dt = 0.05;
         const double rate = wrap_pi(heard_az(s, e.t_s + dt) - heard_az(s, e.t_s - dt));
         double d = wrap_pi(az_of(e) - tr);
-        if (geo.is_linear() && angle_distance(az_of(e), geo.mirror(tr)) < angle_distance(az_of(e), tr)) {
+        if (geo.is_linear() &&
+            angle_distance(az_of(e), geo.mirror(tr)) < angle_distance(az_of(e), tr)) {
           d = -wrap_pi(az_of(e) - geo.mirror(tr));  // the mirror image moves the other way
         }
         st.signed_err.push_back(rad_to_deg(d) * (rate >= 0 ? 1 : -1));
@@ -551,7 +561,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--kind") && i + 1 < argc)
       only = argv[++i];
     else {
-      std::printf("bench_direction_track [--trials N (1-99)] [--fit] [--ci] [--verbose] [--kind NAME]\n");
+      std::printf(
+          "bench_direction_track [--trials N (1-99)] [--fit] [--ci] [--verbose] [--kind NAME]\n");
       return std::strcmp(argv[i], "--help") ? 2 : 0;
     }
   }
@@ -565,7 +576,8 @@ int main(int argc, char** argv) {
   std::printf("# tracking: %s seeds, %d trial(s) per scene kind and array\n",
               fit ? "fitting" : "scoring", ci ? 1 : trials);
   std::printf(
-      "| scene | array | false/min | lead-in/min | ended <= 0.3 s | p90 end s | missed %% | switches/30 s | "
+      "| scene | array | false/min | lead-in/min | ended <= 0.3 s | p90 end s | missed %% | "
+      "switches/30 s | "
       "median signed deg | RMS deg |\n|---|---|---|---|---|---|---|---|---|\n");
   Stats all;
   std::map<std::string, Stats> by_kind;
@@ -577,7 +589,8 @@ int main(int argc, char** argv) {
       Stats cell;
       std::string kind;
       for (int t = 0; t < (ci ? 1 : trials); ++t) {
-        const std::uint64_t seed = (fit ? kFitSeed0 : kScoreSeed0) + 100 * static_cast<std::uint64_t>(k) +
+        const std::uint64_t seed = (fit ? kFitSeed0 : kScoreSeed0) +
+                                   100 * static_cast<std::uint64_t>(k) +
                                    static_cast<std::uint64_t>(t);
         std::mt19937_64 rng(seed);
         const Scene sc = make_scene(k, rng);
@@ -588,22 +601,25 @@ int main(int argc, char** argv) {
         const auto ev = run_locate(r.audio, geo, sc.yaw_rate_rad_s);
         const Stats st = score(sc, geo, ev, verbose);
         if (verbose)
-          std::printf("  %s %s seed %llu RT60 %.1f SNR %.1f: false %d/%.1f s, switches %d, missed %d/%d\n",
-                      kind.c_str(), aname, static_cast<unsigned long long>(seed), r.rt60_s, r.snr_db,
-                      st.false_bins, st.silent_s, st.switches, st.missed_bins, st.sound_bins);
+          std::printf(
+              "  %s %s seed %llu RT60 %.1f SNR %.1f: false %d/%.1f s, switches %d, missed %d/%d\n",
+              kind.c_str(), aname, static_cast<unsigned long long>(seed), r.rt60_s, r.snr_db,
+              st.false_bins, st.silent_s, st.switches, st.missed_bins, st.sound_bins);
         cell.merge(st);
       }
       if (!only.empty() && only != kind) continue;
       std::printf("| %s | %s | %.1f | %.0f | %.0f %% (%d) | %.2f | %.1f | %.2f | %+.2f | %.2f |\n",
-                  kind.c_str(), aname, cell.false_per_min(), cell.lead_per_min(), cell.ended_pct(), cell.stops,
-                  cell.p90_end(), cell.missed_pct(), cell.switches_per_30s(), cell.median_signed(),
-                  cell.rms());
+                  kind.c_str(), aname, cell.false_per_min(), cell.lead_per_min(), cell.ended_pct(),
+                  cell.stops, cell.p90_end(), cell.missed_pct(), cell.switches_per_30s(),
+                  cell.median_signed(), cell.rms());
       std::fflush(stdout);
       all.merge(cell);
       by_kind[kind].merge(cell);
     }
   }
-  std::printf("\n| scene (all arrays) | false/min | ended | missed %% | switches/30 s | median signed | RMS |\n|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "\n| scene (all arrays) | false/min | ended | missed %% | switches/30 s | median signed | "
+      "RMS |\n|---|---|---|---|---|---|---|\n");
   for (const auto& [kind, s] : by_kind)
     std::printf("| %s | %.1f | %.0f %% | %.1f | %.2f | %+.2f | %.2f |\n", kind.c_str(),
                 s.false_per_min(), s.ended_pct(), s.missed_pct(), s.switches_per_30s(),
@@ -628,7 +644,8 @@ int main(int argc, char** argv) {
     gate(by_kind["arc45"].switches_per_30s() <= 1 && by_kind["events"].switches_per_30s() <= 1,
          "identity switches <= 1 per 30 s (arc45, events)");
     gate(by_kind["cross"].switches_per_30s() <= 4, "identity switches <= 4 per 30 s (cross)");
-    gate(std::abs(by_kind["arc45"].median_signed()) <= 1, "median signed error at 45 deg/s <= 1 deg");
+    gate(std::abs(by_kind["arc45"].median_signed()) <= 1,
+         "median signed error at 45 deg/s <= 1 deg");
     gate(by_kind["arc45"].rms() <= 5, "RMS error at 45 deg/s <= 5 deg");
     return ok ? 0 : 1;
   }

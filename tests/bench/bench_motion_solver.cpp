@@ -12,8 +12,8 @@
 #include <cstdlib>
 #include <ctime>
 #include <numbers>
-#include <string>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "../motion/reference.hpp"
@@ -44,7 +44,8 @@ volatile double sink;
 }  // namespace
 
 int main(int argc, char** argv) {
-  const unsigned seed = argc > 1 ? static_cast<unsigned>(std::strtoul(argv[1], nullptr, 10)) : 20261217u;
+  const unsigned seed =
+      argc > 1 ? static_cast<unsigned>(std::strtoul(argv[1], nullptr, 10)) : 20261217u;
   const int n = argc > 2 ? std::atoi(argv[2]) : 1000;
   // --work: one three-branch solve per target, no timing and no forward integration: the work
   // counters per |D0| bin (and, under callgrind, the solver's instruction count alone).
@@ -86,16 +87,17 @@ int main(int argc, char** argv) {
         }
     }
     if (dump) return 0;
-    std::printf("work of %d three-branch solves (seed %u): solved %d, most evaluations in one %zu\n",
-                n, seed, solved, worst);
+    std::printf(
+        "work of %d three-branch solves (seed %u): solved %d, most evaluations in one %zu\n", n,
+        seed, solved, worst);
     for (int b = 0; b < 4; ++b) {
       const double c = std::max(1, count[b]);
-      std::printf("  |D0| in [%2.0f, %2.0f): %4d targets; per solve %.1f evaluations (%.1f on the "
-                  "grid), %.1f roots, %.1f moment pieces\n",
-                  edges[b], edges[b + 1], count[b], static_cast<double>(bin[b].evaluations) / c,
-                  static_cast<double>(bin[b].scan_evaluations) / c,
-                  static_cast<double>(bin[b].roots) / c,
-                  static_cast<double>(bin[b].moment_pieces) / c);
+      std::printf(
+          "  |D0| in [%2.0f, %2.0f): %4d targets; per solve %.1f evaluations (%.1f on the "
+          "grid), %.1f roots, %.1f moment pieces\n",
+          edges[b], edges[b + 1], count[b], static_cast<double>(bin[b].evaluations) / c,
+          static_cast<double>(bin[b].scan_evaluations) / c, static_cast<double>(bin[b].roots) / c,
+          static_cast<double>(bin[b].moment_pieces) / c);
     }
     return 0;
   }
@@ -128,10 +130,12 @@ int main(int argc, char** argv) {
     for (const Segment& s : s3.all()) {
       // forward integration of (1) in long double, independent of the moments
       const auto ref = test::reference_end(g, start, w0, s.end_wheels(), s.duration_s());
-      const double scale = std::max(1.0, std::hypot(target.x_m - start.x_m, target.y_m - start.y_m));
+      const double scale =
+          std::max(1.0, std::hypot(target.x_m - start.x_m, target.y_m - start.y_m));
       const double dp = std::hypot(static_cast<double>(ref.x) - target.x_m,
                                    static_cast<double>(ref.y) - target.y_m);
-      const double dh = std::remainder(static_cast<double>(ref.theta) - target.theta_rad, 2 * std::numbers::pi);
+      const double dh =
+          std::remainder(static_cast<double>(ref.theta) - target.theta_rad, 2 * std::numbers::pi);
       if (!(dp <= 1e-6 * scale && std::abs(dh) <= 1e-6)) ++bad;
       if (std::abs(s.duration_s() - T) < 1e-6) has_truth = true;
     }
@@ -141,25 +145,27 @@ int main(int argc, char** argv) {
     const bool in_branches = std::abs(target.theta_rad - start.theta_rad) <= 3 * std::numbers::pi;
     if (in_branches && !has_truth && s3.count < Solutions<Segment>::kMax) ++missed;
   }
-  std::printf("general spiral solve, %d random reachable targets (seed %u), thread CPU per solve:\n",
-              n, seed);
+  std::printf(
+      "general spiral solve, %d random reachable targets (seed %u), thread CPU per solve:\n", n,
+      seed);
   std::printf("  one branch:    solved %d, p50 %.1f us, p90 %.1f us, p99 %.1f us, max %.1f us\n",
               solved1, pct(t1, 0.5), pct(t1, 0.9), pct(t1, 0.99), pct(t1, 1.0));
   std::printf("  three branches: solved %d, p50 %.1f us, p90 %.1f us, p99 %.1f us, max %.1f us\n",
               solved3, pct(t3, 0.5), pct(t3, 0.9), pct(t3, 0.99), pct(t3, 1.0));
-  std::printf("  three branches: %zu solutions, truth among them %d/%d (missed by the grid with "
-              "fewer than %zu solutions and its branch searched: %d), end pose off by > 1e-6 "
-              "(forward integration): %d\n",
-              sols3, truth3, n, Solutions<Segment>::kMax, missed, bad);
+  std::printf(
+      "  three branches: %zu solutions, truth among them %d/%d (missed by the grid with "
+      "fewer than %zu solutions and its branch searched: %d), end pose off by > 1e-6 "
+      "(forward integration): %d\n",
+      sols3, truth3, n, Solutions<Segment>::kMax, missed, bad);
   const double edges[] = {0, 5, 15, 30, 60};
   for (int b = 0; b < 4; ++b) {
     std::vector<double> a, c;
     for (std::size_t i = 0; i < d0s.size(); ++i)
       if (d0s[i] >= edges[b] && d0s[i] < edges[b + 1]) a.push_back(t1[i]), c.push_back(t3[i]);
-    std::printf("  |D0| in [%2.0f, %2.0f): %4zu targets; one branch p50 %.1f p99 %.1f us; three "
-                "p50 %.1f p99 %.1f us\n",
-                edges[b], edges[b + 1], a.size(), pct(a, 0.5), pct(a, 0.99), pct(c, 0.5),
-                pct(c, 0.99));
+    std::printf(
+        "  |D0| in [%2.0f, %2.0f): %4zu targets; one branch p50 %.1f p99 %.1f us; three "
+        "p50 %.1f p99 %.1f us\n",
+        edges[b], edges[b + 1], a.size(), pct(a, 0.5), pct(a, 0.99), pct(c, 0.5), pct(c, 0.99));
   }
   return bad == 0 ? 0 : 1;
 }

@@ -3,7 +3,8 @@
 //   bench_sensornet [--quick]      (--quick: CI-sized fault runs, 2 seeds x 500 events)
 //   bench_sensornet --modbus       (issue 11: paced Modbus RTU against the line's formula)
 //   bench_sensornet --modbus-vs-libmodbus [rounds]   (issue 13: unpaced Modbus RTU over a socat
-//                                   pty pair, our master and slave against libmodbus's, interleaved)
+//                                   pty pair, our master and slave against libmodbus's,
+//                                   interleaved)
 //   bench_sensornet --restarts     (issue 11: 1e5 frames, 100 sources, 20 restarts; and the
 //                                   frame v2 payload share on a paced line)
 #include <modbus.h>
@@ -391,7 +392,8 @@ MbRun modbus_pairing(bool our_master, bool our_slave, std::chrono::milliseconds 
 
 void modbus_vs_libmodbus(int rounds) {
   const char* names[4] = {"our master      / our slave      ", "libmodbus master / our slave      ",
-                          "our master      / libmodbus slave", "libmodbus master / libmodbus slave"};
+                          "our master      / libmodbus slave",
+                          "libmodbus master / libmodbus slave"};
   std::vector<double> rates[4], cpu[4];
   std::uint64_t errors[4] = {};
   for (int r = 0; r < rounds; ++r)
@@ -401,10 +403,11 @@ void modbus_vs_libmodbus(int rounds) {
       cpu[k].push_back(m.master_cpu_us);
       errors[k] += m.errors;
     }
-  std::printf("modbus RTU unpaced over a socat pty pair, FC03 x 10 registers, %d interleaved rounds "
-              "of 0.5 s per pairing (transactions/s, median [min, max]; the master thread's CPU "
-              "per transaction, median):\n",
-              rounds);
+  std::printf(
+      "modbus RTU unpaced over a socat pty pair, FC03 x 10 registers, %d interleaved rounds "
+      "of 0.5 s per pairing (transactions/s, median [min, max]; the master thread's CPU "
+      "per transaction, median):\n",
+      rounds);
   for (int k = 0; k < 4; ++k) {
     std::vector<double>& v = rates[k];
     std::sort(v.begin(), v.end());

@@ -3,9 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <limits>
 #include <numbers>
+#include <random>
 
 #include "argonaut/direction.hpp"
 #include "synth.hpp"
@@ -116,7 +116,8 @@ TEST(Tracker, NoBearingsInSilenceAndEveryHopWhileASourceSounds) {
     const double t = k * 0.016;
     const bool on = t >= 1.0 && t < 3.0;
     const double level = on ? -25 + test::unit_normal(rng) : -40 + 0.7 * test::unit_normal(rng);
-    const auto noise_az = static_cast<float>(wrap_pi(2 * std::numbers::pi * test::unit_uniform(rng)));
+    const auto noise_az =
+        static_cast<float>(wrap_pi(2 * std::numbers::pi * test::unit_uniform(rng)));
     const auto noise_conf = static_cast<float>(0.3 + 0.45 * test::unit_uniform(rng));
     Estimate e = on ? hop(t, {{0.6f, 0.8f, 0.5f, true}}, st)
                     : hop(t, {{noise_az, noise_conf, 0.2f, true}}, st);

@@ -1,16 +1,16 @@
 // The general spiral solve (5)-(7): straight-line targets return the fastest solution first
 // (issue 13), and a short form of bench_motion_solver's distribution gating on correctness and
 // on evaluation counts (machine-independent work, not wall time).
+#include <gtest/gtest.h>
 #include <algorithm>
 #include <cmath>
 #include <complex>
-#include <cstdlib>
 #include <cstddef>
 #include <cstdio>
+#include <cstdlib>
 #include <numbers>
 #include <random>
 #include <vector>
-#include <gtest/gtest.h>
 
 #include "argonaut/motion.hpp"
 #include "reference.hpp"
@@ -26,7 +26,8 @@ void expect_reaches(const Segment& s, const Pose& start, const WheelSpeeds& w0, 
   const auto ref = test::reference_end(kG, start, w0, s.end_wheels(), s.duration_s());
   EXPECT_NEAR(static_cast<double>(ref.x), t.x_m, tol);
   EXPECT_NEAR(static_cast<double>(ref.y), t.y_m, tol);
-  EXPECT_NEAR(std::remainder(static_cast<double>(ref.theta) - t.theta_rad, 2 * std::numbers::pi), 0, tol);
+  EXPECT_NEAR(std::remainder(static_cast<double>(ref.theta) - t.theta_rad, 2 * std::numbers::pi), 0,
+              tol);
 }
 
 void expect_sorted_within_limits(const Solutions<Segment>& sol, double wmax) {
@@ -127,8 +128,9 @@ TEST(MotionSolverSpiral, RandomTargetsCorrectAndBoundedWork) {
   EXPECT_GE(expected, kTargets * 9 / 10);
   // Work bounds measured on this seed (see docs/PERFORMANCE.md): a regression in the scan or
   // the root refinement shows here as counts, whatever the machine's load.
-  std::printf("evaluations: total %zu (scan %zu), most in one solve %zu; roots %zu\n", evals, scan, max_evals, roots);
-  EXPECT_LE(evals, 7600u);  // 6932 measured (11071 with the geometric grid before)
+  std::printf("evaluations: total %zu (scan %zu), most in one solve %zu; roots %zu\n", evals, scan,
+              max_evals, roots);
+  EXPECT_LE(evals, 7600u);     // 6932 measured (11071 with the geometric grid before)
   EXPECT_LE(max_evals, 150u);  // 128 measured (217 before)
 }
 
@@ -172,7 +174,8 @@ TEST(MotionSolverSpiral, FresnelTableMatchesItsFit) {
     for (int j = 0; j < kDegree; ++j) {
       cd sum(0, 0);
       for (int k = 0; k < kDegree; ++k)
-        sum += f[static_cast<std::size_t>(k)] * std::cos(std::numbers::pi * j * (k + 0.5) / kDegree);
+        sum +=
+            f[static_cast<std::size_t>(k)] * std::cos(std::numbers::pi * j * (k + 0.5) / kDegree);
       fit.push_back(sum * (2.0 / kDegree) * (j == 0 ? 0.5 : 1.0));
     }
   }

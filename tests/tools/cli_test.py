@@ -207,6 +207,16 @@ def make_fixtures(d):
     robot["audio"]["simulated"]["calls"] = 1
     with open(os.path.join(d, "robot.json"), "w") as f:
         json.dump(robot, f)
+    # fleet.json: the Foxglove bridge on an ephemeral loopback port (no broker or DDS peer
+    # needed), and a recorded log for it to replay (overwritten by `robot ... > run.jsonl`)
+    with open(os.path.join(d, "fleet.json"), "w") as f:
+        json.dump({"robot": {"name": "B"}, "fleet": {"foxglove": {"port": 0}}}, f)
+    with open(os.path.join(d, "run.jsonl"), "w") as f:
+        for k in range(5):
+            f.write(json.dumps({"event": "odom", "t_s": 0.1 * k, "node": "motion", "x_m": 0.1 * k,
+                                "y_m": 0, "yaw_rad": 0, "v_m_s": 1, "omega_rad_s": 0}) + "\n")
+        f.write(json.dumps({"event": "bearing", "t_s": 0.5, "node": "hearing",
+                            "azimuth_deg": 42.0, "confidence": 0.9, "track": 1}) + "\n")
     return (master, slave)
 
 

@@ -34,7 +34,7 @@ const char* kHelp =
     "  argonaut robot -c robot.json --json --seconds 20 > run.jsonl\n"
     "  argonaut fleet -c fleet.json --replay run.jsonl            # at the recorded pace\n"
     "  argonaut fleet -c fleet.json --replay run.jsonl --speed 0  # as fast as the bridges take\n"
-    "  argonaut fleet -c fleet.json --seconds 60                  # only listen for commands\n"
+    "  argonaut fleet -c fleet.json --seconds 5                   # only listen for commands\n"
     "Commands from the fleet (cmd_vel, goals, e-stop, text to say) are printed as JSON lines:\n"
     "  {\"command\":\"twist\",\"v_m_s\":0.2,\"omega_rad_s\":0.0,\"via\":\"dds\"}\n"
     "The last line is {\"event\":\"summary\",\"fleet\":{...}} with every bridge's counters.\n"

@@ -244,10 +244,10 @@ int run(const Options& opt) {
   if (!any_long && finals.size() > 1) finals.erase(finals.begin() + 1, finals.end());
   std::string reason;
   if (finals.empty())
-    reason = est->counters().hops == 0 ? "the audio is shorter than one analysis frame"
-                                       : "no source was heard above the noise (" +
-                                             std::to_string(est->counters().hops) +
-                                             " hops analysed, no track confirmed)";
+    reason = est->counters().hops == 0
+                 ? "the audio is shorter than one analysis frame"
+                 : "no source was heard above the noise (" + std::to_string(est->counters().hops) +
+                       " hops analysed, no track confirmed)";
   else if (!any_long)
     reason = "no track had 5 bearings; the final azimuth is the best track's (" +
              std::to_string(sink.summary.size()) + " track(s))";

@@ -332,13 +332,11 @@ DemoResult run_demo_world(
           const auto n_bearings = static_cast<std::size_t>(
               std::count_if(res.bearings.begin(), res.bearings.end(),
                             [&](const BearingLog& b) { return b.t_s >= stage_t0; }));
-          finish_stage(
-              "homing", ok,
-              format(
-                  "B drove to A on %zu bearing(s) of A's calls and stopped %.2f m "
-                  "from A (stop distance %.2f m) after %.1f s%s",
-                  n_bearings, res.final_distance_m, cfg.stop_distance_m, now - stage_t0,
-                  restarts > 0 ? format(" (%d restart(s))", restarts).c_str() : ""));
+          finish_stage("homing", ok,
+                       format("B drove to A on %zu bearing(s) of A's calls and stopped %.2f m "
+                              "from A (stop distance %.2f m) after %.1f s%s",
+                              n_bearings, res.final_distance_m, cfg.stop_distance_m, now - stage_t0,
+                              restarts > 0 ? format(" (%d restart(s))", restarts).c_str() : ""));
           if (auto e = seeker->source_estimate()) {
             res.estimate_x_m = e->x_m;
             res.estimate_y_m = e->y_m;

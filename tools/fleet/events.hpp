@@ -19,8 +19,8 @@ struct HeardMessage {
   double t_s = 0;
   int from = 0, to = 0;
   std::string text;
-  bool ok = false;       ///< the frame's checks passed
-  bool for_us = false;   ///< addressed to this robot (or broadcast)
+  bool ok = false;      ///< the frame's checks passed
+  bool for_us = false;  ///< addressed to this robot (or broadcast)
   double snr_db = 0;
   double start_s = 0, end_s = 0;  ///< on the audio's sample clock
 };

@@ -128,7 +128,9 @@ struct argonaut_fleet {
 
 extern "C" {
 
-int argonaut_fleet_abi_version(void) { return ARGONAUT_FLEET_ABI_VERSION; }
+int argonaut_fleet_abi_version(void) {
+  return ARGONAUT_FLEET_ABI_VERSION;
+}
 
 argonaut_fleet* argonaut_fleet_open(const char* fleet_json, const char* robot,
                                     argonaut_fleet_command_fn on_command, void* user, char* err,
@@ -153,8 +155,8 @@ argonaut_fleet* argonaut_fleet_open(const char* fleet_json, const char* robot,
       f->workers.push_back(
           std::make_unique<Worker>(make_mqtt_backend(*c.mqtt, c, via("mqtt")), cap));
     if (c.foxglove)
-      f->workers.push_back(std::make_unique<Worker>(
-          make_foxglove_backend(*c.foxglove, c, via("foxglove")), cap));
+      f->workers.push_back(
+          std::make_unique<Worker>(make_foxglove_backend(*c.foxglove, c, via("foxglove")), cap));
     return f.release();
   } catch (const std::exception& e) {
     copy_text(e.what(), err, err_len);

@@ -67,8 +67,8 @@ struct TrackerConfig {
   double detect_margin_db = 4.0;
   double sure_confidence = 0.95;  ///< counts from 2 dB above the floor (a steady, clean source)
   double floor_time_constant_s = 1.0;  ///< the floor follows silent hops' level this fast
-  double floor_rise_db_s = 0.1;  ///< and creeps up this fast under a detected sound
-  double tentative_silence_s = 0.05;  ///< an unconfirmed track unheard this long ends
+  double floor_rise_db_s = 0.1;        ///< and creeps up this fast under a detected sound
+  double tentative_silence_s = 0.05;   ///< an unconfirmed track unheard this long ends
   /// A direction this close to a live track (that took another direction in the same hop) does
   /// not start a track: a second peak of one source, or its reflection.
   double birth_exclusion_rad = 20 * std::numbers::pi / 180;
