@@ -35,6 +35,11 @@ packages=(
   libxml2-utils librsvg2-bin
 )
 
+# node and npm for the Foxglove client test: any node >= 18 will do (NodeSource's nodejs, which
+# bundles npm, conflicts with Debian's npm package, so Debian's pair is installed only when no
+# node is there at all)
+command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
+
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
